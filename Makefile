@@ -1,0 +1,54 @@
+# sb3_hmcd developer commands. Two entry points for users: `make train` and `make test`.
+PYTHON ?= python3.11
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PIP    := $(PY) -m pip
+TORCH_VERSION ?= 2.13.0
+STAMP  := $(VENV)/.installed-dev
+
+export WANDB_MODE ?= offline
+export WANDB_SILENT ?= true
+
+.PHONY: install install-dev train test test-slow lint typecheck bench clean
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+# torch first, pinned, so that the project's torch range resolves to the CPU build on local disk.
+$(VENV)/.installed: $(VENV)/bin/python pyproject.toml
+	$(PIP) install --quiet torch==$(TORCH_VERSION)
+	$(PIP) install --quiet -e .
+	touch $@
+
+$(STAMP): $(VENV)/.installed
+	$(PIP) install --quiet -e ".[dev]"
+	touch $@
+
+install: $(VENV)/.installed
+
+install-dev: $(STAMP)
+
+train: $(VENV)/.installed
+	$(PY) -m sb3_hmcd.main_job
+
+test: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m mypy
+	$(PY) -m pytest -n 2 --durations=15
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -m slow --durations=15
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+typecheck: $(STAMP)
+	$(PY) -m mypy
+
+bench: $(STAMP)
+	$(PY) -m benchmarks.run_all
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache logs runs wandb outputs

@@ -1,0 +1,86 @@
+"""The centralised Gymnasium view: one joint action for the whole swarm, one scalar reward.
+
+## Action Space
+``Box(-1, 1, (4 N,), float32)``, agent-major: UAV ``m`` owns ``[4m : 4m + 4]`` = (``I_m``, horizontal
+speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the per-UAV bounds of
+:class:`~star_ris_uvaa.parallel_env.StarRisUvaaParallelEnv` (e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``).
+
+## Observation Space
+The normalised global state of eq. 18, ``Box(-1, 1, (3 N + 4,), float32)``:
+``[uav_0 x, y, z, ..., uav_{N-1} x, y, z, user_K x, y, user_J x, y]``.
+
+## Rewards
+The scalar reward is the **team reward**: the mean of the per-UAV rewards of eq. 21, which are
+returned in ``info["agent_rewards"]`` (shape ``(N,)``) for multi-agent learners.
+
+## Info
+Every step: ``rate_bps``, ``rate_k_bps``, ``rate_j_bps`` (bit/s), ``energy_j`` (``(N,)``, J of the slot),
+``agent_rewards``, ``reward_terms`` (dict of ``(N,)`` arrays that sum to ``agent_rewards``),
+``collisions`` (``(N,)`` number of UAVs closer than ``D_min``), ``out_of_bounds`` (``(N,)`` bool),
+``qos_met``, ``ris_objective``, ``ris_reflection_split_mean``, ``constraints`` (eq. 17 checks),
+``uav_positions``, ``user_positions``, ``slot``.
+
+## Learner-facing attributes
+``n_agents``, ``agent_action_dim`` (4), ``observation_layout`` (``{"per_agent": 3, "shared": 4}``),
+``velocity_guidance`` (horizontal speed index, bounds, ``v_me`` and ``sigma_b`` for eq. 29).
+
+Everything else (physics, starting state, episode end, arguments) is as in
+:mod:`star_ris_uvaa.parallel_env`; any :class:`~star_ris_uvaa.config.ScenarioConfig` field is a keyword.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from .config import ScenarioConfig
+from .parallel_env import StarRisUvaaParallelEnv
+
+
+class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+    """Centralised Gymnasium env over :class:`StarRisUvaaParallelEnv` (registered as ``StarRisUvaa-v0``)."""
+
+    metadata = {"render_modes": []}
+    agent_action_dim = 4
+
+    def __init__(self, config: ScenarioConfig | None = None, **overrides: Any) -> None:
+        self.parallel_env = StarRisUvaaParallelEnv(config, **overrides)
+        self.config = self.parallel_env.config
+        self._simulator = self.parallel_env.simulator
+        n = self.config.n_uavs
+        self.n_agents = n
+        self.observation_layout = {"per_agent": 3, "shared": 4}
+        self.observation_space = self.parallel_env.observation_space("uav_0")
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
+        self._low = self._simulator.action_low
+        self._span = self._simulator.action_high - self._simulator.action_low
+
+    @property
+    def velocity_guidance(self) -> dict[str, float | int]:
+        """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
+        return self._simulator.velocity_guidance
+
+    def to_physical(self, action: np.ndarray) -> np.ndarray:
+        """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first)."""
+        scaled = np.clip(np.asarray(action, dtype=float).reshape(self.n_agents, self.agent_action_dim), -1.0, 1.0)
+        return self._low + (scaled + 1.0) * 0.5 * self._span
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        observation = self._simulator.reset(seed)
+        self.parallel_env.agents = list(self.parallel_env.possible_agents)
+        return observation, self._simulator.reset_info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        action = np.asarray(action, dtype=float)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        if not np.all(np.isfinite(action)):
+            bad = sorted({int(i) // self.agent_action_dim for i in np.flatnonzero(~np.isfinite(action))})
+            raise ValueError(f"action entries of UAV(s) {bad} are NaN or infinite; actions must be finite")
+        result = self._simulator.step(self.to_physical(action))
+        return result.observation, float(result.agent_rewards.mean()), False, result.truncated, result.info

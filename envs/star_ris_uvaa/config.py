@@ -1,0 +1,225 @@
+"""Scenario configuration: one frozen, validated dataclass with a unit on every field.
+
+Defaults follow the paper (Sec. VI-A) and, where it is silent, ``REFERENCE.md`` (marked *).
+``ScenarioConfig.from_kwargs(**kwargs)`` rejects unknown keys; every field is range-checked on
+construction, and errors name the field and its allowed range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from .physics.constants import free_space_reference_gain, noise_power_w, wavelength_m
+from .physics.energy import RotorcraftParameters
+
+Interval = tuple[float, float]
+
+RIS_CONTROLLERS = ("atso", "cophase", "random", "fixed")
+ATSO_OBJECTIVES = ("sum_rate", "paper_power")
+STEERING_MODES = ("ris", "none")
+
+
+def _f(default: Any, unit: str, low: float | None = None, high: float | None = None, **extra: Any) -> Any:
+    """A dataclass field with a unit and an allowed closed range ``[low, high]`` (None = unbounded)."""
+    return field(default=default, metadata={"unit": unit, "low": low, "high": high, **extra})
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """All parameters of the STAR-RIS-assisted UVAA scenario (units in each field's metadata)."""
+
+    # --- UAV swarm (UVAA) ---
+    n_uavs: int = _f(8, "UAVs", 1, 256, integer=True)
+    uav_area_x_m: Interval = _f((1450.0, 1550.0), "m", interval=True)
+    uav_area_y_m: Interval = _f((1350.0, 1450.0), "m", interval=True)  # * RIS side, same as the K users
+    uav_altitude_m: Interval = _f((60.0, 90.0), "m", 0.0, None, interval=True)
+    min_separation_m: float = _f(0.5, "m", 0.0, None)
+    max_horizontal_speed_mps: float = _f(20.0, "m/s", 0.0, 100.0)  # * above v_mr = 18.3 m/s
+    min_horizontal_speed_mps: float = _f(0.0, "m/s", 0.0, 100.0)
+    max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
+    steering: str = _f("ris", "-", choices=STEERING_MODES)  # * REFERENCE.md sec. 3
+    # --- STAR-RIS ---
+    ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
+    ris_cols: int = _f(10, "elements", 1, 1024, integer=True)
+    ris_center_m: tuple[float, float, float] = _f((1500.0, 1500.0, 20.0), "m", vector=True)
+    ris_spacing_wavelengths: float = _f(0.5, "lambda", 0.01, 10.0)  # *
+    ris_controller: str = _f("atso", "-", choices=RIS_CONTROLLERS)
+    # --- users (one per side*) ---
+    user_k_area_x_m: Interval = _f((1480.0, 1530.0), "m", interval=True)
+    user_k_area_y_m: Interval = _f((1400.0, 1490.0), "m", interval=True)
+    user_j_area_x_m: Interval = _f((1480.0, 1530.0), "m", interval=True)
+    user_j_area_y_m: Interval = _f((1510.0, 1600.0), "m", interval=True)
+    user_memory: float = _f(0.8, "-", 0.0, 1.0)  # * Gauss-Markov a
+    user_mean_speed_mps: float = _f(1.0, "m/s", 0.0, 50.0)  # *
+    user_speed_std_mps: float = _f(0.5, "m/s", 0.0, 50.0)  # *
+    user_direction_std_rad: float = _f(0.3, "rad", 0.0, 2.0 * math.pi)  # *
+    # --- radio ---
+    carrier_hz: float = _f(2.4e9, "Hz", 1e6, 1e12)
+    transmit_power_w: float = _f(0.1, "W", 0.0, 1e3)
+    bandwidth_hz: float = _f(2e6, "Hz", 1.0, 1e11)
+    noise_psd_dbm_per_hz: float = _f(-155.0, "dBm/Hz", -250.0, 0.0)
+    path_loss_exponent_uav_ris: float = _f(2.0, "-", 1.0, 6.0)
+    path_loss_exponent_ris_user: float = _f(2.7, "-", 1.0, 6.0)
+    path_loss_exponent_direct: float = _f(3.6, "-", 1.0, 6.0)
+    rician_factor: float = _f(3.0, "linear", 0.0, 1e6)  # *
+    direct_blockage_db: float = _f(0.0, "dB", 0.0, 200.0)  # * extra loss on the direct links
+    array_efficiency: float = _f(1.0, "-", 0.0, 1.0)  # *
+    qos_min_rate_k_bps: float = _f(1e5, "bit/s", 0.0, None)  # * constraint 17g
+    qos_min_rate_j_bps: float = _f(1e5, "bit/s", 0.0, None)  # * constraint 17h
+    # --- UAV energy (eqs. 14-15) ---
+    uav_mass_kg: float = _f(2.0, "kg", 0.01, 1e3)
+    aircraft_weight_n: float = _f(20.0, "N", 0.01, 1e4)
+    rotor_tip_speed_mps: float = _f(120.0, "m/s", 1.0, 1e3)
+    rotor_induced_velocity_mps: float = _f(4.03, "m/s", 0.01, 100.0)
+    air_density_kg_m3: float = _f(1.225, "kg/m^3", 0.01, 10.0)
+    rotor_disc_area_m2: float = _f(0.503, "m^2", 1e-3, 100.0)
+    fuselage_drag_ratio: float = _f(0.6, "-", 0.0, 10.0)
+    rotor_solidity: float = _f(0.05, "-", 0.0, 1.0)
+    profile_drag_coefficient: float = _f(0.012, "-", 0.0, 1.0)
+    blade_angular_velocity_rad_s: float = _f(300.0, "rad/s", 0.0, 1e4)
+    rotor_radius_m: float = _f(0.4, "m", 0.0, 10.0)
+    induced_power_correction: float = _f(0.1, "-", 0.0, 10.0)
+    # --- time ---
+    slot_s: float = _f(1.0, "s", 1e-3, 100.0)  # *
+    horizon: int = _f(100, "slots", 1, 1_000_000, integer=True)  # *
+    # --- ATSO (Algorithm 1) ---
+    atso_t_init: float = _f(1.0, "-", 1e-6, 1e6)
+    atso_cooling: float = _f(0.95, "-", 0.0, 1.0)
+    atso_t_min: float = _f(0.1, "-", 0.0, 1e6)
+    atso_amplitude_candidates: int = _f(3, "candidates", 1, 65, integer=True, odd=True)  # *
+    atso_phase_candidates: int = _f(5, "candidates", 1, 65, integer=True, odd=True)  # *
+    atso_amplitude_spread: float = _f(0.5, "-", 0.0, 1.0)  # * split step at T = 1
+    atso_phase_spread_rad: float = _f(math.pi, "rad", 0.0, math.pi)  # * phase step at T = 1
+    atso_objective: str = _f("sum_rate", "-", choices=ATSO_OBJECTIVES)
+    # --- reward (eqs. 16, 21) ---
+    rate_weight: float = _f(1.0, "-", 0.0, None)  # lambda_1
+    energy_weight: float = _f(1.0, "-", 0.0, None)  # lambda_2
+    rate_scale_bps: float = _f(1e6, "bit/s", 1e-9, None)  # * R enters eta as R / rate_scale
+    energy_scale_j: float = _f(0.0, "J", 0.0, None)  # * E enters eta as E / scale; 0 = hover energy P(0) dt
+    proximity_weight: float = _f(0.2, "-", 0.0, None)  # * zeta_1
+    boundary_weight: float = _f(0.2, "-", 0.0, None)  # * zeta_2
+    reference_point_m: tuple[float, float, float] | None = _f(None, "m", vector=True, optional=True)  # * xi
+    penalty_epsilon: float = _f(0.5, "-", 0.0, 1.0)  # * epsilon
+    penalty_ramp_slots: int = _f(0, "slots", 0, None, integer=True)  # * t_max; 0 = the horizon
+    # --- adaptive velocity transition (eq. 29), published for the learner ---
+    guidance_speed_std_mps: float = _f(1.0, "m/s", 0.0, 100.0)  # * sigma_b
+
+    def __post_init__(self) -> None:
+        for spec in dataclasses.fields(self):
+            _validate_field(spec, getattr(self, spec.name))
+        pairs = [("min_horizontal_speed_mps", "max_horizontal_speed_mps")]
+        for low_name, high_name in pairs:
+            if getattr(self, low_name) > getattr(self, high_name):
+                raise ValueError(f"{low_name} must be <= {high_name}")
+        if self.atso_t_min > self.atso_t_init:
+            raise ValueError(f"atso_t_min must be in [0, atso_t_init={self.atso_t_init}], got {self.atso_t_min}")
+        if self.reference_point_m is not None and not self._inside_area(self.reference_point_m):
+            raise ValueError("reference_point_m must lie inside the UAV flight area (uav_area_*, uav_altitude_m)")
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> ScenarioConfig:
+        """Build a config from keyword overrides, rejecting unknown keys with the list of valid ones."""
+        known = {spec.name for spec in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ValueError(f"unknown ScenarioConfig field(s) {unknown}; valid fields: {sorted(known)}")
+        converted = {k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()}
+        return cls(**converted)
+
+    def replace(self, **changes: Any) -> ScenarioConfig:
+        """A copy with some fields changed (validated like the constructor)."""
+        return ScenarioConfig.from_kwargs(**{**dataclasses.asdict(self), **changes})
+
+    def _inside_area(self, point: tuple[float, ...]) -> bool:
+        bounds = (self.uav_area_x_m, self.uav_area_y_m, self.uav_altitude_m)
+        return all(lo <= p <= hi for p, (lo, hi) in zip(point, bounds))
+
+    # --- derived quantities (units in the names) ---
+    @property
+    def n_ris_elements(self) -> int:
+        """``N_S = rows x cols``."""
+        return self.ris_rows * self.ris_cols
+
+    @property
+    def wavelength_m(self) -> float:
+        """``lambda = c / f`` (m)."""
+        return wavelength_m(self.carrier_hz)
+
+    @property
+    def wavenumber_rad_m(self) -> float:
+        """``k = 2 pi / lambda`` (rad/m)."""
+        return 2.0 * math.pi / self.wavelength_m
+
+    @property
+    def reference_gain(self) -> float:
+        """``rho = (lambda / 4 pi)^2`` at 1 m (linear)."""
+        return free_space_reference_gain(self.wavelength_m)
+
+    @property
+    def noise_power_w(self) -> float:
+        """``sigma^2`` over the band (W)."""
+        return noise_power_w(self.noise_psd_dbm_per_hz, self.bandwidth_hz)
+
+    @property
+    def rotorcraft(self) -> RotorcraftParameters:
+        """The energy model's parameters."""
+        return RotorcraftParameters(
+            profile_drag_coefficient=self.profile_drag_coefficient,
+            air_density=self.air_density_kg_m3,
+            rotor_solidity=self.rotor_solidity,
+            rotor_disc_area=self.rotor_disc_area_m2,
+            blade_angular_velocity=self.blade_angular_velocity_rad_s,
+            rotor_radius=self.rotor_radius_m,
+            induced_power_correction=self.induced_power_correction,
+            aircraft_weight=self.aircraft_weight_n,
+            tip_speed=self.rotor_tip_speed_mps,
+            induced_velocity=self.rotor_induced_velocity_mps,
+            fuselage_drag_ratio=self.fuselage_drag_ratio,
+        )
+
+    @property
+    def reference_point(self) -> tuple[float, float, float]:
+        """Boundary-avoidance reference point ``xi`` (m); the centre of the flight area by default."""
+        if self.reference_point_m is not None:
+            return self.reference_point_m
+        x, y, z = self.uav_area_x_m, self.uav_area_y_m, self.uav_altitude_m
+        return ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2, (z[0] + z[1]) / 2)
+
+
+def _range_text(low: float | None, high: float | None) -> str:
+    return f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+
+
+def _check_number(name: str, value: Any, meta: Any) -> None:
+    integer = meta.get("integer", False)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not float(value).is_integer()):
+        kind = "an integer" if integer else "a number"
+        raise ValueError(f"{name} must be {kind} in {_range_text(meta['low'], meta['high'])}, got {value!r}")
+    low, high = meta["low"], meta["high"]
+    if not math.isfinite(value) or (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError(f"{name} must be in {_range_text(low, high)} ({meta['unit']}), got {value!r}")
+    if meta.get("odd") and int(value) % 2 == 0:
+        raise ValueError(f"{name} must be odd (so the current value is a candidate), got {value!r}")
+
+
+def _validate_field(spec: dataclasses.Field, value: Any) -> None:
+    name, meta = spec.name, spec.metadata
+    if value is None and meta.get("optional"):
+        return
+    if "choices" in meta:
+        if value not in meta["choices"]:
+            raise ValueError(f"{name} must be one of {list(meta['choices'])}, got {value!r}")
+        return
+    if meta.get("interval") or meta.get("vector"):
+        size = 2 if meta.get("interval") else 3
+        if not isinstance(value, (tuple, list)) or len(value) != size:
+            raise ValueError(f"{name} must be a sequence of {size} numbers ({meta['unit']}), got {value!r}")
+        for item in value:
+            _check_number(name, item, {**meta, "integer": False})
+        if meta.get("interval") and not value[0] < value[1]:
+            raise ValueError(f"{name} must be an interval (low, high) with low < high, got {value!r}")
+        return
+    _check_number(name, value, meta)

@@ -1,0 +1,197 @@
+"""The simulator core: state and the order of one slot, on plain arrays.
+
+Both public envs are thin views of this class: the PettingZoo ``ParallelEnv`` (per-agent dicts,
+physical actions) and the centralised Gymnasium env (joint ``[-1, 1]`` action). One slot:
+physical actions -> UAVs move (clipped to the area; eq. 15 energy) and users move (Gauss-Markov)
+-> channels drawn from the env's rng -> STAR-RIS controller -> gains and rate -> eq. 21 rewards ->
+observation (eq. 18) and info.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .config import ScenarioConfig
+from .physics.energy import slot_energy
+from .physics.geometry import close_pairs, outside_box
+from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
+from .reward import reward_terms
+from .ris_control import make_controller
+from .scenario import Scenario
+
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class SlotResult:
+    """Outcome of one slot: normalised observation ``(3 N + 4,)`` float32, per-UAV rewards ``(N,)``,
+    whether the horizon was reached, and the info dict."""
+
+    observation: np.ndarray
+    agent_rewards: np.ndarray
+    truncated: bool
+    info: dict[str, Any]
+
+
+class UvaaSimulator:
+    """State and dynamics of the STAR-RIS-assisted UVAA system.
+
+    :param config: the scenario.
+    """
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        self.config = config
+        self.scenario = Scenario(config)
+        self.controller = make_controller(config)
+        self.mobility = GaussMarkovParameters(
+            config.user_memory, config.user_mean_speed_mps, config.user_speed_std_mps, config.user_direction_std_rad
+        )
+        n = config.n_uavs
+        self.action_low = np.tile(
+            [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], (n, 1)
+        )
+        self.action_high = np.tile([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], (n, 1))
+        self.observation_size = 3 * n + 4
+        scn = self.scenario
+        self._obs_mid = np.concatenate(
+            [np.tile((scn.area_low + scn.area_high) / 2, n), scn.user_regions.mean(axis=1).reshape(-1)]
+        )
+        self._obs_half = np.concatenate(
+            [np.tile((scn.area_high - scn.area_low) / 2, n), (np.diff(scn.user_regions, axis=1) / 2).reshape(-1)]
+        )
+        self.rng = np.random.default_rng()
+        self.slot = 0
+        self.positions = np.zeros((n, 3))
+        self.previous_speed = np.zeros(n)
+        self.users: UserMotionState | None = None
+
+    @property
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-UAV physical action bounds ``(low, high)``, each shape ``(4,)``."""
+        return self.action_low[0].copy(), self.action_high[0].copy()
+
+    @property
+    def velocity_guidance(self) -> dict[str, float | int]:
+        """What the adaptive velocity transition (eq. 29) needs: index of the horizontal speed in a UAV's
+        action, its bounds and ``v_me`` (m/s), and the guidance spread ``sigma_b`` (m/s)."""
+        return {
+            "action_index": 1,
+            "v_min": float(self.config.min_horizontal_speed_mps),
+            "v_max": float(self.config.max_horizontal_speed_mps),
+            "v_me": float(self.scenario.max_endurance_speed),
+            "sigma": float(self.config.guidance_speed_std_mps),
+        }
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Start an episode; ``seed`` re-seeds the generator that drives the whole episode."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        scn = self.scenario
+        self.positions = self._initial_positions()
+        self.previous_speed = np.zeros(self.config.n_uavs)
+        self.users = initial_user_state(scn.user_regions, self.mobility, self.rng)
+        self.controller.reset(self.config.n_ris_elements, self.rng)
+        self.slot = 0
+        return self.observation()
+
+    def reset_info(self) -> dict[str, Any]:
+        assert self.users is not None
+        return {"uav_positions": self.positions.copy(), "user_positions": self.users.positions.copy()}
+
+    def _initial_positions(self, max_rounds: int = 1000) -> np.ndarray:
+        scn, n = self.scenario, self.config.n_uavs
+        positions = scn.area_low + self.rng.random((n, 3)) * (scn.area_high - scn.area_low)
+        for _ in range(max_rounds):
+            close = close_pairs(positions, self.config.min_separation_m)
+            redraw = np.triu(close).any(axis=1)
+            if not redraw.any():
+                return positions
+            count = int(redraw.sum())
+            positions[redraw] = scn.area_low + self.rng.random((count, 3)) * (scn.area_high - scn.area_low)
+        raise ValueError("could not place the UAVs with min_separation_m inside the flight area; enlarge it")
+
+    def observation(self) -> np.ndarray:
+        """Normalised global state of eq. 18, shape ``(3 N + 4,)``, float32 in ``[-1, 1]``."""
+        assert self.users is not None
+        raw = np.concatenate([self.positions.reshape(-1), self.users.positions.reshape(-1)])
+        return np.clip((raw - self._obs_mid) / self._obs_half, -1.0, 1.0).astype(np.float32)
+
+    def step(self, actions: np.ndarray) -> SlotResult:
+        """Advance one slot.
+
+        :param actions: physical actions ``(I_m, v_m, phi_m, omega_m)`` per UAV, shape ``(N, 4)``.
+        :raises ValueError: on a wrong shape or a non-finite value (state is left untouched).
+        """
+        config, scn = self.config, self.scenario
+        if self.users is None:
+            raise RuntimeError("step() called before reset()")
+        actions = np.asarray(actions, dtype=float)
+        if actions.shape != self.action_low.shape:
+            raise ValueError(f"actions must have shape {self.action_low.shape} (UAV, 4), got {actions.shape}")
+        if not np.all(np.isfinite(actions)):
+            bad = sorted({int(m) for m in np.argwhere(~np.isfinite(actions))[:, 0]})
+            raise ValueError(f"actions of UAV(s) {bad} contain NaN or infinite values; actions must be finite")
+        actions = np.clip(actions, self.action_low, self.action_high)
+        currents, speed, heading, climb_rate = actions.T
+        dt = config.slot_s
+        intended = self.positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb_rate])
+        out_of_bounds = outside_box(intended, scn.area_low, scn.area_high)
+        positions = np.clip(intended, scn.area_low, scn.area_high)
+        moved = positions - self.positions
+        horizontal_speed = np.hypot(moved[:, 0], moved[:, 1]) / dt
+        speed_3d = np.linalg.norm(moved, axis=1) / dt
+        energy = slot_energy(
+            horizontal_speed, speed_3d, self.previous_speed, moved[:, 2], dt, config.uav_mass_kg, scn.rotorcraft
+        )
+        collision_counts = close_pairs(positions, config.min_separation_m).sum(axis=1)
+        users = gauss_markov_step(self.users, scn.user_regions, self.mobility, dt, self.rng)
+        radio = scn.radio_slot(positions, currents, users.positions, self.controller, self.rng)
+        rate_total = float(radio.rates_bps.sum())
+        terms = reward_terms(
+            sum_rate_bps=rate_total, energy_j=energy, positions=positions, displacements=moved,
+            out_of_bounds=out_of_bounds, collision_counts=collision_counts, ris_center=scn.ris_center,
+            reference_point=scn.reference_point, area_half_diagonal=scn.area_half_diagonal, slot=self.slot,
+            rate_weight=config.rate_weight, energy_weight=config.energy_weight,
+            rate_scale_bps=config.rate_scale_bps, energy_scale_j=scn.energy_scale,
+            proximity_weight=config.proximity_weight, boundary_weight=config.boundary_weight,
+            penalty_epsilon=config.penalty_epsilon, penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
+        )
+        rewards = terms.pop("total")
+        self.positions, self.previous_speed, self.users = positions, speed_3d, users
+        self.slot += 1
+        ris = radio.ris
+        qos_k = bool(radio.rates_bps[0] >= config.qos_min_rate_k_bps)
+        qos_j = bool(radio.rates_bps[1] >= config.qos_min_rate_j_bps)
+        constraints = {
+            "excitation_17b": bool(np.all((currents >= 0.0) & (currents <= 1.0))),
+            "area_17c_17e": not bool(out_of_bounds.any()),
+            "separation_17f": not bool(collision_counts.any()),
+            "qos_k_17g": qos_k,
+            "qos_j_17h": qos_j,
+            "ris_phases_17i": bool(
+                np.all((ris.reflection_phase >= 0) & (ris.reflection_phase < TWO_PI))
+                and np.all((ris.transmission_phase >= 0) & (ris.transmission_phase < TWO_PI))
+            ),
+            "ris_split_17j_17k": bool(np.all((ris.reflection_split >= 0) & (ris.reflection_split <= 1))),
+        }
+        info: dict[str, Any] = {
+            "rate_bps": rate_total,
+            "rate_k_bps": float(radio.rates_bps[0]),
+            "rate_j_bps": float(radio.rates_bps[1]),
+            "energy_j": energy,
+            "agent_rewards": rewards,
+            "reward_terms": terms,
+            "collisions": collision_counts,
+            "out_of_bounds": out_of_bounds,
+            "qos_met": qos_k and qos_j,
+            "ris_objective": ris.objective,
+            "ris_reflection_split_mean": float(ris.reflection_split.mean()),
+            "constraints": constraints,
+            "uav_positions": positions.copy(),
+            "user_positions": users.positions.copy(),
+            "slot": self.slot,
+        }
+        return SlotResult(self.observation(), rewards, self.slot >= config.horizon, info)

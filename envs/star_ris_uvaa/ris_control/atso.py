@@ -1,0 +1,253 @@
+"""ATSO: adaptive-temperature simulated annealing of the STAR-RIS coefficients (Algorithm 1).
+
+One sweep per slot over the elements ``s = 0 .. N_S - 1``, warm-started from the previous slot:
+
+1. candidate sets adapt to the temperature ``T``: splits ``clip(a_s + T * da * o)`` and phases
+   ``theta_s + T * dtheta * o`` over odd, symmetric offset grids ``o`` in ``[-1, 1]`` (so the current value
+   is always a candidate; the sets narrow as ``T`` cools);
+2. every combination ``(a, theta^R, theta^T)`` is scored by the slot objective with the other elements
+   held fixed (the contributions ``S_k, S_j`` are updated incrementally);
+3. above ``T_min`` one candidate is drawn from ``p_c ~ exp(m~_c / T)`` with ``m~ = (m - max m) / (max m - min m)``
+   (metrics normalised to ``[-1, 0]`` so that the temperature is scale-free), at or below ``T_min`` the
+   best is taken;
+4. ``T <- max(alpha T, T_min)`` after each element.
+
+The sweep returns the best configuration it passed through (the warm start included), so its
+objective never ends below the starting configuration's. Randomness: one uniform per element, drawn
+by the caller from the environment's generator.
+
+``atso_sweep`` is the compiled kernel (numba) and ``atso_sweep_reference`` a plain numpy version of
+the same algorithm; on the same uniforms they agree to floating-point rounding.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .base import PAPER_POWER, SUM_RATE, RisConfiguration, RisProblem
+
+TWO_PI = 2.0 * np.pi
+
+
+@numba.njit(cache=True, fastmath=False)
+def _metric(z_k: complex, z_j: complex, snr: float, bandwidth: float, paper_power: bool) -> float:
+    if paper_power:
+        total = z_k + z_j
+        return snr * (total.real * total.real + total.imag * total.imag)
+    p_k = z_k.real * z_k.real + z_k.imag * z_k.imag
+    p_j = z_j.real * z_j.real + z_j.imag * z_j.imag
+    return bandwidth * (np.log2(1.0 + snr * p_k) + np.log2(1.0 + snr * p_j))
+
+
+@numba.njit(cache=True, fastmath=False)
+def atso_sweep(
+    cascade_k: np.ndarray,
+    cascade_j: np.ndarray,
+    direct_k: complex,
+    direct_j: complex,
+    snr: float,
+    bandwidth: float,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+    uniforms: np.ndarray,
+    t_init: float,
+    cooling: float,
+    t_min: float,
+    split_offsets: np.ndarray,
+    phase_offsets: np.ndarray,
+    paper_power: bool,
+) -> tuple[float, float]:
+    """One ATSO sweep, updating ``split``, ``phase_r``, ``phase_t`` (shape ``(N_S,)``) in place.
+
+    :return: ``(best objective, starting objective)``.
+    """
+    n = cascade_k.shape[0]
+    n_a, n_p = split_offsets.shape[0], phase_offsets.shape[0]
+    sum_k, sum_j = direct_k, direct_j
+    for s in range(n):
+        sum_k += np.sqrt(split[s]) * np.exp(1j * phase_r[s]) * cascade_k[s]
+        sum_j += np.sqrt(1.0 - split[s]) * np.exp(1j * phase_t[s]) * cascade_j[s]
+    start = _metric(sum_k, sum_j, snr, bandwidth, paper_power)
+    best, best_step = start, -1
+    old_split, old_r, old_t = split.copy(), phase_r.copy(), phase_t.copy()
+    metrics = np.empty(n_a * n_p * n_p)
+    rot_r = np.empty(n_p, dtype=np.complex128)
+    rot_t = np.empty(n_p, dtype=np.complex128)
+    temperature = t_init
+    for s in range(n):
+        base_k = sum_k - np.sqrt(split[s]) * np.exp(1j * phase_r[s]) * cascade_k[s]
+        base_j = sum_j - np.sqrt(1.0 - split[s]) * np.exp(1j * phase_t[s]) * cascade_j[s]
+        for p in range(n_p):
+            rot_r[p] = np.exp(1j * (phase_r[s] + temperature * phase_offsets[p])) * cascade_k[s]
+            rot_t[p] = np.exp(1j * (phase_t[s] + temperature * phase_offsets[p])) * cascade_j[s]
+        index = 0
+        for ia in range(n_a):
+            a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
+            amp_r, amp_t = np.sqrt(a), np.sqrt(1.0 - a)
+            for ir in range(n_p):
+                z_k = base_k + amp_r * rot_r[ir]
+                for it in range(n_p):
+                    metrics[index] = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, paper_power)
+                    index += 1
+        top, bottom, choice = metrics[0], metrics[0], 0
+        for c in range(1, metrics.shape[0]):
+            if metrics[c] > top:
+                top, choice = metrics[c], c
+            bottom = min(bottom, metrics[c])
+        if temperature > t_min and top > bottom:
+            scale = temperature * (top - bottom)
+            total = 0.0
+            for c in range(metrics.shape[0]):
+                total += np.exp((metrics[c] - top) / scale)
+            target, running = uniforms[s] * total, 0.0
+            for c in range(metrics.shape[0]):
+                running += np.exp((metrics[c] - top) / scale)
+                if running >= target:
+                    choice = c
+                    break
+        ia, rest = choice // (n_p * n_p), choice % (n_p * n_p)
+        ir, it = rest // n_p, rest % n_p
+        a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
+        sum_k = base_k + np.sqrt(a) * rot_r[ir]
+        sum_j = base_j + np.sqrt(1.0 - a) * rot_t[it]
+        split[s] = a
+        phase_r[s] = (phase_r[s] + temperature * phase_offsets[ir]) % TWO_PI
+        phase_t[s] = (phase_t[s] + temperature * phase_offsets[it]) % TWO_PI
+        if metrics[choice] > best:
+            best, best_step = metrics[choice], s
+        temperature = max(cooling * temperature, t_min)
+    for s in range(best_step + 1, n):
+        split[s], phase_r[s], phase_t[s] = old_split[s], old_r[s], old_t[s]
+    return best, start
+
+
+def atso_sweep_reference(
+    cascade_k: np.ndarray,
+    cascade_j: np.ndarray,
+    direct_k: complex,
+    direct_j: complex,
+    snr: float,
+    bandwidth: float,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+    uniforms: np.ndarray,
+    t_init: float,
+    cooling: float,
+    t_min: float,
+    split_offsets: np.ndarray,
+    phase_offsets: np.ndarray,
+    paper_power: bool,
+) -> tuple[float, float]:
+    """The same sweep in plain numpy (candidates vectorised per element): the reference for tests."""
+
+    def metric(z_k: np.ndarray, z_j: np.ndarray) -> np.ndarray:
+        if paper_power:
+            return snr * np.abs(z_k + z_j) ** 2
+        return bandwidth * (np.log2(1.0 + snr * np.abs(z_k) ** 2) + np.log2(1.0 + snr * np.abs(z_j) ** 2))
+
+    coeff_r = np.sqrt(split) * np.exp(1j * phase_r)
+    coeff_t = np.sqrt(1.0 - split) * np.exp(1j * phase_t)
+    sum_k = direct_k + np.sum(coeff_r * cascade_k)
+    sum_j = direct_j + np.sum(coeff_t * cascade_j)
+    start = float(metric(np.asarray(sum_k), np.asarray(sum_j)))
+    best, best_step = start, -1
+    old = (split.copy(), phase_r.copy(), phase_t.copy())
+    temperature = t_init
+    for s in range(cascade_k.size):
+        base_k = sum_k - np.sqrt(split[s]) * np.exp(1j * phase_r[s]) * cascade_k[s]
+        base_j = sum_j - np.sqrt(1.0 - split[s]) * np.exp(1j * phase_t[s]) * cascade_j[s]
+        a = np.clip(split[s] + temperature * split_offsets, 0.0, 1.0)
+        cand_r = phase_r[s] + temperature * phase_offsets
+        cand_t = phase_t[s] + temperature * phase_offsets
+        z_k = base_k + np.sqrt(a)[:, None, None] * np.exp(1j * cand_r)[None, :, None] * cascade_k[s]
+        z_j = base_j + np.sqrt(1.0 - a)[:, None, None] * np.exp(1j * cand_t)[None, None, :] * cascade_j[s]
+        metrics = metric(*np.broadcast_arrays(z_k, z_j)).ravel()
+        choice = int(np.argmax(metrics))
+        top, bottom = metrics[choice], metrics.min()
+        if temperature > t_min and top > bottom:
+            cumulative = np.cumsum(np.exp((metrics - top) / (temperature * (top - bottom))))
+            choice = int(np.searchsorted(cumulative, uniforms[s] * cumulative[-1]))
+        ia, ir, it = np.unravel_index(choice, (a.size, cand_r.size, cand_t.size))
+        split[s] = a[ia]
+        phase_r[s] = cand_r[ir] % TWO_PI
+        phase_t[s] = cand_t[it] % TWO_PI
+        sum_k = base_k + np.sqrt(a[ia]) * np.exp(1j * cand_r[ir]) * cascade_k[s]
+        sum_j = base_j + np.sqrt(1.0 - a[ia]) * np.exp(1j * cand_t[it]) * cascade_j[s]
+        if metrics[choice] > best:
+            best, best_step = float(metrics[choice]), s
+        temperature = max(cooling * temperature, t_min)
+    for array, saved in zip((split, phase_r, phase_t), old):
+        array[best_step + 1 :] = saved[best_step + 1 :]
+    return best, start
+
+
+class AtsoController:
+    """The ATSO STAR-RIS agent (Algorithm 1), warm-started from its previous slot.
+
+    :param t_init: initial temperature ``T_init``.
+    :param cooling: cooling rate ``alpha`` in ``(0, 1]``.
+    :param t_min: minimum temperature ``T_min``.
+    :param amplitude_candidates: odd number of split candidates per element.
+    :param phase_candidates: odd number of phase candidates per element and side.
+    :param amplitude_spread: split step at ``T = 1`` (candidates span ``a +- T * spread``).
+    :param phase_spread: phase step at ``T = 1`` (rad).
+    :param objective: ``"sum_rate"`` (default) or ``"paper_power"`` (the paper's ``|S_k + S_j|^2``).
+    :param compiled: use the numba kernel (``False`` runs the numpy reference).
+    """
+
+    name = "atso"
+
+    def __init__(
+        self,
+        t_init: float = 1.0,
+        cooling: float = 0.95,
+        t_min: float = 0.1,
+        amplitude_candidates: int = 3,
+        phase_candidates: int = 5,
+        amplitude_spread: float = 0.5,
+        phase_spread: float = np.pi,
+        objective: str = SUM_RATE,
+        compiled: bool = True,
+    ) -> None:
+        if objective not in (SUM_RATE, PAPER_POWER):
+            raise ValueError(f"objective must be '{SUM_RATE}' or '{PAPER_POWER}', got {objective!r}")
+        for label, count in (("amplitude_candidates", amplitude_candidates), ("phase_candidates", phase_candidates)):
+            if count < 1 or count % 2 == 0:
+                raise ValueError(f"{label} must be a positive odd integer, got {count}")
+        self.t_init, self.cooling, self.t_min = float(t_init), float(cooling), float(t_min)
+        self.split_offsets = amplitude_spread * np.linspace(-1.0, 1.0, amplitude_candidates)
+        self.phase_offsets = phase_spread * np.linspace(-1.0, 1.0, phase_candidates)
+        if phase_candidates == 1:
+            self.phase_offsets = np.zeros(1)
+        if amplitude_candidates == 1:
+            self.split_offsets = np.zeros(1)
+        self.objective = objective
+        self._sweep = atso_sweep if compiled else atso_sweep_reference
+        self._state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def candidates_per_element(self) -> int:
+        """``N_C``: candidates scored per element."""
+        return self.split_offsets.size * self.phase_offsets.size**2
+
+    def reset(self, n_elements: int, rng: np.random.Generator) -> None:
+        """Start from an equal split with uniform random phases."""
+        phases = rng.random((2, n_elements)) * TWO_PI
+        self._state = (np.full(n_elements, 0.5), phases[0], phases[1])
+
+    def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
+        if self._state is None or self._state[0].size != problem.n_elements:
+            self.reset(problem.n_elements, rng)
+        assert self._state is not None
+        split, phase_r, phase_t = (array.copy() for array in self._state)
+        best, _ = self._sweep(
+            problem.cascade[0], problem.cascade[1], complex(problem.direct[0]), complex(problem.direct[1]),
+            float(problem.snr_scale), float(problem.bandwidth_hz), split, phase_r, phase_t,
+            rng.random(problem.n_elements), self.t_init, self.cooling, self.t_min,
+            self.split_offsets, self.phase_offsets, self.objective == PAPER_POWER,
+        )
+        self._state = (split, phase_r, phase_t)
+        return RisConfiguration(split.copy(), phase_r.copy(), phase_t.copy(), float(best))

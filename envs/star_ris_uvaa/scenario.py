@@ -1,0 +1,132 @@
+"""The scenario: constants derived once from the config, and the radio physics of one slot.
+
+``Scenario`` precomputes everything that does not change within an episode (wavenumber, path-loss
+reference, noise, RIS axes, area boxes, the energy model's ``v_me``); ``radio_slot`` chains the
+physics kernels for one slot: geometry -> array factor and normalising integral -> UPA responses ->
+channels (fading drawn from ``rng``) -> the STAR-RIS controller -> gains and rates (eqs. 3-13).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ScenarioConfig
+from .physics import array, channels, rate, ris
+from .physics.energy import max_endurance_speed, max_range_speed, propulsion_power
+from .physics.geometry import displacement
+from .ris_control import RisConfiguration, RisController, RisProblem
+
+RIS_NORMAL = np.array([0.0, 1.0, 0.0])
+"""The STAR-RIS lies in the x-z plane: users with y below its centre are reflected (K), above transmitted (J)."""
+RIS_ROW_AXIS = np.array([0.0, 0.0, 1.0])
+RIS_COL_AXIS = np.array([1.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class RadioSlot:
+    """What one slot's radio physics produced.
+
+    :param rates_bps: per-user rates ``(R_K, R_J)`` (bit/s), shape ``(2,)``.
+    :param gains: ``(G_K, G_J)`` (linear), shape ``(2,)``.
+    :param ris: the STAR-RIS configuration chosen for the slot.
+    :param problem: the slot's STAR-RIS problem (channels as seen by the controller).
+    :param normalising_integral: denominator of eqs. 11-12.
+    """
+
+    rates_bps: np.ndarray
+    gains: np.ndarray
+    ris: RisConfiguration
+    problem: RisProblem
+    normalising_integral: float
+
+
+class Scenario:
+    """Constants of a configured scenario (all SI units)."""
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        self.config = config
+        self.n_uavs = config.n_uavs
+        self.wavenumber = config.wavenumber_rad_m
+        self.reference_gain = config.reference_gain
+        self.noise_power = config.noise_power_w
+        self.ris_center = np.asarray(config.ris_center_m, dtype=float)
+        self.ris_spacing = config.ris_spacing_wavelengths * config.wavelength_m
+        self.area_low = np.array([config.uav_area_x_m[0], config.uav_area_y_m[0], config.uav_altitude_m[0]])
+        self.area_high = np.array([config.uav_area_x_m[1], config.uav_area_y_m[1], config.uav_altitude_m[1]])
+        self.user_regions = np.array(
+            [
+                [[config.user_k_area_x_m[0], config.user_k_area_y_m[0]], [config.user_k_area_x_m[1], config.user_k_area_y_m[1]]],
+                [[config.user_j_area_x_m[0], config.user_j_area_y_m[0]], [config.user_j_area_x_m[1], config.user_j_area_y_m[1]]],
+            ]
+        )
+        self.rotorcraft = config.rotorcraft
+        self.max_endurance_speed = max_endurance_speed(self.rotorcraft)
+        self.max_range_speed = max_range_speed(self.rotorcraft)
+        self.hover_power = float(propulsion_power(0.0, self.rotorcraft))
+        self.energy_scale = config.energy_scale_j or self.hover_power * config.slot_s
+        self.reference_point = np.asarray(config.reference_point, dtype=float)
+        self.area_half_diagonal = 0.5 * float(np.linalg.norm(self.area_high - self.area_low))
+        self.direct_blockage_db = config.direct_blockage_db
+        self.snr_per_unit_gain = config.transmit_power_w / self.noise_power
+
+    def radio_slot(
+        self,
+        uav_positions: np.ndarray,
+        currents: np.ndarray,
+        user_positions: np.ndarray,
+        controller: RisController,
+        rng: np.random.Generator,
+    ) -> RadioSlot:
+        """Channels, STAR-RIS configuration, gains and rates of one slot.
+
+        :param uav_positions: shape ``(N, 3)`` (m).
+        :param currents: excitation weights ``I_m`` in ``[0, 1]``, shape ``(N,)``.
+        :param user_positions: ``(x, y)`` of the K and J users, shape ``(2, 2)`` (m), at ground level.
+        :param controller: the STAR-RIS agent.
+        :param rng: draws the slot's small-scale fading (``2 (2 + 2 N_S)`` normals), then the controller's.
+        """
+        config = self.config
+        k = self.wavenumber
+        users = np.column_stack([user_positions, np.zeros(2)])
+        centre = uav_positions.mean(axis=0)
+        relative = uav_positions - centre
+        # Directions from the UVAA centre to the RIS and the two users (AoDs of eqs. 4, 6, 7).
+        uvaa_dirs, uvaa_dist = displacement(centre, np.vstack([self.ris_center, users]))
+        if config.steering == "ris":
+            phases = array.steering_phases(relative, uvaa_dirs[0], k)
+        else:
+            phases = np.zeros(self.n_uavs)
+        excitations = array.element_excitations(currents, phases)
+        af = array.array_factor(excitations, relative, uvaa_dirs, k)
+        integral = array.normalising_integral_closed_form(excitations, relative, k)
+        # Directions from the RIS to the UVAA centre and the users (AoA of eq. 5, AoDs of eq. 9).
+        ris_dirs, ris_dist = displacement(self.ris_center, np.vstack([centre, users]))
+        responses = ris.upa_response(
+            ris_dirs, config.ris_rows, config.ris_cols, self.ris_spacing, self.ris_spacing,
+            RIS_ROW_AXIS, RIS_COL_AXIS, k,
+        )
+        n_elements = config.n_ris_elements
+        fading = channels.sample_complex_gaussian(rng, (2 + 2 * n_elements,))
+        uvaa_ris = channels.uvaa_ris_channel(
+            af[0], uvaa_dist[0], self.reference_gain, responses[0], config.path_loss_exponent_uav_ris
+        )
+        direct = channels.uvaa_user_channel(
+            af[1:], uvaa_dist[1:], self.reference_gain, config.path_loss_exponent_direct, fading[:2],
+            self.direct_blockage_db,
+        )
+        ris_users = channels.ris_user_channel(
+            ris_dist[1:], self.reference_gain, config.path_loss_exponent_ris_user, config.rician_factor,
+            responses[1:], fading[2:].reshape(2, n_elements),
+        )
+        cascade = rate.cascade_coefficients(uvaa_ris, ris_users)
+        snr_scale = 0.0
+        if integral > 0.0:
+            snr_scale = self.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency / integral
+        problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
+        ris_config = controller.configure(problem, rng)
+        received = rate.received_amplitudes(cascade, ris_config.coefficients(), direct)
+        gains = rate.beamforming_gains(received, integral, config.array_efficiency)
+        rates = rate.user_rates(gains, config.transmit_power_w, self.noise_power, config.bandwidth_hz)
+        return RadioSlot(rates, gains, ris_config, problem, integral)
