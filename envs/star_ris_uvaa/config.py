@@ -93,6 +93,7 @@ class ScenarioConfig:
     atso_phase_candidates: int = _f(5, "candidates", 1, 65, integer=True, odd=True)  # *
     atso_amplitude_spread: float = _f(0.5, "-", 0.0, 1.0)  # * split step at T = 1
     atso_phase_spread_rad: float = _f(math.pi, "rad", 0.0, math.pi)  # * phase step at T = 1
+    atso_selection_scale: float = _f(0.05, "-", 1e-6, 1e3)  # * kappa of the candidate draw
     atso_objective: str = _f("sum_rate", "-", choices=ATSO_OBJECTIVES)
     # --- reward (eqs. 16, 21) ---
     rate_weight: float = _f(1.0, "-", 0.0, None)  # lambda_1

@@ -38,6 +38,7 @@ def make_controller(config: Any) -> RisController:
             phase_candidates=config.atso_phase_candidates,
             amplitude_spread=config.atso_amplitude_spread,
             phase_spread=config.atso_phase_spread_rad,
+            selection_scale=config.atso_selection_scale,
             objective=objective,
         )
     factories = {"cophase": CophaseController, "random": RandomController, "fixed": FixedController}

@@ -7,9 +7,9 @@ One sweep per slot over the elements ``s = 0 .. N_S - 1``, warm-started from the
    is always a candidate; the sets narrow as ``T`` cools);
 2. every combination ``(a, theta^R, theta^T)`` is scored by the slot objective with the other elements
    held fixed (the contributions ``S_k, S_j`` are updated incrementally);
-3. above ``T_min`` one candidate is drawn from ``p_c ~ exp(m~_c / T)`` with ``m~ = (m - max m) / (max m - min m)``
-   (metrics normalised to ``[-1, 0]`` so that the temperature is scale-free), at or below ``T_min`` the
-   best is taken;
+3. above ``T_min`` one candidate is drawn from ``p_c ~ exp(m~_c / (kappa T))`` with
+   ``m~ = (m - max m) / (max m - min m)`` (metrics normalised to ``[-1, 0]`` so that the temperature is
+   free of the objective's units; ``kappa`` = ``selection_scale``), at or below ``T_min`` the best is taken;
 4. ``T <- max(alpha T, T_min)`` after each element.
 
 The sweep returns the best configuration it passed through (the warm start included), so its
@@ -55,6 +55,7 @@ def atso_sweep(
     t_init: float,
     cooling: float,
     t_min: float,
+    selection_scale: float,
     split_offsets: np.ndarray,
     phase_offsets: np.ndarray,
     paper_power: bool,
@@ -97,7 +98,7 @@ def atso_sweep(
                 top, choice = metrics[c], c
             bottom = min(bottom, metrics[c])
         if temperature > t_min and top > bottom:
-            scale = temperature * (top - bottom)
+            scale = selection_scale * temperature * (top - bottom)
             total = 0.0
             for c in range(metrics.shape[0]):
                 total += np.exp((metrics[c] - top) / scale)
@@ -137,6 +138,7 @@ def atso_sweep_reference(
     t_init: float,
     cooling: float,
     t_min: float,
+    selection_scale: float,
     split_offsets: np.ndarray,
     phase_offsets: np.ndarray,
     paper_power: bool,
@@ -168,7 +170,7 @@ def atso_sweep_reference(
         choice = int(np.argmax(metrics))
         top, bottom = metrics[choice], metrics.min()
         if temperature > t_min and top > bottom:
-            cumulative = np.cumsum(np.exp((metrics - top) / (temperature * (top - bottom))))
+            cumulative = np.cumsum(np.exp((metrics - top) / (selection_scale * temperature * (top - bottom))))
             choice = int(np.searchsorted(cumulative, uniforms[s] * cumulative[-1]))
         ia, ir, it = np.unravel_index(choice, (a.size, cand_r.size, cand_t.size))
         split[s] = a[ia]
@@ -194,6 +196,8 @@ class AtsoController:
     :param phase_candidates: odd number of phase candidates per element and side.
     :param amplitude_spread: split step at ``T = 1`` (candidates span ``a +- T * spread``).
     :param phase_spread: phase step at ``T = 1`` (rad).
+    :param selection_scale: ``kappa``: at temperature ``T`` a candidate whose normalised metric is
+        ``kappa T`` below the best is ``e`` times less likely to be drawn.
     :param objective: ``"sum_rate"`` (default) or ``"paper_power"`` (the paper's ``|S_k + S_j|^2``).
     :param compiled: use the numba kernel (``False`` runs the numpy reference).
     """
@@ -209,6 +213,7 @@ class AtsoController:
         phase_candidates: int = 5,
         amplitude_spread: float = 0.5,
         phase_spread: float = np.pi,
+        selection_scale: float = 0.05,
         objective: str = SUM_RATE,
         compiled: bool = True,
     ) -> None:
@@ -217,7 +222,10 @@ class AtsoController:
         for label, count in (("amplitude_candidates", amplitude_candidates), ("phase_candidates", phase_candidates)):
             if count < 1 or count % 2 == 0:
                 raise ValueError(f"{label} must be a positive odd integer, got {count}")
+        if not selection_scale > 0.0:
+            raise ValueError(f"selection_scale must be > 0, got {selection_scale}")
         self.t_init, self.cooling, self.t_min = float(t_init), float(cooling), float(t_min)
+        self.selection_scale = float(selection_scale)
         self.split_offsets = amplitude_spread * np.linspace(-1.0, 1.0, amplitude_candidates)
         self.phase_offsets = phase_spread * np.linspace(-1.0, 1.0, phase_candidates)
         if phase_candidates == 1:
@@ -227,6 +235,7 @@ class AtsoController:
         self.objective = objective
         self._sweep = atso_sweep if compiled else atso_sweep_reference
         self._state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._direct_phase: np.ndarray | None = None
 
     @property
     def candidates_per_element(self) -> int:
@@ -237,16 +246,25 @@ class AtsoController:
         """Start from an equal split with uniform random phases."""
         phases = rng.random((2, n_elements)) * TWO_PI
         self._state = (np.full(n_elements, 0.5), phases[0], phases[1])
+        self._direct_phase = None
 
     def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
         if self._state is None or self._state[0].size != problem.n_elements:
             self.reset(problem.n_elements, rng)
         assert self._state is not None
         split, phase_r, phase_t = (array.copy() for array in self._state)
+        # Warm start in the direct paths' phase frame: the Rayleigh direct links are redrawn every slot,
+        # and only the RIS phases relative to them matter (eqs. 11-12), so rotate by their change.
+        direct_phase = np.angle(problem.direct)
+        if self._direct_phase is not None:
+            rotation = direct_phase - self._direct_phase
+            phase_r = np.mod(phase_r + rotation[0], TWO_PI)
+            phase_t = np.mod(phase_t + rotation[1], TWO_PI)
+        self._direct_phase = direct_phase
         best, _ = self._sweep(
             problem.cascade[0], problem.cascade[1], complex(problem.direct[0]), complex(problem.direct[1]),
             float(problem.snr_scale), float(problem.bandwidth_hz), split, phase_r, phase_t,
-            rng.random(problem.n_elements), self.t_init, self.cooling, self.t_min,
+            rng.random(problem.n_elements), self.t_init, self.cooling, self.t_min, self.selection_scale,
             self.split_offsets, self.phase_offsets, self.objective == PAPER_POWER,
         )
         self._state = (split, phase_r, phase_t)
