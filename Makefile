@@ -30,7 +30,7 @@ install: $(VENV)/.installed
 install-dev: $(STAMP)
 
 train: $(VENV)/.installed
-	$(PY) -m sb3_hmcd.main_job
+	$(PY) -m experiments.one_episode
 
 test: $(STAMP)
 	$(PY) -m ruff check .

@@ -42,7 +42,7 @@ from .parallel_env import StarRisUvaaParallelEnv
 class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     """Centralised Gymnasium env over :class:`StarRisUvaaParallelEnv` (registered as ``StarRisUvaa-v0``)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium declares it as an instance attribute)
     agent_action_dim = 4
 
     def __init__(self, config: ScenarioConfig | None = None, **overrides: Any) -> None:

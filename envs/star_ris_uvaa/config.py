@@ -117,6 +117,18 @@ class ScenarioConfig:
                 raise ValueError(f"{low_name} must be <= {high_name}")
         if self.atso_t_min > self.atso_t_init:
             raise ValueError(f"atso_t_min must be in [0, atso_t_init={self.atso_t_init}], got {self.atso_t_min}")
+        ris_y = self.ris_center_m[1]
+        sides = (
+            ("user_k_area_y_m", self.user_k_area_y_m[1] <= ris_y, "<="),
+            ("uav_area_y_m", self.uav_area_y_m[1] <= ris_y, "<="),
+            ("user_j_area_y_m", self.user_j_area_y_m[0] >= ris_y, ">="),
+        )
+        for name, ok, relation in sides:
+            if not ok:
+                raise ValueError(
+                    f"{name} must satisfy y {relation} {ris_y}, the STAR-RIS plane y = ris_center_m[1] (UAVs and "
+                    f"user K on the reflection side, user J on the transmission side); got {getattr(self, name)}"
+                )
         if self.reference_point_m is not None and not self._inside_area(self.reference_point_m):
             raise ValueError("reference_point_m must lie inside the UAV flight area (uav_area_*, uav_altitude_m)")
 
@@ -127,7 +139,7 @@ class ScenarioConfig:
         unknown = sorted(set(kwargs) - known)
         if unknown:
             raise ValueError(f"unknown ScenarioConfig field(s) {unknown}; valid fields: {sorted(known)}")
-        converted = {k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()}
+        converted: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()}
         return cls(**converted)
 
     def replace(self, **changes: Any) -> ScenarioConfig:

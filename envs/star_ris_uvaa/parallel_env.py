@@ -38,7 +38,7 @@ Any field of :class:`star_ris_uvaa.config.ScenarioConfig` as a keyword, or ``con
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -51,7 +51,7 @@ from .core import SlotResult, UvaaSimulator
 class StarRisUvaaParallelEnv(ParallelEnv):
     """PettingZoo parallel env; agents ``uav_0 .. uav_{N-1}``."""
 
-    metadata = {"name": "star_ris_uvaa_v0", "render_modes": [], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {"name": "star_ris_uvaa_v0", "render_modes": [], "is_parallelizable": True}
 
     def __init__(self, config: ScenarioConfig | None = None, **overrides: Any) -> None:
         base = config or ScenarioConfig()

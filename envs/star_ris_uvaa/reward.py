@@ -77,5 +77,5 @@ def reward_terms(
         "out_of_bounds_penalty": -weight * out_of_bounds.astype(float),
         "collision_penalty": -weight * collision_counts.astype(float),
     }
-    terms["total"] = sum(terms[name] for name in TERM_NAMES)
+    terms["total"] = np.sum([terms[name] for name in TERM_NAMES], axis=0)
     return terms

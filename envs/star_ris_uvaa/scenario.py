@@ -55,11 +55,13 @@ class Scenario:
         self.ris_spacing = config.ris_spacing_wavelengths * config.wavelength_m
         self.area_low = np.array([config.uav_area_x_m[0], config.uav_area_y_m[0], config.uav_altitude_m[0]])
         self.area_high = np.array([config.uav_area_x_m[1], config.uav_area_y_m[1], config.uav_altitude_m[1]])
+        # (user, corner, axis): [[x_lo, y_lo], [x_hi, y_hi]] for K then J.
         self.user_regions = np.array(
             [
-                [[config.user_k_area_x_m[0], config.user_k_area_y_m[0]], [config.user_k_area_x_m[1], config.user_k_area_y_m[1]]],
-                [[config.user_j_area_x_m[0], config.user_j_area_y_m[0]], [config.user_j_area_x_m[1], config.user_j_area_y_m[1]]],
-            ]
+                np.transpose([config.user_k_area_x_m, config.user_k_area_y_m]),
+                np.transpose([config.user_j_area_x_m, config.user_j_area_y_m]),
+            ],
+            dtype=float,
         )
         self.rotorcraft = config.rotorcraft
         self.max_endurance_speed = max_endurance_speed(self.rotorcraft)
@@ -94,10 +96,8 @@ class Scenario:
         relative = uav_positions - centre
         # Directions from the UVAA centre to the RIS and the two users (AoDs of eqs. 4, 6, 7).
         uvaa_dirs, uvaa_dist = displacement(centre, np.vstack([self.ris_center, users]))
-        if config.steering == "ris":
-            phases = array.steering_phases(relative, uvaa_dirs[0], k)
-        else:
-            phases = np.zeros(self.n_uavs)
+        steer = config.steering == "ris"
+        phases = array.steering_phases(relative, uvaa_dirs[0], k) if steer else np.zeros(self.n_uavs)
         excitations = array.element_excitations(currents, phases)
         af = array.array_factor(excitations, relative, uvaa_dirs, k)
         integral = array.normalising_integral_closed_form(excitations, relative, k)

@@ -41,7 +41,11 @@ def make_controller(config: Any) -> RisController:
             selection_scale=config.atso_selection_scale,
             objective=objective,
         )
-    factories = {"cophase": CophaseController, "random": RandomController, "fixed": FixedController}
+    factories: dict[str, type[CophaseController] | type[RandomController] | type[FixedController]] = {
+        "cophase": CophaseController,
+        "random": RandomController,
+        "fixed": FixedController,
+    }
     if config.ris_controller not in factories:
         raise ValueError(f"ris_controller must be one of {['atso', *factories]}, got {config.ris_controller!r}")
-    return factories[config.ris_controller](objective=objective)  # type: ignore[abstract]
+    return factories[config.ris_controller](objective=objective)

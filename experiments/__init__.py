@@ -1,0 +1,1 @@
+"""Experiments that join the simulator (``star_ris_uvaa``) and the learners (``sb3_hmcd``)."""

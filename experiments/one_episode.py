@@ -1,0 +1,72 @@
+"""Run one episode of the default scenario with random UAV actions and the ATSO STAR-RIS agent.
+
+Usage: ``python -m experiments.one_episode [--seed 0] [--ris-controller atso] [key=value ...]``
+where each ``key=value`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import star_ris_uvaa
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """``["n_uavs=4", "steering='none'"]`` -> ``{"n_uavs": 4, "steering": "none"}``."""
+    overrides: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"override {item!r} is not of the form key=value")
+        try:
+            overrides[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            overrides[key] = value
+    return overrides
+
+
+def run_episode(seed: int = 0, **config: Any) -> dict[str, Any]:
+    """One episode with uniform random joint actions; returns per-episode means."""
+    env = gym.make(star_ris_uvaa.ENV_ID, **config)
+    env.action_space.seed(seed)
+    env.reset(seed=seed)
+    totals: dict[str, list[float]] = {"rate": [], "rate_k": [], "rate_j": [], "energy": [], "reward": []}
+    terms: dict[str, list[float]] = {}
+    truncated = False
+    while not truncated:
+        _, reward, _, truncated, info = env.step(env.action_space.sample())
+        totals["rate"].append(info["rate_bps"])
+        totals["rate_k"].append(info["rate_k_bps"])
+        totals["rate_j"].append(info["rate_j_bps"])
+        totals["energy"].append(float(np.mean(info["energy_j"])))
+        totals["reward"].append(float(reward))
+        for name, values in info["reward_terms"].items():
+            terms.setdefault(name, []).append(float(np.mean(values)))
+    env.close()
+    summary: dict[str, Any] = {name: float(np.mean(values)) for name, values in totals.items()}
+    summary["slots"] = len(totals["rate"])
+    summary["terms"] = {name: float(np.mean(values)) for name, values in terms.items()}
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
+    args = parser.parse_args(argv)
+    summary = run_episode(args.seed, **parse_overrides(args.overrides))
+    print(f"one episode of {summary['slots']} slots, random UAV actions, seed {args.seed}")
+    print(f"  mean sum rate      {summary['rate'] / 1e6:8.3f} Mbit/s "
+          f"(K {summary['rate_k'] / 1e6:.3f}, J {summary['rate_j'] / 1e6:.3f})")
+    print(f"  mean UAV energy    {summary['energy']:8.1f} J per UAV per slot")
+    print(f"  mean team reward   {summary['reward']:8.3f}")
+    for name, value in summary["terms"].items():
+        print(f"    {name:<22} {value:8.3f}")
+
+
+if __name__ == "__main__":
+    main()
