@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from .physics.constants import free_space_reference_gain, noise_power_w, wavelength_m
 from .physics.energy import RotorcraftParameters
@@ -107,10 +110,16 @@ class ScenarioConfig:
     penalty_ramp_slots: int = _f(0, "slots", 0, None, integer=True)  # * t_max; 0 = the horizon
     # --- adaptive velocity transition (eq. 29), published for the learner ---
     guidance_speed_std_mps: float = _f(1.0, "m/s", 0.0, 100.0)  # * sigma_b
+    # --- simulation ---
+    fast_path: bool = _f(True, "-", boolean=True)  # compiled slot (fast_slot.py); False = numpy reference
 
     def __post_init__(self) -> None:
         for spec in dataclasses.fields(self):
-            _validate_field(spec, getattr(self, spec.name))
+            value = getattr(self, spec.name)
+            _validate_field(spec, value)
+            # Store plain Python types: an integral float (``n_uavs=4.0``) becomes an int, numpy scalars
+            # become int / float, and sequences become tuples of floats.
+            object.__setattr__(self, spec.name, _normalised(spec, value))
         pairs = [("min_horizontal_speed_mps", "max_horizontal_speed_mps")]
         for low_name, high_name in pairs:
             if getattr(self, low_name) > getattr(self, high_name):
@@ -208,7 +217,7 @@ def _range_text(low: float | None, high: float | None) -> str:
 
 def _check_number(name: str, value: Any, meta: Any) -> None:
     integer = meta.get("integer", False)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not float(value).is_integer()):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or (integer and not float(value).is_integer()):
         kind = "an integer" if integer else "a number"
         raise ValueError(f"{name} must be {kind} in {_range_text(meta['low'], meta['high'])}, got {value!r}")
     low, high = meta["low"], meta["high"]
@@ -218,9 +227,25 @@ def _check_number(name: str, value: Any, meta: Any) -> None:
         raise ValueError(f"{name} must be odd (so the current value is a candidate), got {value!r}")
 
 
+def _normalised(spec: dataclasses.Field, value: Any) -> Any:
+    """A validated value as a plain Python ``int``, ``float`` or tuple of floats (strings and None as given)."""
+    meta = spec.metadata
+    if meta.get("boolean"):
+        return bool(value)
+    if value is None or "choices" in meta:
+        return value
+    if meta.get("interval") or meta.get("vector"):
+        return tuple(float(item) for item in value)
+    return int(value) if meta.get("integer", False) else float(value)
+
+
 def _validate_field(spec: dataclasses.Field, value: Any) -> None:
     name, meta = spec.name, spec.metadata
     if value is None and meta.get("optional"):
+        return
+    if meta.get("boolean"):
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be a bool (True or False), got {value!r}")
         return
     if "choices" in meta:
         if value not in meta["choices"]:
@@ -236,3 +261,24 @@ def _validate_field(spec: dataclasses.Field, value: Any) -> None:
             raise ValueError(f"{name} must be an interval (low, high) with low < high, got {value!r}")
         return
     _check_number(name, value, meta)
+
+
+def config_table_markdown() -> str:
+    """Markdown table of every field: name, default, unit, allowed values (for the docs)."""
+    lines = ["| field | default | unit | allowed |", "|---|---|---|---|"]
+    for spec in dataclasses.fields(ScenarioConfig):
+        meta = spec.metadata
+        if meta.get("boolean"):
+            allowed = "`True`, `False`"
+        elif "choices" in meta:
+            allowed = ", ".join(f"`{c}`" for c in meta["choices"])
+        elif meta.get("interval"):
+            allowed = "(low, high), low < high"
+        elif meta.get("vector"):
+            allowed = "(x, y, z)" + (" or None" if meta.get("optional") else "")
+        else:
+            allowed = _range_text(meta.get("low"), meta.get("high"))
+            allowed += " integer" if meta.get("integer") else ""
+            allowed += ", odd" if meta.get("odd") else ""
+        lines.append(f"| `{spec.name}` | `{spec.default!r}` | {meta['unit']} | {allowed} |")
+    return "\n".join(lines) + "\n"

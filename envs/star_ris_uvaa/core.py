@@ -14,12 +14,13 @@ from typing import Any
 
 import numpy as np
 
+from . import fast_slot
 from .config import ScenarioConfig
 from .physics.energy import slot_energy
 from .physics.geometry import close_pairs, outside_box
 from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
-from .reward import reward_terms
-from .ris_control import make_controller
+from .reward import TERM_NAMES, penalty_weight, reward_terms
+from .ris_control import RisProblem, make_controller
 from .scenario import Scenario
 
 TWO_PI = 2.0 * np.pi
@@ -38,6 +39,10 @@ class SlotResult:
 
 class UvaaSimulator:
     """State and dynamics of the STAR-RIS-assisted UVAA system.
+
+    With ``config.fast_path`` (the default) a slot runs through the compiled kernels of
+    :mod:`.fast_slot`; otherwise through the numpy reference (:mod:`.physics`, :mod:`.scenario`,
+    :mod:`.reward`). Both draw the same random numbers in the same order and agree to rounding.
 
     :param config: the scenario.
     """
@@ -67,6 +72,8 @@ class UvaaSimulator:
         self.positions = np.zeros((n, 3))
         self.previous_speed = np.zeros(n)
         self.users: UserMotionState | None = None
+        self._fast = fast_slot.FastSlot(scn, self._obs_mid, self._obs_half) if config.fast_path else None
+        self._packed_users: tuple[UserMotionState, np.ndarray] | None = None
 
     @property
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -131,9 +138,11 @@ class UvaaSimulator:
         actions = np.asarray(actions, dtype=float)
         if actions.shape != self.action_low.shape:
             raise ValueError(f"actions must have shape {self.action_low.shape} (UAV, 4), got {actions.shape}")
-        if not np.all(np.isfinite(actions)):
+        if not np.isfinite(actions).all():
             bad = sorted({int(m) for m in np.argwhere(~np.isfinite(actions))[:, 0]})
             raise ValueError(f"actions of UAV(s) {bad} contain NaN or infinite values; actions must be finite")
+        if self._fast is not None:
+            return self._step_fast(actions, self._fast)
         actions = np.clip(actions, self.action_low, self.action_high)
         currents, speed, heading, climb_rate = actions.T
         dt = config.slot_s
@@ -195,3 +204,62 @@ class UvaaSimulator:
             "slot": self.slot,
         }
         return SlotResult(self.observation(), rewards, self.slot >= config.horizon, info)
+
+    def _users_vector(self, users: UserMotionState) -> np.ndarray:
+        """The users' state packed as :mod:`.fast_slot` expects it, shape ``(10,)``."""
+        if self._packed_users is not None and self._packed_users[0] is users:
+            return self._packed_users[1]
+        parts = (users.positions.reshape(-1), users.speeds, users.directions, users.mean_directions)
+        return np.concatenate(parts).astype(float)
+
+    def _step_fast(self, actions: np.ndarray, fast: fast_slot.FastSlot) -> SlotResult:
+        """:meth:`step` on the compiled path: same draws, same outputs (to rounding) as the reference."""
+        config = self.config
+        assert self.users is not None
+        normals = self.rng.standard_normal(fast.n_normals)  # Gauss-Markov (2 U), then fading (2 (2 + 2 N_S))
+        penalty = penalty_weight(config.penalty_epsilon, self.slot, config.penalty_ramp_slots or config.horizon)
+        (positions, block, collisions, out_of_bounds, packed, cascade, direct, observation, snr_scale, integral,
+         flags) = fast_slot.slot_before_ris(
+            actions, np.ascontiguousarray(self.positions, dtype=float),
+            np.ascontiguousarray(self.previous_speed, dtype=float), self._users_vector(self.users), normals,
+            fast.regions, fast.params, fast.obs_mid, fast.obs_half, fast.rows, fast.cols, fast.steer, penalty,
+        )
+        ris = self.controller.configure(RisProblem(cascade, direct, snr_scale, config.bandwidth_hz), self.rng)
+        rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(
+            cascade, direct, ris.reflection_split, ris.reflection_phase, ris.transmission_phase, integral,
+            fast.params, block,
+        )
+        users = UserMotionState(packed[0:4].reshape(2, 2), packed[4:6], packed[6:8], packed[8:10])
+        self._packed_users = (users, packed)
+        self.positions, self.previous_speed, self.users = positions, block[fast_slot.ROW_SPEED], users
+        self.slot += 1
+        qos_k = rate_k >= config.qos_min_rate_k_bps
+        qos_j = rate_j >= config.qos_min_rate_j_bps
+        rewards = block[fast_slot.ROW_TOTAL]
+        constraints = {
+            "excitation_17b": flags[0],
+            "area_17c_17e": flags[1],
+            "separation_17f": flags[2],
+            "qos_k_17g": qos_k,
+            "qos_j_17h": qos_j,
+            "ris_phases_17i": phases_ok,
+            "ris_split_17j_17k": split_ok,
+        }
+        info: dict[str, Any] = {
+            "rate_bps": rate_k + rate_j,
+            "rate_k_bps": rate_k,
+            "rate_j_bps": rate_j,
+            "energy_j": block[fast_slot.ROW_ENERGY],
+            "agent_rewards": rewards,
+            "reward_terms": {name: block[fast_slot.ROW_TERMS + i] for i, name in enumerate(TERM_NAMES)},
+            "collisions": collisions,
+            "out_of_bounds": out_of_bounds,
+            "qos_met": qos_k and qos_j,
+            "ris_objective": ris.objective,
+            "ris_reflection_split_mean": split_mean,
+            "constraints": constraints,
+            "uav_positions": positions.copy(),
+            "user_positions": users.positions.copy(),
+            "slot": self.slot,
+        }
+        return SlotResult(observation, rewards, self.slot >= config.horizon, info)

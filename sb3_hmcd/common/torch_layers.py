@@ -14,7 +14,7 @@ import math
 import torch as th
 from torch import nn
 
-__all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "create_batched_mlp"]
+__all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "create_batched_mlp", "make_activation"]
 
 
 class BatchedLinear(nn.Module):
@@ -84,13 +84,21 @@ def create_batched_mlp(
     modules: list[nn.Module] = []
     last = input_dim
     for width in net_arch:
-        modules += [BatchedLinear(n_members, last, width), activation_fn()]
+        modules += [BatchedLinear(n_members, last, width), make_activation(activation_fn)]
         last = width
     if output_dim > 0:
         modules.append(BatchedLinear(n_members, last, output_dim))
     if squash_output:
         modules.append(nn.Tanh())
     return modules
+
+
+def make_activation(activation_fn: type[nn.Module]) -> nn.Module:
+    """
+    Instantiate an activation that follows a layer; ReLU runs in place (the layer's output is a fresh
+    tensor that nothing else reads), which saves one large allocation per layer.
+    """
+    return nn.ReLU(inplace=True) if activation_fn is nn.ReLU else activation_fn()
 
 
 class AgentInputs(nn.Module):

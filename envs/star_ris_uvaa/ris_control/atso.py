@@ -41,6 +41,35 @@ def _metric(z_k: complex, z_j: complex, snr: float, bandwidth: float, paper_powe
 
 
 @numba.njit(cache=True, fastmath=False)
+def _unit(angle: float) -> complex:
+    """``exp(j angle)`` as ``cos + j sin`` (what numba's complex ``exp`` returns for a zero real part)."""
+    return complex(np.cos(angle), np.sin(angle))
+
+
+@numba.njit(cache=True, fastmath=False)
+def _select(metrics: np.ndarray, weights: np.ndarray, top: float, bottom: float, choice: int, uniform: float,
+            temperature: float, t_min: float, selection_scale: float) -> int:
+    """Step 3 of the sweep: the best candidate, or above ``T_min`` a draw from the tempered weights.
+
+    ``top``, ``bottom`` and ``choice`` are the maximum, minimum and first argmax of ``metrics``. Each
+    weight ``exp((m_c - top) / (kappa T (top - bottom)))`` is computed once; the running sum is
+    accumulated in candidate order, as ``np.cumsum`` in the reference, so the draw is the same.
+    """
+    if temperature > t_min and top > bottom:
+        scale = selection_scale * temperature * (top - bottom)
+        total = 0.0
+        for c in range(metrics.shape[0]):
+            weights[c] = np.exp((metrics[c] - top) / scale)
+            total += weights[c]
+        target, running = uniform * total, 0.0
+        for c in range(metrics.shape[0]):
+            running += weights[c]
+            if running >= target:
+                return c
+    return choice
+
+
+@numba.njit(cache=True, fastmath=False)
 def atso_sweep(
     cascade_k: np.ndarray,
     cascade_j: np.ndarray,
@@ -62,52 +91,71 @@ def atso_sweep(
 ) -> tuple[float, float]:
     """One ATSO sweep, updating ``split``, ``phase_r``, ``phase_t`` (shape ``(N_S,)``) in place.
 
+    For the ``sum_rate`` objective the metric of a candidate ``(a, theta^R, theta^T)`` is separable,
+    ``B (f_K(a, theta^R) + f_J(a, theta^T))`` with ``f_U = log2(1 + snr |z_U|^2)`` (eq. 13), so each
+    element costs ``2 n_a n_p`` logarithms instead of ``2 n_a n_p^2``; every candidate's metric is still
+    formed as ``B (f_K + f_J)``, bit for bit the value the full loop gives. ``paper_power``
+    (``snr |z_K + z_J|^2``) is not separable and runs the full candidate loop.
+
+    :param cascade_k: ``c_{K,s}``, complex shape ``(N_S,)``; ``cascade_j`` likewise for J.
+    :param direct_k: ``h_MK`` (complex); ``direct_j`` likewise.
+    :param snr: ``snr_scale`` of the slot (1 / channel power units).
+    :param bandwidth: ``B`` (Hz).
+    :param split: ``a^R_s``, shape ``(N_S,)``; ``phase_r``, ``phase_t``: phases (rad), shape ``(N_S,)``.
+    :param uniforms: one uniform in ``[0, 1)`` per element, shape ``(N_S,)``.
+    :param split_offsets: shape ``(n_a,)``; ``phase_offsets``: shape ``(n_p,)`` (rad at ``T = 1``).
     :return: ``(best objective, starting objective)``.
     """
     n = cascade_k.shape[0]
     n_a, n_p = split_offsets.shape[0], phase_offsets.shape[0]
+    # Each element's current contribution, kept until the sweep reaches it (exp(j x) = cos x + j sin x).
+    contrib_k = np.empty(n, dtype=np.complex128)
+    contrib_j = np.empty(n, dtype=np.complex128)
     sum_k, sum_j = direct_k, direct_j
     for s in range(n):
-        sum_k += np.sqrt(split[s]) * np.exp(1j * phase_r[s]) * cascade_k[s]
-        sum_j += np.sqrt(1.0 - split[s]) * np.exp(1j * phase_t[s]) * cascade_j[s]
+        contrib_k[s] = np.sqrt(split[s]) * _unit(phase_r[s]) * cascade_k[s]
+        contrib_j[s] = np.sqrt(1.0 - split[s]) * _unit(phase_t[s]) * cascade_j[s]
+        sum_k += contrib_k[s]
+        sum_j += contrib_j[s]
     start = _metric(sum_k, sum_j, snr, bandwidth, paper_power)
     best, best_step = start, -1
     old_split, old_r, old_t = split.copy(), phase_r.copy(), phase_t.copy()
     metrics = np.empty(n_a * n_p * n_p)
+    weights = np.empty(n_a * n_p * n_p)
     rot_r = np.empty(n_p, dtype=np.complex128)
     rot_t = np.empty(n_p, dtype=np.complex128)
+    log_k = np.empty(n_p)
+    log_j = np.empty(n_p)
     temperature = t_init
     for s in range(n):
-        base_k = sum_k - np.sqrt(split[s]) * np.exp(1j * phase_r[s]) * cascade_k[s]
-        base_j = sum_j - np.sqrt(1.0 - split[s]) * np.exp(1j * phase_t[s]) * cascade_j[s]
+        base_k = sum_k - contrib_k[s]
+        base_j = sum_j - contrib_j[s]
         for p in range(n_p):
-            rot_r[p] = np.exp(1j * (phase_r[s] + temperature * phase_offsets[p])) * cascade_k[s]
-            rot_t[p] = np.exp(1j * (phase_t[s] + temperature * phase_offsets[p])) * cascade_j[s]
-        index = 0
+            rot_r[p] = _unit(phase_r[s] + temperature * phase_offsets[p]) * cascade_k[s]
+            rot_t[p] = _unit(phase_t[s] + temperature * phase_offsets[p]) * cascade_j[s]
+        index, top, bottom, choice = 0, -np.inf, np.inf, 0
         for ia in range(n_a):
             a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
             amp_r, amp_t = np.sqrt(a), np.sqrt(1.0 - a)
+            if not paper_power:
+                for p in range(n_p):  # the n_p K-terms and n_p J-terms of this split candidate
+                    z_k = base_k + amp_r * rot_r[p]
+                    z_j = base_j + amp_t * rot_t[p]
+                    log_k[p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
+                    log_j[p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
             for ir in range(n_p):
                 z_k = base_k + amp_r * rot_r[ir]
                 for it in range(n_p):
-                    metrics[index] = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, paper_power)
+                    if paper_power:
+                        value = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, True)
+                    else:
+                        value = bandwidth * (log_k[ir] + log_j[it])
+                    metrics[index] = value
+                    if value > top:
+                        top, choice = value, index
+                    bottom = min(bottom, value)
                     index += 1
-        top, bottom, choice = metrics[0], metrics[0], 0
-        for c in range(1, metrics.shape[0]):
-            if metrics[c] > top:
-                top, choice = metrics[c], c
-            bottom = min(bottom, metrics[c])
-        if temperature > t_min and top > bottom:
-            scale = selection_scale * temperature * (top - bottom)
-            total = 0.0
-            for c in range(metrics.shape[0]):
-                total += np.exp((metrics[c] - top) / scale)
-            target, running = uniforms[s] * total, 0.0
-            for c in range(metrics.shape[0]):
-                running += np.exp((metrics[c] - top) / scale)
-                if running >= target:
-                    choice = c
-                    break
+        choice = _select(metrics, weights, top, bottom, choice, uniforms[s], temperature, t_min, selection_scale)
         ia, rest = choice // (n_p * n_p), choice % (n_p * n_p)
         ir, it = rest // n_p, rest % n_p
         a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)

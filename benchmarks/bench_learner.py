@@ -1,0 +1,140 @@
+"""Time one gradient step of HMCD, MASAC, MADDPG and SAL against Stable-Baselines3's SAC.
+
+All learners see the same joint sizes (state ``3N + 4``, joint action ``4N``), hidden sizes, batch
+size and device, and run in this one process, interleaved round by round so that drifts of the
+machine hit them alike. The ratio of each round is taken against SAC's time in the same round and
+the median over rounds is reported.
+
+Usage::
+
+    python benchmarks/bench_learner.py                       # N = 8, hidden 256, batch 256, CPU
+    python benchmarks/bench_learner.py --n-agents 4 --device cuda --rounds 5
+
+The goal of issue 3: HMCD at N = 8, hidden 256, batch 256 costs at most 4x SAC's step on the CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.logger import Logger
+
+from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
+
+GOAL_RATIO = 4.0
+
+
+class JointSizesEnv(gym.Env):
+    """Random states and per-agent rewards with the STAR-RIS environment's sizes and attributes."""
+
+    def __init__(self, n_agents: int):
+        super().__init__()
+        self.observation_space = spaces.Box(-1.0, 1.0, (3 * n_agents + 4,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (4 * n_agents,), np.float32)
+        self.n_agents = n_agents
+        self.agent_action_dim = 4
+        self.observation_layout = {"per_agent": 3, "shared": 4}
+        self.velocity_guidance = {"action_index": 1, "v_min": 0.0, "v_max": 20.0, "v_me": 10.21, "sigma": 1.0}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        return self.observation_space.sample(), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        rewards = self.np_random.standard_normal(self.n_agents)
+        return self.observation_space.sample(), float(rewards.mean()), False, False, {"agent_rewards": rewards}
+
+
+def build(name: str, n_agents: int, hidden: int, batch: int, device: str, fill: int) -> BaseAlgorithm:
+    """One learner with a replay buffer holding ``fill`` random transitions."""
+    env = JointSizesEnv(n_agents)
+    common: dict[str, Any] = dict(
+        batch_size=batch,
+        buffer_size=max(fill, batch),
+        learning_starts=0,
+        policy_kwargs=dict(net_arch=[hidden, hidden]),
+        device=device,
+        seed=0,
+    )
+    classes: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "HMCD": HMCD, "MASAC": MASAC, "MADDPG": MADDPG, "SAL": SAL}
+    model = classes[name]("MlpPolicy", env, **common)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    buffer = model.replay_buffer
+    assert buffer is not None
+    rng = np.random.default_rng(0)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    for _ in range(fill):
+        rewards = rng.standard_normal(n_agents)
+        buffer.add(
+            rng.uniform(-1, 1, (1, obs_dim)).astype(np.float32),
+            rng.uniform(-1, 1, (1, obs_dim)).astype(np.float32),
+            rng.uniform(-1, 1, (1, act_dim)).astype(np.float32),
+            np.array([rewards.mean()]),
+            np.array([False]),
+            [{"agent_rewards": rewards}],
+        )
+    return model
+
+
+def time_steps(model: BaseAlgorithm, steps: int, device: str) -> float:
+    """Milliseconds per gradient step over ``steps`` steps."""
+    if device.startswith("cuda"):
+        th.cuda.synchronize()
+    start = time.perf_counter()
+    model.train(gradient_steps=steps, batch_size=model.batch_size)  # type: ignore[attr-defined]
+    if device.startswith("cuda"):
+        th.cuda.synchronize()
+    return (time.perf_counter() - start) / steps * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--n-agents", type=int, default=8)
+    parser.add_argument("--hidden", type=int, default=256)
+    parser.add_argument("--batch", type=int, default=256)
+    parser.add_argument("--steps", type=int, default=20, help="gradient steps per timing")
+    parser.add_argument("--rounds", type=int, default=9, help="interleaved timing rounds")
+    parser.add_argument("--warmup", type=int, default=30, help="untimed gradient steps per learner")
+    parser.add_argument("--threads", type=int, default=2, help="torch.set_num_threads (0: leave as is)")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--algos", nargs="+", default=["HMCD", "MASAC", "MADDPG", "SAL"])
+    args = parser.parse_args()
+    if args.threads > 0:
+        th.set_num_threads(args.threads)
+
+    names = ["SAC", *args.algos]
+    models = {name: build(name, args.n_agents, args.hidden, args.batch, args.device, fill=4 * args.batch) for name in names}
+    for model in models.values():
+        time_steps(model, args.warmup, args.device)
+    times: dict[str, list[float]] = {name: [] for name in names}
+    for round_index in range(args.rounds):
+        order = names[round_index % len(names) :] + names[: round_index % len(names)]
+        for name in order:
+            times[name].append(time_steps(models[name], args.steps, args.device))
+
+    print(
+        f"one gradient step, N={args.n_agents} (state {3 * args.n_agents + 4}, joint action {4 * args.n_agents}), "
+        f"hidden {args.hidden}, batch {args.batch}, device {args.device}, torch threads {th.get_num_threads()}, "
+        f"{args.rounds} rounds x {args.steps} steps"
+    )
+    print(f"{'learner':<8} {'ms/step (median)':>17} {'x SAC (median of rounds)':>26}")
+    for name in names:
+        ratios = [t / s for t, s in zip(times[name], times["SAC"])]
+        print(f"{name:<8} {statistics.median(times[name]):>17.2f} {statistics.median(ratios):>26.2f}")
+    if "HMCD" in times:
+        ratio = statistics.median(t / s for t, s in zip(times["HMCD"], times["SAC"]))
+        verdict = "meets" if ratio <= GOAL_RATIO else "misses"
+        print(f"HMCD / SAC = {ratio:.2f}: {verdict} the goal of <= {GOAL_RATIO:.0f}x")
+
+
+if __name__ == "__main__":
+    main()

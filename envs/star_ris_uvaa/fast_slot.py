@@ -1,0 +1,461 @@
+"""Compiled fast path of one slot: the physics of :mod:`.physics` fused into two numba kernels.
+
+:func:`slot_before_ris` runs everything up to the STAR-RIS controller: the UAVs' move (clipped to
+the area, constraints 17c-17e), the slot energy (eqs. 14-15), collisions (17f), the users'
+Gauss-Markov step, the UVAA geometry, steering, array factor (eq. 3) and its closed-form
+normalising integral (denominator of eqs. 11-12), the UPA responses (eqs. 5, 9), the three link
+types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
+:func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
+(eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
+
+The pure numpy functions in :mod:`.physics`, :mod:`.scenario` and :mod:`.reward` remain the
+documented reference: every line here mirrors one there, in the same order of operations, and
+``tests/test_fast_path.py`` checks whole seeded episodes of both paths against each other. The
+kernels draw no random numbers: the caller passes the slot's standard normals, drawn from the env's
+generator in the reference order (``2 U`` for the Gauss-Markov step, then ``2 (2 + 2 N_S)`` for the
+fading, see :func:`normals_per_slot`), then the controller draws its own.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .physics.constants import GRAVITY_MPS2
+from .scenario import RIS_COL_AXIS, RIS_ROW_AXIS, Scenario
+
+# --- layout of the constant parameter vector (see FastSlot.params) ---
+P_DT, P_K, P_RHO, P_EXP_MS, P_EXP_SU, P_EXP_D, P_BLOCKAGE, P_LOS_W, P_NLOS_W, P_SNR_NUM = range(10)
+P_SPACING, P_MIN_SEP, P_GM_A, P_GM_MEAN, P_GM_SPEED_STD, P_GM_DIR_STD, P_GM_NOISE = range(10, 17)
+P_BLADE, P_INDUCED, P_TIP_SQ, P_V0_4, P_V0_2, P_PARASITE, P_HALF_MASS, P_MG = range(17, 25)
+P_RATE_W, P_RATE_SCALE, P_ENERGY_W, P_ENERGY_SCALE, P_PROX_W, P_BOUND_W, P_HALF_DIAG = range(25, 32)
+P_GAIN_NUM, P_PT, P_NOISE, P_BANDWIDTH, P_QOS_K, P_QOS_J = range(32, 38)
+P_AREA_LO, P_AREA_HI, P_RIS_C, P_REF, P_ROW_AX, P_COL_AX = 38, 41, 44, 47, 50, 53  # 3 entries each
+P_ACT_LO, P_ACT_HI = 56, 60  # 4 entries each
+N_PARAMS = 64
+
+# --- rows of the per-UAV float block returned by slot_before_ris, shape (N_ROWS, N) ---
+ROW_TERMS = 0  # rows 0-5: the reward terms in reward.TERM_NAMES order
+ROW_TOTAL = 6  # eq. 21 per-UAV reward
+ROW_ENERGY = 7  # E_m of the slot (J)
+ROW_SPEED = 8  # 3D speed of the slot (m/s), the next slot's previous speed
+ROW_FEASIBLE = 9  # 1.0 where constraints 17c-17f hold for the UAV
+N_ROWS = 10
+
+# --- layout of the users' float block, shape (10,) ---
+U_POS, U_SPEED, U_DIR, U_MEAN_DIR = 0, 4, 6, 8
+
+
+def normals_per_slot(n_elements: int, n_users: int = 2) -> int:
+    """Standard normals one slot draws before the controller: ``2 U`` (Gauss-Markov) ``+ 2 (2 + 2 N_S)`` (fading)."""
+    return 2 * n_users + 2 * (2 + 2 * n_elements)
+
+
+@numba.njit(cache=True)
+def _unit(angle: float) -> complex:
+    """``exp(j angle)`` (numpy's complex exp of a zero real part returns exactly ``cos + j sin``)."""
+    return complex(math.cos(angle), math.sin(angle))
+
+
+@numba.njit(cache=True)
+def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> float:
+    """:func:`.physics.geometry.displacement` for one target: writes the unit vector, returns the distance (m)."""
+    d0, d1, d2 = target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]
+    distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    safe = distance if distance > 0.0 else 1.0
+    unit[0], unit[1], unit[2] = d0 / safe, d1 / safe, d2 / safe
+    return distance
+
+
+@numba.njit(cache=True)
+def _move_uavs(actions: np.ndarray, positions: np.ndarray, previous_speed: np.ndarray, params: np.ndarray,
+               new_positions: np.ndarray, moved: np.ndarray, block: np.ndarray, out_of_bounds: np.ndarray,
+               currents: np.ndarray) -> bool:
+    """Clip the actions, move the UAVs, energy of eq. 15; returns whether all ``I_m`` lie in ``[0, 1]`` (17b)."""
+    dt = params[P_DT]
+    excitation_ok = True
+    for m in range(positions.shape[0]):
+        act = np.empty(4)
+        for i in range(4):  # np.clip(actions, action_low, action_high)
+            act[i] = min(max(actions[m, i], params[P_ACT_LO + i]), params[P_ACT_HI + i])
+        currents[m] = act[0]
+        excitation_ok = excitation_ok and 0.0 <= act[0] <= 1.0
+        step = (act[1] * math.cos(act[2]), act[1] * math.sin(act[2]), act[3])
+        outside = False
+        for i in range(3):
+            intended = positions[m, i] + dt * step[i]
+            low, high = params[P_AREA_LO + i], params[P_AREA_HI + i]
+            outside = outside or intended < low or intended > high
+            new_positions[m, i] = min(max(intended, low), high)
+            moved[m, i] = new_positions[m, i] - positions[m, i]
+        out_of_bounds[m] = outside
+        horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
+        speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
+        # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
+        v2 = horizontal * horizontal
+        blade = params[P_BLADE] * (1.0 + 3.0 * v2 / params[P_TIP_SQ])
+        induced = params[P_INDUCED] * math.sqrt(math.sqrt(1.0 + v2 * v2 / params[P_V0_4]) - v2 / params[P_V0_2])
+        power = blade + induced + params[P_PARASITE] * v2 * horizontal
+        kinetic = params[P_HALF_MASS] * (speed * speed - previous_speed[m] * previous_speed[m])
+        block[ROW_ENERGY, m] = power * dt + kinetic + params[P_MG] * moved[m, 2]
+        block[ROW_SPEED, m] = speed
+    return excitation_ok
+
+
+@numba.njit(cache=True)
+def _collisions(positions: np.ndarray, min_separation: float, counts: np.ndarray) -> None:
+    """``sum_m' C_mm'`` of constraint 17f (physics.geometry.close_pairs summed over a row)."""
+    n = positions.shape[0]
+    counts[:] = 0
+    for m in range(n):
+        for q in range(m + 1, n):
+            d0 = positions[m, 0] - positions[q, 0]
+            d1 = positions[m, 1] - positions[q, 1]
+            d2 = positions[m, 2] - positions[q, 2]
+            if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation:
+                counts[m] += 1
+                counts[q] += 1
+
+
+@numba.njit(cache=True)
+def _move_users(users: np.ndarray, normals: np.ndarray, regions: np.ndarray, params: np.ndarray,
+                out: np.ndarray) -> None:
+    """One Gauss-Markov step of the two users (physics.mobility.gauss_markov_step) into ``out``."""
+    a, dt = params[P_GM_A], params[P_DT]
+    for u in range(2):
+        speed, direction = users[U_SPEED + u], users[U_DIR + u]
+        mean_direction = users[U_MEAN_DIR + u]
+        heading = (math.cos(direction), math.sin(direction))
+        mirror = (False, False)
+        for i in range(2):
+            moved = users[U_POS + 2 * u + i] + speed * dt * heading[i]
+            low, high = regions[u, 0, i], regions[u, 1, i]
+            below, above = moved < low, moved > high
+            reflected = 2.0 * low - moved if below else (2.0 * high - moved if above else moved)
+            out[U_POS + 2 * u + i] = min(max(reflected, low), high)
+            mirror = (below or above, mirror[1]) if i == 0 else (mirror[0], below or above)
+        noise_speed = normals[u] * params[P_GM_NOISE]
+        noise_direction = normals[2 + u] * params[P_GM_NOISE]
+        new_speed = a * speed + (1.0 - a) * params[P_GM_MEAN] + params[P_GM_SPEED_STD] * noise_speed
+        new_direction = a * direction + (1.0 - a) * mean_direction + params[P_GM_DIR_STD] * noise_direction
+        if mirror[0]:  # x wall: d -> pi - d
+            new_direction, mean_direction = np.pi - new_direction, np.pi - mean_direction
+        if mirror[1]:  # y wall: d -> -d
+            new_direction, mean_direction = -new_direction, -mean_direction
+        out[U_SPEED + u] = max(new_speed, 0.0)
+        out[U_DIR + u] = new_direction
+        out[U_MEAN_DIR + u] = mean_direction
+
+
+@numba.njit(cache=True)
+def _reward_terms_before_ris(positions: np.ndarray, moved: np.ndarray, out_of_bounds: np.ndarray,
+                             counts: np.ndarray, penalty: float, params: np.ndarray, block: np.ndarray) -> None:
+    """The terms of eq. 21 that do not depend on the STAR-RIS (reward.reward_terms, same operations)."""
+    for m in range(positions.shape[0]):
+        feasible = (not out_of_bounds[m]) and counts[m] == 0
+        block[ROW_FEASIBLE, m] = 1.0 if feasible else 0.0
+        to_ris = np.empty(3)
+        to_reference = np.empty(3)
+        for i in range(3):
+            to_ris[i] = params[P_RIS_C + i] - positions[m, i]
+            to_reference[i] = params[P_REF + i] - positions[m, i]
+        norm = math.sqrt(to_ris[0] ** 2 + to_ris[1] ** 2 + to_ris[2] ** 2) * math.sqrt(
+            moved[m, 0] ** 2 + moved[m, 1] ** 2 + moved[m, 2] ** 2
+        )
+        dot = to_ris[0] * moved[m, 0] + to_ris[1] * moved[m, 1] + to_ris[2] * moved[m, 2]
+        cosine = dot / norm if norm > 0.0 else 0.0
+        distance = math.sqrt(to_reference[0] ** 2 + to_reference[1] ** 2 + to_reference[2] ** 2)
+        energy_term = -params[P_ENERGY_W] * block[ROW_ENERGY, m] / params[P_ENERGY_SCALE]
+        block[ROW_TERMS + 1, m] = energy_term if feasible else 0.0
+        block[ROW_TERMS + 2, m] = params[P_PROX_W] * cosine if feasible else 0.0
+        block[ROW_TERMS + 3, m] = -params[P_BOUND_W] * distance / params[P_HALF_DIAG] if feasible else 0.0
+        block[ROW_TERMS + 4, m] = -penalty * (1.0 if out_of_bounds[m] else 0.0)
+        block[ROW_TERMS + 5, m] = -penalty * float(counts[m])
+
+
+@numba.njit(cache=True)
+def _upa(direction: np.ndarray, rows: int, cols: int, params: np.ndarray, out: np.ndarray) -> None:
+    """UPA response of eqs. 5 and 9 (physics.ris.upa_response): row factor (x) column factor."""
+    cos_row = direction[0] * params[P_ROW_AX] + direction[1] * params[P_ROW_AX + 1] + direction[2] * params[P_ROW_AX + 2]
+    cos_col = direction[0] * params[P_COL_AX] + direction[1] * params[P_COL_AX + 1] + direction[2] * params[P_COL_AX + 2]
+    step = -params[P_K] * params[P_SPACING]
+    col_factor = np.empty(cols, dtype=np.complex128)
+    for q in range(cols):
+        col_factor[q] = _unit(step * (cos_col * q))
+    for r in range(rows):
+        row_factor = _unit(step * (cos_row * r))
+        for q in range(cols):
+            out[r * cols + q] = row_factor * col_factor[q]
+
+
+@numba.njit(cache=True)
+def _channels(positions: np.ndarray, currents: np.ndarray, users: np.ndarray, normals: np.ndarray, rows: int,
+              cols: int, steer: bool, params: np.ndarray, cascade: np.ndarray,
+              direct: np.ndarray) -> tuple[float, float]:
+    """Eqs. 3-12 of one slot up to the controller (scenario.Scenario.radio_slot); returns ``(snr_scale, integral)``."""
+    n = positions.shape[0]
+    k = params[P_K]
+    centre = np.zeros(3)
+    for m in range(n):
+        for i in range(3):
+            centre[i] += positions[m, i]
+    for i in range(3):
+        centre[i] /= n
+    relative = np.empty((n, 3))
+    for m in range(n):
+        for i in range(3):
+            relative[m, i] = positions[m, i] - centre[i]
+    # Targets seen from the UVAA centre and from the RIS: the RIS / UVAA centre, user K, user J (z = 0).
+    ris_centre = params[P_RIS_C:P_RIS_C + 3]
+    targets = np.zeros((3, 3))
+    for u in range(2):
+        targets[1 + u, 0], targets[1 + u, 1] = users[U_POS + 2 * u], users[U_POS + 2 * u + 1]
+    uvaa_dirs, uvaa_dist = np.empty((3, 3)), np.empty(3)
+    ris_dirs, ris_dist = np.empty((3, 3)), np.empty(3)
+    targets[0, :] = ris_centre
+    for d in range(3):
+        uvaa_dist[d] = _direction(centre, targets[d], uvaa_dirs[d])
+    targets[0, :] = centre
+    for d in range(3):
+        ris_dist[d] = _direction(ris_centre, targets[d], ris_dirs[d])
+    # Excitations c_m = I_m exp(j Psi_m), Psi_m = -k u_RIS . p_m (REFERENCE.md sec. 3), and AF of eq. 3.
+    excitations = np.empty(n, dtype=np.complex128)
+    for m in range(n):
+        psi = 0.0
+        if steer:
+            psi = -k * (relative[m, 0] * uvaa_dirs[0, 0] + relative[m, 1] * uvaa_dirs[0, 1]
+                        + relative[m, 2] * uvaa_dirs[0, 2])
+        excitations[m] = currents[m] * _unit(psi)
+    af = np.zeros(3, dtype=np.complex128)
+    for d in range(3):
+        for m in range(n):
+            phase = k * (uvaa_dirs[d, 0] * relative[m, 0] + uvaa_dirs[d, 1] * relative[m, 1]
+                         + uvaa_dirs[d, 2] * relative[m, 2])
+            af[d] += _unit(phase) * excitations[m]
+    # Closed form of int int |AF|^2 sin th (REFERENCE.md sec. 3): 4 pi sum_mn Re(conj c_m c_n) sinc(k d_mn),
+    # with numpy's sinc, sin(pi x) / (pi x) at x = k d / pi.
+    total = 0.0
+    for m in range(n):
+        total += excitations[m].real ** 2 + excitations[m].imag ** 2
+        for q in range(m + 1, n):
+            d0 = relative[m, 0] - relative[q, 0]
+            d1 = relative[m, 1] - relative[q, 1]
+            d2 = relative[m, 2] - relative[q, 2]
+            x = k * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / np.pi
+            y = np.pi * (x if x != 0.0 else 1.0e-20)
+            product = excitations[m].real * excitations[q].real + excitations[m].imag * excitations[q].imag
+            total += 2.0 * product * (math.sin(y) / y)
+    integral = max(4.0 * np.pi * total, 0.0)
+    # Links: UVAA -> RIS LoS (eq. 4), UVAA -> users Rayleigh (eqs. 6-7), RIS -> users Rician (eqs. 8, 10).
+    rho = params[P_RHO]
+    n_s = rows * cols
+    response = np.empty(n_s, dtype=np.complex128)
+    _upa(ris_dirs[0], rows, cols, params, response)
+    uvaa_ris_scale = af[0] * math.sqrt(rho * math.pow(uvaa_dist[0], -params[P_EXP_MS]))
+    uvaa_ris = np.empty(n_s, dtype=np.complex128)
+    for s in range(n_s):
+        uvaa_ris[s] = uvaa_ris_scale * response[s]
+    for u in range(2):
+        fading = complex(normals[4 + 2 * u] * math.sqrt(0.5), normals[5 + 2 * u] * math.sqrt(0.5))
+        amplitude = math.sqrt(rho * math.pow(uvaa_dist[1 + u], -params[P_EXP_D]))
+        direct[u] = af[1 + u] * amplitude * fading * params[P_BLOCKAGE]
+        _upa(ris_dirs[1 + u], rows, cols, params, response)
+        amplitude = math.sqrt(rho * math.pow(ris_dist[1 + u], -params[P_EXP_SU]))
+        offset = 8 + 2 * n_s * u
+        for s in range(n_s):
+            nlos = complex(normals[offset + 2 * s] * math.sqrt(0.5), normals[offset + 2 * s + 1] * math.sqrt(0.5))
+            link = amplitude * (params[P_LOS_W] * response[s] + params[P_NLOS_W] * nlos)
+            cascade[u, s] = uvaa_ris[s] * link
+    snr_scale = params[P_SNR_NUM] / integral if integral > 0.0 else 0.0
+    return snr_scale, integral
+
+
+@numba.njit(cache=True)
+def slot_before_ris(
+    actions: np.ndarray,
+    positions: np.ndarray,
+    previous_speed: np.ndarray,
+    users: np.ndarray,
+    normals: np.ndarray,
+    regions: np.ndarray,
+    params: np.ndarray,
+    obs_mid: np.ndarray,
+    obs_half: np.ndarray,
+    rows: int,
+    cols: int,
+    steer: bool,
+    penalty: float,
+) -> tuple:
+    """Everything of one slot that precedes the STAR-RIS controller.
+
+    :param actions: physical actions ``(I_m, v_m, phi_m, omega_m)``, shape ``(N, 4)`` (finite; clipped here).
+    :param positions: UAV positions, shape ``(N, 3)`` (m).
+    :param previous_speed: 3D speeds of the previous slot, shape ``(N,)`` (m/s).
+    :param users: users' state ``[x_K, y_K, x_J, y_J, s_K, s_J, d_K, d_J, dbar_K, dbar_J]`` (m, m/s, rad).
+    :param normals: the slot's standard normals, shape ``(normals_per_slot(N_S),)``.
+    :param regions: users' rectangles, shape ``(2, 2, 2)`` (m).
+    :param params: constants, shape ``(N_PARAMS,)`` (see :class:`FastSlot`).
+    :param obs_mid: observation centre, shape ``(3 N + 4,)``; ``obs_half``: half-widths, same shape.
+    :param rows: ``N_S^R``; ``cols``: ``N_S^C``.
+    :param steer: steer the UVAA toward the RIS (``steering == "ris"``).
+    :param penalty: ``eps_i`` of eq. 21 for this slot.
+    :return: ``(positions (N, 3), block (N_ROWS, N), collisions (N,) int64, out_of_bounds (N,) bool,
+        users (10,), cascade (2, N_S) complex, direct (2,) complex, observation (3 N + 4,) float32,
+        snr_scale, normalising integral, (constraint 17b holds, 17c-17e hold, 17f holds))``.
+    """
+    n = positions.shape[0]
+    new_positions = np.empty((n, 3))
+    moved = np.empty((n, 3))
+    block = np.empty((N_ROWS, n))
+    out_of_bounds = np.empty(n, dtype=np.bool_)
+    currents = np.empty(n)
+    excitation_ok = _move_uavs(actions, positions, previous_speed, params, new_positions, moved, block,
+                               out_of_bounds, currents)
+    collisions = np.empty(n, dtype=np.int64)
+    _collisions(new_positions, params[P_MIN_SEP], collisions)
+    new_users = np.empty(10)
+    _move_users(users, normals, regions, params, new_users)
+    _reward_terms_before_ris(new_positions, moved, out_of_bounds, collisions, penalty, params, block)
+    cascade = np.empty((2, rows * cols), dtype=np.complex128)
+    direct = np.empty(2, dtype=np.complex128)
+    snr_scale, integral = _channels(new_positions, currents, new_users, normals, rows, cols, steer, params,
+                                    cascade, direct)
+    observation = np.empty(3 * n + 4, dtype=np.float32)
+    for i in range(3 * n + 4):  # eq. 18, normalised: clip((raw - mid) / half, -1, 1) as float32
+        raw = new_positions[i // 3, i % 3] if i < 3 * n else new_users[U_POS + i - 3 * n]
+        observation[i] = np.float32(min(max((raw - obs_mid[i]) / obs_half[i], -1.0), 1.0))
+    flags = (excitation_ok, not out_of_bounds.any(), not collisions.any())
+    return (new_positions, block, collisions, out_of_bounds, new_users, cascade, direct, observation,
+            snr_scale, integral, flags)
+
+
+@numba.njit(cache=True)
+def slot_after_ris(
+    cascade: np.ndarray,
+    direct: np.ndarray,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+    integral: float,
+    params: np.ndarray,
+    block: np.ndarray,
+) -> tuple[float, float, bool, bool, float]:
+    """Gains, rates and the rate-dependent reward terms once the controller has chosen eqs. 1-2.
+
+    :param cascade: ``c_{U,s}``, complex shape ``(2, N_S)``; ``direct``: ``h_MU``, complex shape ``(2,)``.
+    :param split: ``a^R_s``, shape ``(N_S,)``; ``phase_r``, ``phase_t``: ``theta^R_s``, ``theta^T_s`` (rad).
+    :param integral: the normalising integral of eqs. 11-12.
+    :param params: constants, shape ``(N_PARAMS,)``.
+    :param block: the per-UAV block of :func:`slot_before_ris`; its rate and total rows are written.
+    :return: ``(R_K, R_J)`` (bit/s), whether the phases lie in ``[0, 2 pi)`` (17i), whether the splits lie
+        in ``[0, 1]`` (17j-17k), and the mean split.
+    """
+    n_s = split.shape[0]
+    received_k, received_j = direct[0], direct[1]
+    sum_k, sum_j = 0j, 0j
+    phases_ok, split_ok, split_sum = True, True, 0.0
+    for s in range(n_s):
+        a = split[s]
+        sum_k += cascade[0, s] * (math.sqrt(a) * _unit(phase_r[s]))  # Theta^R (eq. 1)
+        sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * _unit(phase_t[s]))  # Theta^T (eq. 2)
+        phases_ok = phases_ok and 0.0 <= phase_r[s] < 2.0 * np.pi and 0.0 <= phase_t[s] < 2.0 * np.pi
+        split_ok = split_ok and 0.0 <= a <= 1.0
+        split_sum += a
+    received_k += sum_k
+    received_j += sum_j
+    rates = np.empty(2)
+    for u, received in enumerate((received_k, received_j)):
+        gain = 0.0
+        if integral > 0.0:  # eqs. 11-12
+            gain = params[P_GAIN_NUM] * abs(received) ** 2 / integral
+        rates[u] = params[P_BANDWIDTH] * math.log2(1.0 + params[P_PT] * gain / params[P_NOISE])  # eq. 13
+    rate_term = params[P_RATE_W] * (rates[0] + rates[1]) / params[P_RATE_SCALE]
+    for m in range(block.shape[1]):
+        block[ROW_TERMS, m] = rate_term if block[ROW_FEASIBLE, m] > 0.0 else 0.0
+        total = block[ROW_TERMS, m] + block[ROW_TERMS + 1, m]
+        for row in range(2, 6):
+            total += block[ROW_TERMS + row, m]
+        block[ROW_TOTAL, m] = total
+    return rates[0], rates[1], phases_ok, split_ok, split_sum / n_s
+
+
+class FastSlot:
+    """The constants of a scenario packed for the kernels, and the glue that calls them.
+
+    :param scenario: the configured scenario (its constants are packed once into :attr:`params`).
+    :param obs_mid: observation centre of eq. 18's normalisation, shape ``(3 N + 4,)``.
+    :param obs_half: observation half-widths, shape ``(3 N + 4,)``.
+    """
+
+    def __init__(self, scenario: Scenario, obs_mid: np.ndarray, obs_half: np.ndarray) -> None:
+        config = scenario.config
+        rotor = scenario.rotorcraft
+        v0_sq = rotor.induced_velocity**2
+        a = config.user_memory
+        params = np.zeros(N_PARAMS)
+        # Each constant is formed with the reference's own operations, so that the kernels' arithmetic
+        # matches physics.* operation for operation.
+        scalars = {
+            P_DT: config.slot_s,
+            P_K: scenario.wavenumber,
+            P_RHO: scenario.reference_gain,
+            P_EXP_MS: config.path_loss_exponent_uav_ris,
+            P_EXP_SU: config.path_loss_exponent_ris_user,
+            P_EXP_D: config.path_loss_exponent_direct,
+            P_BLOCKAGE: 10.0 ** (-scenario.direct_blockage_db / 20.0),
+            P_LOS_W: np.sqrt(config.rician_factor / (1.0 + config.rician_factor)),
+            P_NLOS_W: np.sqrt(1.0 / (1.0 + config.rician_factor)),
+            P_SNR_NUM: scenario.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency,
+            P_SPACING: scenario.ris_spacing,
+            P_MIN_SEP: config.min_separation_m,
+            P_GM_A: a,
+            P_GM_MEAN: config.user_mean_speed_mps,
+            P_GM_SPEED_STD: config.user_speed_std_mps,
+            P_GM_DIR_STD: config.user_direction_std_rad,
+            P_GM_NOISE: np.sqrt(1.0 - a * a),
+            P_BLADE: rotor.blade_profile_power,
+            P_INDUCED: rotor.induced_power,
+            P_TIP_SQ: rotor.tip_speed**2,
+            P_V0_4: 4.0 * v0_sq * v0_sq,
+            P_V0_2: 2.0 * v0_sq,
+            P_PARASITE: 0.5 * rotor.fuselage_drag_ratio * rotor.air_density * rotor.rotor_solidity
+            * rotor.rotor_disc_area,
+            P_HALF_MASS: 0.5 * config.uav_mass_kg,
+            P_MG: config.uav_mass_kg * GRAVITY_MPS2,
+            P_RATE_W: config.rate_weight,
+            P_RATE_SCALE: config.rate_scale_bps,
+            P_ENERGY_W: config.energy_weight,
+            P_ENERGY_SCALE: scenario.energy_scale,
+            P_PROX_W: config.proximity_weight,
+            P_BOUND_W: config.boundary_weight,
+            P_HALF_DIAG: scenario.area_half_diagonal,
+            P_GAIN_NUM: 4.0 * np.pi * config.array_efficiency,
+            P_PT: config.transmit_power_w,
+            P_NOISE: scenario.noise_power,
+            P_BANDWIDTH: config.bandwidth_hz,
+            P_QOS_K: config.qos_min_rate_k_bps,
+            P_QOS_J: config.qos_min_rate_j_bps,
+        }
+        for index, value in scalars.items():
+            params[index] = value
+        vectors = {
+            P_AREA_LO: scenario.area_low,
+            P_AREA_HI: scenario.area_high,
+            P_RIS_C: scenario.ris_center,
+            P_REF: scenario.reference_point,
+            P_ROW_AX: RIS_ROW_AXIS,
+            P_COL_AX: RIS_COL_AXIS,
+            P_ACT_LO: [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps],
+            P_ACT_HI: [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps],
+        }
+        for index, vector in vectors.items():
+            params[index : index + len(vector)] = vector
+        self.params = params
+        self.regions = np.ascontiguousarray(scenario.user_regions, dtype=float)
+        self.obs_mid = np.ascontiguousarray(obs_mid, dtype=float)
+        self.obs_half = np.ascontiguousarray(obs_half, dtype=float)
+        self.rows, self.cols = config.ris_rows, config.ris_cols
+        self.steer = config.steering == "ris"
+        self.n_normals = normals_per_slot(config.n_ris_elements)

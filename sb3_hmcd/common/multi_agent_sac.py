@@ -1,0 +1,426 @@
+"""The multi-agent off-policy core shared by HMCD, MASAC, MADDPG and SAL (paper Sec. V-C, Algorithm 2)."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from stable_baselines3 import SAC
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import LinearSchedule, polyak_update
+
+from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
+from sb3_hmcd.common.critics import AttentionCritic, MultiAgentCritic
+from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
+from sb3_hmcd.common.policies import MultiAgentActor, MultiAgentDeterministicActor, MultiAgentPolicy
+from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
+
+__all__ = ["MultiAgentSAC"]
+
+SelfMultiAgentSAC = TypeVar("SelfMultiAgentSAC", bound="MultiAgentSAC")
+
+
+class MultiAgentSAC(SAC):
+    """
+    Multi-agent soft actor-critic with per-agent actors, critics, rewards and entropy coefficients.
+
+    ``N`` agents share one global state ``s`` (eq. 18) and act through one agent-major joint action
+    (eq. 19). Agent ``m`` has an actor ``pi_m(a_m | s)`` (eq. 22), twin critics ``Q_m`` and its own
+    reward ``r^m`` (eq. 21, read by :class:`~sb3_hmcd.common.buffers.MultiAgentReplayBuffer` from
+    ``info["agent_rewards"]``). One gradient step, for all agents at once:
+
+    - soft target (eq. 23): ``y_m = r^m + gamma (1 - d) [min_j Qbar_{m,j}(s', a') - alpha_m log pi_m(a'_m | s')]``
+      with ``a'`` drawn from the target actors (or the actors when ``target_actor=False``);
+    - critic loss (eq. 24): ``sum_m sum_j 1/2 E[(Q_{m,j}(s, a) - y_m)^2]``;
+    - actor loss (eq. 25): ``sum_m E[alpha_m log pi_m(a_m | s) - min_j Q_{m,j}(s, a_hat^(m))]``, where
+      ``a_hat^(m)`` is the buffer's joint action with agent ``m``'s block replaced by its fresh action;
+    - soft update of the target critics and actors (eq. 26).
+
+    Subclasses choose the actor and critic (``HMCD``: attention critic, eqs. 27-28; ``MASAC``:
+    centralised MLP critics; ``MADDPG``: deterministic actors; ``SAL``: local observations) and the
+    adaptive velocity transition (eq. 29) of the rollout. The defaults are the paper's (Sec. VI-A).
+
+    :param policy: The policy model (``"MlpPolicy"`` or a :class:`MultiAgentPolicy` subclass).
+    :param env: The environment (global state observation, agent-major joint ``Box`` action).
+    :param learning_rate: Adam learning rate of all networks (the paper's 7e-4), or a schedule of
+        the progress remaining.
+    :param buffer_size: Size of the replay buffer.
+    :param learning_starts: Number of uniformly random steps before learning starts.
+    :param batch_size: Minibatch size ``N_B`` of each gradient step.
+    :param tau: Soft update coefficient of eq. 26, in [0, 1].
+    :param gamma: Discount factor, in [0, 1].
+    :param train_freq: Update the model every ``train_freq`` steps (or ``(n, "episode")``).
+    :param gradient_steps: Gradient steps ``N_U`` per rollout (``-1``: as many as env steps).
+    :param action_noise: Extra exploration noise added to the normalised action.
+    :param replay_buffer_class: Replay buffer class; ``None`` for :class:`MultiAgentReplayBuffer`.
+        With a plain ``ReplayBuffer`` every agent learns from the scalar (team) reward.
+    :param replay_buffer_kwargs: Keyword arguments of the replay buffer (``n_agents`` is filled in).
+    :param optimize_memory_usage: Memory-efficient replay buffer variant (see SB3).
+    :param ent_coef: Entropy coefficient ``alpha_m`` of every agent: a float (the paper's 0.01) or
+        ``"auto"`` / ``"auto_<init>"`` to tune one coefficient per agent towards ``target_entropy``.
+    :param target_update_interval: Soft-update the targets every this many gradient steps.
+    :param target_entropy: Per-agent target entropy for ``ent_coef="auto"``; ``"auto"`` is
+        ``-agent_action_dim``.
+    :param stats_window_size: Window of the rollout statistics.
+    :param tensorboard_log: Tensorboard log folder (``None``: no tensorboard).
+    :param policy_kwargs: Keyword arguments of the policy, e.g. ``net_arch`` or ``attention_dim``.
+    :param verbose: Verbosity level (0, 1 or 2).
+    :param seed: Seed of the pseudo-random generators.
+    :param device: Torch device (``"auto"``, ``"cpu"``, ``"cuda"``, ...).
+    :param n_agents: Number of agents ``N``; ``None`` reads the env's ``n_agents`` attribute, or
+        divides the joint action size by ``agent_action_dim``.
+    :param agent_action_dim: Size of one agent's action block; ``None`` reads the env attribute
+        (the paper's UAVs have 4: excitation, horizontal speed, heading, vertical speed).
+    :param observation_layout: ``{"per_agent": p, "shared": c}``: the state holds each agent's own
+        ``p`` entries then ``c`` shared ones; ``None`` reads the env attribute. Needed for local
+        observations (SAL).
+    :param target_actor: Keep target actors for the next action of eq. 23 (soft-updated by eq. 26).
+    :param velocity_transition: Apply the adaptive velocity transition (eq. 29) in training rollouts.
+    :param velocity_guidance: ``{"action_index", "v_min", "v_max", "v_me", "sigma"}`` for eq. 29;
+        ``None`` reads the env's ``velocity_guidance`` attribute.
+    :param velocity_transition_fraction: Fraction of the training after which ``zeta`` reaches 1
+        (``zeta`` grows linearly with the progress ``n / N_E``; the paper uses the whole run, 1.0).
+    :param _init_setup_model: Whether to build the networks at construction.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MultiAgentPolicy}  # type: ignore[assignment]
+    policy: MultiAgentPolicy  # type: ignore[assignment]
+    actor: MultiAgentActor | MultiAgentDeterministicActor  # type: ignore[assignment]
+    actor_target: MultiAgentActor | MultiAgentDeterministicActor | None
+    critic: MultiAgentCritic  # type: ignore[assignment]
+    critic_target: MultiAgentCritic  # type: ignore[assignment]
+    layout: AgentLayout
+
+    #: Critic plugged into the policy (see :attr:`MultiAgentPolicy.critic_types`).
+    critic_type: ClassVar[str] = "mlp"
+    #: Whether actors (and ``"local"`` critics) see only their local observation.
+    local_observations: ClassVar[bool] = False
+    #: Deterministic actors (no entropy terms) instead of squashed Gaussians.
+    deterministic_actor: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        policy: str | type[MultiAgentPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 7e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.90,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        ent_coef: str | float = 0.01,
+        target_update_interval: int = 1,
+        target_entropy: str | float = "auto",
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        n_agents: int | None = None,
+        agent_action_dim: int | None = None,
+        observation_layout: dict[str, int] | None = None,
+        target_actor: bool = True,
+        velocity_transition: bool = False,
+        velocity_guidance: dict[str, Any] | None = None,
+        velocity_transition_fraction: float = 1.0,
+        _init_setup_model: bool = True,
+    ):
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            ent_coef=ent_coef,
+            target_update_interval=target_update_interval,
+            target_entropy=target_entropy,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        self.n_agents = n_agents
+        self.agent_action_dim = agent_action_dim
+        self.observation_layout = observation_layout
+        self.target_actor = target_actor
+        self.velocity_transition = velocity_transition
+        self.velocity_guidance = velocity_guidance
+        self.velocity_transition_fraction = velocity_transition_fraction
+        self.actor_target = None
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ setup
+
+    def _check_hyperparameters(self) -> None:
+        if isinstance(self.ent_coef, str):
+            init = self.ent_coef[len("auto_") :] if self.ent_coef.startswith("auto_") else None
+            valid = self.ent_coef == "auto" or (init is not None and _is_positive_float(init))
+            if not valid:
+                raise ValueError(f"`ent_coef` must be a float >= 0, 'auto' or 'auto_<init > 0>', got {self.ent_coef!r}.")
+        elif not float(self.ent_coef) >= 0.0:
+            raise ValueError(f"`ent_coef` must be >= 0, got {self.ent_coef}.")
+        if not 0.0 <= self.tau <= 1.0:
+            raise ValueError(f"`tau` must lie in [0, 1], got {self.tau}.")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"`gamma` must lie in [0, 1], got {self.gamma}.")
+        if self.batch_size < 1:
+            raise ValueError(f"`batch_size` must be >= 1, got {self.batch_size}.")
+        if self.target_update_interval < 1:
+            raise ValueError(f"`target_update_interval` must be >= 1, got {self.target_update_interval}.")
+        if not 0.0 < self.velocity_transition_fraction <= 1.0:
+            raise ValueError(
+                f"`velocity_transition_fraction` must lie in (0, 1], got {self.velocity_transition_fraction}."
+            )
+        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, MultiAgentPolicy)):
+            raise ValueError(f"The policy must be a MultiAgentPolicy (e.g. 'MlpPolicy'), got {self.policy_class}.")
+
+    def _setup_layout(self) -> None:
+        self.layout = resolve_agent_layout(
+            self.observation_space,
+            self.action_space,
+            self.env,
+            n_agents=self.n_agents,
+            agent_action_dim=self.agent_action_dim,
+            observation_layout=self.observation_layout,
+        )
+        self.n_agents = self.layout.n_agents
+        self.agent_action_dim = self.layout.agent_action_dim
+        self.observation_layout = self.layout.observation_layout()
+        if self.local_observations:
+            self.layout.local_obs_indices()  # raises a clear error when the layout is unknown
+
+        guidance = self.velocity_guidance if self.velocity_guidance is not None else get_env_attr(self.env, "velocity_guidance")
+        self._velocity_guidance: VelocityGuidance | None = None
+        if guidance is not None:
+            self._velocity_guidance = VelocityGuidance.from_dict(guidance, self.agent_action_dim)
+            self.velocity_guidance = self._velocity_guidance.to_dict()
+        elif self.velocity_transition:
+            raise ValueError(
+                "`velocity_transition=True` needs `velocity_guidance` = {'action_index', 'v_min', 'v_max', 'v_me', "
+                "'sigma'}: pass it as a keyword or expose it as the environment's `velocity_guidance` attribute."
+            )
+
+    def _policy_structure(self) -> dict[str, Any]:
+        """Policy keyword arguments fixed by the algorithm (they are saved in ``policy_kwargs``)."""
+        return {
+            "n_agents": self.n_agents,
+            "observation_layout": self.observation_layout,
+            "critic_type": self.critic_type,
+            "local_observations": self.local_observations,
+            "deterministic_actor": self.deterministic_actor,
+            "target_actor": self.target_actor,
+        }
+
+    def _setup_model(self) -> None:
+        self._check_hyperparameters()
+        self._setup_layout()
+        for key, value in self._policy_structure().items():
+            if key in self.policy_kwargs and self.policy_kwargs[key] != value:
+                raise ValueError(
+                    f"policy_kwargs[{key!r}]={self.policy_kwargs[key]!r} contradicts the algorithm's {value!r}; "
+                    "set it through the algorithm's own arguments instead."
+                )
+            self.policy_kwargs[key] = value
+        if self.replay_buffer_class is None:
+            self.replay_buffer_class = MultiAgentReplayBuffer
+        if issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
+            given = self.replay_buffer_kwargs.get("n_agents", self.n_agents)
+            if given != self.n_agents:
+                raise ValueError(f"replay_buffer_kwargs['n_agents']={given} differs from n_agents={self.n_agents}.")
+            self.replay_buffer_kwargs["n_agents"] = self.n_agents
+
+        auto_target_entropy = isinstance(self.target_entropy, str) and self.target_entropy == "auto"
+        # SAC builds buffer, policy, aliases and a scalar entropy coefficient ...
+        super()._setup_model()
+        # ... which become one coefficient (and one target entropy) per agent.
+        if auto_target_entropy:
+            self.target_entropy = -float(self.agent_action_dim)
+        if self.log_ent_coef is not None:
+            self.log_ent_coef = self.log_ent_coef.detach().repeat(self.n_agents).requires_grad_(True)
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
+        else:
+            self.ent_coef_tensor = self.ent_coef_tensor.repeat(self.n_agents)
+
+    def _create_aliases(self) -> None:
+        super()._create_aliases()
+        self.actor_target = self.policy.actor_target
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "actor_target", "layout", "_velocity_guidance"]
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """Set a new environment (same spaces and, where it says so, the same number of agents)."""
+        super().set_env(env, force_reset=force_reset)
+        env_agents = get_env_attr(self.env, "n_agents")
+        if env_agents is not None and env_agents != self.n_agents:
+            raise ValueError(f"The new environment has n_agents={env_agents}, the model {self.n_agents}.")
+
+    # ---------------------------------------------------------------- rollout
+
+    def velocity_zeta(self) -> float:
+        """Interpolation factor ``zeta`` of eq. 29: the training progress, in [0, 1]."""
+        schedule = LinearSchedule(0.0, 1.0, self.velocity_transition_fraction)
+        return float(np.clip(schedule(self._current_progress_remaining), 0.0, 1.0))
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: ActionNoise | None = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        if self.velocity_transition:
+            assert self._velocity_guidance is not None
+            buffer_action, _ = blend_velocity(
+                buffer_action, self.velocity_zeta(), self._velocity_guidance, self.layout.n_agents, self.layout.agent_action_dim
+            )
+            action = self.policy.unscale_action(buffer_action)
+        if not np.all(np.isfinite(buffer_action)):
+            raise ValueError(
+                f"The policy produced non-finite actions {buffer_action}; they were not stored. "
+                "Check the observations and the learning rate."
+            )
+        return action, buffer_action
+
+    # --------------------------------------------------------------- training
+
+    def _agent_rewards(self, replay_data: Any) -> th.Tensor:
+        agent_rewards = getattr(replay_data, "agent_rewards", None)
+        if agent_rewards is None:  # plain ReplayBuffer: every agent gets the team reward
+            return replay_data.rewards.expand(-1, self.layout.n_agents)
+        return agent_rewards
+
+    def _entropy_coefficients(self, log_prob: th.Tensor | None, stats: dict[str, list[th.Tensor]]) -> th.Tensor:
+        """One step of the per-agent temperature loss; returns ``alpha_m``, shape ``(N,)``."""
+        if log_prob is None or self.ent_coef_optimizer is None or self.log_ent_coef is None:
+            return self.ent_coef_tensor
+        ent_coef = th.exp(self.log_ent_coef.detach())
+        assert isinstance(self.target_entropy, float)
+        ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean(dim=0)
+        self.ent_coef_optimizer.zero_grad()
+        ent_coef_loss.sum().backward()
+        self.ent_coef_optimizer.step()
+        stats["ent_coef_loss"].append(ent_coef_loss.detach())
+        return ent_coef
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """Do ``gradient_steps`` updates of eqs. 23-26 for all agents at once."""
+        assert self.replay_buffer is not None
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+
+        next_actor = self.actor_target if self.actor_target is not None else self.actor
+        stats: dict[str, list[th.Tensor]] = defaultdict(list)
+        for gradient_step in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            rewards = self._agent_rewards(replay_data)  # (B, N)
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+
+            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
+            ent_coef = self._entropy_coefficients(log_prob, stats)
+            stats["ent_coef"].append(ent_coef.detach())
+
+            with th.no_grad():  # eq. 23, each agent with its own reward
+                next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
+                next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
+                if next_log_prob is not None:
+                    next_q = next_q - ent_coef * next_log_prob
+                target_q = rewards + (1 - replay_data.dones) * discounts * next_q
+
+            current_q = self.critic(replay_data.observations, replay_data.actions)
+            if isinstance(self.critic, AttentionCritic):
+                entropy = self.critic.attention_entropy()
+                if entropy is not None:
+                    stats["attention_entropy"].append(entropy)
+            critic_loss = 0.5 * sum(((q - target_q) ** 2).mean(dim=0) for q in current_q)  # eq. 24, (N,)
+            assert isinstance(critic_loss, th.Tensor)
+            stats["critic_loss"].append(critic_loss.detach())
+            self.critic.optimizer.zero_grad()
+            critic_loss.sum().backward()
+            self.critic.optimizer.step()
+
+            # eq. 25: agent m's fresh action, the others' from the buffer; the critics are frozen so
+            # that no gradient is computed for their weights.
+            self.critic.requires_grad_(False)
+            q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(dim=0)
+            self.critic.requires_grad_(True)
+            actor_loss = -q_pi.mean(dim=0)
+            if log_prob is not None:
+                actor_loss = actor_loss + (ent_coef * log_prob).mean(dim=0)
+            stats["actor_loss"].append(actor_loss.detach())
+            self.actor.optimizer.zero_grad()
+            actor_loss.sum().backward()
+            self.actor.optimizer.step()
+
+            if gradient_step % self.target_update_interval == 0:  # eq. 26
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+                if self.actor_target is not None:
+                    polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for name, values in stats.items():
+            if name == "ent_coef" and self.deterministic_actor:
+                continue
+            self._record_per_agent(name, values)
+
+    def _record_per_agent(self, name: str, values: list[th.Tensor]) -> None:
+        mean = th.stack(values).mean(dim=0).cpu().numpy()
+        self.logger.record(f"train/{name}", float(np.mean(mean)))
+        if mean.ndim == 1:
+            for agent, value in enumerate(mean):
+                self.logger.record(f"train/{name}_uav_{agent}", float(value))
+
+    def learn(
+        self: SelfMultiAgentSAC,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "MultiAgentSAC",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMultiAgentSAC:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+
+def _is_positive_float(text: str) -> bool:
+    try:
+        return float(text) > 0.0
+    except ValueError:
+        return False

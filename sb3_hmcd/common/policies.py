@@ -1,0 +1,328 @@
+"""Per-agent actors and the multi-agent actor-critic policy.
+
+The actors subclass Stable-Baselines3's SAC and TD3 actors and only swap their joint layers for
+per-agent ones (paper eq. 22, ``pi_m(a_m | s)``), evaluated for all agents in one batched module.
+The stochastic actor keeps SB3's squashed Gaussian, applied per agent so that log-probabilities come
+out per agent, which the per-agent entropy coefficients need.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.sac.policies import Actor, SACPolicy
+from stable_baselines3.td3.policies import Actor as TD3Actor
+from torch import nn
+
+from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic, LocalCritic, MultiAgentCritic
+from sb3_hmcd.common.layout import AgentLayout
+from sb3_hmcd.common.torch_layers import AgentInputs, BatchedLinear, MembersToBatch, create_batched_mlp
+
+__all__ = ["MultiAgentActor", "MultiAgentDeterministicActor", "MultiAgentPolicy"]
+
+
+def _agent_inputs(n_agents: int, features_dim: int, local_obs_indices: list[list[int]] | None) -> tuple[AgentInputs, int]:
+    indices = None if local_obs_indices is None else th.as_tensor(local_obs_indices, dtype=th.long)
+    if indices is not None and (indices.ndim != 2 or indices.shape[0] != n_agents):
+        raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
+    return AgentInputs(n_agents, indices), features_dim if indices is None else int(indices.shape[1])
+
+
+def _agent_action_dim(action_space: spaces.Box, n_agents: int) -> int:
+    action_dim = get_action_dim(action_space)
+    if n_agents < 1 or action_dim % n_agents != 0:
+        raise ValueError(f"`n_agents`={n_agents} does not divide the joint action dimension {action_dim}.")
+    return action_dim // n_agents
+
+
+class MultiAgentActor(Actor):
+    """
+    Stochastic per-agent actors ``pi_m(a_m | s)`` (eq. 22) with SB3's squashed Gaussian per agent.
+
+    Takes :class:`~stable_baselines3.sac.policies.Actor`'s parameters, plus:
+
+    :param n_agents: Number of agents ``N``; the joint action is agent-major.
+    :param local_obs_indices: ``None`` for actors that see the global state, else the ``(N, L)``
+        indices of each agent's local observation (SAL).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: nn.Module,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        use_sde: bool = False,
+        log_std_init: float = -3,
+        full_std: bool = True,
+        use_expln: bool = False,
+        clip_mean: float = 2.0,
+        normalize_images: bool = True,
+        n_agents: int = 1,
+        local_obs_indices: list[list[int]] | None = None,
+    ):
+        if use_sde:
+            raise ValueError("gSDE (`use_sde=True`) is not supported by the multi-agent actors.")
+        super().__init__(
+            observation_space,
+            action_space,
+            net_arch,
+            features_extractor,
+            features_dim,
+            activation_fn=activation_fn,
+            use_sde=False,
+            log_std_init=log_std_init,
+            full_std=full_std,
+            use_expln=use_expln,
+            clip_mean=clip_mean,
+            normalize_images=normalize_images,
+        )
+        self.n_agents = n_agents
+        self.agent_action_dim = _agent_action_dim(action_space, n_agents)
+        self.local_obs_indices = local_obs_indices
+        inputs, input_dim = _agent_inputs(n_agents, features_dim, local_obs_indices)
+        last_dim = net_arch[-1] if len(net_arch) > 0 else input_dim
+        # Replace SB3's joint layers by per-agent ones; SB3's get_action_dist_params is reused as is.
+        self.latent_pi = nn.Sequential(inputs, *create_batched_mlp(n_agents, input_dim, -1, net_arch, activation_fn))
+        self.mu = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
+        self.log_std = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
+        # One row per (sample, agent): log-probabilities come out per agent.
+        self.action_dist = SquashedDiagGaussianDistribution(self.agent_action_dim)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
+        return data
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        """:return: Joint actions in [-1, 1], shape ``(B, N * d)``."""
+        return super().forward(obs, deterministic).reshape(-1, self.n_agents * self.agent_action_dim)
+
+    def action_log_prob(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        """
+        Sample joint actions with the reparametrisation trick.
+
+        :return: Joint actions ``(B, N * d)`` and per-agent log-probabilities ``log pi_m(a_m | s)``,
+            shape ``(B, N)``.
+        """
+        actions, log_prob = super().action_log_prob(obs)
+        return actions.reshape(-1, self.n_agents * self.agent_action_dim), log_prob.reshape(-1, self.n_agents)
+
+
+class MultiAgentDeterministicActor(TD3Actor):
+    """
+    Deterministic per-agent actors ``mu_m(s)`` of MADDPG, batched over agents.
+
+    Takes :class:`~stable_baselines3.td3.policies.Actor`'s parameters, plus ``n_agents`` and
+    ``local_obs_indices`` as in :class:`MultiAgentActor`.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: nn.Module,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_agents: int = 1,
+        local_obs_indices: list[list[int]] | None = None,
+    ):
+        super().__init__(
+            observation_space,
+            action_space,
+            net_arch,
+            features_extractor,
+            features_dim,
+            activation_fn=activation_fn,
+            normalize_images=normalize_images,
+        )
+        self.n_agents = n_agents
+        self.agent_action_dim = _agent_action_dim(action_space, n_agents)
+        self.local_obs_indices = local_obs_indices
+        inputs, input_dim = _agent_inputs(n_agents, features_dim, local_obs_indices)
+        layers = create_batched_mlp(n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True)
+        self.mu = nn.Sequential(inputs, *layers, MembersToBatch())
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
+        return data
+
+    def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
+        """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""
+        return super().forward(obs).reshape(-1, self.n_agents * self.agent_action_dim)
+
+    def action_log_prob(self, obs: th.Tensor) -> tuple[th.Tensor, None]:
+        """:return: The deterministic joint actions and ``None`` (no log-probability)."""
+        return self(obs), None
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self(observation)  # type: ignore[arg-type]
+
+
+class MultiAgentPolicy(SACPolicy):
+    """
+    Actor-critic policy for the multi-agent algorithms: per-agent actors, per-agent (twin) critics and
+    their targets. It takes :class:`~stable_baselines3.sac.policies.SACPolicy`'s parameters, plus:
+
+    :param n_agents: Number of agents ``N``.
+    :param observation_layout: ``{"per_agent": p, "shared": c}``, needed for local observations.
+    :param critic_type: ``"attention"`` (HMCD, eqs. 27-28), ``"mlp"`` (centralised MLP critics) or
+        ``"local"`` (independent critics on local observation and own action, SAL).
+    :param attention_dim: Size of queries, keys and values of the attention critic.
+    :param local_observations: Whether the actors see only their local observation (SAL).
+    :param deterministic_actor: Deterministic actors (MADDPG) instead of squashed Gaussians.
+    :param target_actor: Whether to keep target actors (eq. 23 samples the next action from them).
+
+    With the default Adam optimizer and no ``optimizer_kwargs``, Adam runs fused (``fused=True``).
+    """
+
+    actor: MultiAgentActor | MultiAgentDeterministicActor  # type: ignore[assignment]
+    critic: MultiAgentCritic  # type: ignore[assignment]
+    critic_target: MultiAgentCritic  # type: ignore[assignment]
+    actor_target: MultiAgentActor | MultiAgentDeterministicActor | None
+
+    critic_types: ClassVar[dict[str, type[MultiAgentCritic]]] = {
+        "attention": AttentionCritic,
+        "mlp": CentralisedCritic,
+        "local": LocalCritic,
+    }
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        use_sde: bool = False,
+        log_std_init: float = -3,
+        use_expln: bool = False,
+        clip_mean: float = 2.0,
+        features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        n_critics: int = 2,
+        share_features_extractor: bool = False,
+        n_agents: int = 1,
+        observation_layout: dict[str, int] | None = None,
+        critic_type: str = "mlp",
+        attention_dim: int = 64,
+        local_observations: bool = False,
+        deterministic_actor: bool = False,
+        target_actor: bool = False,
+    ):
+        if critic_type not in self.critic_types:
+            raise ValueError(f"`critic_type` must be one of {sorted(self.critic_types)}, got {critic_type!r}.")
+        if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+            raise ValueError(f"The multi-agent policies need a flat Box state space, got {observation_space}.")
+        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
+            # One fused kernel per (stacked) parameter; much faster than the per-op default on CPU.
+            optimizer_kwargs = {"fused": True}
+        # Needed by ``_build``, which the parent constructor calls.
+        self.layout = AgentLayout(
+            n_agents,
+            _agent_action_dim(action_space, n_agents),
+            int(observation_space.shape[0]),
+            None if observation_layout is None else observation_layout["per_agent"],
+            None if observation_layout is None else observation_layout["shared"],
+        )
+        self.observation_layout = observation_layout
+        self.critic_type = critic_type
+        self.attention_dim = attention_dim
+        self.local_observations = local_observations
+        self.deterministic_actor = deterministic_actor
+        self.target_actor = target_actor
+        self._local_obs_indices = (
+            self.layout.local_obs_indices().tolist() if local_observations or critic_type == "local" else None
+        )
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            activation_fn=activation_fn,
+            use_sde=use_sde,
+            log_std_init=log_std_init,
+            use_expln=use_expln,
+            clip_mean=clip_mean,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            n_critics=n_critics,
+            share_features_extractor=share_features_extractor,
+        )
+
+    @property
+    def n_agents(self) -> int:
+        """Number of agents."""
+        return self.layout.n_agents
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        super()._build(lr_schedule)
+        self.actor_target = None
+        if self.target_actor:
+            # Target actors (eq. 26); no optimizer, always in eval mode.
+            self.actor_target = self.make_actor(features_extractor=None)
+            self.actor_target.load_state_dict(self.actor.state_dict())
+            self.actor_target.set_training_mode(False)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_agents=self.n_agents,
+            observation_layout=self.observation_layout,
+            critic_type=self.critic_type,
+            attention_dim=self.attention_dim,
+            local_observations=self.local_observations,
+            deterministic_actor=self.deterministic_actor,
+            target_actor=self.target_actor,
+            share_features_extractor=self.share_features_extractor,
+        )
+        return data
+
+    def make_actor(  # type: ignore[override]
+        self, features_extractor: BaseFeaturesExtractor | None = None
+    ) -> MultiAgentActor | MultiAgentDeterministicActor:
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        local = self._local_obs_indices if self.local_observations else None
+        if self.deterministic_actor:
+            deterministic_kwargs = {key: actor_kwargs[key] for key in TD3_ACTOR_KEYS}
+            return MultiAgentDeterministicActor(
+                **deterministic_kwargs, n_agents=self.n_agents, local_obs_indices=local
+            ).to(self.device)
+        return MultiAgentActor(**actor_kwargs, n_agents=self.n_agents, local_obs_indices=local).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> MultiAgentCritic:  # type: ignore[override]
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        critic_kwargs["n_agents"] = self.n_agents
+        if self.critic_type == "attention":
+            critic_kwargs["attention_dim"] = self.attention_dim
+        elif self.critic_type == "local":
+            critic_kwargs["local_obs_indices"] = self._local_obs_indices
+        return self.critic_types[self.critic_type](**critic_kwargs).to(self.device)
+
+
+TD3_ACTOR_KEYS = (
+    "observation_space",
+    "action_space",
+    "net_arch",
+    "features_extractor",
+    "features_dim",
+    "activation_fn",
+    "normalize_images",
+)

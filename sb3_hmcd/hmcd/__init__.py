@@ -1,0 +1,3 @@
+from sb3_hmcd.hmcd.hmcd import HMCD
+
+__all__ = ["HMCD"]

@@ -1,0 +1,3 @@
+from sb3_hmcd.maddpg.maddpg import MADDPG
+
+__all__ = ["MADDPG"]

@@ -1,0 +1,3 @@
+from sb3_hmcd.sal.sal import SAL
+
+__all__ = ["SAL"]

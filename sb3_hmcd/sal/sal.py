@@ -1,0 +1,60 @@
+"""SAL baseline: one independent SAC per UAV on local observations (paper Sec. VI-A)."""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+
+from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
+from sb3_hmcd.common.policies import MultiAgentPolicy
+
+__all__ = ["SAL"]
+
+SelfSAL = TypeVar("SelfSAL", bound="SAL")
+
+
+class SAL(MultiAgentSAC):
+    """
+    Single-agent learning: every UAV runs its own SAC on its local observation ``o_m`` (its own
+    position and the users, sliced from the global state by ``observation_layout``), its own action
+    and its own reward. Actor ``pi_m(a_m | o_m)``, twin critics ``Q_m(o_m, a_m)``, no centralised
+    critic and, as in SAC, no target actor. All UAVs are still computed in one batched network.
+
+    Takes every parameter of :class:`MultiAgentSAC`, with the paper's defaults.
+
+    :param policy: The policy model (``"MlpPolicy"``).
+    :param env: The environment; it (or ``observation_layout``) must describe the state layout.
+    :param target_actor: Keep target actors (``False``, as in SAC).
+    :param kwargs: Further :class:`MultiAgentSAC` parameters.
+    """
+
+    critic_type = "local"
+    local_observations = True
+
+    def __init__(
+        self,
+        policy: str | type[MultiAgentPolicy],
+        env: GymEnv | str,
+        target_actor: bool = False,
+        **kwargs: Any,
+    ):
+        super().__init__(policy, env, target_actor=target_actor, **kwargs)
+
+    def learn(
+        self: SelfSAL,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "SAL",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfSAL:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )

@@ -1,0 +1,147 @@
+"""``python -m sb3_hmcd.train`` / ``hmcd-train``: rl_zoo3's ``train`` with the sb3_hmcd algorithms.
+
+Every rl_zoo3 flag works as in ``python -m rl_zoo3.train`` (``--algo``, ``--env``, ``--conf-file``,
+``--env-kwargs key:value``, ``-n``, ``--seed``, ``--eval-freq``, ``--save-freq``, ``--save-replay-buffer``,
+``-i``, ``-P``, ``--track``, ``--wandb-project-name``, ``-optimize --storage --study-name``, ...). On top
+of rl_zoo3 this launcher
+
+- registers ``hmcd``, ``masac``, ``maddpg``, ``sal``, ``random`` (:func:`sb3_hmcd.zoo.register`) and uses
+  :class:`sb3_hmcd.zoo.ExperimentManager` (``-i`` keeps the counters and the buffer);
+- defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file zoo_configs/<algo>.yml`` (when the
+  repository's ``zoo_configs/`` folder has one), and always adds ``star_ris_uvaa`` to ``--gym-packages``
+  (a module name, imported by rl_zoo3; this package never imports the simulator);
+- with ``--track``, runs Weights & Biases offline (``WANDB_MODE=offline``) unless the user configured
+  wandb (``WANDB_MODE`` or ``WANDB_API_KEY`` set, a ``wandb login`` entry in ``~/.netrc``, or a ``mode``
+  in a wandb settings file), and finishes the run when training returns.
+
+Example: ``python -m sb3_hmcd.train --algo hmcd -n 2000 -P --env-kwargs n_uavs:2 horizon:20``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import netrc
+import os
+import sys
+from collections.abc import Iterator, MutableMapping, Sequence
+from pathlib import Path
+
+from . import zoo
+
+__all__ = [
+    "CONFIG_DIR",
+    "DEFAULT_ALGO",
+    "DEFAULT_ENV",
+    "ENV_PACKAGE",
+    "main",
+    "prepare_argv",
+    "wandb_offline_by_default",
+]
+
+#: Module that registers the environment (passed to rl_zoo3 as ``--gym-packages``; never imported here).
+ENV_PACKAGE = "star_ris_uvaa"
+DEFAULT_ENV = "StarRisUvaa-v0"
+DEFAULT_ALGO = "hmcd"
+#: The repository's rl-zoo configs (present in a clone or an editable install).
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "zoo_configs"
+
+
+def read_options(argv: Sequence[str], *specs: tuple[tuple[str, ...], dict]) -> argparse.Namespace:
+    """Read a few options of ``argv`` the way rl_zoo3's parser will, ignoring the others."""
+    parser = argparse.ArgumentParser(add_help=False)
+    for flags, kwargs in specs:
+        parser.add_argument(*flags, **kwargs)
+    known, _ = parser.parse_known_args(list(argv))
+    return known
+
+
+@contextlib.contextmanager
+def patched_argv(argv: Sequence[str]) -> Iterator[None]:
+    """Run rl_zoo3's ``argparse``-based entry points on ``argv`` (restores ``sys.argv``)."""
+    saved = sys.argv
+    sys.argv = list(argv)
+    try:
+        yield
+    finally:
+        sys.argv = saved
+
+
+def with_env_package(argv: list[str], known_packages: list[str] | None) -> list[str]:
+    """``argv`` whose (last) ``--gym-packages`` list contains :data:`ENV_PACKAGE`."""
+    packages = list(known_packages or [])
+    if ENV_PACKAGE in packages:
+        return argv
+    return [*argv, "--gym-packages", ENV_PACKAGE, *packages]
+
+
+def prepare_argv(argv: Sequence[str]) -> list[str]:
+    """The rl_zoo3 ``train`` arguments for ``argv``: this package's defaults first (so the user's own
+    flags win, even abbreviated), the env package added to ``--gym-packages``."""
+    args = list(argv)
+    known = read_options(
+        args,
+        (("--algo",), {"default": DEFAULT_ALGO}),
+        (("-conf", "--conf-file"), {"default": None}),
+        (("--gym-packages",), {"nargs": "+", "default": None}),
+    )
+    defaults = ["--algo", DEFAULT_ALGO, "--env", DEFAULT_ENV]
+    config = CONFIG_DIR / f"{known.algo}.yml"
+    if known.conf_file is None and config.is_file():
+        defaults += ["--conf-file", str(config)]
+    return with_env_package(defaults + args, known.gym_packages)
+
+
+def _wandb_settings_mode() -> bool:
+    """Whether a wandb settings file (global or in ``./wandb``) sets a ``mode``."""
+    config_dir = Path(os.environ.get("WANDB_CONFIG_DIR", Path.home() / ".config" / "wandb"))
+    for path in (config_dir / "settings", Path(os.environ.get("WANDB_DIR", ".")) / "wandb" / "settings"):
+        with contextlib.suppress(OSError):
+            if any(line.split("=")[0].strip() == "mode" for line in path.read_text().splitlines()):
+                return True
+    return False
+
+
+def wandb_offline_by_default(environ: MutableMapping[str, str] | None = None) -> bool:
+    """Set ``WANDB_MODE=offline`` unless the user configured wandb; return whether it was set."""
+    environ = os.environ if environ is None else environ
+    if "WANDB_MODE" in environ or environ.get("WANDB_API_KEY"):
+        return False
+    with contextlib.suppress(FileNotFoundError, netrc.NetrcParseError, OSError):
+        if netrc.netrc(environ.get("NETRC")).authenticators("api.wandb.ai"):
+            return False
+    if _wandb_settings_mode():
+        return False
+    environ["WANDB_MODE"] = "offline"
+    return True
+
+
+def _finish_wandb() -> None:
+    wandb = sys.modules.get("wandb")
+    if wandb is not None and getattr(wandb, "run", None) is not None:
+        wandb.finish()
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Train (or ``-optimize``) through rl_zoo3's ``train()``.
+
+    :param argv: command-line arguments without the program name; default ``sys.argv[1:]``.
+    """
+    args = prepare_argv(sys.argv[1:] if argv is None else argv)
+    track = read_options(args, (("--track",), {"action": "store_true"})).track
+    if track and wandb_offline_by_default():
+        print("wandb: offline mode (WANDB_MODE=offline); `wandb sync wandb/offline-run-*` uploads later")
+    zoo.register()
+    zoo.install_experiment_manager()
+    import rl_zoo3.train
+
+    try:
+        with patched_argv(["hmcd-train", *args]):
+            rl_zoo3.train.train()
+    finally:
+        if track:
+            _finish_wandb()
+
+
+if __name__ == "__main__":
+    main()

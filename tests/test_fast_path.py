@@ -1,0 +1,196 @@
+"""The compiled slot (``fast_path=True``, the default) against the numpy reference (``fast_path=False``).
+
+Whole seeded episodes run on both paths with the same actions; every observation, reward and info
+field must agree. Tolerances: float64 values to ``rtol = 1e-9`` (with ``atol = 1e-12`` in the value's
+units for terms that cancel to near zero); float32 observations to ``1e-6`` (a float64 difference
+of one rounding step can move a float32 value by one float32 step, ~6e-8 relative); booleans,
+integers, types, dtypes and shapes exactly. Both paths must also leave the generator in the same
+state, i.e. draw the same random numbers in the same order and amounts.
+"""
+
+from __future__ import annotations
+
+import pickle
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+
+import star_ris_uvaa
+from star_ris_uvaa import ScenarioConfig, StarRisUvaaEnv
+from star_ris_uvaa.fast_slot import normals_per_slot
+
+RTOL, ATOL, OBS_ATOL = 1e-9, 1e-12, 1e-6
+
+CONFIGS: dict[str, dict[str, Any]] = {
+    "defaults": {},
+    "steering_none": {"steering": "none"},
+    "cophase": {"ris_controller": "cophase"},
+    "random_controller": {"ris_controller": "random"},
+    "fixed": {"ris_controller": "fixed"},
+    "paper_power": {"atso_objective": "paper_power", "atso_phase_candidates": 3},
+    "one_uav_odd_ris": {"n_uavs": 1, "ris_rows": 3, "ris_cols": 5},
+    "odd_ris_blocked": {"n_uavs": 5, "ris_rows": 7, "ris_cols": 1, "direct_blockage_db": 10.0},
+    "crowded": {"n_uavs": 12, "min_separation_m": 15.0, "uav_area_x_m": (1480.0, 1520.0)},
+}
+
+
+def _flatten(info: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in info.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[prefix + key] = value
+    return flat
+
+
+def _episodes(fast: bool, overrides: dict[str, Any], seed: int, steps: int) -> tuple[list[Any], dict[str, Any]]:
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, fast_path=fast, horizon=25, **overrides)
+    actions = np.random.default_rng(seed + 1).uniform(-1.0, 1.0, (steps, *env.action_space.shape))
+    observation, info = env.reset(seed=seed)
+    record: list[Any] = [(observation, 0.0, info)]
+    for action in actions:
+        observation, reward, terminated, truncated, info = env.step(action)
+        record.append((observation, reward, info))
+        if terminated or truncated:
+            observation, info = env.reset()
+            record.append((observation, 0.0, info))
+    state = env.unwrapped._simulator.rng.bit_generator.state  # type: ignore[attr-defined]
+    return record, state
+
+
+def _assert_same_value(key: str, fast: Any, reference: Any) -> None:
+    assert type(fast) is type(reference), f"{key}: {type(fast)} vs {type(reference)}"
+    if isinstance(reference, np.ndarray):
+        assert fast.dtype == reference.dtype and fast.shape == reference.shape, key
+        if reference.dtype.kind in "biu":
+            np.testing.assert_array_equal(fast, reference, err_msg=key)
+            return
+    if isinstance(reference, (bool, int, np.bool_)) and not isinstance(reference, float):
+        assert fast == reference, f"{key}: {fast} vs {reference}"
+        return
+    np.testing.assert_allclose(fast, reference, rtol=RTOL, atol=ATOL, err_msg=key)
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_fast_path_matches_reference_over_seeded_episodes(name: str) -> None:
+    overrides = CONFIGS[name]
+    fast, fast_state = _episodes(True, overrides, seed=11, steps=60)
+    reference, reference_state = _episodes(False, overrides, seed=11, steps=60)
+    assert fast_state == reference_state, "the two paths drew different random numbers"
+    assert len(fast) == len(reference)
+    for step, ((obs_f, rew_f, info_f), (obs_r, rew_r, info_r)) in enumerate(zip(fast, reference)):
+        assert obs_f.dtype == obs_r.dtype == np.float32 and obs_f.shape == obs_r.shape
+        np.testing.assert_allclose(obs_f, obs_r, rtol=0.0, atol=OBS_ATOL, err_msg=f"observation, step {step}")
+        assert type(rew_f) is type(rew_r)
+        np.testing.assert_allclose(rew_f, rew_r, rtol=RTOL, atol=ATOL, err_msg=f"reward, step {step}")
+        flat_f, flat_r = _flatten(info_f), _flatten(info_r)
+        assert flat_f.keys() == flat_r.keys()
+        assert list(info_f) == list(info_r), "info key order"
+        for key in flat_r:
+            _assert_same_value(f"{key} (step {step})", flat_f[key], flat_r[key])
+    if name == "crowded":  # the penalty branches of eq. 21 were exercised, not only the feasible one
+        infos = [info for _, _, info in reference if "collisions" in info]
+        assert sum(int(info["collisions"].sum()) for info in infos) > 0
+        assert sum(int(info["out_of_bounds"].sum()) for info in infos) > 0
+
+
+def test_reward_terms_sum_to_agent_rewards_and_reward_is_their_mean() -> None:
+    env = StarRisUvaaEnv()
+    env.reset(seed=3)
+    for _ in range(5):
+        _, reward, _, _, info = env.step(env.action_space.sample())
+        total = sum(info["reward_terms"].values())
+        np.testing.assert_allclose(total, info["agent_rewards"], rtol=1e-12, atol=1e-12)
+        assert reward == pytest.approx(float(np.mean(info["agent_rewards"])))
+
+
+def test_parallel_env_fast_path_matches_reference() -> None:
+    outputs = []
+    for fast in (True, False):
+        env = star_ris_uvaa.parallel_env(fast_path=fast, n_uavs=3)
+        env.reset(seed=5)
+        action_rng = np.random.default_rng(9)
+        rewards = []
+        for _ in range(10):
+            space = env.action_space("uav_0")
+            actions = {a: action_rng.uniform(space.low, space.high) for a in env.agents}
+            _, reward, _, _, _ = env.step(actions)
+            rewards.append([reward[a] for a in env.possible_agents])
+        outputs.append(np.array(rewards))
+    np.testing.assert_allclose(outputs[0], outputs[1], rtol=RTOL, atol=ATOL)
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_nan_action_raises_and_leaves_state_untouched(fast: bool) -> None:
+    env = StarRisUvaaEnv(fast_path=fast, n_uavs=3)
+    env.reset(seed=1)
+    env.step(env.action_space.sample())
+    sim = env._simulator
+    before = (sim.positions.copy(), sim.previous_speed.copy(), sim.users.positions.copy(), sim.slot,
+              sim.rng.bit_generator.state)
+    bad = np.zeros(env.action_space.shape)
+    bad[5] = np.nan
+    with pytest.raises(ValueError, match=r"UAV\(s\) \[1\]"):
+        env.step(bad)
+    with pytest.raises(ValueError, match="UAV"):
+        sim.step(np.full((3, 4), np.inf))
+    after = (sim.positions, sim.previous_speed, sim.users.positions, sim.slot, sim.rng.bit_generator.state)
+    for old, new in zip(before[:3], after[:3]):
+        np.testing.assert_array_equal(old, new)
+    assert before[3:] == after[3:]
+
+
+def test_seeding_reproduces_episodes_on_the_fast_path() -> None:
+    runs = []
+    for _ in range(2):
+        env = StarRisUvaaEnv(n_uavs=4)
+        env.reset(seed=42)
+        action_rng = np.random.default_rng(0)
+        runs.append([env.step(action_rng.uniform(-1, 1, env.action_space.shape))[4]["rate_bps"] for _ in range(8)])
+    assert runs[0] == runs[1]
+
+
+def test_pickled_env_continues_identically() -> None:
+    env = StarRisUvaaEnv(n_uavs=4)
+    env.reset(seed=8)
+    env.step(env.action_space.sample())
+    clone = pickle.loads(pickle.dumps(env))
+    action = np.linspace(-1.0, 1.0, env.action_space.shape[0])
+    for _ in range(3):
+        a, b = env.step(action), clone.step(action)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+        assert a[4]["rate_bps"] == b[4]["rate_bps"]
+
+
+def test_info_arrays_are_fresh_every_step() -> None:
+    """Storing an info array and stepping again must not change the stored values."""
+    env = StarRisUvaaEnv(n_uavs=3)
+    env.reset(seed=2)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    kept = {k: info[k].copy() for k in ("energy_j", "agent_rewards", "uav_positions", "collisions")}
+    views = {k: info[k] for k in kept}
+    env.step(env.action_space.sample())
+    for key, value in kept.items():
+        np.testing.assert_array_equal(views[key], value)
+
+
+def test_standard_normal_is_chunking_invariant() -> None:
+    """The fast path draws the Gauss-Markov and fading normals in one call; that needs this property."""
+    n_elements = 7
+    first, second = np.random.default_rng(4), np.random.default_rng(4)
+    split = np.concatenate([first.standard_normal((2, 2)).ravel(),
+                            first.standard_normal((2 + 2 * n_elements, 2)).ravel()])
+    joint = second.standard_normal(normals_per_slot(n_elements))
+    np.testing.assert_array_equal(split, joint)
+    assert first.random() == second.random()
+
+
+def test_fast_path_is_a_validated_config_field() -> None:
+    assert ScenarioConfig().fast_path is True
+    assert ScenarioConfig(fast_path=False).fast_path is False
+    with pytest.raises(ValueError, match="fast_path"):
+        ScenarioConfig(fast_path=1)  # type: ignore[arg-type]
