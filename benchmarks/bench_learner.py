@@ -112,7 +112,9 @@ def main() -> None:
         th.set_num_threads(args.threads)
 
     names = ["SAC", *args.algos]
-    models = {name: build(name, args.n_agents, args.hidden, args.batch, args.device, fill=4 * args.batch) for name in names}
+    models = {
+        name: build(name, args.n_agents, args.hidden, args.batch, args.device, fill=4 * args.batch) for name in names
+    }
     for model in models.values():
         time_steps(model, args.warmup, args.device)
     times: dict[str, list[float]] = {name: [] for name in names}

@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from . import zoo
-from .train import DEFAULT_ALGO, DEFAULT_ENV, read_options, patched_argv, with_env_package
+from .train import DEFAULT_ALGO, DEFAULT_ENV, patched_argv, read_options, with_env_package
 
 __all__ = ["DEFAULT_LOG_FOLDER", "main", "prepare_argv"]
 

@@ -1,5 +1,7 @@
 """MultiAgentReplayBuffer: per-agent rewards stored, sampled and saved with their transitions."""
 
+# ruff: noqa: NPY002 (SB3's buffers sample from NumPy's global generator, which these tests seed)
+
 from __future__ import annotations
 
 import numpy as np

@@ -123,11 +123,11 @@ def test_cross_field_constraints() -> None:
     with pytest.raises(ValueError, match="reference_point_m must lie inside the UAV flight area"):
         ScenarioConfig(reference_point_m=(1500.0, 1400.0, 95.0))
     # UAVs and user K on the reflection side of the STAR-RIS plane y = ris_center_m[1], user J beyond it.
-    with pytest.raises(ValueError, match="user_k_area_y_m must satisfy y <= 1500.0"):
+    with pytest.raises(ValueError, match=r"user_k_area_y_m must satisfy y <= 1500\.0"):
         ScenarioConfig(user_k_area_y_m=(1400.0, 1510.0))
-    with pytest.raises(ValueError, match="uav_area_y_m must satisfy y <= 1500.0"):
+    with pytest.raises(ValueError, match=r"uav_area_y_m must satisfy y <= 1500\.0"):
         ScenarioConfig(uav_area_y_m=(1350.0, 1501.0))
-    with pytest.raises(ValueError, match="user_j_area_y_m must satisfy y >= 1400.0"):
+    with pytest.raises(ValueError, match=r"user_j_area_y_m must satisfy y >= 1400\.0"):
         ScenarioConfig(ris_center_m=(1500.0, 1400.0, 20.0), uav_area_y_m=(1300.0, 1400.0),
                        user_k_area_y_m=(1350.0, 1390.0), user_j_area_y_m=(1390.0, 1600.0))
     # The same limits themselves are accepted.

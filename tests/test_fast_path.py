@@ -16,7 +16,6 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
-
 import star_ris_uvaa
 from star_ris_uvaa import ScenarioConfig, StarRisUvaaEnv
 from star_ris_uvaa.fast_slot import normals_per_slot

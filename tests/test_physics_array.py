@@ -19,7 +19,8 @@ def paper_array_factor(currents, phases, positions, theta, phi) -> complex:  # t
     """Eq. 3 with the steering phase, written as an explicit per-element sum over (theta, phi)."""
     total = 0j
     for current, psi, (x, y, z) in zip(currents, phases, positions):
-        arg = psi + K * (x * math.sin(theta) * math.cos(phi) + y * math.sin(theta) * math.sin(phi) + z * math.cos(theta))
+        arg = psi + K * (x * math.sin(theta) * math.cos(phi) + y * math.sin(theta) * math.sin(phi)
+                         + z * math.cos(theta))
         total += current * complex(math.cos(arg), math.sin(arg))
     return total
 
@@ -194,3 +195,25 @@ def test_zero_currents_radiate_nothing() -> None:
     excitations = array.element_excitations(np.zeros(2), np.array([0.3, 1.0]))
     assert array.normalising_integral_closed_form(excitations, positions, K) == 0.0
     assert np.all(array.array_factor(excitations, positions, np.eye(3), K) == 0)
+
+
+def test_steered_directivity_grows_with_the_swarm_and_unsteered_does_not(rng: np.random.Generator) -> None:
+    """D = 4 pi |AF(u)|^2 / int |AF|^2 toward the RIS direction u, UAVs spread over tens of metres (>> lambda).
+
+    Steered, equal currents: D = N^2 / (N + sum_{m != n} sinc(k d_mn)) -> N (the sinc terms are ~1/(k d)).
+    Unsteered (Psi = 0, the paper's literal eq. 3): |AF|^2 is a sum of N random phasors, so E[D] -> 1 for
+    every N. Averages over 2000 geometries; the unsteered mean has SE ~ 1 / sqrt(2000) (|AF|^2 / N is close
+    to exponential), checked within 5 SE.
+    """
+    u = np.array([0.0, 0.8, -0.6])
+    for n in (4, 16):
+        steered: list[float] = []
+        unsteered: list[float] = []
+        for _ in range(2000):
+            positions = rng.uniform(-20, 20, (n, 3))
+            for phases, out in ((array.steering_phases(positions, u, K), steered), (np.zeros(n), unsteered)):
+                c = array.element_excitations(np.ones(n), phases)
+                af = array.array_factor(c, positions, u[None], K)[0]
+                out.append(4 * np.pi * abs(af) ** 2 / array.normalising_integral_closed_form(c, positions, K))
+        assert np.mean(steered) == pytest.approx(n, rel=0.01)
+        assert abs(np.mean(unsteered) - 1.0) < 5 / np.sqrt(2000)

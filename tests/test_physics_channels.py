@@ -111,7 +111,8 @@ def test_received_signal_gains_and_rates_by_hand() -> None:
     # SNR 1 gives B bit/s and SNR 3 gives 2 B bit/s.
     bandwidth, noise = 2e6, 1e-12
     snr_gains = np.array([1.0, 3.0]) * noise / 0.1
-    np.testing.assert_allclose(rate.user_rates(snr_gains, 0.1, noise, bandwidth), [bandwidth, 2 * bandwidth], rtol=1e-12)
+    np.testing.assert_allclose(rate.user_rates(snr_gains, 0.1, noise, bandwidth), [bandwidth, 2 * bandwidth],
+                               rtol=1e-12)
     assert rate.sum_rate(snr_gains, 0.1, noise, bandwidth) == pytest.approx(3 * bandwidth, rel=1e-12)
     expected = sum(bandwidth * math.log2(1 + 0.1 * g / noise) for g in gains)
     assert rate.sum_rate(gains, 0.1, noise, bandwidth) == pytest.approx(expected, rel=1e-12)

@@ -62,7 +62,8 @@ def test_users_never_leave_their_regions_over_long_runs(rng: np.random.Generator
     # Fast users in small regions hit the walls every few slots; the default parameters in the default regions.
     small = np.tile(np.array([[[0.0, 0.0], [3.0, 1.0]], [[10.0, -5.0], [10.5, 5.0]]]), (100, 1, 1))
     fast = GaussMarkovParameters(memory=0.9, mean_speed=2.0, speed_std=1.5, direction_std=1.0)
-    for regions, params, steps in ((small, fast, 3000), (np.tile(DEFAULT_REGIONS, (50, 1, 1)), GaussMarkovParameters(), 3000)):
+    default = np.tile(DEFAULT_REGIONS, (50, 1, 1))
+    for regions, params, steps in ((small, fast, 3000), (default, GaussMarkovParameters(), 3000)):
         state = initial_user_state(regions, params, rng)
         low, high = regions[:, 0], regions[:, 1]
         for _ in range(steps):

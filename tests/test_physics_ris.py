@@ -21,7 +21,8 @@ def test_upa_element_offsets_from_explicit_positions(rng: np.random.Generator) -
     rows, cols, d_r, d_c = 4, 5, 0.06, 0.07
     offsets = ris.upa_element_offsets(rows, cols, d_r, d_c, RIS_ROW_AXIS, RIS_COL_AXIS)
     centre = np.array([1500.0, 1500.0, 20.0])
-    expected = [centre + r * d_r * RIS_ROW_AXIS + q * d_c * RIS_COL_AXIS - centre for r in range(rows) for q in range(cols)]
+    expected = [centre + r * d_r * RIS_ROW_AXIS + q * d_c * RIS_COL_AXIS - centre
+                for r in range(rows) for q in range(cols)]
     np.testing.assert_allclose(offsets, expected, atol=1e-15)
     # The RIS lies in the x-z plane: every element offset is orthogonal to the surface normal (+y).
     np.testing.assert_allclose(offsets @ RIS_NORMAL, 0.0, atol=1e-15)

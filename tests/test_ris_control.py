@@ -125,8 +125,9 @@ def test_cophase_aligns_every_element_with_its_direct_path(rng: np.random.Genera
             np.testing.assert_allclose(np.angle(terms[nonzero] * np.conj(problem.direct[side])), 0.0, atol=1e-9)
         # |h_eff,K| = |h_MK| + sum sqrt(a) |c_K| and likewise for J.
         received = np.einsum("us,us->u", problem.cascade, coefficients) + problem.direct
-        expected = np.abs(problem.direct) + np.array([np.sqrt(config.reflection_split) @ np.abs(problem.cascade[0]),
-                                                      np.sqrt(1 - config.reflection_split) @ np.abs(problem.cascade[1])])
+        split = config.reflection_split
+        expected = np.abs(problem.direct) + np.array([np.sqrt(split) @ np.abs(problem.cascade[0]),
+                                                      np.sqrt(1 - split) @ np.abs(problem.cascade[1])])
         np.testing.assert_allclose(np.abs(received), expected, rtol=1e-9)
         assert config.objective == pytest.approx(objective_value(problem, coefficients), rel=1e-12)
 

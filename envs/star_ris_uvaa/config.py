@@ -223,7 +223,7 @@ def _check_number(name: str, value: Any, meta: Any) -> None:
     low, high = meta["low"], meta["high"]
     if not math.isfinite(value) or (low is not None and value < low) or (high is not None and value > high):
         raise ValueError(f"{name} must be in {_range_text(low, high)} ({meta['unit']}), got {value!r}")
-    if meta.get("odd") and int(value) % 2 == 0:
+    if meta.get("odd") and int(float(value)) % 2 == 0:
         raise ValueError(f"{name} must be odd (so the current value is a candidate), got {value!r}")
 
 

@@ -19,6 +19,7 @@ fading, see :func:`normals_per_slot`), then the controller draws its own.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -178,8 +179,9 @@ def _reward_terms_before_ris(positions: np.ndarray, moved: np.ndarray, out_of_bo
 @numba.njit(cache=True)
 def _upa(direction: np.ndarray, rows: int, cols: int, params: np.ndarray, out: np.ndarray) -> None:
     """UPA response of eqs. 5 and 9 (physics.ris.upa_response): row factor (x) column factor."""
-    cos_row = direction[0] * params[P_ROW_AX] + direction[1] * params[P_ROW_AX + 1] + direction[2] * params[P_ROW_AX + 2]
-    cos_col = direction[0] * params[P_COL_AX] + direction[1] * params[P_COL_AX + 1] + direction[2] * params[P_COL_AX + 2]
+    row_axis, col_axis = params[P_ROW_AX : P_ROW_AX + 3], params[P_COL_AX : P_COL_AX + 3]
+    cos_row = direction[0] * row_axis[0] + direction[1] * row_axis[1] + direction[2] * row_axis[2]
+    cos_col = direction[0] * col_axis[0] + direction[1] * col_axis[1] + direction[2] * col_axis[2]
     step = -params[P_K] * params[P_SPACING]
     col_factor = np.empty(cols, dtype=np.complex128)
     for q in range(cols):
@@ -440,7 +442,7 @@ class FastSlot:
         }
         for index, value in scalars.items():
             params[index] = value
-        vectors = {
+        vectors: dict[int, Any] = {
             P_AREA_LO: scenario.area_low,
             P_AREA_HI: scenario.area_high,
             P_RIS_C: scenario.ris_center,
@@ -451,7 +453,8 @@ class FastSlot:
             P_ACT_HI: [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps],
         }
         for index, vector in vectors.items():
-            params[index : index + len(vector)] = vector
+            values = np.asarray(vector, dtype=float)
+            params[index : index + values.size] = values
         self.params = params
         self.regions = np.ascontiguousarray(scenario.user_regions, dtype=float)
         self.obs_mid = np.ascontiguousarray(obs_mid, dtype=float)

@@ -1,5 +1,7 @@
 """Replay buffer that keeps one reward per agent beside Stable-Baselines3's scalar reward."""
 
+# ruff: noqa: NPY002 (SB3's buffers sample from NumPy's global generator; this module replays its draws)
+
 from __future__ import annotations
 
 from typing import Any, NamedTuple
@@ -66,7 +68,12 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         agent_rewards_key: str = "agent_rewards",
         broadcast_missing_rewards: bool = False,
     ):
-        if n_agents is None or isinstance(n_agents, bool) or not isinstance(n_agents, (int, np.integer)) or n_agents < 1:
+        if (
+            n_agents is None
+            or isinstance(n_agents, bool)
+            or not isinstance(n_agents, (int, np.integer))
+            or n_agents < 1
+        ):
             raise ValueError(f"MultiAgentReplayBuffer needs `n_agents` >= 1, got {n_agents!r}.")
         super().__init__(
             buffer_size,

@@ -16,6 +16,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_hmcd.common.torch_layers import BatchedLinear, create_batched_mlp, make_activation
@@ -40,14 +41,14 @@ class MultiAgentCritic(BaseModel):
     :param n_agents: Number of agents ``N``.
     """
 
-    features_extractor: nn.Module
+    features_extractor: BaseFeaturesExtractor
 
     def __init__(
         self,
         observation_space: spaces.Space,
         action_space: spaces.Box,
         net_arch: list[int],
-        features_extractor: nn.Module,
+        features_extractor: BaseFeaturesExtractor,
         features_dim: int,
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,

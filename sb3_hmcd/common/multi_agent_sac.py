@@ -150,14 +150,15 @@ class MultiAgentSAC(SAC):
             gradient_steps=gradient_steps,
             action_noise=action_noise,
             replay_buffer_class=replay_buffer_class,
-            replay_buffer_kwargs=replay_buffer_kwargs,
+            # Copies: the algorithm fills in layout keys, and callers may reuse their dicts.
+            replay_buffer_kwargs=dict(replay_buffer_kwargs or {}),
             optimize_memory_usage=optimize_memory_usage,
             ent_coef=ent_coef,
             target_update_interval=target_update_interval,
             target_entropy=target_entropy,
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
-            policy_kwargs=policy_kwargs,
+            policy_kwargs=dict(policy_kwargs or {}),
             verbose=verbose,
             seed=seed,
             device=device,
@@ -181,7 +182,9 @@ class MultiAgentSAC(SAC):
             init = self.ent_coef[len("auto_") :] if self.ent_coef.startswith("auto_") else None
             valid = self.ent_coef == "auto" or (init is not None and _is_positive_float(init))
             if not valid:
-                raise ValueError(f"`ent_coef` must be a float >= 0, 'auto' or 'auto_<init > 0>', got {self.ent_coef!r}.")
+                raise ValueError(
+                    f"`ent_coef` must be a float >= 0, 'auto' or 'auto_<init > 0>', got {self.ent_coef!r}."
+                )
         elif not float(self.ent_coef) >= 0.0:
             raise ValueError(f"`ent_coef` must be >= 0, got {self.ent_coef}.")
         if not 0.0 <= self.tau <= 1.0:
@@ -214,10 +217,14 @@ class MultiAgentSAC(SAC):
         if self.local_observations:
             self.layout.local_obs_indices()  # raises a clear error when the layout is unknown
 
-        guidance = self.velocity_guidance if self.velocity_guidance is not None else get_env_attr(self.env, "velocity_guidance")
+        guidance = (
+            self.velocity_guidance
+            if self.velocity_guidance is not None
+            else get_env_attr(self.env, "velocity_guidance")
+        )
         self._velocity_guidance: VelocityGuidance | None = None
         if guidance is not None:
-            self._velocity_guidance = VelocityGuidance.from_dict(guidance, self.agent_action_dim)
+            self._velocity_guidance = VelocityGuidance.from_dict(guidance, self.layout.agent_action_dim)
             self.velocity_guidance = self._velocity_guidance.to_dict()
         elif self.velocity_transition:
             raise ValueError(
@@ -258,13 +265,14 @@ class MultiAgentSAC(SAC):
         # SAC builds buffer, policy, aliases and a scalar entropy coefficient ...
         super()._setup_model()
         # ... which become one coefficient (and one target entropy) per agent.
+        n_agents = self.layout.n_agents
         if auto_target_entropy:
-            self.target_entropy = -float(self.agent_action_dim)
+            self.target_entropy = -float(self.layout.agent_action_dim)
         if self.log_ent_coef is not None:
-            self.log_ent_coef = self.log_ent_coef.detach().repeat(self.n_agents).requires_grad_(True)
+            self.log_ent_coef = self.log_ent_coef.detach().repeat(n_agents).requires_grad_(True)
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
         else:
-            self.ent_coef_tensor = self.ent_coef_tensor.repeat(self.n_agents)
+            self.ent_coef_tensor = self.ent_coef_tensor.repeat(n_agents)
 
     def _create_aliases(self) -> None:
         super()._create_aliases()
@@ -297,7 +305,11 @@ class MultiAgentSAC(SAC):
         if self.velocity_transition:
             assert self._velocity_guidance is not None
             buffer_action, _ = blend_velocity(
-                buffer_action, self.velocity_zeta(), self._velocity_guidance, self.layout.n_agents, self.layout.agent_action_dim
+                buffer_action,
+                self.velocity_zeta(),
+                self._velocity_guidance,
+                self.layout.n_agents,
+                self.layout.agent_action_dim,
             )
             action = self.policy.unscale_action(buffer_action)
         if not np.all(np.isfinite(buffer_action)):
@@ -370,7 +382,9 @@ class MultiAgentSAC(SAC):
             # eq. 25: agent m's fresh action, the others' from the buffer; the critics are frozen so
             # that no gradient is computed for their weights.
             self.critic.requires_grad_(False)
-            q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(dim=0)
+            q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(
+                dim=0
+            )
             self.critic.requires_grad_(True)
             actor_loss = -q_pi.mean(dim=0)
             if log_prob is not None:

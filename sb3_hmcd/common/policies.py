@@ -27,7 +27,9 @@ from sb3_hmcd.common.torch_layers import AgentInputs, BatchedLinear, MembersToBa
 __all__ = ["MultiAgentActor", "MultiAgentDeterministicActor", "MultiAgentPolicy"]
 
 
-def _agent_inputs(n_agents: int, features_dim: int, local_obs_indices: list[list[int]] | None) -> tuple[AgentInputs, int]:
+def _agent_inputs(
+    n_agents: int, features_dim: int, local_obs_indices: list[list[int]] | None
+) -> tuple[AgentInputs, int]:
     indices = None if local_obs_indices is None else th.as_tensor(local_obs_indices, dtype=th.long)
     if indices is not None and (indices.ndim != 2 or indices.shape[0] != n_agents):
         raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
@@ -95,7 +97,7 @@ class MultiAgentActor(Actor):
         self.mu = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         self.log_std = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         # One row per (sample, agent): log-probabilities come out per agent.
-        self.action_dist = SquashedDiagGaussianDistribution(self.agent_action_dim)
+        self.action_dist = SquashedDiagGaussianDistribution(self.agent_action_dim)  # type: ignore[assignment]
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -150,7 +152,9 @@ class MultiAgentDeterministicActor(TD3Actor):
         self.agent_action_dim = _agent_action_dim(action_space, n_agents)
         self.local_obs_indices = local_obs_indices
         inputs, input_dim = _agent_inputs(n_agents, features_dim, local_obs_indices)
-        layers = create_batched_mlp(n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True)
+        layers = create_batched_mlp(
+            n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
+        )
         self.mu = nn.Sequential(inputs, *layers, MembersToBatch())
 
     def _get_constructor_parameters(self) -> dict[str, Any]:

@@ -113,7 +113,7 @@ def blend_velocity(
     blocks = actions.reshape(actions.shape[0], n_agents, agent_action_dim)
     v_policy = guidance.speed_from_action(blocks[..., guidance.action_index].astype(np.float64))
     size = v_policy.shape
-    noise = rng.standard_normal(size) if rng is not None else np.random.standard_normal(size)
+    noise = rng.standard_normal(size) if rng is not None else np.random.standard_normal(size)  # noqa: NPY002
     v_guide = guidance.v_me + guidance.sigma * noise
     speed = np.clip(zeta * v_policy + (1.0 - zeta) * v_guide, guidance.v_min, guidance.v_max)
     blocks[..., guidance.action_index] = np.clip(guidance.action_from_speed(speed), -1.0, 1.0)

@@ -6,6 +6,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
@@ -55,7 +56,7 @@ class MADDPG(MultiAgentSAC):
         self.policy_kwargs.setdefault("n_critics", 1)
         super()._setup_model()
         if self.action_noise is None and self.exploration_std > 0.0:
-            action_dim = int(np.prod(self.action_space.shape))
+            action_dim = get_action_dim(self.action_space)
             self.action_noise = NormalActionNoise(np.zeros(action_dim), self.exploration_std * np.ones(action_dim))
 
     def learn(

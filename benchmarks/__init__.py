@@ -1,0 +1,1 @@
+"""Benchmark suite of sb3_hmcd: ``python -m benchmarks.run_all`` (``make bench``); see docs/performance.md."""

@@ -1,0 +1,168 @@
+"""The project's main job (``make train``): train HMCD, compare it with RandomAgent, draw two figures.
+
+1. Trains HMCD on the default scenario (8 UAVs, 60-element STAR-RIS, ATSO, 100-slot episodes) through
+   the rl-zoo path, ``python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml`` with the
+   paper's hyperparameters and a CPU-sized budget (``--timesteps``; the paper's is 300,000), a
+   progress bar, periodic ``EvalCallback`` evaluations and TensorBoard logs.
+2. Evaluates the trained policy (deterministic) and RandomAgent on the same env seeds.
+3. Prints a table (sum rate, energy, reward), writes ``results.json``, a learning-curve PNG and a
+   top-view trajectory PNG, and prints where everything went.
+
+Usage: ``python -m experiments.main_job [--timesteps 4000] [--eval-episodes 5] [--seed 0]
+[--out outputs/main_job] [--track] [key=value ...]`` where each ``key=value`` overrides a
+:class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import star_ris_uvaa
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from experiments.one_episode import parse_overrides
+from experiments.plotting import plot_learning_curve, plot_trajectories
+from sb3_hmcd import HMCD, RandomAgent
+from sb3_hmcd import train as zoo_train
+from sb3_hmcd.callbacks import EpisodeMetrics
+
+#: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
+DEFAULT_TIMESTEPS = 4000
+#: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
+EVAL_SEED_BASE = 100_000
+CONFIG = Path(__file__).resolve().parent.parent / "zoo_configs" / "hmcd.yml"
+
+
+def train_hmcd(
+    out: Path, timesteps: int, seed: int, env_kwargs: dict[str, Any], threads: int, track: bool = False
+) -> tuple[Path, float]:
+    """Train through :func:`sb3_hmcd.train.main` (rl_zoo3's loop); return the run folder and the wall time (s)."""
+    args = ["--algo", "hmcd", "--conf-file", str(CONFIG), "-n", str(timesteps), "--seed", str(seed),
+            "-f", str(out / "logs"), "-tb", str(out / "tensorboard"), "-P", "--verbose", "0",
+            "--eval-freq", str(max(timesteps // 4, 1)), "--eval-episodes", "2",
+            "--num-threads", str(threads)]  # fmt: skip
+    if env_kwargs:
+        args += ["--env-kwargs", *(f"{key}:{value!r}" for key, value in env_kwargs.items())]
+    if track:
+        args.append("--track")
+    start = time.perf_counter()
+    zoo_train.main(args)
+    elapsed = time.perf_counter() - start
+    runs = sorted((out / "logs" / "hmcd").glob(f"{star_ris_uvaa.ENV_ID}_*"), key=lambda p: int(p.name.split("_")[-1]))
+    return runs[-1], elapsed
+
+
+def evaluate(
+    model: BaseAlgorithm, env_kwargs: dict[str, Any], seeds: Sequence[int], deterministic: bool = True
+) -> list[dict[str, Any]]:
+    """Run one episode per seed; per episode: reward, the domain metrics, and the UAV / user tracks."""
+    env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
+    episodes = []
+    for seed in seeds:
+        observation, info = env.reset(seed=seed)
+        metrics, reward_sum = EpisodeMetrics(), 0.0
+        uavs, users = [info["uav_positions"]], [info["user_positions"]]
+        done = False
+        while not done:
+            action, _ = model.predict(observation, deterministic=deterministic)
+            observation, reward, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            reward_sum += float(reward)
+            metrics.add(info)
+            uavs.append(info["uav_positions"])
+            users.append(info["user_positions"])
+        episodes.append({"seed": seed, "episode_reward": reward_sum, **metrics.summary(),
+                         "uav_positions": np.stack(uavs), "user_positions": np.stack(users)})  # fmt: skip
+    env.close()
+    return episodes
+
+
+COLUMNS = [("rate_mbps", "sum rate Mbit/s"), ("rate_k_mbps", "K Mbit/s"), ("rate_j_mbps", "J Mbit/s"),
+           ("energy_kj", "energy kJ/episode"), ("qos_rate", "QoS met"), ("episode_reward", "reward")]  # fmt: skip
+
+
+def summarise(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Mean and standard deviation of each table column over the episodes."""
+    return {
+        key: {"mean": float(np.mean([e[key] for e in episodes])), "std": float(np.std([e[key] for e in episodes]))}
+        for key, _ in COLUMNS
+    }
+
+
+def format_table(summaries: dict[str, dict[str, dict[str, float]]], n_episodes: int) -> str:
+    """A fixed-width table: one row per policy, mean +- std over ``n_episodes`` episodes."""
+    header = f"{'policy':<12}" + "".join(f"{label:>20}" for _, label in COLUMNS)
+    lines = [f"evaluation on {n_episodes} episodes, same env seeds for every policy (mean +- std)", header]
+    for name, summary in summaries.items():
+        cells = "".join(f"{summary[key]['mean']:>11.3f} +- {summary[key]['std']:<5.2f}" for key, _ in COLUMNS)
+        lines.append(f"{name:<12}{cells}")
+    return "\n".join(lines)
+
+
+def read_episodes(path: Path) -> dict[str, list[float]]:
+    """Columns of a run's ``episodes.csv`` (written by :class:`~sb3_hmcd.callbacks.DomainMetricsCallback`)."""
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    return {key: [float(row[key]) for row in rows] for key in (rows[0] if rows else {})}
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS, help="training budget (slots)")
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("outputs/main_job"))
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest on 2 shared cores)")
+    parser.add_argument("--track", action="store_true", help="also track the run in wandb (offline by default)")
+    parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
+    args = parser.parse_args(argv)
+    env_kwargs = parse_overrides(args.overrides)
+    out: Path = args.out
+
+    print(f"== main job: HMCD on {star_ris_uvaa.ENV_ID} {env_kwargs or '(default scenario)'}, "
+          f"{args.timesteps} training slots (paper: 300000), seed {args.seed} ==")  # fmt: skip
+    run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track)
+    print(f"trained in {train_seconds:.0f} s ({args.timesteps / train_seconds:.1f} slots/s); run folder {run}")
+
+    seeds = [EVAL_SEED_BASE + i for i in range(args.eval_episodes)]
+    hmcd = HMCD.load(run / f"{star_ris_uvaa.ENV_ID}.zip", device="cpu")
+    random_agent = RandomAgent("MlpPolicy", gym.make(star_ris_uvaa.ENV_ID, **env_kwargs), seed=args.seed)
+    results = {"HMCD": evaluate(hmcd, env_kwargs, seeds), "RandomAgent": evaluate(random_agent, env_kwargs, seeds)}
+    summaries = {name: summarise(episodes) for name, episodes in results.items()}
+    print(format_table(summaries, len(seeds)))
+
+    env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
+    config = env.config  # type: ignore[attr-defined]
+    curve_path = out / "learning_curve.png"
+    evaluations = np.load(run / "evaluations.npz")
+    plot_learning_curve(
+        read_episodes(run / "episodes.csv"), curve_path,
+        evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
+        baselines={"RandomAgent (evaluation)": {k: summaries["RandomAgent"][k]["mean"]
+                                                for k in ("episode_reward", "rate_mbps")}},
+        title=f"HMCD, {args.timesteps} training slots (seed {args.seed})",
+    )  # fmt: skip
+    trajectory_path = plot_trajectories(
+        {name: episodes[0]["uav_positions"] for name, episodes in results.items()}, out / "trajectories.png",
+        area_x=config.uav_area_x_m, area_y=config.uav_area_y_m, ris_xy=tuple(config.ris_center_m[:2]),
+        users={name: episodes[0]["user_positions"] for name, episodes in results.items()},
+        title=f"Top view, evaluation episode seed {seeds[0]}",
+    )  # fmt: skip
+    report = {"timesteps": args.timesteps, "seed": args.seed, "train_seconds": train_seconds, "run": str(run),
+              "eval_seeds": seeds, "env_kwargs": env_kwargs, "summary": summaries}  # fmt: skip
+    (out / "results.json").write_text(json.dumps(report, indent=2, default=str))
+    print(f"learning curve:  {curve_path}\ntrajectories:    {trajectory_path}\nresults:         {out / 'results.json'}")
+    print(f"model and logs:  {run}\ntensorboard:     tensorboard --logdir {out / 'tensorboard'}")
+    return report
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+"""Every algorithm on the real ``StarRisUvaa-v0`` environment, small scenario (skipped without it)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from toy_env import SMALL, single_thread
+
+from sb3_hmcd import HMCD, MADDPG, MASAC, SAL, MultiAgentReplayBuffer, RandomAgent
+
+pytest.importorskip("star_ris_uvaa")
+
+_single_thread = pytest.fixture(autouse=True)(single_thread)
+
+VARIANTS: list[tuple[type, dict[str, Any]]] = [
+    (HMCD, {}),
+    (HMCD, {"attention": False, "velocity_transition": False}),
+    (MASAC, {}),
+    (MADDPG, {}),
+    (SAL, {}),
+    (RandomAgent, {}),
+]
+
+
+def make_env(scenario: dict[str, Any]) -> gym.Env:
+    return gym.make("StarRisUvaa-v0", **scenario)
+
+
+@pytest.mark.parametrize(("cls", "kwargs"), VARIANTS, ids=["hmcd", "hmcd-ablated", "masac", "maddpg", "sal", "random"])
+def test_short_learn_on_the_star_ris_env(cls: type, kwargs: dict[str, Any], small_scenario: dict[str, Any], tmp_path) -> None:
+    env = make_env(small_scenario)
+    params = {} if cls is RandomAgent else {**SMALL, **kwargs}
+    model = cls("MlpPolicy", env, seed=0, **params)
+    model.learn(40)
+    n_uavs = small_scenario["n_uavs"]
+    obs, _ = env.reset(seed=3)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (4 * n_uavs,) and env.action_space.contains(action.astype(np.float32))
+    if cls is RandomAgent:
+        return
+    # layout and guidance come from the env's attributes
+    unwrapped = env.unwrapped
+    assert model.n_agents == n_uavs == unwrapped.n_agents  # type: ignore[attr-defined]
+    assert model.observation_layout == unwrapped.observation_layout  # type: ignore[attr-defined]
+    assert model.velocity_guidance == pytest.approx(unwrapped.velocity_guidance)  # type: ignore[attr-defined]
+    buffer = model.replay_buffer
+    assert isinstance(buffer, MultiAgentReplayBuffer)
+    stored = buffer.agent_rewards[: buffer.pos, 0]
+    np.testing.assert_allclose(stored.mean(axis=1), buffer.rewards[: buffer.pos, 0], rtol=1e-4, atol=1e-5)
+    model.save(tmp_path / "model")
+    loaded = cls.load(tmp_path / "model", env=make_env(small_scenario))
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], action)
+
+
+def test_hmcd_flies_the_env_energy_optimal_speed_at_first(small_scenario: dict[str, Any]) -> None:
+    """zeta = 0 at the start of training: the stored speeds sit around the env's v_me."""
+    env = make_env(small_scenario)
+    model = HMCD("MlpPolicy", env, seed=0, **{**SMALL, "learning_starts": 1000})
+    model.learn(60)
+    guidance = env.unwrapped.velocity_guidance  # type: ignore[attr-defined]
+    buffer = model.replay_buffer
+    assert buffer is not None
+    normalised = buffer.actions[:20, 0].reshape(20, -1, 4)[..., guidance["action_index"]]
+    speeds = guidance["v_min"] + (normalised + 1) / 2 * (guidance["v_max"] - guidance["v_min"])
+    assert abs(speeds.mean() - guidance["v_me"]) < 4 * guidance["sigma"] / np.sqrt(speeds.size) + 0.6

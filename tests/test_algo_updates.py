@@ -1,0 +1,197 @@
+"""The update rules: per-agent targets (eq. 23), isolated actor updates (eq. 25), velocity blend (eq. 29)."""
+
+# ruff: noqa: NPY002 (SB3's buffers sample from NumPy's global generator, which these tests seed)
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.logger import Logger
+from toy_env import SMALL, V_MAX, V_ME, V_MIN, ToyUavEnv, single_thread
+
+from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
+from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
+from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
+
+_single_thread = pytest.fixture(autouse=True)(single_thread)
+
+LEARNERS = [HMCD, MASAC, MADDPG, SAL]
+GUIDANCE = VelocityGuidance(action_index=1, v_min=V_MIN, v_max=V_MAX, v_me=V_ME, sigma=1.0)
+
+
+def fill_terminal(model: MultiAgentSAC, agent_rewards: np.ndarray, n: int = 64, seed: int = 0) -> None:
+    """Synthetic terminal transitions (so that y_m = r^m) with the given per-agent rewards."""
+    rng = np.random.default_rng(seed)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    obs_dim, act_dim = model.observation_space.shape[0], model.action_space.shape[0]  # type: ignore[index]
+    for _ in range(n):
+        obs = rng.uniform(-1, 1, (1, obs_dim)).astype(np.float32)
+        act = rng.uniform(-1, 1, (1, act_dim)).astype(np.float32)
+        buffer.add(
+            obs, obs, act, np.array([agent_rewards.mean()]), np.array([True]), [{"agent_rewards": agent_rewards}]
+        )
+
+
+def make(cls: type[MultiAgentSAC], n_uavs: int = 2, **kwargs) -> MultiAgentSAC:
+    params = {**SMALL, "batch_size": 32, "seed": 0, **kwargs}
+    model = cls("MlpPolicy", ToyUavEnv(n_uavs=n_uavs), **params)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+def test_each_critic_learns_its_own_agents_reward(cls: type[MultiAgentSAC]) -> None:
+    """Only agent 0 is rewarded: Q_0 goes to the reward, Q_1 to 0 (terminal transitions)."""
+    model = make(cls, learning_rate=3e-3)
+    fill_terminal(model, np.array([1.0, 0.0]))
+    model.train(gradient_steps=300, batch_size=32)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
+    actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
+    with th.no_grad():
+        for q in model.critic(obs, actions):
+            assert abs(float(q[:, 0].mean()) - 1.0) < 0.1
+            assert abs(float(q[:, 1].mean())) < 0.1
+
+
+def test_logged_critic_loss_is_against_each_agents_reward() -> None:
+    """With a frozen learner (lr = 0) the logged per-agent loss is 1/2 sum_j E[(Q_mj - r^m)^2]."""
+    model = make(MASAC, n_uavs=3, learning_rate=0.0)
+    rewards = np.array([1.0, -2.0, 0.5])
+    fill_terminal(model, rewards, n=1)  # one transition: every minibatch is that transition
+    model.train(gradient_steps=1, batch_size=8)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    obs, actions = th.as_tensor(buffer.observations[:1, 0]), th.as_tensor(buffer.actions[:1, 0])
+    with th.no_grad():
+        q = th.stack(model.critic(obs, actions))[:, 0]  # (n_critics, N)
+    expected = 0.5 * ((q - th.as_tensor(rewards, dtype=th.float32)) ** 2).sum(dim=0)
+    logged = model.logger.name_to_value
+    for m in range(3):
+        assert logged[f"train/critic_loss_uav_{m}"] == pytest.approx(float(expected[m]), rel=1e-5)
+    assert logged["train/critic_loss"] == pytest.approx(float(expected.mean()), rel=1e-5)
+
+
+@pytest.mark.parametrize("cls", [MASAC, MADDPG, SAL])
+def test_changing_one_agents_reward_leaves_the_other_actors_alone(cls: type[MultiAgentSAC]) -> None:
+    """
+    Same learner, same minibatches, agent 0's reward changed: after an update, agent 0's critic and
+    actor differ while agent 1's are bit-identical (no shared parameters in these learners).
+    """
+    first = make(cls)
+    fill_terminal(first, np.array([0.0, 0.0]))
+    second = copy.deepcopy(first)
+    buffer = second.replay_buffer
+    assert buffer is not None
+    buffer.agent_rewards[:, :, 0] = 5.0
+    for model in (first, second):
+        np.random.seed(0)
+        th.manual_seed(0)
+        model.train(gradient_steps=3, batch_size=32)
+    for (name, p1), p2 in zip(first.actor.named_parameters(), second.actor.parameters()):
+        assert th.equal(p1[1], p2[1]), name
+        assert not th.equal(p1[0], p2[0]), name
+
+
+def test_per_agent_entropy_coefficients_are_tuned_separately() -> None:
+    model = make(HMCD, n_uavs=3, ent_coef="auto_0.5", target_entropy=-1.0)
+    fill_terminal(model, np.array([1.0, 0.0, -1.0]))
+    with th.no_grad():  # make agent 2's policy much narrower than the others'
+        model.actor.log_std[0].bias[2] -= 3.0
+    model.train(gradient_steps=20, batch_size=32)
+    assert model.log_ent_coef is not None and model.log_ent_coef.shape == (3,)
+    coefficients = model.log_ent_coef.exp().detach().numpy()
+    assert coefficients[2] > coefficients[0] and coefficients[2] > coefficients[1]
+    logged = model.logger.name_to_value
+    assert {f"train/ent_coef_uav_{m}" for m in range(3)} <= set(logged)
+    assert "train/ent_coef_loss_uav_2" in logged
+    assert model.target_entropy == -1.0
+
+
+def test_auto_target_entropy_is_per_agent() -> None:
+    model = make(MASAC, n_uavs=3, ent_coef="auto")
+    assert model.target_entropy == -4.0
+    assert model.ent_coef_optimizer is not None
+
+
+# ------------------------------------------------------------------ eq. 29
+
+
+def test_blend_with_zeta_zero_flies_the_clipped_guidance_speed() -> None:
+    actions = np.random.default_rng(0).uniform(-1, 1, (5, 8)).astype(np.float32)
+    blended, speed = blend_velocity(actions, 0.0, GUIDANCE, 2, 4, rng=np.random.default_rng(3))
+    expected = np.clip(V_ME + 1.0 * np.random.default_rng(3).standard_normal((5, 2)), V_MIN, V_MAX)
+    np.testing.assert_allclose(speed, expected)
+    np.testing.assert_allclose(
+        blended.reshape(5, 2, 4)[..., 1], 2 * (expected - V_MIN) / (V_MAX - V_MIN) - 1, rtol=1e-6
+    )
+    # the other components are untouched, the input is not modified
+    np.testing.assert_array_equal(
+        np.delete(blended.reshape(5, 2, 4), 1, axis=2), np.delete(actions.reshape(5, 2, 4), 1, axis=2)
+    )
+    assert blended is not actions and blended.dtype == actions.dtype
+
+
+def test_blend_with_zeta_one_flies_the_policy_speed() -> None:
+    actions = np.random.default_rng(1).uniform(-1, 1, (4, 12)).astype(np.float32)
+    blended, speed = blend_velocity(actions, 1.0, GUIDANCE, 3, 4)
+    np.testing.assert_allclose(blended, actions, atol=1e-6)
+    np.testing.assert_allclose(speed, GUIDANCE.speed_from_action(actions.reshape(4, 3, 4)[..., 1]), rtol=1e-6)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.3, 0.7, 1.0])
+def test_blend_stays_within_the_speed_limits(zeta: float) -> None:
+    guidance = VelocityGuidance(action_index=1, v_min=2.0, v_max=12.0, v_me=11.5, sigma=5.0)
+    actions = np.random.default_rng(2).choice([-1.0, 1.0], (500, 8)).astype(np.float32)
+    blended, speed = blend_velocity(actions, zeta, guidance, 2, 4, rng=np.random.default_rng(0))
+    assert speed.min() >= 2.0 and speed.max() <= 12.0
+    assert np.abs(blended).max() <= 1.0
+    np.testing.assert_allclose(guidance.speed_from_action(blended.reshape(500, 2, 4)[..., 1]), speed, rtol=1e-5)
+
+
+def test_blend_rejects_zeta_outside_unit_interval() -> None:
+    with pytest.raises(ValueError, match="zeta"):
+        blend_velocity(np.zeros((1, 4)), 1.5, GUIDANCE, 1, 4)
+
+
+@pytest.mark.parametrize("progress_remaining", [1.0, 0.0])
+def test_rollout_stores_the_blended_action_the_env_flies(progress_remaining: float) -> None:
+    """HMCD's rollout: the buffer holds the blended action, and the env flies exactly that speed."""
+    guidance = {"action_index": 1, "v_min": V_MIN, "v_max": V_MAX, "v_me": V_ME, "sigma": 0.0}
+    model = make(HMCD, velocity_guidance=guidance, learning_starts=0)
+    model._setup_learn(10)
+    model._current_progress_remaining = progress_remaining
+    th.manual_seed(0)
+    action, buffer_action = model._sample_action(0, None, 1)
+    speeds = GUIDANCE.speed_from_action(buffer_action.reshape(2, 4)[:, 1])
+    if progress_remaining == 1.0:  # zeta = 0: pure guidance (sigma = 0: exactly v_me)
+        np.testing.assert_allclose(speeds, V_ME, rtol=1e-6)
+    else:  # zeta = 1: the policy's own sample, as without the transition
+        th.manual_seed(0)
+        policy_action, _ = model.predict(model._last_obs, deterministic=False)  # type: ignore[arg-type]
+        np.testing.assert_allclose(buffer_action, model.policy.scale_action(policy_action), atol=1e-6)
+    np.testing.assert_allclose(action, model.policy.unscale_action(buffer_action))
+    env = model.get_env()
+    assert env is not None
+    env.step(action)
+    np.testing.assert_allclose(env.get_attr("last_speeds")[0], speeds, rtol=1e-5)
+
+
+def test_learn_ramps_zeta_and_the_buffer_matches_the_flown_speeds() -> None:
+    guidance = {"action_index": 1, "v_min": V_MIN, "v_max": V_MAX, "v_me": V_ME, "sigma": 0.0}
+    model = make(HMCD, velocity_guidance=guidance, learning_starts=1000)  # uniform random policy speeds
+    model.learn(200)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    speeds = GUIDANCE.speed_from_action(buffer.actions[:200, 0].reshape(200, 2, 4)[..., 1])
+    env = model.get_env()
+    assert env is not None
+    np.testing.assert_allclose(env.get_attr("last_speeds")[0], speeds[-1], rtol=1e-5)
+    early, late = np.abs(speeds[:20] - V_ME).mean(), np.abs(speeds[-20:] - V_ME).mean()
+    assert early < 0.1 * late  # guided at first, the (random) policy's own speeds at the end
+    assert model.velocity_zeta() == pytest.approx(1.0)

@@ -1,0 +1,81 @@
+"""The benchmark suite's env part runs on a tiny config and writes results of the documented schema.
+
+No timed assertions: the figures depend on the machine and its load; only the layout is checked.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from benchmarks import run_all
+from benchmarks.report import render
+
+TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
+TINY_PLAN = {
+    "env_steps": 40, "env_repeats": 2, "reference_steps": 20,
+    "atso_slots": 4, "atso_reference_slots": 2, "atso_repeats": 1,
+    "naive_repeats": 1,
+    "scaling_n_uavs": [1, 2], "scaling_n_elements": [60, 100], "scaling_steps": 10, "scaling_repeats": 1,
+    "scaling_full_grid": False, "scaling_candidates": [1, 3],
+}
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    return run_all.run(("env", "atso", "naive", "scaling"), quick=True, overrides=TINY, plan=TINY_PLAN,
+                       progress=lambda line: None)
+
+
+def test_quick_env_part_has_the_schema(results: dict) -> None:
+    run_all.validate(results)
+    assert results["schema_version"] == run_all.SCHEMA_VERSION
+    assert results["machine"]["cores"] >= 1 and results["machine"]["node"] == results["machine"]["node"].strip()
+    assert set(results["sections"]) == {"env", "atso", "naive", "scaling"}
+    assert all(section["status"] == "ok" for section in results["sections"].values()), results["sections"]
+    env = results["sections"]["env"]
+    for case in ("atso", "cophase", "fixed", "atso_reference_path"):
+        rates = env[case]["steps_per_s"]
+        assert rates["median"] > 0 and len(rates["repeats"]) == TINY_PLAN["env_repeats"]
+    atso = results["sections"]["atso"]
+    assert atso["agreement"]["same_choices"] == atso["agreement"]["slots"]
+    naive = results["sections"]["naive"]
+    assert naive["checks"]["compact_swarm"]["rate_rel_diff"] < 1e-6  # the naive step computes the env's slot
+    assert naive["check_passed"]
+    scaling = results["sections"]["scaling"]
+    assert {(p["n_uavs"], p["n_elements"]) for p in scaling["points"]} == {(1, 60), (2, 60), (1, 100)}
+    names = {goal["section"] for goal in results["goals"]}
+    assert {"env", "naive", "learner", "flops", "scaling"} <= names
+    for goal in results["goals"]:
+        assert (goal["measured"] is None) == (goal["met"] is None)
+
+
+def test_results_are_written_as_json_and_markdown(results: dict, tmp_path: Path) -> None:
+    json_path, md_path = run_all.write(results, tmp_path)
+    assert json_path.name == f"{results['date']}-quick.json" and md_path.suffix == ".md"
+    loaded = json.loads(json_path.read_text())
+    run_all.validate(loaded)
+    text = md_path.read_text()
+    assert text == render(loaded)
+    for heading in ("## Goals", "## Env throughput", "## ATSO per slot", "## Naive step", "## Env step scaling"):
+        assert heading in text
+    assert results["machine"]["node"] in text
+
+
+def test_validate_rejects_a_broken_layout(results: dict) -> None:
+    broken = {**results, "machine": {**results["machine"], "cores": "two"}}
+    with pytest.raises(ValueError, match="cores"):
+        run_all.validate(broken)
+    with pytest.raises(ValueError, match="unknown sections"):
+        run_all.run(("no-such-section",), progress=lambda line: None)
+
+
+def test_missing_learner_module_is_skipped_with_a_note(monkeypatch: pytest.MonkeyPatch) -> None:
+    from benchmarks import learner
+
+    monkeypatch.setattr(learner, "bench_learner_module", lambda: (None, "sb3_hmcd does not provide HMCD yet"))
+    section = learner.learner_section(2, 8, 4, 1, 1, 0, 0)
+    assert section == {"status": "skipped", "note": "sb3_hmcd does not provide HMCD yet"}
+    assert learner.flops_section(section, {"gflops": 1.0}, 4)["status"] == "skipped"

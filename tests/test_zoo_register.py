@@ -1,0 +1,158 @@
+"""rl_zoo3 registration, Optuna samplers, configs and launcher arguments (no training runs here)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import optuna
+import pytest
+import rl_zoo3
+import rl_zoo3.enjoy
+import rl_zoo3.exp_manager
+import rl_zoo3.hyperparams_opt
+import rl_zoo3.train
+import rl_zoo3.utils
+import star_ris_uvaa
+import yaml
+
+import sb3_hmcd
+from sb3_hmcd import enjoy, train, zoo
+from sb3_hmcd.callbacks import DomainMetricsCallback, OptionalWandbCallback
+
+CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"
+SMALL = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "horizon": 10}
+PAPER = {"learning_rate": 7e-4, "gamma": 0.90, "tau": 0.005, "batch_size": 256}
+
+
+def test_register_patches_every_algos_reference() -> None:
+    registered = zoo.register()
+    assert set(registered) == set(zoo.ALGORITHM_NAMES)
+    assert registered["hmcd"] is sb3_hmcd.HMCD and registered["random"] is sb3_hmcd.RandomAgent
+    for module in (rl_zoo3, rl_zoo3.utils, rl_zoo3.exp_manager, rl_zoo3.train, rl_zoo3.enjoy):
+        for name, cls in registered.items():
+            assert module.ALGOS[name] is cls
+    for name in registered:
+        assert rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER[name] is zoo.SAMPLERS[name][0]
+        assert rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER[name] is zoo.SAMPLERS[name][1]
+    assert rl_zoo3.utils.ALGOS["sac"].__name__ == "SAC"  # rl_zoo3's own algorithms stay
+
+
+def test_install_experiment_manager() -> None:
+    zoo.install_experiment_manager()
+    assert rl_zoo3.train.ExperimentManager is zoo.ExperimentManager
+    assert issubclass(zoo.ExperimentManager, rl_zoo3.exp_manager.ExperimentManager)
+
+
+@pytest.mark.parametrize("name", sorted(zoo.SAMPLERS))
+def test_samplers_give_constructor_keywords(name: str) -> None:
+    """Each sampler's output builds its algorithm, and the converter maps stored trial params alike."""
+    env = gym.make(star_ris_uvaa.ENV_ID, **SMALL)
+    sampler, converter = zoo.SAMPLERS[name]
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    trial = study.ask()
+    n_actions = env.action_space.shape[0]
+    hyperparams = sampler(trial, n_actions, 1, {})
+    model = zoo.available_algorithms()[name]("MlpPolicy", env, **hyperparams)
+    assert converter(trial.params) == hyperparams
+    for key, value in hyperparams.items():
+        if key == "train_freq":
+            assert model.train_freq.frequency == value
+        elif key != "policy_kwargs":
+            assert getattr(model, key) == value
+    if "policy_kwargs" in hyperparams:
+        assert model.policy_kwargs["net_arch"] == hyperparams["policy_kwargs"]["net_arch"]
+
+
+@pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yml")), ids=lambda p: p.name)
+def test_configs_build_their_algorithm(path: Path) -> None:
+    """Every config is keyed by the env id and its values construct the algorithm of its name."""
+    config = yaml.safe_load(path.read_text())
+    assert list(config) == [star_ris_uvaa.ENV_ID]
+    hyperparams = dict(config[star_ris_uvaa.ENV_ID])
+    callbacks = hyperparams.pop("callback")
+    assert callbacks == ["sb3_hmcd.callbacks.DomainMetricsCallback", "sb3_hmcd.callbacks.OptionalWandbCallback"]
+    assert isinstance(rl_zoo3.utils.get_callback_list({"callback": callbacks})[0], DomainMetricsCallback)
+    n_timesteps = hyperparams.pop("n_timesteps")
+    algorithm = zoo.available_algorithms()[path.stem]
+    model = algorithm(env=gym.make(star_ris_uvaa.ENV_ID, **SMALL), **{**hyperparams, "buffer_size": 1})
+    if path.stem == "random":
+        return
+    assert n_timesteps == 3000 * 100  # the paper's 3000 episodes of 100 slots
+    for key, value in PAPER.items():
+        assert getattr(model, key) == pytest.approx(value), key
+    if path.stem == "maddpg":
+        assert model.exploration_std == pytest.approx(0.01)
+    else:
+        assert float(model.ent_coef) == pytest.approx(0.01)
+
+
+def test_every_config_value_has_a_source_comment() -> None:
+    for path in CONFIGS.glob("*.yml"):
+        for line in path.read_text().splitlines():
+            if line.startswith("  ") and ":" in line and not line.strip().startswith("-"):
+                key = line.split(":")[0].strip()
+                if key != "callback":
+                    assert "#" in line, f"{path.name}: {key} has no source comment"
+
+
+def test_prepare_argv_defaults_and_user_flags_win() -> None:
+    args = train.prepare_argv([])
+    assert args[:4] == ["--algo", "hmcd", "--env", star_ris_uvaa.ENV_ID]
+    assert args[args.index("--conf-file") + 1] == str(CONFIGS / "hmcd.yml")
+    assert args[-2:] == ["--gym-packages", "star_ris_uvaa"]
+
+    args = train.prepare_argv(["--algo", "masac", "--gym-packages", "foo"])
+    assert args[args.index("--conf-file") + 1] == str(CONFIGS / "masac.yml")
+    assert args[-3:] == ["--gym-packages", "star_ris_uvaa", "foo"]  # the last list wins in argparse
+
+    args = train.prepare_argv(["--conf", "mine.yml", "--gym-packages", "star_ris_uvaa"])
+    assert "--conf-file" not in args and args.count("--gym-packages") == 1
+
+    args = enjoy.prepare_argv(["-f", "elsewhere"])
+    assert "--no-render" in args and args[-2:] == ["--gym-packages", "star_ris_uvaa"]
+    assert args.index("elsewhere") > args.index("logs")  # the user's folder comes last, so it wins
+
+
+@pytest.mark.parametrize(
+    ("environ", "offline"),
+    [({}, True), ({"WANDB_MODE": "online"}, False), ({"WANDB_API_KEY": "x" * 40}, False)],
+)
+def test_wandb_offline_unless_configured(
+    environ: dict[str, str], offline: bool, tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("WANDB_CONFIG_DIR", str(tmp_path / "config"))
+    monkeypatch.chdir(tmp_path)
+    env = {**environ, "NETRC": str(tmp_path / "netrc")}
+    assert train.wandb_offline_by_default(env) is offline
+    assert (env.get("WANDB_MODE") == "offline") is offline
+
+
+def test_wandb_login_keeps_online(tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    netrc = tmp_path / "netrc"
+    netrc.write_text("machine api.wandb.ai\n  login user\n  password " + "x" * 40 + "\n")
+    netrc.chmod(0o600)
+    monkeypatch.chdir(tmp_path)
+    env = {"NETRC": str(netrc)}
+    assert not train.wandb_offline_by_default(env) and "WANDB_MODE" not in env
+
+
+def test_checkpoint_replay_buffer(tmp_path: Path) -> None:
+    (tmp_path / "rl_model_20_steps.zip").touch()
+    assert zoo.checkpoint_replay_buffer(str(tmp_path / "rl_model_20_steps.zip")) is None
+    (tmp_path / "rl_model_replay_buffer_20_steps.pkl").touch()
+    (tmp_path / "replay_buffer.pkl").touch()
+    assert zoo.checkpoint_replay_buffer(str(tmp_path / "rl_model_20_steps.zip")) == str(
+        tmp_path / "rl_model_replay_buffer_20_steps.pkl"
+    )
+    assert zoo.checkpoint_replay_buffer(str(tmp_path / "StarRisUvaa-v0.zip")) == str(tmp_path / "replay_buffer.pkl")
+
+
+def test_optional_wandb_callback_wraps_wandb_callback_in_a_run(tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    import wandb
+
+    monkeypatch.setenv("WANDB_MODE", "disabled")
+    with wandb.init(dir=str(tmp_path)):
+        assert OptionalWandbCallback().active
