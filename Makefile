@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-dev
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install install-dev train test test-slow lint typecheck bench clean
+.PHONY: install install-dev train episode test test-slow lint typecheck bench clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,7 +29,12 @@ install: $(VENV)/.installed
 
 install-dev: $(STAMP)
 
+# The main job: train HMCD through rl_zoo3 (about 10 min on 2 CPU cores), compare with RandomAgent, plot.
 train: $(VENV)/.installed
+	$(PY) -m experiments.main_job
+
+# One episode of the default scenario with random UAV actions (a quick look at the physics).
+episode: $(VENV)/.installed
 	$(PY) -m experiments.one_episode
 
 test: $(STAMP)

@@ -18,6 +18,7 @@ import numpy as np
 def capture_sweeps(overrides: dict[str, Any], slots: int, seed: int = 0) -> list[tuple[Any, ...]]:
     """Inputs of ``slots`` consecutive ATSO sweeps of a ``StarRisUvaa-v0`` episode (random actions)."""
     import gymnasium
+
     import star_ris_uvaa
 
     env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**overrides, "ris_controller": "atso"})

@@ -3,7 +3,8 @@
 All learners see the same joint sizes (state ``3N + 4``, joint action ``4N``), hidden sizes, batch
 size and device, and run in this one process, interleaved round by round so that drifts of the
 machine hit them alike. The ratio of each round is taken against SAC's time in the same round and
-the median over rounds is reported.
+the median over rounds is reported, with the ratio of the fastest rounds (robust to a busy machine)
+and the load average before and after.
 
 Usage::
 
@@ -16,6 +17,7 @@ The goal of issue 3: HMCD at N = 8, hidden 256, batch 256 costs at most 4x SAC's
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from typing import Any
@@ -111,6 +113,7 @@ def main() -> None:
     if args.threads > 0:
         th.set_num_threads(args.threads)
 
+    load_start = os.getloadavg()[0]
     names = ["SAC", *args.algos]
     models = {
         name: build(name, args.n_agents, args.hidden, args.batch, args.device, fill=4 * args.batch) for name in names
@@ -123,19 +126,26 @@ def main() -> None:
         for name in order:
             times[name].append(time_steps(models[name], args.steps, args.device))
 
+    load_end = os.getloadavg()[0]
     print(
         f"one gradient step, N={args.n_agents} (state {3 * args.n_agents + 4}, joint action {4 * args.n_agents}), "
         f"hidden {args.hidden}, batch {args.batch}, device {args.device}, torch threads {th.get_num_threads()}, "
-        f"{args.rounds} rounds x {args.steps} steps"
+        f"{args.rounds} rounds x {args.steps} steps, load average {load_start:.2f} -> {load_end:.2f} "
+        f"on {os.cpu_count()} CPUs"
     )
-    print(f"{'learner':<8} {'ms/step (median)':>17} {'x SAC (median of rounds)':>26}")
+    print(f"{'learner':<8} {'ms/step median':>15} {'ms/step min':>12} {'x SAC median':>13} {'x SAC min':>10}")
+    ratios = {name: statistics.median(t / s for t, s in zip(times[name], times["SAC"])) for name in names}
     for name in names:
-        ratios = [t / s for t, s in zip(times[name], times["SAC"])]
-        print(f"{name:<8} {statistics.median(times[name]):>17.2f} {statistics.median(ratios):>26.2f}")
-    if "HMCD" in times:
-        ratio = statistics.median(t / s for t, s in zip(times["HMCD"], times["SAC"]))
-        verdict = "meets" if ratio <= GOAL_RATIO else "misses"
-        print(f"HMCD / SAC = {ratio:.2f}: {verdict} the goal of <= {GOAL_RATIO:.0f}x")
+        best = min(times[name]) / min(times["SAC"])
+        print(
+            f"{name:<8} {statistics.median(times[name]):>15.2f} {min(times[name]):>12.2f} "
+            f"{ratios[name]:>13.2f} {best:>10.2f}"
+        )
+    if "HMCD" in ratios:
+        verdict = "meets" if ratios["HMCD"] <= GOAL_RATIO else "misses"
+        print(f"HMCD / SAC = {ratios['HMCD']:.2f} (median of rounds): {verdict} the goal of <= {GOAL_RATIO:.0f}x")
+    if load_end > 0.5 * (os.cpu_count() or 1) + 0.5:
+        print("warning: the machine was busy (load average above); timings are unreliable, rerun when idle")
 
 
 if __name__ == "__main__":

@@ -84,6 +84,7 @@ def env_steps_per_second(
     :return: ``steps_per_s`` (median/min/max/repeats) and ``us_per_step`` at the median.
     """
     import gymnasium
+
     import star_ris_uvaa
 
     env = gymnasium.make(star_ris_uvaa.ENV_ID, **overrides)

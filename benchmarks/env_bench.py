@@ -38,6 +38,7 @@ def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference
 def naive_section(base: dict[str, Any], env_us_per_step: float, repeats: int) -> dict[str, Any]:
     """Time the naive transcription of one slot (benchmarks.naive_step) and check it against the env."""
     import gymnasium
+
     import star_ris_uvaa
 
     from .naive_step import check_against_env, naive_slot, state_from_env
@@ -121,8 +122,9 @@ def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[in
 
 def _vec_rate(kind: str, n_envs: int, base: dict[str, Any], steps: int, repeats: int) -> dict[str, Any]:
     import gymnasium
-    import star_ris_uvaa
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    import star_ris_uvaa
 
     def make() -> gymnasium.Env:
         return gymnasium.make(star_ris_uvaa.ENV_ID, **base)
@@ -156,3 +158,62 @@ def parallel_section(base: dict[str, Any], steps: int, repeats: int) -> dict[str
     return {"runs": runs, "subproc_over_dummy": best_subproc / best_dummy,
             "note": "SubprocVecEnv pays one pipe round trip per step; on 2 shared cores with a ~100 us step "
                     "it cannot beat stepping in-process."}
+
+
+def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[str, Any]:
+    """Microseconds of each part of one fast-path step, each timed alone on the same slot.
+
+    The parts do not add up exactly to ``env.step`` (the glue between them is only in the whole).
+    """
+    import gymnasium
+
+    import star_ris_uvaa
+    from star_ris_uvaa import fast_slot
+    from star_ris_uvaa.fast_controllers import fast_configure
+    from star_ris_uvaa.ris_control import RisProblem
+
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**base, "ris_controller": "atso"})
+    env.reset(seed=0)
+    action = np.random.default_rng(0).uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+    for _ in range(5):
+        env.step(action)
+    sim = env.unwrapped._simulator  # type: ignore[attr-defined]
+    fast = sim._fast
+    physical = env.unwrapped.to_physical(action)  # type: ignore[attr-defined]
+    rng = np.random.default_rng(1)
+    normals = rng.standard_normal(fast.n_normals)
+    before_args = (physical, sim.positions, sim.previous_speed, sim._users_vector(sim.users), normals, fast.regions,
+                   fast.params, fast.obs_mid, fast.obs_half, fast.rows, fast.cols, fast.steer, 0.5)
+    before = fast_slot.slot_before_ris(*before_args)
+    problem = RisProblem(before[5], before[6], before[8], sim.config.bandwidth_hz)
+    controller = sim.controller
+    ris = fast_configure(controller, problem, rng)
+    state = controller._state
+    sweep_args = (problem.cascade[0], problem.cascade[1], complex(problem.direct[0]), complex(problem.direct[1]),
+                  float(problem.snr_scale), float(problem.bandwidth_hz), state[0], state[1], state[2],
+                  rng.random(problem.n_elements), controller.t_init, controller.cooling, controller.t_min,
+                  controller.selection_scale, controller.split_offsets, controller.phase_offsets, False)
+    after_args = (before[5], before[6], ris.reflection_split, ris.reflection_phase, ris.transmission_phase,
+                  before[9], fast.params, before[1])
+    parts: dict[str, Any] = {
+        "env.step (wrappers)": lambda: env.step(action),
+        "centralised env step": lambda: env.unwrapped.step(action),
+        "simulator step": lambda: sim.step(physical),
+        "standard normals": lambda: sim.rng.standard_normal(fast.n_normals),
+        "slot_before_ris kernel": lambda: fast_slot.slot_before_ris(*before_args),
+        "ATSO configure (controller)": lambda: controller.configure(problem, rng),
+        "ATSO sweep kernel": lambda: controller._sweep(*[a.copy() if isinstance(a, np.ndarray) else a
+                                                         for a in sweep_args]),
+        "slot_after_ris kernel": lambda: fast_slot.slot_after_ris(*after_args),
+    }
+    times: dict[str, list[float]] = {name: [] for name in parts}
+    for _ in range(repeats):  # round robin, so that a burst of load hits every part alike
+        for name, call in parts.items():
+            start = time.perf_counter()
+            for _ in range(calls):
+                call()
+            times[name].append((time.perf_counter() - start) / calls * 1e6)
+    return {"us_median": {name: statistics.median(t) for name, t in times.items()},
+            "us_min": {name: min(t) for name, t in times.items()}, "calls": calls, "repeats": repeats,
+            "note": "each part timed alone on the same slot, round robin (the simulator and env steps keep "
+                    "stepping); the sweep timing includes copying its inputs; parts do not add up to the whole"}

@@ -46,8 +46,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     import gymnasium
     import numpy as np
-    import star_ris_uvaa
     import torch
+
+    import star_ris_uvaa
 
     torch.set_num_threads(args.threads)
     algorithm_class: Any

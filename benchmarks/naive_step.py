@@ -286,6 +286,7 @@ def check_against_env(overrides: dict[str, Any], seed: int = 0, warm_steps: int 
         form), and the largest relative difference of the energies and absolute of the rewards.
     """
     import gymnasium
+
     import star_ris_uvaa
     from star_ris_uvaa.physics.array import normalising_integral_closed_form
 

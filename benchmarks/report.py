@@ -59,6 +59,12 @@ def render(results: dict[str, Any]) -> str:
                 for name, r in env.items() if isinstance(r, dict) and "steps_per_s" in r]
         out += _table(["case", "steps/s (median)", "steps/s (best)", "us/step", "load after"], rows)
         out += [f"Fast path / reference path (atso): {_f(env['fast_over_reference'])}x.", ""]
+    if "breakdown" in s and not _skipped("breakdown", s["breakdown"]):
+        b = s["breakdown"]
+        out += ["## Where an env step's time goes (atso, fast path)", ""]
+        out += _table(["part", "us (median)", "us (best)"],
+                      [[name, value, b["us_min"][name]] for name, value in b["us_median"].items()])
+        out += [f"{b['note']}.", ""]
     if "atso" in s and not _skipped("atso", s["atso"]):
         a = s["atso"]
         out += [f"## ATSO per slot ({a['n_elements']} elements x {a['candidates_per_element']} candidates, "

@@ -25,24 +25,26 @@ from typing import Any
 from .common import load_average, machine_info
 
 SCHEMA_VERSION = 1
-SECTIONS = ("env", "atso", "naive", "learner", "flops", "learner_scaling", "scaling", "memory", "parallel")
+SECTIONS = ("env", "breakdown", "atso", "naive", "learner", "flops", "learner_scaling", "scaling", "memory", "parallel")
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 FULL_PLAN: dict[str, Any] = {
     "env_steps": 3000, "env_repeats": 5, "reference_steps": 600,
+    "breakdown_calls": 100, "breakdown_repeats": 15,
     "atso_slots": 300, "atso_reference_slots": 20, "atso_repeats": 5,
     "naive_repeats": 5,
-    "learner_n_agents": 8, "learner_hidden": 256, "learner_batch": 256, "learner_steps": 10,
-    "learner_rounds": 7, "learner_warmup": 10, "torch_threads": 2,
-    "learner_scaling_n": [4, 8, 16, 32], "learner_scaling_rounds": 3, "learner_scaling_steps": 5,
+    "learner_n_agents": 8, "learner_hidden": 256, "learner_batch": 256, "learner_steps": 5,
+    "learner_rounds": 5, "learner_warmup": 5, "torch_threads": 2,
+    "learner_scaling_n": [4, 8, 16, 32], "learner_scaling_rounds": 3, "learner_scaling_steps": 3,
     "scaling_n_uavs": [4, 8, 16, 32], "scaling_n_elements": [60, 100, 256, 1024], "scaling_steps": 1000,
     "scaling_repeats": 3, "scaling_full_grid": True, "scaling_candidates": [3, 5, 7],
-    "memory_timesteps": 320, "memory_learning_starts": 256, "memory_buffer_size": 100_000, "memory_timeout_s": 300,
+    "memory_timesteps": 300, "memory_learning_starts": 256, "memory_buffer_size": 100_000, "memory_timeout_s": 300,
     "parallel_steps": 1000, "parallel_repeats": 3,
 }
 QUICK_PLAN: dict[str, Any] = {
     **FULL_PLAN,
     "env_steps": 800, "env_repeats": 3, "reference_steps": 200,
+    "breakdown_calls": 50, "breakdown_repeats": 5,
     "atso_slots": 60, "atso_reference_slots": 5, "atso_repeats": 3,
     "naive_repeats": 2,
     "learner_steps": 3, "learner_rounds": 2, "learner_warmup": 2,
@@ -94,6 +96,8 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
     p = plan
     if name == "env":
         return env_bench.throughput_section(base, p["env_steps"], p["env_repeats"], p["reference_steps"])
+    if name == "breakdown":
+        return env_bench.breakdown_section(base, p["breakdown_calls"], p["breakdown_repeats"])
     if name == "atso":
         return atso_bench.atso_section(base, p["atso_slots"], p["atso_reference_slots"], p["atso_repeats"])
     if name == "naive":

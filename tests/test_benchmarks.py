@@ -17,7 +17,7 @@ TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 TINY_PLAN = {
     "env_steps": 40, "env_repeats": 2, "reference_steps": 20,
     "atso_slots": 4, "atso_reference_slots": 2, "atso_repeats": 1,
-    "naive_repeats": 1,
+    "naive_repeats": 1, "breakdown_calls": 5, "breakdown_repeats": 2,
     "scaling_n_uavs": [1, 2], "scaling_n_elements": [60, 100], "scaling_steps": 10, "scaling_repeats": 1,
     "scaling_full_grid": False, "scaling_candidates": [1, 3],
 }
@@ -25,7 +25,7 @@ TINY_PLAN = {
 
 @pytest.fixture(scope="module")
 def results() -> dict:
-    return run_all.run(("env", "atso", "naive", "scaling"), quick=True, overrides=TINY, plan=TINY_PLAN,
+    return run_all.run(("env", "breakdown", "atso", "naive", "scaling"), quick=True, overrides=TINY, plan=TINY_PLAN,
                        progress=lambda line: None)
 
 
@@ -33,12 +33,13 @@ def test_quick_env_part_has_the_schema(results: dict) -> None:
     run_all.validate(results)
     assert results["schema_version"] == run_all.SCHEMA_VERSION
     assert results["machine"]["cores"] >= 1 and results["machine"]["node"] == results["machine"]["node"].strip()
-    assert set(results["sections"]) == {"env", "atso", "naive", "scaling"}
+    assert set(results["sections"]) == {"env", "breakdown", "atso", "naive", "scaling"}
     assert all(section["status"] == "ok" for section in results["sections"].values()), results["sections"]
     env = results["sections"]["env"]
     for case in ("atso", "cophase", "fixed", "atso_reference_path"):
         rates = env[case]["steps_per_s"]
         assert rates["median"] > 0 and len(rates["repeats"]) == TINY_PLAN["env_repeats"]
+    assert set(results["sections"]["breakdown"]["us_min"]) == set(results["sections"]["breakdown"]["us_median"])
     atso = results["sections"]["atso"]
     assert atso["agreement"]["same_choices"] == atso["agreement"]["slots"]
     naive = results["sections"]["naive"]
@@ -59,7 +60,8 @@ def test_results_are_written_as_json_and_markdown(results: dict, tmp_path: Path)
     run_all.validate(loaded)
     text = md_path.read_text()
     assert text == render(loaded)
-    for heading in ("## Goals", "## Env throughput", "## ATSO per slot", "## Naive step", "## Env step scaling"):
+    for heading in ("## Goals", "## Env throughput", "## Where an env step", "## ATSO per slot", "## Naive step",
+                    "## Env step scaling"):
         assert heading in text
     assert results["machine"]["node"] in text
 

@@ -16,6 +16,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
+
 import star_ris_uvaa
 from star_ris_uvaa import ScenarioConfig, StarRisUvaaEnv
 from star_ris_uvaa.fast_slot import normals_per_slot
@@ -193,3 +194,38 @@ def test_fast_path_is_a_validated_config_field() -> None:
     assert ScenarioConfig(fast_path=False).fast_path is False
     with pytest.raises(ValueError, match="fast_path"):
         ScenarioConfig(fast_path=1)  # type: ignore[arg-type]
+
+
+def test_compiled_cophase_matches_the_numpy_controller() -> None:
+    from star_ris_uvaa.fast_controllers import fast_configure
+    from star_ris_uvaa.ris_control import CophaseController, RisProblem, cophase_configuration
+
+    rng = np.random.default_rng(12)
+    for trial in range(30):
+        n = int(rng.integers(1, 80))
+        scale = 10.0 ** rng.uniform(-8, -4, size=2)
+        cascade = (rng.standard_normal((2, n)) + 1j * rng.standard_normal((2, n))) * scale[:, None]
+        if trial == 0:
+            cascade[1] = 0.0  # one side without any RIS path
+        direct = (rng.standard_normal(2) + 1j * rng.standard_normal(2)) * 1e-5
+        problem = RisProblem(cascade, direct, float(10.0 ** rng.uniform(9, 12)), 2e6)
+        fast = fast_configure(CophaseController(), problem, rng)
+        reference = cophase_configuration(problem)
+        np.testing.assert_allclose(fast.reflection_split, reference.reflection_split, rtol=RTOL, atol=ATOL)
+        for name in ("reflection_phase", "transmission_phase"):  # compared on the circle
+            np.testing.assert_allclose(np.exp(1j * getattr(fast, name)), np.exp(1j * getattr(reference, name)),
+                                       rtol=0.0, atol=1e-9)
+        assert fast.objective == pytest.approx(reference.objective, rel=RTOL)
+
+
+def test_fast_configure_keeps_subclassed_and_wrapped_controllers() -> None:
+    from star_ris_uvaa.fast_controllers import fast_configure
+    from star_ris_uvaa.ris_control import CophaseController, RisConfiguration, RisProblem
+
+    class Marked(CophaseController):
+        def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
+            return RisConfiguration(np.zeros(problem.n_elements), np.zeros(problem.n_elements),
+                                    np.zeros(problem.n_elements), -1.0)
+
+    problem = RisProblem(np.ones((2, 3), dtype=complex), np.ones(2, dtype=complex), 1.0, 1.0)
+    assert fast_configure(Marked(), problem, np.random.default_rng(0)).objective == -1.0

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 import optuna
 import pytest
 import rl_zoo3
@@ -14,10 +16,10 @@ import rl_zoo3.exp_manager
 import rl_zoo3.hyperparams_opt
 import rl_zoo3.train
 import rl_zoo3.utils
-import star_ris_uvaa
 import yaml
 
 import sb3_hmcd
+import star_ris_uvaa
 from sb3_hmcd import enjoy, train, zoo
 from sb3_hmcd.callbacks import DomainMetricsCallback, OptionalWandbCallback
 
@@ -156,3 +158,15 @@ def test_optional_wandb_callback_wraps_wandb_callback_in_a_run(tmp_path: Any, mo
     monkeypatch.setenv("WANDB_MODE", "disabled")
     with wandb.init(dir=str(tmp_path)):
         assert OptionalWandbCallback().active
+
+
+def test_eval_env_is_seeded_separately(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The training env starts from ``seed``, the EvalCallback's env from ``seed + EVAL_SEED_OFFSET``."""
+    monkeypatch.chdir(tmp_path)
+    manager = zoo.ExperimentManager(argparse.Namespace(), "hmcd", star_ris_uvaa.ENV_ID, "logs", seed=3,
+                                    env_kwargs=SMALL)  # fmt: skip
+    for eval_env, seed in ((False, 3), (True, 3 + zoo.EVAL_SEED_OFFSET)):
+        observation = manager.create_envs(1, eval_env=eval_env, no_log=True).reset()[0]
+        expected, _ = gym.make(star_ris_uvaa.ENV_ID, **SMALL).reset(seed=seed)
+        np.testing.assert_array_equal(observation, expected)
+    assert manager.seed == 3

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from . import fast_slot
+from . import fast_controllers, fast_slot
 from .config import ScenarioConfig
 from .physics.energy import slot_energy
 from .physics.geometry import close_pairs, outside_box
@@ -224,7 +224,8 @@ class UvaaSimulator:
             np.ascontiguousarray(self.previous_speed, dtype=float), self._users_vector(self.users), normals,
             fast.regions, fast.params, fast.obs_mid, fast.obs_half, fast.rows, fast.cols, fast.steer, penalty,
         )
-        ris = self.controller.configure(RisProblem(cascade, direct, snr_scale, config.bandwidth_hz), self.rng)
+        problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
+        ris = fast_controllers.fast_configure(self.controller, problem, self.rng)
         rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(
             cascade, direct, ris.reflection_split, ris.reflection_phase, ris.transmission_phase, integral,
             fast.params, block,

@@ -77,13 +77,13 @@ def _move_uavs(actions: np.ndarray, positions: np.ndarray, previous_speed: np.nd
     """Clip the actions, move the UAVs, energy of eq. 15; returns whether all ``I_m`` lie in ``[0, 1]`` (17b)."""
     dt = params[P_DT]
     excitation_ok = True
+    act = np.empty(4)
     for m in range(positions.shape[0]):
-        act = np.empty(4)
         for i in range(4):  # np.clip(actions, action_low, action_high)
             act[i] = min(max(actions[m, i], params[P_ACT_LO + i]), params[P_ACT_HI + i])
         currents[m] = act[0]
         excitation_ok = excitation_ok and 0.0 <= act[0] <= 1.0
-        step = (act[1] * math.cos(act[2]), act[1] * math.sin(act[2]), act[3])
+        step = (act[1] * math.cos(act[2]), act[1] * math.sin(act[2]), act[3])  # (v cos phi, v sin phi, omega)
         outside = False
         for i in range(3):
             intended = positions[m, i] + dt * step[i]
@@ -129,21 +129,24 @@ def _move_users(users: np.ndarray, normals: np.ndarray, regions: np.ndarray, par
         speed, direction = users[U_SPEED + u], users[U_DIR + u]
         mean_direction = users[U_MEAN_DIR + u]
         heading = (math.cos(direction), math.sin(direction))
-        mirror = (False, False)
-        for i in range(2):
+        mirror_x = mirror_y = False
+        for i in range(2):  # reflect at the region's walls
             moved = users[U_POS + 2 * u + i] + speed * dt * heading[i]
             low, high = regions[u, 0, i], regions[u, 1, i]
             below, above = moved < low, moved > high
             reflected = 2.0 * low - moved if below else (2.0 * high - moved if above else moved)
             out[U_POS + 2 * u + i] = min(max(reflected, low), high)
-            mirror = (below or above, mirror[1]) if i == 0 else (mirror[0], below or above)
+            if i == 0:
+                mirror_x = below or above
+            else:
+                mirror_y = below or above
         noise_speed = normals[u] * params[P_GM_NOISE]
         noise_direction = normals[2 + u] * params[P_GM_NOISE]
         new_speed = a * speed + (1.0 - a) * params[P_GM_MEAN] + params[P_GM_SPEED_STD] * noise_speed
         new_direction = a * direction + (1.0 - a) * mean_direction + params[P_GM_DIR_STD] * noise_direction
-        if mirror[0]:  # x wall: d -> pi - d
+        if mirror_x:  # x wall: d -> pi - d
             new_direction, mean_direction = np.pi - new_direction, np.pi - mean_direction
-        if mirror[1]:  # y wall: d -> -d
+        if mirror_y:  # y wall: d -> -d
             new_direction, mean_direction = -new_direction, -mean_direction
         out[U_SPEED + u] = max(new_speed, 0.0)
         out[U_DIR + u] = new_direction
@@ -154,11 +157,11 @@ def _move_users(users: np.ndarray, normals: np.ndarray, regions: np.ndarray, par
 def _reward_terms_before_ris(positions: np.ndarray, moved: np.ndarray, out_of_bounds: np.ndarray,
                              counts: np.ndarray, penalty: float, params: np.ndarray, block: np.ndarray) -> None:
     """The terms of eq. 21 that do not depend on the STAR-RIS (reward.reward_terms, same operations)."""
+    to_ris = np.empty(3)  # q^R_m, UAV -> RIS
+    to_reference = np.empty(3)  # q^xi_m, UAV -> reference point
     for m in range(positions.shape[0]):
-        feasible = (not out_of_bounds[m]) and counts[m] == 0
+        feasible = (not out_of_bounds[m]) and counts[m] == 0  # constraints 17c-17f
         block[ROW_FEASIBLE, m] = 1.0 if feasible else 0.0
-        to_ris = np.empty(3)
-        to_reference = np.empty(3)
         for i in range(3):
             to_ris[i] = params[P_RIS_C + i] - positions[m, i]
             to_reference[i] = params[P_REF + i] - positions[m, i]

@@ -212,8 +212,8 @@ class AttentionCritic(MultiAgentCritic):
             make_activation(self.activation_fn),
             *create_batched_mlp(self.n_members, f_arch[0], 1, f_arch[1:], self.activation_fn),
         )
-        self.not_self: th.Tensor
-        self.register_buffer("not_self", ~th.eye(self.n_agents, dtype=th.bool), persistent=False)
+        self.self_mask: th.Tensor  # True on (m, m): an agent does not attend to itself
+        self.register_buffer("self_mask", th.eye(self.n_agents, dtype=th.bool), persistent=False)
         #: Attention weights of the latest forward pass, ``(n_critics, B, N, N)`` (detached), or ``None``.
         self.latest_attention: th.Tensor | None = None
 
@@ -237,7 +237,7 @@ class AttentionCritic(MultiAgentCritic):
         keys = self.key(flat_actions).reshape(n_c, batch, n_agents, d_k)
         values = self.value(flat_actions).reshape(n_c, batch, n_agents, d_k)
         scores = th.matmul(queries, keys.transpose(2, 3)) / math.sqrt(d_k)
-        weights = th.softmax(scores.masked_fill(~self.not_self, float("-inf")), dim=-1)
+        weights = th.softmax(scores.masked_fill(self.self_mask, float("-inf")), dim=-1)
         self.latest_attention = weights.detach()
         summary = th.matmul(weights, values)  # (n_c, B, N, d_k)
         return summary.transpose(1, 2).reshape(self.n_members, batch, d_k)

@@ -47,26 +47,18 @@ def _unit(angle: float) -> complex:
 
 
 @numba.njit(cache=True, fastmath=False)
-def _select(metrics: np.ndarray, weights: np.ndarray, top: float, bottom: float, choice: int, uniform: float,
-            temperature: float, t_min: float, selection_scale: float) -> int:
-    """Step 3 of the sweep: the best candidate, or above ``T_min`` a draw from the tempered weights.
-
-    ``top``, ``bottom`` and ``choice`` are the maximum, minimum and first argmax of ``metrics``. Each
-    weight ``exp((m_c - top) / (kappa T (top - bottom)))`` is computed once; the running sum is
-    accumulated in candidate order, as ``np.cumsum`` in the reference, so the draw is the same.
-    """
-    if temperature > t_min and top > bottom:
-        scale = selection_scale * temperature * (top - bottom)
-        total = 0.0
-        for c in range(metrics.shape[0]):
-            weights[c] = np.exp((metrics[c] - top) / scale)
-            total += weights[c]
-        target, running = uniform * total, 0.0
-        for c in range(metrics.shape[0]):
-            running += weights[c]
-            if running >= target:
-                return c
-    return choice
+def _draw(weights: np.ndarray, uniform: float) -> int:
+    """Index drawn with probability proportional to ``weights``: the first ``c`` whose running sum
+    reaches ``uniform * total``, accumulated in candidate order as ``np.cumsum`` in the reference."""
+    total = 0.0
+    for c in range(weights.shape[0]):
+        total += weights[c]
+    target, running = uniform * total, 0.0
+    for c in range(weights.shape[0]):
+        running += weights[c]
+        if running >= target:
+            return c
+    return weights.shape[0] - 1
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -94,8 +86,9 @@ def atso_sweep(
     For the ``sum_rate`` objective the metric of a candidate ``(a, theta^R, theta^T)`` is separable,
     ``B (f_K(a, theta^R) + f_J(a, theta^T))`` with ``f_U = log2(1 + snr |z_U|^2)`` (eq. 13), so each
     element costs ``2 n_a n_p`` logarithms instead of ``2 n_a n_p^2``; every candidate's metric is still
-    formed as ``B (f_K + f_J)``, bit for bit the value the full loop gives. ``paper_power``
-    (``snr |z_K + z_J|^2``) is not separable and runs the full candidate loop.
+    formed as ``B (f_K + f_J)``, bit for bit the value the full loop gives, and each candidate's
+    tempered weight is computed once. ``paper_power`` (``snr |z_K + z_J|^2``) is not separable and runs
+    the full candidate loop.
 
     :param cascade_k: ``c_{K,s}``, complex shape ``(N_S,)``; ``cascade_j`` likewise for J.
     :param direct_k: ``h_MK`` (complex); ``direct_j`` likewise.
@@ -124,8 +117,8 @@ def atso_sweep(
     weights = np.empty(n_a * n_p * n_p)
     rot_r = np.empty(n_p, dtype=np.complex128)
     rot_t = np.empty(n_p, dtype=np.complex128)
-    log_k = np.empty(n_p)
-    log_j = np.empty(n_p)
+    log_k = np.empty((n_a, n_p))
+    log_j = np.empty((n_a, n_p))
     temperature = t_init
     for s in range(n):
         base_k = sum_k - contrib_k[s]
@@ -141,21 +134,25 @@ def atso_sweep(
                 for p in range(n_p):  # the n_p K-terms and n_p J-terms of this split candidate
                     z_k = base_k + amp_r * rot_r[p]
                     z_j = base_j + amp_t * rot_t[p]
-                    log_k[p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
-                    log_j[p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
+                    log_k[ia, p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
+                    log_j[ia, p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
             for ir in range(n_p):
                 z_k = base_k + amp_r * rot_r[ir]
                 for it in range(n_p):
                     if paper_power:
                         value = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, True)
                     else:
-                        value = bandwidth * (log_k[ir] + log_j[it])
+                        value = bandwidth * (log_k[ia, ir] + log_j[ia, it])
                     metrics[index] = value
                     if value > top:
                         top, choice = value, index
                     bottom = min(bottom, value)
                     index += 1
-        choice = _select(metrics, weights, top, bottom, choice, uniforms[s], temperature, t_min, selection_scale)
+        if temperature > t_min and top > bottom:  # step 3: tempered draw; else the (first) best
+            scale = selection_scale * temperature * (top - bottom)
+            for c in range(metrics.shape[0]):  # each candidate's weight, computed once
+                weights[c] = np.exp((metrics[c] - top) / scale)
+            choice = _draw(weights, uniforms[s])
         ia, rest = choice // (n_p * n_p), choice % (n_p * n_p)
         ir, it = rest // n_p, rest % n_p
         a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
