@@ -87,15 +87,21 @@ def build(name: str, n_agents: int, hidden: int, batch: int, device: str, fill: 
     return model
 
 
-def time_steps(model: BaseAlgorithm, steps: int, device: str) -> float:
-    """Milliseconds per gradient step over ``steps`` steps."""
+def time_steps(model: BaseAlgorithm, steps: int, device: str, clock: str = "wall") -> float:
+    """
+    Milliseconds per gradient step over ``steps`` steps.
+
+    :param clock: ``"wall"`` (elapsed time) or ``"cpu"`` (CPU time of this process, all threads: less
+        sensitive to other processes on a shared machine, but it counts busy-waiting threads).
+    """
+    timer = time.perf_counter if clock == "wall" else time.process_time
     if device.startswith("cuda"):
         th.cuda.synchronize()
-    start = time.perf_counter()
+    start = timer()
     model.train(gradient_steps=steps, batch_size=model.batch_size)  # type: ignore[attr-defined]
     if device.startswith("cuda"):
         th.cuda.synchronize()
-    return (time.perf_counter() - start) / steps * 1e3
+    return (timer() - start) / steps * 1e3
 
 
 def main() -> None:
@@ -109,6 +115,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2, help="torch.set_num_threads (0: leave as is)")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--algos", nargs="+", default=["HMCD", "MASAC", "MADDPG", "SAL"])
+    parser.add_argument("--clock", choices=["wall", "cpu"], default="wall", help="elapsed or process CPU time")
     args = parser.parse_args()
     if args.threads > 0:
         th.set_num_threads(args.threads)
@@ -124,14 +131,14 @@ def main() -> None:
     for round_index in range(args.rounds):
         order = names[round_index % len(names) :] + names[: round_index % len(names)]
         for name in order:
-            times[name].append(time_steps(models[name], args.steps, args.device))
+            times[name].append(time_steps(models[name], args.steps, args.device, args.clock))
 
     load_end = os.getloadavg()[0]
     print(
         f"one gradient step, N={args.n_agents} (state {3 * args.n_agents + 4}, joint action {4 * args.n_agents}), "
         f"hidden {args.hidden}, batch {args.batch}, device {args.device}, torch threads {th.get_num_threads()}, "
-        f"{args.rounds} rounds x {args.steps} steps, load average {load_start:.2f} -> {load_end:.2f} "
-        f"on {os.cpu_count()} CPUs"
+        f"{args.rounds} rounds x {args.steps} steps, {args.clock} clock, "
+        f"load average {load_start:.2f} -> {load_end:.2f} on {os.cpu_count()} CPUs"
     )
     print(f"{'learner':<8} {'ms/step median':>15} {'ms/step min':>12} {'x SAC median':>13} {'x SAC min':>10}")
     ratios = {name: statistics.median(t / s for t, s in zip(times[name], times["SAC"])) for name in names}

@@ -69,29 +69,29 @@ def timed_repeats(run: Callable[[], float], repeats: int) -> dict[str, Any]:
     return {"median": statistics.median(values), "min": min(values), "max": max(values), "repeats": values}
 
 
-def env_steps_per_second(
-    overrides: dict[str, Any], steps: int, repeats: int, warmup: int = 200, seed: int = 0
-) -> dict[str, Any]:
-    """Steps/s of ``gymnasium.make("StarRisUvaa-v0", **overrides)`` (wrappers included).
+class EnvLoop:
+    """``gymnasium.make("StarRisUvaa-v0", **overrides)`` (wrappers included) stepping one fixed action.
 
-    A fixed random action (uniform in ``[-1, 1]``, seeded) is stepped in a loop after ``warmup``
-    untimed steps; the env is reset when an episode ends, and the resets count in the time (one per
-    ``horizon`` steps), as they do in training.
+    The action is uniform in ``[-1, 1]`` (seeded); the env is reset when an episode ends, and the
+    resets count in the time (one per ``horizon`` steps), as they do in training.
 
     :param overrides: ScenarioConfig fields.
-    :param steps: timed steps per repeat.
-    :param repeats: timed repeats.
-    :return: ``steps_per_s`` (median/min/max/repeats) and ``us_per_step`` at the median.
+    :param seed: seeds the env and the action.
     """
-    import gymnasium
 
-    import star_ris_uvaa
+    def __init__(self, overrides: dict[str, Any], seed: int = 0) -> None:
+        import gymnasium
 
-    env = gymnasium.make(star_ris_uvaa.ENV_ID, **overrides)
-    env.reset(seed=seed)
-    action = np.random.default_rng(seed).uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+        import star_ris_uvaa
 
-    def loop(count: int) -> float:
+        self.env = gymnasium.make(star_ris_uvaa.ENV_ID, **overrides)
+        self.env.reset(seed=seed)
+        shape = self.env.action_space.shape or ()
+        self.action = np.random.default_rng(seed).uniform(-1.0, 1.0, shape).astype(np.float32)
+
+    def rate(self, count: int) -> float:
+        """Steps/s over ``count`` steps."""
+        env, action = self.env, self.action
         start = time.perf_counter()
         for _ in range(count):
             _, _, terminated, truncated, _ = env.step(action)
@@ -99,7 +99,41 @@ def env_steps_per_second(
                 env.reset()
         return count / (time.perf_counter() - start)
 
-    loop(warmup)
-    rates = timed_repeats(lambda: loop(steps), repeats)
-    env.close()
+
+def interleaved_steps_per_second(
+    cases: dict[str, dict[str, Any]], steps: dict[str, int], repeats: int, warmup: int = 200
+) -> dict[str, dict[str, Any]]:
+    """Steps/s of several env configs, timed round robin so that a burst of load hits all alike.
+
+    :param cases: name -> ScenarioConfig fields.
+    :param steps: name -> timed steps per repeat.
+    :param repeats: rounds; each round times every case once.
+    :param warmup: untimed steps per case first.
+    :return: name -> ``steps_per_s`` (median/min/max/repeats), ``us_per_step`` at the median, sizes.
+    """
+    loops = {name: EnvLoop(overrides) for name, overrides in cases.items()}
+    for name, loop in loops.items():
+        loop.rate(min(warmup, steps[name]))
+    rates: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(repeats):
+        for name, loop in loops.items():
+            rates[name].append(loop.rate(steps[name]))
+    out = {}
+    for name, values in rates.items():
+        median = statistics.median(values)
+        summary = {"median": median, "min": min(values), "max": max(values), "repeats": values}
+        out[name] = {"steps_per_s": summary, "us_per_step": 1e6 / median, "steps": steps[name],
+                     "config": cases[name]}
+        loops[name].env.close()
+    return out
+
+
+def env_steps_per_second(
+    overrides: dict[str, Any], steps: int, repeats: int, warmup: int = 200, seed: int = 0
+) -> dict[str, Any]:
+    """Steps/s of one env config (see :class:`EnvLoop`): median, min and max over ``repeats`` of ``steps``."""
+    loop = EnvLoop(overrides, seed)
+    loop.rate(warmup)
+    rates = timed_repeats(lambda: loop.rate(steps), repeats)
+    loop.env.close()
     return {"steps_per_s": rates, "us_per_step": 1e6 / rates["median"], "steps": steps, "config": overrides}

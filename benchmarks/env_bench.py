@@ -10,25 +10,24 @@ from typing import Any
 
 import numpy as np
 
-from .common import env_steps_per_second, load_average
+from .common import interleaved_steps_per_second, load_average
 
 RIS_SHAPES = {60: (6, 10), 100: (10, 10), 256: (16, 16), 1024: (32, 32)}
 """``N_S`` -> (rows, cols) of the scaling grid."""
 
 
 def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference_steps: int) -> dict[str, Any]:
-    """Steps/s at ``base`` with the atso, cophase and fixed controllers (fast path) and atso on the reference path."""
+    """Steps/s at ``base`` with the atso, cophase and fixed controllers (fast path) and atso on the reference
+    path, timed round robin (``repeats`` rounds of ``steps`` steps each, ``reference_steps`` on the reference)."""
     cases = {
         "atso": {**base, "ris_controller": "atso"},
         "cophase": {**base, "ris_controller": "cophase"},
         "fixed": {**base, "ris_controller": "fixed"},
         "atso_reference_path": {**base, "ris_controller": "atso", "fast_path": False},
     }
-    results = {}
-    for name, overrides in cases.items():
-        count = reference_steps if name.endswith("reference_path") else steps
-        results[name] = env_steps_per_second(overrides, count, repeats, warmup=min(200, count))
-        results[name]["load_after"] = load_average()
+    counts = {name: reference_steps if name.endswith("reference_path") else steps for name in cases}
+    results: dict[str, Any] = dict(interleaved_steps_per_second(cases, counts, repeats))
+    results["load_after"] = load_average()
     results["fast_over_reference"] = (
         results["atso"]["steps_per_s"]["median"] / results["atso_reference_path"]["steps_per_s"]["median"]
     )
@@ -81,42 +80,52 @@ def _slope(xs: list[float], ys: list[float]) -> float:
 
 def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[int], steps: int,
                     repeats: int, full_grid: bool, candidates: list[int]) -> dict[str, Any]:
-    """Env step cost over N_M x N_S (fast path, ATSO), and over the ATSO phase-candidate count."""
+    """Env step cost over N_M x N_S (fast path, ATSO), and over the ATSO phase-candidate count.
+
+    All configurations are timed round robin (``repeats`` rounds; ``steps * 60 / N_S`` steps per
+    configuration and round); the cost of each is the median over rounds.
+    """
     n_ref = 8 if 8 in n_uavs else n_uavs[0]  # the N_S sweep runs at N_M = n_ref
     s_ref = 60 if 60 in n_elements else n_elements[0]  # the N_M sweep runs at N_S = s_ref
     grid = [(n, s) for n in n_uavs for s in n_elements] if full_grid else (
         [(n, s_ref) for n in n_uavs] + [(n_ref, s) for s in n_elements if s != s_ref])
-    points = []
+    cases: dict[str, dict[str, Any]] = {}
+    counts: dict[str, int] = {}
     for n, s in grid:
         rows, cols = RIS_SHAPES[s]
-        overrides = {**base, "n_uavs": n, "ris_rows": rows, "ris_cols": cols}
-        count = max(20, int(steps * 60 / max(s, 60)))
-        result = env_steps_per_second(overrides, count, repeats, warmup=min(50, count))
-        points.append({"n_uavs": n, "n_elements": s, "us_per_step": result["us_per_step"],
-                       "steps_per_s": result["steps_per_s"]["median"]})
+        cases[f"{n}x{s}"] = {**base, "n_uavs": n, "ris_rows": rows, "ris_cols": cols}
+        counts[f"{n}x{s}"] = max(20, int(steps * 60 / max(s, 60)))
+    for n_p in candidates:
+        cases[f"candidates{n_p}"] = {**base, "ris_rows": 16, "ris_cols": 16, "atso_phase_candidates": n_p}
+        counts[f"candidates{n_p}"] = max(20, steps // 4)
+    timed = interleaved_steps_per_second(cases, counts, repeats, warmup=50)
+    def best_us(name: str) -> float:
+        return 1e6 / timed[name]["steps_per_s"]["max"]
 
-    def cost(n: int, s: int) -> float:
-        return next(p["us_per_step"] for p in points if p["n_uavs"] == n and p["n_elements"] == s)
+    points = [{"n_uavs": n, "n_elements": s, "us_per_step": timed[f"{n}x{s}"]["us_per_step"],
+               "us_per_step_best": best_us(f"{n}x{s}"), "steps_per_s": timed[f"{n}x{s}"]["steps_per_s"]["median"]}
+              for n, s in grid]
+
+    def cost(n: int, s: int) -> float:  # the exponents use the best round: the cost without contention
+        return next(p["us_per_step_best"] for p in points if p["n_uavs"] == n and p["n_elements"] == s)
 
     uav_costs = [cost(n, s_ref) for n in n_uavs]
     element_costs = [cost(n_ref, s) for s in n_elements]
-    candidate_points = []
-    for n_p in candidates:
-        overrides = {**base, "ris_rows": 16, "ris_cols": 16, "atso_phase_candidates": n_p}
-        result = env_steps_per_second(overrides, max(20, steps // 4), repeats, warmup=20)
-        n_c = int(base.get("atso_amplitude_candidates", 3)) * n_p * n_p  # 3 split candidates by default
-        candidate_points.append({"phase_candidates": n_p, "candidates_per_element": n_c,
-                                 "us_per_step": result["us_per_step"]})
+    n_a = int(base.get("atso_amplitude_candidates", 3))  # 3 split candidates by default
+    candidate_points = [{"phase_candidates": n_p, "candidates_per_element": n_a * n_p * n_p,
+                         "us_per_step": timed[f"candidates{n_p}"]["us_per_step"],
+                         "us_per_step_best": best_us(f"candidates{n_p}")} for n_p in candidates]
     out: dict[str, Any] = {
         "points": points,
         "exponent_n_uavs": _slope([float(n) for n in n_uavs], uav_costs),
         "exponent_n_elements": _slope([float(s) for s in n_elements], element_costs),
         "candidates": candidate_points,
-        "note": f"log-log slopes between the two largest sizes (N_S = {s_ref} for N_M, N_M = {n_ref} for N_S)",
+        "note": f"log-log slopes of the best round's cost between the two largest sizes (N_S = {s_ref} for N_M, "
+                f"N_M = {n_ref} for N_S)",
     }
     if len(candidate_points) >= 2:
         out["exponent_candidates"] = _slope([float(p["candidates_per_element"]) for p in candidate_points],
-                                            [p["us_per_step"] for p in candidate_points])
+                                            [p["us_per_step_best"] for p in candidate_points])
     return out
 
 

@@ -14,6 +14,7 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -153,7 +154,8 @@ def memory_section(timesteps: int, buffer_size: int, learning_starts: int, timeo
     command = [sys.executable, "-m", "benchmarks.memory_probe", "--timesteps", str(timesteps),
                "--buffer-size", str(buffer_size), "--learning-starts", str(learning_starts)]
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False,
+                              cwd=Path(__file__).resolve().parent.parent)
     except subprocess.TimeoutExpired:
         return {"status": "error", "note": f"memory probe exceeded {timeout_s} s", "command": " ".join(command)}
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]

@@ -55,10 +55,13 @@ def render(results: dict[str, Any]) -> str:
     if "env" in s and not _skipped("env", s["env"]):
         env = s["env"]
         out += ["## Env throughput (`gymnasium.make(\"StarRisUvaa-v0\")`, wrappers included)", ""]
-        rows = [[name, r["steps_per_s"]["median"], r["steps_per_s"]["max"], r["us_per_step"], r["load_after"]]
+        rows = [[name, r["steps_per_s"]["median"], r["steps_per_s"]["max"], r["us_per_step"], r["steps"],
+                 len(r["steps_per_s"]["repeats"])]
                 for name, r in env.items() if isinstance(r, dict) and "steps_per_s" in r]
-        out += _table(["case", "steps/s (median)", "steps/s (best)", "us/step", "load after"], rows)
-        out += [f"Fast path / reference path (atso): {_f(env['fast_over_reference'])}x.", ""]
+        out += _table(["case", "steps/s (median)", "steps/s (best)", "us/step (median)", "steps per repeat",
+                       "repeats"], rows)
+        out += [f"Cases timed round robin; load after: {env['load_after']}. Fast path / reference path (atso): "
+                f"{_f(env['fast_over_reference'])}x.", ""]
     if "breakdown" in s and not _skipped("breakdown", s["breakdown"]):
         b = s["breakdown"]
         out += ["## Where an env step's time goes (atso, fast path)", ""]
@@ -115,14 +118,17 @@ def _section(key: str, sec: dict[str, Any]) -> list[str]:
     if key == "scaling":
         uavs = sorted({p["n_uavs"] for p in sec["points"]})
         elements = sorted({p["n_elements"] for p in sec["points"]})
-        lookup = {(p["n_uavs"], p["n_elements"]): p["us_per_step"] for p in sec["points"]}
-        rows = [[n, *[lookup.get((n, e)) for e in elements]] for n in uavs]
-        lines = ["Env step (us, fast path, atso) over N_M (rows) and N_S (columns):", ""]
-        lines += _table(["N_M \\ N_S", *map(str, elements)], rows)
+        lines = []
+        for key_name, label in (("us_per_step", "median"), ("us_per_step_best", "best round")):
+            lookup = {(p["n_uavs"], p["n_elements"]): p[key_name] for p in sec["points"]}
+            rows = [[n, *[lookup.get((n, e)) for e in elements]] for n in uavs]
+            lines += [f"Env step (us, fast path, atso, {label}) over N_M (rows) and N_S (columns):", ""]
+            lines += _table(["N_M \\ N_S", *map(str, elements)], rows)
         if sec.get("candidates"):
-            lines += _table(["ATSO phase candidates (N_S = 256)", "candidates per element", "us/step"],
-                            [[p["phase_candidates"], p["candidates_per_element"], p["us_per_step"]]
-                             for p in sec["candidates"]])
+            lines += _table(["ATSO phase candidates (N_S = 256)", "candidates per element", "us/step (median)",
+                             "us/step (best round)"],
+                            [[p["phase_candidates"], p["candidates_per_element"], p["us_per_step"],
+                              p["us_per_step_best"]] for p in sec["candidates"]])
         exps = [f"N_M {_f(sec['exponent_n_uavs'])}", f"N_S {_f(sec['exponent_n_elements'])}"]
         if "exponent_candidates" in sec:
             exps.append(f"candidates {_f(sec['exponent_candidates'])}")

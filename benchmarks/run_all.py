@@ -22,28 +22,28 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .common import load_average, machine_info
+from .common import env_steps_per_second, load_average, machine_info
 
 SCHEMA_VERSION = 1
 SECTIONS = ("env", "breakdown", "atso", "naive", "learner", "flops", "learner_scaling", "scaling", "memory", "parallel")
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 FULL_PLAN: dict[str, Any] = {
-    "env_steps": 3000, "env_repeats": 5, "reference_steps": 600,
+    "env_steps": 1000, "env_repeats": 15, "reference_steps": 250,
     "breakdown_calls": 100, "breakdown_repeats": 15,
     "atso_slots": 300, "atso_reference_slots": 20, "atso_repeats": 5,
     "naive_repeats": 5,
     "learner_n_agents": 8, "learner_hidden": 256, "learner_batch": 256, "learner_steps": 5,
     "learner_rounds": 5, "learner_warmup": 5, "torch_threads": 2,
-    "learner_scaling_n": [4, 8, 16, 32], "learner_scaling_rounds": 3, "learner_scaling_steps": 3,
+    "learner_scaling_n": [4, 8, 16, 32], "learner_scaling_rounds": 5, "learner_scaling_steps": 3,
     "scaling_n_uavs": [4, 8, 16, 32], "scaling_n_elements": [60, 100, 256, 1024], "scaling_steps": 1000,
-    "scaling_repeats": 3, "scaling_full_grid": True, "scaling_candidates": [3, 5, 7],
+    "scaling_repeats": 7, "scaling_full_grid": True, "scaling_candidates": [3, 5, 7],
     "memory_timesteps": 300, "memory_learning_starts": 256, "memory_buffer_size": 100_000, "memory_timeout_s": 300,
     "parallel_steps": 1000, "parallel_repeats": 3,
 }
 QUICK_PLAN: dict[str, Any] = {
     **FULL_PLAN,
-    "env_steps": 800, "env_repeats": 3, "reference_steps": 200,
+    "env_steps": 400, "env_repeats": 5, "reference_steps": 100,
     "breakdown_calls": 50, "breakdown_repeats": 5,
     "atso_slots": 60, "atso_reference_slots": 5, "atso_repeats": 3,
     "naive_repeats": 2,
@@ -103,7 +103,7 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
     if name == "naive":
         env = done.get("env", {}).get("atso")
         if env is None:
-            env = env_bench.env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
+            env = env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
         return env_bench.naive_section(base, env["us_per_step"], p["naive_repeats"])
     if name == "learner":
         return learner.learner_section(p["learner_n_agents"], p["learner_hidden"], p["learner_batch"],

@@ -25,9 +25,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import star_ris_uvaa
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+import star_ris_uvaa
 from experiments.one_episode import parse_overrides
 from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent

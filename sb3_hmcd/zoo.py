@@ -192,8 +192,9 @@ def _continuing(cls: type[BaseAlgorithm]) -> type[BaseAlgorithm]:
 
 
 def checkpoint_replay_buffer(model_path: str) -> str | None:
-    """The replay buffer saved with a model: ``replay_buffer.pkl`` in its folder, else the
-    ``CheckpointCallback`` file of the same step count; None when there is neither."""
+    """The replay buffer saved with a model: for a checkpoint ``<prefix>_<N>_steps.zip`` the
+    ``CheckpointCallback`` file ``<prefix>_replay_buffer_<N>_steps.pkl`` when it exists, otherwise
+    ``replay_buffer.pkl`` in the model's folder; None when there is neither."""
     folder, name = os.path.split(model_path)
     final = os.path.join(folder, "replay_buffer.pkl")
     match = _CHECKPOINT.match(name)
@@ -237,6 +238,8 @@ class ExperimentManager(rl_zoo3.exp_manager.ExperimentManager):
         if buffer is not None and buffer != final and hasattr(model, "load_replay_buffer"):
             print(f"Loading replay buffer {buffer}")
             model.load_replay_buffer(buffer, truncate_last_traj=self.truncate_last_trajectory)
+        # rl_zoo3's learn() calls model.learn(n) with the default reset_num_timesteps=True; a thin
+        # subclass (not saved: SB3 stores no class in the zip) turns that default off.
         model.__class__ = _continuing(type(model))
         return model
 

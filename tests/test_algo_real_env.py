@@ -30,7 +30,9 @@ def make_env(scenario: dict[str, Any]) -> gym.Env:
 
 
 @pytest.mark.parametrize(("cls", "kwargs"), VARIANTS, ids=["hmcd", "hmcd-ablated", "masac", "maddpg", "sal", "random"])
-def test_short_learn_on_the_star_ris_env(cls: type, kwargs: dict[str, Any], small_scenario: dict[str, Any], tmp_path) -> None:
+def test_short_learn_on_the_star_ris_env(
+    cls: type, kwargs: dict[str, Any], small_scenario: dict[str, Any], tmp_path
+) -> None:
     env = make_env(small_scenario)
     params = {} if cls is RandomAgent else {**SMALL, **kwargs}
     model = cls("MlpPolicy", env, seed=0, **params)

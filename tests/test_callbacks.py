@@ -10,11 +10,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-import star_ris_uvaa
 import torch as th
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
+import star_ris_uvaa
 from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd.callbacks import METRIC_UNITS, DomainMetricsCallback, EpisodeMetrics, OptionalWandbCallback
 

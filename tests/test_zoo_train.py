@@ -18,7 +18,7 @@ import pytest
 import torch as th
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from sb3_hmcd import HMCD, RandomAgent, enjoy, train
+from sb3_hmcd import HMCD, enjoy, train
 
 SMALL = ["--env-kwargs", "n_uavs:3", "ris_rows:2", "ris_cols:3", "horizon:10"]
 FAST = ["-params", "learning_starts:20", "batch_size:16", "buffer_size:1000", "--verbose", "0", "--num-threads", "1"]
@@ -93,13 +93,13 @@ def test_train_records_checkpoints_and_resumes(tmp_path: Path) -> None:
 
 
 def test_enjoy_loads_a_trained_agent(capsys: pytest.CaptureFixture[str]) -> None:
-    train.main(["--algo", "random", "-n", "20", "--seed", "0", "--eval-freq", "-1", "--verbose", "0", *SMALL])
+    train.main(["-n", "30", "--seed", "0", "--eval-freq", "-1", *SMALL, *FAST])
     capsys.readouterr()
-    enjoy.main(["--algo", "random", "--exp-id", "1", "-n", "25"])
+    enjoy.main(["--exp-id", "1", "-n", "25"])
     out = capsys.readouterr().out
-    assert f"Loading {Path('logs/random/StarRisUvaa-v0_1/StarRisUvaa-v0.zip')}" in out
+    assert f"Loading {RUN / 'StarRisUvaa-v0.zip'}" in out
     assert out.count("Episode Reward:") == 2  # two full 10-slot episodes in 25 steps
-    assert isinstance(RandomAgent.load("logs/random/StarRisUvaa-v0_1/StarRisUvaa-v0.zip"), RandomAgent)
+    assert isinstance(HMCD.load(RUN / "StarRisUvaa-v0.zip"), HMCD)
 
 
 def test_optimize_shares_a_journal_study(tmp_path: Path) -> None:
@@ -138,8 +138,10 @@ def test_track_writes_offline_wandb_run(tmp_path: Path) -> None:
 
 def test_every_config_trains() -> None:
     """Each algorithm's config runs a few updates through the launcher (the configs cannot rot)."""
-    for algo in ["hmcd", "masac", "maddpg", "sal"]:
+    for algo in ["hmcd", "masac", "maddpg", "sal", "random"]:
+        fast = ["--verbose", "0", "--num-threads", "1"] if algo == "random" else FAST
         train.main(["--algo", algo, "-n", "30", "--seed", "0", "--eval-freq", "-1", "--log-interval", "1",
-                    *SMALL, *FAST])  # fmt: skip
-        assert (Path("logs") / algo / "StarRisUvaa-v0_1" / "StarRisUvaa-v0.zip").is_file()
-        assert "rollout/rate_mbps" in (Path("logs") / algo / "StarRisUvaa-v0_1" / "progress.csv").read_text()
+                    *SMALL, *fast])  # fmt: skip
+        run = Path("logs") / algo / "StarRisUvaa-v0_1"
+        assert (run / "StarRisUvaa-v0.zip").is_file()
+        assert "rollout/rate_mbps" in (run / "progress.csv").read_text()

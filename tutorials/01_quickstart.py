@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -32,9 +34,9 @@ import os
 import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
-import star_ris_uvaa
 import torch
 
+import star_ris_uvaa
 from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd.callbacks import DomainMetricsCallback, EpisodeMetrics
 

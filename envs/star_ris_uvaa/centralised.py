@@ -45,7 +45,10 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium declares it as an instance attribute)
     agent_action_dim = 4
 
-    def __init__(self, config: ScenarioConfig | None = None, **overrides: Any) -> None:
+    def __init__(self, config: ScenarioConfig | None = None, render_mode: str | None = None, **overrides: Any) -> None:
+        # There is no frame renderer (plot info["uav_positions"] instead); a requested mode is kept so that
+        # wrappers that ask for one (SB3's make_vec_env asks for "rgb_array") still work, and render() is None.
+        self.render_mode = render_mode
         self.parallel_env = StarRisUvaaParallelEnv(config, **overrides)
         self.config = self.parallel_env.config
         self._simulator = self.parallel_env.simulator
@@ -61,6 +64,10 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def velocity_guidance(self) -> dict[str, float | int]:
         """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
         return self._simulator.velocity_guidance
+
+    def render(self) -> None:
+        """No frame renderer: plot ``info["uav_positions"]`` instead (see ``experiments/plotting.py``)."""
+        return None
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
         """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first)."""

@@ -106,7 +106,7 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         return self.simulator.observation()
 
     def render(self) -> None:
-        """No renderer: use :mod:`star_ris_uvaa.plotting` on ``info["uav_positions"]``."""
+        """No renderer: plot ``info["uav_positions"]`` (see ``experiments/plotting.py``)."""
         return None
 
     def close(self) -> None:

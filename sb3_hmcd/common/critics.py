@@ -24,6 +24,12 @@ from sb3_hmcd.common.torch_layers import BatchedLinear, create_batched_mlp, make
 __all__ = ["AttentionCritic", "CentralisedCritic", "LocalCritic", "MultiAgentCritic"]
 
 
+def _softmax_last(scores: th.Tensor) -> th.Tensor:
+    """Softmax over a short last dimension (``th.softmax`` is several times slower there on CPU)."""
+    exp = (scores - scores.amax(dim=-1, keepdim=True)).exp_()
+    return exp / exp.sum(dim=-1, keepdim=True)
+
+
 class MultiAgentCritic(BaseModel):
     """
     Base class: ``n_critics`` twin critics for each of ``n_agents`` agents.
@@ -237,7 +243,7 @@ class AttentionCritic(MultiAgentCritic):
         keys = self.key(flat_actions).reshape(n_c, batch, n_agents, d_k)
         values = self.value(flat_actions).reshape(n_c, batch, n_agents, d_k)
         scores = th.matmul(queries, keys.transpose(2, 3)) / math.sqrt(d_k)
-        weights = th.softmax(scores.masked_fill(self.self_mask, float("-inf")), dim=-1)
+        weights = _softmax_last(scores.masked_fill(self.self_mask, float("-inf")))
         self.latest_attention = weights.detach()
         summary = th.matmul(weights, values)  # (n_c, B, N, d_k)
         return summary.transpose(1, 2).reshape(self.n_members, batch, d_k)
@@ -252,8 +258,9 @@ class AttentionCritic(MultiAgentCritic):
         hidden = self.g(th.cat([states, own], dim=2))
         pre_activation = self.f_in(hidden)
         if self.n_agents > 1:
-            # [h_m, x_m] W_f = h_m W_f,h + x_m W_f,x, the second product accumulated in place of a sum.
-            pre_activation = th.baddbmm(pre_activation, self.attend(hidden, actions), self.f_in_attention.weight)
+            # [h_m, x_m] W_f = h_m W_f,h + x_m W_f,x: the second product is accumulated in place into the
+            # first (a fresh tensor that f_in's backward does not need).
+            pre_activation = pre_activation.baddbmm_(self.attend(hidden, actions), self.f_in_attention.weight)
         else:
             self.latest_attention = None
         return self._split_members(self.f_out(pre_activation))

@@ -24,7 +24,8 @@ class HMCD(MultiAgentSAC):
     soft updates follow eqs. 23-26 with each UAV's own reward (see :class:`MultiAgentSAC`). During
     training rollouts, the speed a UAV flies is blended with a guidance speed around the
     maximum-endurance speed ``v_me``, from pure guidance at the start to pure policy at the end, and the
-    blended action is what the replay buffer stores. The STAR-RIS agent (ATSO, Algorithm 1) acts inside
+    blended action is what the replay buffer stores (warm-up actions are blended too; ``predict`` and
+    evaluation use the policy's own actions). The STAR-RIS agent (ATSO, Algorithm 1) acts inside
     the environment step, so every algorithm and evaluation shares it.
 
     Takes every parameter of :class:`MultiAgentSAC` (with the paper's defaults: lr 7e-4, gamma 0.90,
