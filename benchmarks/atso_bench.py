@@ -53,8 +53,12 @@ def time_sweep(sweep: Any, inputs: list[tuple[Any, ...]], repeats: int) -> dict[
         for args in copies:
             sweep(*args)
         per_repeat.append((time.perf_counter() - start) / len(copies) * 1e6)
-    return {"us_per_slot": statistics.median(per_repeat), "us_min": min(per_repeat), "repeats": per_repeat,
-            "slots": len(inputs)}
+    return {
+        "us_per_slot": statistics.median(per_repeat),
+        "us_min": min(per_repeat),
+        "repeats": per_repeat,
+        "slots": len(inputs),
+    }
 
 
 def agreement(inputs: list[tuple[Any, ...]]) -> dict[str, Any]:
@@ -79,9 +83,7 @@ def atso_section(overrides: dict[str, Any], slots: int, reference_slots: int, re
     atso_sweep(*_fresh(inputs[0]))  # compile / load the cache outside the timing
     kernel = time_sweep(atso_sweep, inputs, repeats)
     reference = time_sweep(atso_sweep_reference, inputs[:reference_slots], max(1, repeats // 2))
-    controller = AtsoController(
-        amplitude_candidates=inputs[0][14].size, phase_candidates=inputs[0][15].size
-    )
+    controller = AtsoController(amplitude_candidates=inputs[0][14].size, phase_candidates=inputs[0][15].size)
     return {
         "n_elements": int(inputs[0][0].size),
         "candidates_per_element": controller.candidates_per_element,

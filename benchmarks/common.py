@@ -122,8 +122,7 @@ def interleaved_steps_per_second(
     for name, values in rates.items():
         median = statistics.median(values)
         summary = {"median": median, "min": min(values), "max": max(values), "repeats": values}
-        out[name] = {"steps_per_s": summary, "us_per_step": 1e6 / median, "steps": steps[name],
-                     "config": cases[name]}
+        out[name] = {"steps_per_s": summary, "us_per_step": 1e6 / median, "steps": steps[name], "config": cases[name]}
         loops[name].env.close()
     return out
 

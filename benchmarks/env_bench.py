@@ -57,8 +57,12 @@ def naive_section(base: dict[str, Any], env_us_per_step: float, repeats: int) ->
         naive_slot(cfg, state, action, generator)
         times.append((time.perf_counter() - start) * 1e6)
     naive_us = statistics.median(times)
-    compact = {**base, "uav_area_x_m": (1499.0, 1501.0), "uav_area_y_m": (1449.0, 1451.0),
-               "uav_altitude_m": (60.0, 62.0)}
+    compact = {
+        **base,
+        "uav_area_x_m": (1499.0, 1501.0),
+        "uav_area_y_m": (1449.0, 1451.0),
+        "uav_altitude_m": (60.0, 62.0),
+    }
     checks = {"defaults": check_against_env(base), "compact_swarm": check_against_env(compact)}
     return {
         "naive_us_per_step": naive_us,
@@ -66,8 +70,7 @@ def naive_section(base: dict[str, Any], env_us_per_step: float, repeats: int) ->
         "env_us_per_step": env_us_per_step,
         "speedup_vs_naive": naive_us / env_us_per_step,
         "checks": checks,
-        "check_passed": checks["compact_swarm"]["rate_rel_diff"] < 1e-6
-        and checks["defaults"]["rate_rel_diff"] < 0.02,
+        "check_passed": checks["compact_swarm"]["rate_rel_diff"] < 1e-6 and checks["defaults"]["rate_rel_diff"] < 0.02,
         "check_tolerance": "rate within 1e-6 where the 181 x 360 quadrature converges (2 m swarm), "
         "within 2% at the defaults (100 m swarm, quadrature aliasing)",
     }
@@ -78,8 +81,15 @@ def _slope(xs: list[float], ys: list[float]) -> float:
     return math.log(ys[-1] / ys[-2]) / math.log(xs[-1] / xs[-2])
 
 
-def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[int], steps: int,
-                    repeats: int, full_grid: bool, candidates: list[int]) -> dict[str, Any]:
+def scaling_section(
+    base: dict[str, Any],
+    n_uavs: list[int],
+    n_elements: list[int],
+    steps: int,
+    repeats: int,
+    full_grid: bool,
+    candidates: list[int],
+) -> dict[str, Any]:
     """Env step cost over N_M x N_S (fast path, ATSO), and over the ATSO phase-candidate count.
 
     All configurations are timed round robin (``repeats`` rounds; ``steps * 60 / N_S`` steps per
@@ -87,8 +97,11 @@ def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[in
     """
     n_ref = 8 if 8 in n_uavs else n_uavs[0]  # the N_S sweep runs at N_M = n_ref
     s_ref = 60 if 60 in n_elements else n_elements[0]  # the N_M sweep runs at N_S = s_ref
-    grid = [(n, s) for n in n_uavs for s in n_elements] if full_grid else (
-        [(n, s_ref) for n in n_uavs] + [(n_ref, s) for s in n_elements if s != s_ref])
+    grid = (
+        [(n, s) for n in n_uavs for s in n_elements]
+        if full_grid
+        else ([(n, s_ref) for n in n_uavs] + [(n_ref, s) for s in n_elements if s != s_ref])
+    )
     cases: dict[str, dict[str, Any]] = {}
     counts: dict[str, int] = {}
     for n, s in grid:
@@ -99,12 +112,20 @@ def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[in
         cases[f"candidates{n_p}"] = {**base, "ris_rows": 16, "ris_cols": 16, "atso_phase_candidates": n_p}
         counts[f"candidates{n_p}"] = max(20, steps // 4)
     timed = interleaved_steps_per_second(cases, counts, repeats, warmup=50)
+
     def best_us(name: str) -> float:
         return 1e6 / timed[name]["steps_per_s"]["max"]
 
-    points = [{"n_uavs": n, "n_elements": s, "us_per_step": timed[f"{n}x{s}"]["us_per_step"],
-               "us_per_step_best": best_us(f"{n}x{s}"), "steps_per_s": timed[f"{n}x{s}"]["steps_per_s"]["median"]}
-              for n, s in grid]
+    points = [
+        {
+            "n_uavs": n,
+            "n_elements": s,
+            "us_per_step": timed[f"{n}x{s}"]["us_per_step"],
+            "us_per_step_best": best_us(f"{n}x{s}"),
+            "steps_per_s": timed[f"{n}x{s}"]["steps_per_s"]["median"],
+        }
+        for n, s in grid
+    ]
 
     def cost(n: int, s: int) -> float:  # the exponents use the best round: the cost without contention
         return next(p["us_per_step_best"] for p in points if p["n_uavs"] == n and p["n_elements"] == s)
@@ -112,20 +133,28 @@ def scaling_section(base: dict[str, Any], n_uavs: list[int], n_elements: list[in
     uav_costs = [cost(n, s_ref) for n in n_uavs]
     element_costs = [cost(n_ref, s) for s in n_elements]
     n_a = int(base.get("atso_amplitude_candidates", 3))  # 3 split candidates by default
-    candidate_points = [{"phase_candidates": n_p, "candidates_per_element": n_a * n_p * n_p,
-                         "us_per_step": timed[f"candidates{n_p}"]["us_per_step"],
-                         "us_per_step_best": best_us(f"candidates{n_p}")} for n_p in candidates]
+    candidate_points = [
+        {
+            "phase_candidates": n_p,
+            "candidates_per_element": n_a * n_p * n_p,
+            "us_per_step": timed[f"candidates{n_p}"]["us_per_step"],
+            "us_per_step_best": best_us(f"candidates{n_p}"),
+        }
+        for n_p in candidates
+    ]
     out: dict[str, Any] = {
         "points": points,
         "exponent_n_uavs": _slope([float(n) for n in n_uavs], uav_costs),
         "exponent_n_elements": _slope([float(s) for s in n_elements], element_costs),
         "candidates": candidate_points,
         "note": f"log-log slopes of the best round's cost between the two largest sizes (N_S = {s_ref} for N_M, "
-                f"N_M = {n_ref} for N_S)",
+        f"N_M = {n_ref} for N_S)",
     }
     if len(candidate_points) >= 2:
-        out["exponent_candidates"] = _slope([float(p["candidates_per_element"]) for p in candidate_points],
-                                            [p["us_per_step_best"] for p in candidate_points])
+        out["exponent_candidates"] = _slope(
+            [float(p["candidates_per_element"]) for p in candidate_points],
+            [p["us_per_step_best"] for p in candidate_points],
+        )
     return out
 
 
@@ -155,8 +184,13 @@ def _vec_rate(kind: str, n_envs: int, base: dict[str, Any], steps: int, repeats:
     loop(min(100, steps))
     rates = [loop(steps) for _ in range(repeats)]
     vec.close()
-    return {"vec_env": kind, "n_envs": n_envs, "transitions_per_s": statistics.median(rates), "repeats": rates,
-            "startup_s": started}
+    return {
+        "vec_env": kind,
+        "n_envs": n_envs,
+        "transitions_per_s": statistics.median(rates),
+        "repeats": rates,
+        "startup_s": started,
+    }
 
 
 def parallel_section(base: dict[str, Any], steps: int, repeats: int) -> dict[str, Any]:
@@ -164,9 +198,12 @@ def parallel_section(base: dict[str, Any], steps: int, repeats: int) -> dict[str
     runs = [_vec_rate(kind, n, base, steps, repeats) for kind in ("dummy", "subproc") for n in (1, 2)]
     best_dummy = max(r["transitions_per_s"] for r in runs if r["vec_env"] == "dummy")
     best_subproc = max(r["transitions_per_s"] for r in runs if r["vec_env"] == "subproc")
-    return {"runs": runs, "subproc_over_dummy": best_subproc / best_dummy,
-            "note": "SubprocVecEnv pays one pipe round trip per step; on 2 shared cores with a ~100 us step "
-                    "it cannot beat stepping in-process."}
+    return {
+        "runs": runs,
+        "subproc_over_dummy": best_subproc / best_dummy,
+        "note": "SubprocVecEnv pays one pipe round trip per step; on 2 shared cores with a ~100 us step "
+        "it cannot beat stepping in-process.",
+    }
 
 
 def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[str, Any]:
@@ -191,19 +228,55 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     physical = env.unwrapped.to_physical(action)  # type: ignore[attr-defined]
     rng = np.random.default_rng(1)
     normals = rng.standard_normal(fast.n_normals)
-    before_args = (physical, sim.positions, sim.previous_speed, sim._users_vector(sim.users), normals, fast.regions,
-                   fast.params, fast.obs_mid, fast.obs_half, fast.rows, fast.cols, fast.steer, 0.5)
+    before_args = (
+        physical,
+        sim.positions,
+        sim.previous_speed,
+        sim._users_vector(sim.users),
+        normals,
+        fast.regions,
+        fast.params,
+        fast.obs_mid,
+        fast.obs_half,
+        fast.rows,
+        fast.cols,
+        fast.steer,
+        0.5,
+    )
     before = fast_slot.slot_before_ris(*before_args)
     problem = RisProblem(before[5], before[6], before[8], sim.config.bandwidth_hz)
     controller = sim.controller
     ris = fast_configure(controller, problem, rng)
     state = controller._state
-    sweep_args = (problem.cascade[0], problem.cascade[1], complex(problem.direct[0]), complex(problem.direct[1]),
-                  float(problem.snr_scale), float(problem.bandwidth_hz), state[0], state[1], state[2],
-                  rng.random(problem.n_elements), controller.t_init, controller.cooling, controller.t_min,
-                  controller.selection_scale, controller.split_offsets, controller.phase_offsets, False)
-    after_args = (before[5], before[6], ris.reflection_split, ris.reflection_phase, ris.transmission_phase,
-                  before[9], fast.params, before[1])
+    sweep_args = (
+        problem.cascade[0],
+        problem.cascade[1],
+        complex(problem.direct[0]),
+        complex(problem.direct[1]),
+        float(problem.snr_scale),
+        float(problem.bandwidth_hz),
+        state[0],
+        state[1],
+        state[2],
+        rng.random(problem.n_elements),
+        controller.t_init,
+        controller.cooling,
+        controller.t_min,
+        controller.selection_scale,
+        controller.split_offsets,
+        controller.phase_offsets,
+        False,
+    )
+    after_args = (
+        before[5],
+        before[6],
+        ris.reflection_split,
+        ris.reflection_phase,
+        ris.transmission_phase,
+        before[9],
+        fast.params,
+        before[1],
+    )
     parts: dict[str, Any] = {
         "env.step (wrappers)": lambda: env.step(action),
         "centralised env step": lambda: env.unwrapped.step(action),
@@ -211,8 +284,9 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
         "standard normals": lambda: sim.rng.standard_normal(fast.n_normals),
         "slot_before_ris kernel": lambda: fast_slot.slot_before_ris(*before_args),
         "ATSO configure (controller)": lambda: controller.configure(problem, rng),
-        "ATSO sweep kernel": lambda: controller._sweep(*[a.copy() if isinstance(a, np.ndarray) else a
-                                                         for a in sweep_args]),
+        "ATSO sweep kernel": lambda: controller._sweep(
+            *[a.copy() if isinstance(a, np.ndarray) else a for a in sweep_args]
+        ),
         "slot_after_ris kernel": lambda: fast_slot.slot_after_ris(*after_args),
     }
     times: dict[str, list[float]] = {name: [] for name in parts}
@@ -222,7 +296,11 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
             for _ in range(calls):
                 call()
             times[name].append((time.perf_counter() - start) / calls * 1e6)
-    return {"us_median": {name: statistics.median(t) for name, t in times.items()},
-            "us_min": {name: min(t) for name, t in times.items()}, "calls": calls, "repeats": repeats,
-            "note": "each part timed alone on the same slot, round robin (the simulator and env steps keep "
-                    "stepping); the sweep timing includes copying its inputs; parts do not add up to the whole"}
+    return {
+        "us_median": {name: statistics.median(t) for name, t in times.items()},
+        "us_min": {name: min(t) for name, t in times.items()},
+        "calls": calls,
+        "repeats": repeats,
+        "note": "each part timed alone on the same slot, round robin (the simulator and env steps keep "
+        "stepping); the sweep timing includes copying its inputs; parts do not add up to the whole",
+    }

@@ -43,8 +43,9 @@ def set_threads(threads: int) -> int:
     return torch.get_num_threads()
 
 
-def _interleaved(module: ModuleType, names: list[str], n_agents: int, hidden: int, batch: int, steps: int,
-                 rounds: int, warmup: int) -> tuple[dict[str, Any], dict[str, Any]]:
+def _interleaved(
+    module: ModuleType, names: list[str], n_agents: int, hidden: int, batch: int, steps: int, rounds: int, warmup: int
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """ms per gradient step of each learner, interleaved round by round; ratios to SAC per round."""
     models, errors = {}, {}
     for name in names:
@@ -56,7 +57,7 @@ def _interleaved(module: ModuleType, names: list[str], n_agents: int, hidden: in
     times: dict[str, list[float]] = {name: [] for name in models}
     order = list(models)
     for index in range(rounds):
-        for name in order[index % len(order):] + order[: index % len(order)]:
+        for name in order[index % len(order) :] + order[: index % len(order)]:
             times[name].append(float(module.time_steps(models[name], steps, "cpu")))
     result: dict[str, Any] = {}
     for name, values in times.items():
@@ -67,8 +68,9 @@ def _interleaved(module: ModuleType, names: list[str], n_agents: int, hidden: in
     return result, {"models": models, "errors": errors}
 
 
-def learner_section(n_agents: int, hidden: int, batch: int, steps: int, rounds: int, warmup: int,
-                    threads: int) -> dict[str, Any]:
+def learner_section(
+    n_agents: int, hidden: int, batch: int, steps: int, rounds: int, warmup: int, threads: int
+) -> dict[str, Any]:
     """One gradient step of HMCD, MASAC, MADDPG, SAL against SB3 SAC (same sizes, same process)."""
     module, note = bench_learner_module()
     if module is None:
@@ -85,9 +87,18 @@ def learner_section(n_agents: int, hidden: int, batch: int, steps: int, rounds: 
             sys.argv = argv
         return {"status": "ok", "format": "text", "output": buffer.getvalue(), "torch_threads": used}
     results, extra = _interleaved(module, ["SAC", *ALGORITHMS], n_agents, hidden, batch, steps, rounds, warmup)
-    return {"status": "ok" if "HMCD" in results else "error", "n_agents": n_agents, "hidden": hidden,
-            "batch": batch, "steps_per_timing": steps, "rounds": rounds, "torch_threads": used,
-            "learners": results, "errors": extra["errors"], "_models": extra["models"]}
+    return {
+        "status": "ok" if "HMCD" in results else "error",
+        "n_agents": n_agents,
+        "hidden": hidden,
+        "batch": batch,
+        "steps_per_timing": steps,
+        "rounds": rounds,
+        "torch_threads": used,
+        "learners": results,
+        "errors": extra["errors"],
+        "_models": extra["models"],
+    }
 
 
 def matmul_gflops(size: int = 1024, seconds: float = 1.0, repeats: int = 5) -> dict[str, Any]:
@@ -109,8 +120,13 @@ def matmul_gflops(size: int = 1024, seconds: float = 1.0, repeats: int = 5) -> d
         for _ in range(per_batch):
             a @ b
         rates.append(2.0 * size**3 * per_batch / (time.perf_counter() - begin) / 1e9)
-    return {"size": size, "gflops": statistics.median(rates), "gflops_max": max(rates), "repeats": rates,
-            "torch_threads": torch.get_num_threads()}
+    return {
+        "size": size,
+        "gflops": statistics.median(rates),
+        "gflops_max": max(rates),
+        "repeats": rates,
+        "torch_threads": torch.get_num_threads(),
+    }
 
 
 def flops_section(learner: dict[str, Any], matmul: dict[str, Any], batch: int) -> dict[str, Any]:
@@ -129,13 +145,17 @@ def flops_section(learner: dict[str, Any], matmul: dict[str, Any], batch: int) -
         flops = int(counter.get_total_flops())
         seconds = learner["learners"][name]["ms_per_step"] / 1e3
         achieved = flops / seconds / 1e9
-        out[name] = {"flops_per_step": flops, "gflops_achieved": achieved,
-                     "fraction_of_matmul": achieved / matmul["gflops"]}
+        out[name] = {
+            "flops_per_step": flops,
+            "gflops_achieved": achieved,
+            "fraction_of_matmul": achieved / matmul["gflops"],
+        }
     return out
 
 
-def learner_scaling_section(n_agents: list[int], hidden: int, batch: int, steps: int, rounds: int,
-                            threads: int) -> dict[str, Any]:
+def learner_scaling_section(
+    n_agents: list[int], hidden: int, batch: int, steps: int, rounds: int, threads: int
+) -> dict[str, Any]:
     """HMCD and SAC gradient-step cost over the number of UAVs."""
     module, note = bench_learner_module()
     if module is None or note == "main-only":
@@ -144,18 +164,38 @@ def learner_scaling_section(n_agents: list[int], hidden: int, batch: int, steps:
     points = []
     for n in n_agents:
         results, extra = _interleaved(module, ["SAC", "HMCD"], n, hidden, batch, steps, rounds, warmup=5)
-        points.append({"n_agents": n, **{name: {k: v for k, v in r.items() if k != "repeats_ms"}
-                                         for name, r in results.items()}, "errors": extra["errors"]})
+        points.append(
+            {
+                "n_agents": n,
+                **{name: {k: v for k, v in r.items() if k != "repeats_ms"} for name, r in results.items()},
+                "errors": extra["errors"],
+            }
+        )
     return {"status": "ok", "points": points}
 
 
 def memory_section(timesteps: int, buffer_size: int, learning_starts: int, timeout_s: float) -> dict[str, Any]:
     """Peak RSS of a short training run in a fresh process (``benchmarks.memory_probe``)."""
-    command = [sys.executable, "-m", "benchmarks.memory_probe", "--timesteps", str(timesteps),
-               "--buffer-size", str(buffer_size), "--learning-starts", str(learning_starts)]
+    command = [
+        sys.executable,
+        "-m",
+        "benchmarks.memory_probe",
+        "--timesteps",
+        str(timesteps),
+        "--buffer-size",
+        str(buffer_size),
+        "--learning-starts",
+        str(learning_starts),
+    ]
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False,
-                              cwd=Path(__file__).resolve().parent.parent)
+        done = subprocess.run(
+            command,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            check=False,
+            cwd=Path(__file__).resolve().parent.parent,
+        )
     except subprocess.TimeoutExpired:
         return {"status": "error", "note": f"memory probe exceeded {timeout_s} s", "command": " ".join(command)}
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]

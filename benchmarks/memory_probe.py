@@ -62,9 +62,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         algorithm_class, algorithm = SAC, "SAC"
     rss_imports = _max_rss_bytes()
     env = gymnasium.make(star_ris_uvaa.ENV_ID)
-    model = algorithm_class("MlpPolicy", env, buffer_size=args.buffer_size, learning_starts=args.learning_starts,
-                            batch_size=args.batch_size, seed=0, verbose=0,
-                            policy_kwargs={"net_arch": [args.hidden, args.hidden]})
+    model = algorithm_class(
+        "MlpPolicy",
+        env,
+        buffer_size=args.buffer_size,
+        learning_starts=args.learning_starts,
+        batch_size=args.batch_size,
+        seed=0,
+        verbose=0,
+        policy_kwargs={"net_arch": [args.hidden, args.hidden]},
+    )
     rss_built = _max_rss_bytes()
     start = time.perf_counter()
     model.learn(total_timesteps=args.timesteps)
@@ -88,12 +95,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "obs_dim": obs_dim,
         "act_dim": act_dim,
         "n_agents": n_agents,
-        "buffer_arrays": {name: {"shape": list(a.shape), "dtype": str(a.dtype), "bytes": int(a.nbytes)}
-                          for name, a in arrays.items()},
+        "buffer_arrays": {
+            name: {"shape": list(a.shape), "dtype": str(a.dtype), "bytes": int(a.nbytes)} for name, a in arrays.items()
+        },
         "buffer_bytes": int(sum(a.nbytes for a in arrays.values())),
         "buffer_formula_bytes": int(formula),
         "formula": "buffer_size * n_envs * (2 * obs_dim + act_dim + 3 + N) * 4"
-        if per_agent else "buffer_size * n_envs * (2 * obs_dim + act_dim + 3) * 4",
+        if per_agent
+        else "buffer_size * n_envs * (2 * obs_dim + act_dim + 3) * 4",
         "max_rss_after_imports_bytes": rss_imports,
         "max_rss_after_build_bytes": rss_built,
         "max_rss_peak_bytes": _max_rss_bytes(),

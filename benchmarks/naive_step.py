@@ -65,9 +65,19 @@ def state_from_env(env: Any) -> NaiveState:
     return NaiveState(
         positions=[list(map(float, p)) for p in sim.positions],
         previous_speed=list(map(float, sim.previous_speed)),
-        users=[[float(users.positions[u, 0]), float(users.positions[u, 1]), float(users.speeds[u]),
-                float(users.directions[u]), float(users.mean_directions[u])] for u in range(2)],
-        split=split, phase_r=phase_r, phase_t=phase_t,
+        users=[
+            [
+                float(users.positions[u, 0]),
+                float(users.positions[u, 1]),
+                float(users.speeds[u]),
+                float(users.directions[u]),
+                float(users.mean_directions[u]),
+            ]
+            for u in range(2)
+        ],
+        split=split,
+        phase_r=phase_r,
+        phase_t=phase_t,
         direct_phase=None if direct is None else list(map(float, direct)),
         slot=int(sim.slot),
     )
@@ -75,14 +85,26 @@ def state_from_env(env: Any) -> NaiveState:
 
 def _power(v: float, c: Any) -> float:
     """Rotary-wing propulsion power P(v) of eq. 14 (Zeng et al. 2019) (W)."""
-    blade = c.profile_drag_coefficient / 8 * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 \
-        * c.blade_angular_velocity_rad_s**3 * c.rotor_radius_m**3
-    induced = (1 + c.induced_power_correction) * c.aircraft_weight_n**1.5 / math.sqrt(
-        2 * c.air_density_kg_m3 * c.rotor_disc_area_m2)
+    blade = (
+        c.profile_drag_coefficient
+        / 8
+        * c.air_density_kg_m3
+        * c.rotor_solidity
+        * c.rotor_disc_area_m2
+        * c.blade_angular_velocity_rad_s**3
+        * c.rotor_radius_m**3
+    )
+    induced = (
+        (1 + c.induced_power_correction)
+        * c.aircraft_weight_n**1.5
+        / math.sqrt(2 * c.air_density_kg_m3 * c.rotor_disc_area_m2)
+    )
     v0 = c.rotor_induced_velocity_mps
-    return (blade * (1 + 3 * v * v / c.rotor_tip_speed_mps**2)
-            + induced * math.sqrt(math.sqrt(1 + v**4 / (4 * v0**4)) - v * v / (2 * v0 * v0))
-            + 0.5 * c.fuselage_drag_ratio * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 * v**3)
+    return (
+        blade * (1 + 3 * v * v / c.rotor_tip_speed_mps**2)
+        + induced * math.sqrt(math.sqrt(1 + v**4 / (4 * v0**4)) - v * v / (2 * v0 * v0))
+        + 0.5 * c.fuselage_drag_ratio * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 * v**3
+    )
 
 
 def _unit_and_distance(a: list[float], b: list[float]) -> tuple[list[float], float]:
@@ -91,8 +113,9 @@ def _unit_and_distance(a: list[float], b: list[float]) -> tuple[list[float], flo
     return ([x / r for x in d] if r > 0 else [0.0, 0.0, 0.0]), r
 
 
-def quadrature_integral(excitations: list[complex], rel: list[list[float]], k: float,
-                        n_theta: int, n_phi: int) -> float:
+def quadrature_integral(
+    excitations: list[complex], rel: list[list[float]], k: float, n_theta: int, n_phi: int
+) -> float:
     """``int int |AF|^2 sin th dth dph`` (eqs. 11-12, ``w = 1``) on a Gauss-Legendre x trapezoid grid."""
     nodes, weights = np.polynomial.legendre.leggauss(n_theta)  # in cos(theta): d cos = sin th d th
     sin_t = np.sqrt(1.0 - nodes**2)[:, None]
@@ -104,8 +127,16 @@ def quadrature_integral(excitations: list[complex], rel: list[list[float]], k: f
     return float(np.sum(weights[:, None] * np.abs(af) ** 2) * (2 * math.pi / n_phi))
 
 
-def _atso(cfg: Any, state: NaiveState, ck: list[complex], cj: list[complex], hk: complex, hj: complex,
-          snr: float, uniforms: np.ndarray) -> tuple[list[float], list[float], list[float]]:
+def _atso(
+    cfg: Any,
+    state: NaiveState,
+    ck: list[complex],
+    cj: list[complex],
+    hk: complex,
+    hj: complex,
+    snr: float,
+    uniforms: np.ndarray,
+) -> tuple[list[float], list[float], list[float]]:
     """Algorithm 1, candidate by candidate (the same adaptive sets and tempered draw as the env)."""
     n_a, n_p = cfg.atso_amplitude_candidates, cfg.atso_phase_candidates
     a_off = [cfg.atso_amplitude_spread * (-1 + 2 * i / (n_a - 1)) if n_a > 1 else 0.0 for i in range(n_a)]
@@ -161,8 +192,14 @@ def _atso(cfg: Any, state: NaiveState, ck: list[complex], cj: list[complex], hk:
     return split, pr, pt
 
 
-def naive_slot(cfg: Any, state: NaiveState, joint_action: np.ndarray, rng: np.random.Generator,
-               n_theta: int = 181, n_phi: int = 360) -> dict[str, Any]:
+def naive_slot(
+    cfg: Any,
+    state: NaiveState,
+    joint_action: np.ndarray,
+    rng: np.random.Generator,
+    n_theta: int = 181,
+    n_phi: int = 360,
+) -> dict[str, Any]:
     """One slot from ``state`` under the joint ``[-1, 1]`` action ``(4 N,)``; draws from ``rng``.
 
     :param cfg: the ``ScenarioConfig`` (read field by field; ``ris_controller`` must be ``"atso"``).
@@ -191,13 +228,15 @@ def naive_slot(cfg: Any, state: NaiveState, joint_action: np.ndarray, rng: np.ra
         p = [min(max(intended[i], low[i]), high[i]) for i in range(3)]
         d = [p[i] - state.positions[m][i] for i in range(3)]
         v_h, v3 = math.hypot(d[0], d[1]) / dt, math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2) / dt
-        energy.append(_power(v_h, cfg) * dt + 0.5 * mass * (v3**2 - state.previous_speed[m] ** 2)
-                      + mass * GRAVITY * d[2])
+        energy.append(
+            _power(v_h, cfg) * dt + 0.5 * mass * (v3**2 - state.previous_speed[m] ** 2) + mass * GRAVITY * d[2]
+        )
         pos.append(p)
         moved.append(d)
         speed3.append(v3)
-    collisions = [sum(1 for q in range(n) if q != m and math.dist(pos[m], pos[q]) < cfg.min_separation_m)
-                  for m in range(n)]
+    collisions = [
+        sum(1 for q in range(n) if q != m and math.dist(pos[m], pos[q]) < cfg.min_separation_m) for m in range(n)
+    ]
     # Gauss-Markov users (REFERENCE.md sec. 5).
     g = rng.standard_normal((2, 2)) * math.sqrt(1 - cfg.user_memory**2)
     regions = [(cfg.user_k_area_x_m, cfg.user_k_area_y_m), (cfg.user_j_area_x_m, cfg.user_j_area_y_m)]
@@ -227,33 +266,48 @@ def naive_slot(cfg: Any, state: NaiveState, joint_action: np.ndarray, rng: np.ra
     for m in range(n):
         psi = -k * sum(rel[m][i] * from_uvaa[0][0][i] for i in range(3)) if cfg.steering == "ris" else 0.0
         exc.append(currents[m] * cmath.exp(1j * psi))
-    af = [sum(exc[m] * cmath.exp(1j * k * sum(u[i] * rel[m][i] for i in range(3))) for m in range(n))
-          for u, _ in from_uvaa]
+    af = [
+        sum(exc[m] * cmath.exp(1j * k * sum(u[i] * rel[m][i] for i in range(3))) for m in range(n))
+        for u, _ in from_uvaa
+    ]
     integral = quadrature_integral(exc, rel, k, n_theta, n_phi)
     # STAR-RIS UPA responses (eqs. 5, 9): rows along z, columns along x, element (r, q) phase -k d . u.
     spacing, rows, cols = cfg.ris_spacing_wavelengths * lam, cfg.ris_rows, cfg.ris_cols
-    resp = [[cmath.exp(-1j * k * spacing * (r * u[2] + q * u[0])) for r in range(rows) for q in range(cols)]
-            for u, _ in from_ris]
+    resp = [
+        [cmath.exp(-1j * k * spacing * (r * u[2] + q * u[0])) for r in range(rows) for q in range(cols)]
+        for u, _ in from_ris
+    ]
     n_s = rows * cols
     f = rng.standard_normal((2 + 2 * n_s, 2))
     fade = [complex(f[i][0], f[i][1]) * math.sqrt(0.5) for i in range(2 + 2 * n_s)]
     beta, block = cfg.rician_factor, 10 ** (-cfg.direct_blockage_db / 20)
-    h_ms = [af[0] * math.sqrt(rho * from_uvaa[0][1] ** -cfg.path_loss_exponent_uav_ris) * resp[0][s]
-            for s in range(n_s)]  # eq. 4
-    direct = [af[1 + u] * math.sqrt(rho * from_uvaa[1 + u][1] ** -cfg.path_loss_exponent_direct) * fade[u] * block
-              for u in range(2)]  # eqs. 6-7
+    h_ms = [
+        af[0] * math.sqrt(rho * from_uvaa[0][1] ** -cfg.path_loss_exponent_uav_ris) * resp[0][s] for s in range(n_s)
+    ]  # eq. 4
+    direct = [
+        af[1 + u] * math.sqrt(rho * from_uvaa[1 + u][1] ** -cfg.path_loss_exponent_direct) * fade[u] * block
+        for u in range(2)
+    ]  # eqs. 6-7
     cascade = []
     for u in range(2):  # eqs. 8, 10, then h_MS,s h_SU,s
         amp = math.sqrt(rho * from_ris[1 + u][1] ** -cfg.path_loss_exponent_ris_user)
-        cascade.append([h_ms[s] * amp * (math.sqrt(beta / (1 + beta)) * resp[1 + u][s]
-                                         + math.sqrt(1 / (1 + beta)) * fade[2 + u * n_s + s]) for s in range(n_s)])
+        cascade.append(
+            [
+                h_ms[s]
+                * amp
+                * (math.sqrt(beta / (1 + beta)) * resp[1 + u][s] + math.sqrt(1 / (1 + beta)) * fade[2 + u * n_s + s])
+                for s in range(n_s)
+            ]
+        )
     snr = cfg.transmit_power_w / noise * 4 * math.pi * cfg.array_efficiency / integral if integral > 0 else 0.0
     split, pr, pt = _atso(cfg, state, cascade[0], cascade[1], direct[0], direct[1], snr, rng.random(n_s))
     # Gains (eqs. 11-12) and rates (eq. 13).
     rates = []
     for u, (amps, phases) in enumerate(((split, pr), (split, pt))):
-        h = direct[u] + sum(math.sqrt(amps[s] if u == 0 else 1 - amps[s]) * cmath.exp(1j * phases[s])
-                            * cascade[u][s] for s in range(n_s))
+        h = direct[u] + sum(
+            math.sqrt(amps[s] if u == 0 else 1 - amps[s]) * cmath.exp(1j * phases[s]) * cascade[u][s]
+            for s in range(n_s)
+        )
         gain = 4 * math.pi * abs(h) ** 2 * cfg.array_efficiency / integral if integral > 0 else 0.0
         rates.append(cfg.bandwidth_hz * math.log2(1 + cfg.transmit_power_w * gain / noise))
     # Rewards (eq. 21, normalised as in star_ris_uvaa.reward).
@@ -262,7 +316,8 @@ def naive_slot(cfg: Any, state: NaiveState, joint_action: np.ndarray, rng: np.ra
     ref = list(cfg.reference_point_m or [(lo + hi) / 2 for lo, hi in zip(low, high)])
     half_diag = 0.5 * math.dist(low, high)
     eps = cfg.penalty_epsilon + (1 - cfg.penalty_epsilon) * min(
-        state.slot / max(cfg.penalty_ramp_slots or cfg.horizon, 1), 1.0)
+        state.slot / max(cfg.penalty_ramp_slots or cfg.horizon, 1), 1.0
+    )
     rewards = []
     for m in range(n):
         if oob[m] or collisions[m]:
@@ -271,15 +326,29 @@ def naive_slot(cfg: Any, state: NaiveState, joint_action: np.ndarray, rng: np.ra
         to_ris = [ris[i] - pos[m][i] for i in range(3)]
         norm = math.hypot(*to_ris) * math.hypot(*moved[m])
         cosine = sum(to_ris[i] * moved[m][i] for i in range(3)) / norm if norm > 0 else 0.0
-        rewards.append(cfg.rate_weight * rate / cfg.rate_scale_bps - cfg.energy_weight * energy[m] / e0
-                       + cfg.proximity_weight * cosine - cfg.boundary_weight * math.dist(ref, pos[m]) / half_diag)
-    return {"rate_bps": rate, "rate_k_bps": rates[0], "rate_j_bps": rates[1], "energy_j": energy,
-            "agent_rewards": rewards, "integral": integral, "excitations": exc, "relative_positions": rel,
-            "uav_positions": pos, "speeds": speed3}
+        rewards.append(
+            cfg.rate_weight * rate / cfg.rate_scale_bps
+            - cfg.energy_weight * energy[m] / e0
+            + cfg.proximity_weight * cosine
+            - cfg.boundary_weight * math.dist(ref, pos[m]) / half_diag
+        )
+    return {
+        "rate_bps": rate,
+        "rate_k_bps": rates[0],
+        "rate_j_bps": rates[1],
+        "energy_j": energy,
+        "agent_rewards": rewards,
+        "integral": integral,
+        "excitations": exc,
+        "relative_positions": rel,
+        "uav_positions": pos,
+        "speeds": speed3,
+    }
 
 
-def check_against_env(overrides: dict[str, Any], seed: int = 0, warm_steps: int = 3, n_theta: int = 181,
-                      n_phi: int = 360) -> dict[str, Any]:
+def check_against_env(
+    overrides: dict[str, Any], seed: int = 0, warm_steps: int = 3, n_theta: int = 181, n_phi: int = 360
+) -> dict[str, Any]:
     """Run one env slot and the naive slot from the same state and generator; their differences.
 
     :return: relative differences of the rate and the integral (naive quadrature against the closed
@@ -301,16 +370,19 @@ def check_against_env(overrides: dict[str, Any], seed: int = 0, warm_steps: int 
     cfg = env.unwrapped.config  # type: ignore[attr-defined]
     naive = naive_slot(cfg, state, action, rng, n_theta=n_theta, n_phi=n_phi)
     closed = normalising_integral_closed_form(
-        np.array(naive["excitations"]), np.array(naive["relative_positions"]), 2 * math.pi * cfg.carrier_hz
-        / SPEED_OF_LIGHT)
+        np.array(naive["excitations"]),
+        np.array(naive["relative_positions"]),
+        2 * math.pi * cfg.carrier_hz / SPEED_OF_LIGHT,
+    )
     return {
         "config": overrides,
         "rate_env_bps": info["rate_bps"],
         "rate_naive_bps": naive["rate_bps"],
         "rate_rel_diff": abs(naive["rate_bps"] - info["rate_bps"]) / info["rate_bps"],
         "integral_quadrature_rel_diff": abs(naive["integral"] - closed) / closed,
-        "energy_max_rel_diff": float(np.max(np.abs(np.array(naive["energy_j"]) - info["energy_j"])
-                                            / np.abs(info["energy_j"]))),
+        "energy_max_rel_diff": float(
+            np.max(np.abs(np.array(naive["energy_j"]) - info["energy_j"]) / np.abs(info["energy_j"]))
+        ),
         "reward_max_abs_diff": float(np.max(np.abs(np.array(naive["agent_rewards"]) - info["agent_rewards"]))),
         "grid": [n_theta, n_phi],
     }

@@ -29,43 +29,93 @@ SECTIONS = ("env", "breakdown", "atso", "naive", "learner", "flops", "learner_sc
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 FULL_PLAN: dict[str, Any] = {
-    "env_steps": 1000, "env_repeats": 15, "reference_steps": 250,
-    "breakdown_calls": 100, "breakdown_repeats": 15,
-    "atso_slots": 300, "atso_reference_slots": 20, "atso_repeats": 5,
+    "env_steps": 1000,
+    "env_repeats": 15,
+    "reference_steps": 250,
+    "breakdown_calls": 100,
+    "breakdown_repeats": 15,
+    "atso_slots": 300,
+    "atso_reference_slots": 20,
+    "atso_repeats": 5,
     "naive_repeats": 5,
-    "learner_n_agents": 8, "learner_hidden": 256, "learner_batch": 256, "learner_steps": 5,
-    "learner_rounds": 5, "learner_warmup": 5, "torch_threads": 2,
-    "learner_scaling_n": [4, 8, 16, 32], "learner_scaling_rounds": 5, "learner_scaling_steps": 3,
-    "scaling_n_uavs": [4, 8, 16, 32], "scaling_n_elements": [60, 100, 256, 1024], "scaling_steps": 1000,
-    "scaling_repeats": 7, "scaling_full_grid": True, "scaling_candidates": [3, 5, 7],
-    "memory_timesteps": 300, "memory_learning_starts": 256, "memory_buffer_size": 100_000, "memory_timeout_s": 300,
-    "parallel_steps": 1000, "parallel_repeats": 3,
+    "learner_n_agents": 8,
+    "learner_hidden": 256,
+    "learner_batch": 256,
+    "learner_steps": 5,
+    "learner_rounds": 5,
+    "learner_warmup": 5,
+    "torch_threads": 2,
+    "learner_scaling_n": [4, 8, 16, 32],
+    "learner_scaling_rounds": 5,
+    "learner_scaling_steps": 3,
+    "scaling_n_uavs": [4, 8, 16, 32],
+    "scaling_n_elements": [60, 100, 256, 1024],
+    "scaling_steps": 1000,
+    "scaling_repeats": 7,
+    "scaling_full_grid": True,
+    "scaling_candidates": [3, 5, 7],
+    "memory_timesteps": 300,
+    "memory_learning_starts": 256,
+    "memory_buffer_size": 100_000,
+    "memory_timeout_s": 300,
+    "parallel_steps": 1000,
+    "parallel_repeats": 3,
 }
 QUICK_PLAN: dict[str, Any] = {
     **FULL_PLAN,
-    "env_steps": 400, "env_repeats": 5, "reference_steps": 100,
-    "breakdown_calls": 50, "breakdown_repeats": 5,
-    "atso_slots": 60, "atso_reference_slots": 5, "atso_repeats": 3,
+    "env_steps": 400,
+    "env_repeats": 5,
+    "reference_steps": 100,
+    "breakdown_calls": 50,
+    "breakdown_repeats": 5,
+    "atso_slots": 60,
+    "atso_reference_slots": 5,
+    "atso_repeats": 3,
     "naive_repeats": 2,
-    "learner_steps": 3, "learner_rounds": 2, "learner_warmup": 2,
-    "learner_scaling_n": [4, 8], "learner_scaling_rounds": 1, "learner_scaling_steps": 2,
-    "scaling_n_uavs": [4, 8, 16], "scaling_n_elements": [60, 256], "scaling_steps": 300, "scaling_repeats": 1,
-    "scaling_full_grid": False, "scaling_candidates": [],
-    "memory_timesteps": 270, "memory_learning_starts": 256, "memory_buffer_size": 20_000,
-    "parallel_steps": 200, "parallel_repeats": 1,
+    "learner_steps": 3,
+    "learner_rounds": 2,
+    "learner_warmup": 2,
+    "learner_scaling_n": [4, 8],
+    "learner_scaling_rounds": 1,
+    "learner_scaling_steps": 2,
+    "scaling_n_uavs": [4, 8, 16],
+    "scaling_n_elements": [60, 256],
+    "scaling_steps": 300,
+    "scaling_repeats": 1,
+    "scaling_full_grid": False,
+    "scaling_candidates": [],
+    "memory_timesteps": 270,
+    "memory_learning_starts": 256,
+    "memory_buffer_size": 20_000,
+    "parallel_steps": 200,
+    "parallel_repeats": 1,
 }
 
 GOALS = (
-    ("env steps/s at the defaults (atso, fast path, median)", ">= 5000", "env", ("atso", "steps_per_s", "median"),
-     lambda v: v >= 5000),
+    (
+        "env steps/s at the defaults (atso, fast path, median)",
+        ">= 5000",
+        "env",
+        ("atso", "steps_per_s", "median"),
+        lambda v: v >= 5000,
+    ),
     ("env step speed-up over the naive step", ">= 50x", "naive", ("speedup_vs_naive",), lambda v: v >= 50),
-    ("HMCD gradient step / SAC (N=8, hidden 256, batch 256)", "<= 4x", "learner", ("learners", "HMCD", "x_sac"),
-     lambda v: v <= 4),
-    ("HMCD step FLOP/s / fp32 matmul FLOP/s", ">= 0.4", "flops", ("HMCD", "fraction_of_matmul"),
-     lambda v: v >= 0.4),
+    (
+        "HMCD gradient step / SAC (N=8, hidden 256, batch 256)",
+        "<= 4x",
+        "learner",
+        ("learners", "HMCD", "x_sac"),
+        lambda v: v <= 4,
+    ),
+    ("HMCD step FLOP/s / fp32 matmul FLOP/s", ">= 0.4", "flops", ("HMCD", "fraction_of_matmul"), lambda v: v >= 0.4),
     ("env step cost exponent in N_S (marginal)", "<= 1", "scaling", ("exponent_n_elements",), lambda v: v <= 1.05),
-    ("env step cost exponent in ATSO candidates (marginal)", "<= 1", "scaling", ("exponent_candidates",),
-     lambda v: v <= 1.05),
+    (
+        "env step cost exponent in ATSO candidates (marginal)",
+        "<= 1",
+        "scaling",
+        ("exponent_candidates",),
+        lambda v: v <= 1.05,
+    ),
     ("env step cost exponent in N_M (marginal)", "<= 2", "scaling", ("exponent_n_uavs",), lambda v: v <= 2.05),
 )
 """(name, target, section, path to the measured value, test). The exponent tests allow 0.05 of timing noise."""
@@ -85,8 +135,15 @@ def evaluate_goals(sections: dict[str, Any]) -> list[dict[str, Any]]:
     goals = []
     for name, target, section, path, test in GOALS:
         value = _lookup(sections.get(section), path)
-        goals.append({"name": name, "target": target, "section": section, "measured": value,
-                      "met": None if value is None else bool(test(value))})
+        goals.append(
+            {
+                "name": name,
+                "target": target,
+                "section": section,
+                "measured": value,
+                "met": None if value is None else bool(test(value)),
+            }
+        )
     return goals
 
 
@@ -106,32 +163,62 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
             env = env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
         return env_bench.naive_section(base, env["us_per_step"], p["naive_repeats"])
     if name == "learner":
-        return learner.learner_section(p["learner_n_agents"], p["learner_hidden"], p["learner_batch"],
-                                       p["learner_steps"], p["learner_rounds"], p["learner_warmup"],
-                                       p["torch_threads"])
+        return learner.learner_section(
+            p["learner_n_agents"],
+            p["learner_hidden"],
+            p["learner_batch"],
+            p["learner_steps"],
+            p["learner_rounds"],
+            p["learner_warmup"],
+            p["torch_threads"],
+        )
     if name == "flops":
         learned = done.get("learner") or learner.learner_section(
-            p["learner_n_agents"], p["learner_hidden"], p["learner_batch"], p["learner_steps"],
-            p["learner_rounds"], p["learner_warmup"], p["torch_threads"])
+            p["learner_n_agents"],
+            p["learner_hidden"],
+            p["learner_batch"],
+            p["learner_steps"],
+            p["learner_rounds"],
+            p["learner_warmup"],
+            p["torch_threads"],
+        )
         return learner.flops_section(learned, learner.matmul_gflops(), p["learner_batch"])
     if name == "learner_scaling":
-        return learner.learner_scaling_section(p["learner_scaling_n"], p["learner_hidden"], p["learner_batch"],
-                                               p["learner_scaling_steps"], p["learner_scaling_rounds"],
-                                               p["torch_threads"])
+        return learner.learner_scaling_section(
+            p["learner_scaling_n"],
+            p["learner_hidden"],
+            p["learner_batch"],
+            p["learner_scaling_steps"],
+            p["learner_scaling_rounds"],
+            p["torch_threads"],
+        )
     if name == "scaling":
-        return env_bench.scaling_section(base, p["scaling_n_uavs"], p["scaling_n_elements"], p["scaling_steps"],
-                                         p["scaling_repeats"], p["scaling_full_grid"], p["scaling_candidates"])
+        return env_bench.scaling_section(
+            base,
+            p["scaling_n_uavs"],
+            p["scaling_n_elements"],
+            p["scaling_steps"],
+            p["scaling_repeats"],
+            p["scaling_full_grid"],
+            p["scaling_candidates"],
+        )
     if name == "memory":
-        return learner.memory_section(p["memory_timesteps"], p["memory_buffer_size"], p["memory_learning_starts"],
-                                      p["memory_timeout_s"])
+        return learner.memory_section(
+            p["memory_timesteps"], p["memory_buffer_size"], p["memory_learning_starts"], p["memory_timeout_s"]
+        )
     if name == "parallel":
         return env_bench.parallel_section(base, p["parallel_steps"], p["parallel_repeats"])
     raise ValueError(f"unknown section {name!r}; sections are {list(SECTIONS)}")
 
 
-def run(sections: tuple[str, ...] | list[str] = SECTIONS, quick: bool = False, overrides: dict[str, Any] | None = None,
-        plan: dict[str, Any] | None = None, progress: Callable[[str], None] = print,
-        command: str = "benchmarks.run_all.run()") -> dict[str, Any]:
+def run(
+    sections: tuple[str, ...] | list[str] = SECTIONS,
+    quick: bool = False,
+    overrides: dict[str, Any] | None = None,
+    plan: dict[str, Any] | None = None,
+    progress: Callable[[str], None] = print,
+    command: str = "benchmarks.run_all.run()",
+) -> dict[str, Any]:
     """Run the named sections; the results as a JSON-ready dict (see :func:`validate`).
 
     :param sections: which sections, in :data:`SECTIONS` order.
@@ -181,9 +268,21 @@ def run(sections: tuple[str, ...] | list[str] = SECTIONS, quick: bool = False, o
     return results
 
 
-REQUIRED = {"schema_version": int, "date": str, "timestamp": str, "command": str, "quick": bool, "machine": dict,
-            "load_start": list, "load_end": list, "wall_s": float, "base_config": dict, "plan": dict,
-            "sections": dict, "goals": list}
+REQUIRED = {
+    "schema_version": int,
+    "date": str,
+    "timestamp": str,
+    "command": str,
+    "quick": bool,
+    "machine": dict,
+    "load_start": list,
+    "load_end": list,
+    "wall_s": float,
+    "base_config": dict,
+    "plan": dict,
+    "sections": dict,
+    "goals": list,
+}
 MACHINE_REQUIRED = {"node": str, "processor": str, "cpu_model": str, "cores": int, "python": str, "numpy": str}
 
 

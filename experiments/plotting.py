@@ -1,7 +1,10 @@
-"""Figures of the main job: learning curve and top-view UAV trajectories (matplotlib imported inside).
+"""Figures of the main job and of the paper's experiments (matplotlib imported inside the functions).
 
-Both functions take plain arrays and dicts, write a PNG and return its path; they work headless
-(the Agg backend is selected when no display is set).
+Main job: :func:`plot_learning_curve`, :func:`plot_trajectories` (top view). Paper figures
+(:mod:`experiments.paper`): :func:`plot_convergence` (mean +- std bands over seeds, Fig. 2),
+:func:`plot_sweep` (grouped bars against N_M or N_S, Figs. 3-5), :func:`plot_trajectories_3d` (3D and top
+view, Fig. 6). Every function takes plain arrays and dicts, writes a PNG and returns its path; they work
+headless (the Agg backend is selected when no display is set).
 """
 
 from __future__ import annotations
@@ -24,13 +27,17 @@ def _pyplot() -> Any:
     return plt
 
 
-def moving_average(values: Sequence[float] | np.ndarray, window: int) -> np.ndarray:
-    """Trailing mean over up to ``window`` values (same length as ``values``)."""
+def moving_average(values: Sequence[float] | Sequence[Sequence[float]] | np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` values along the last axis (same shape as ``values``).
+
+    A 1-D sequence gives one curve; a 2-D array (e.g. ``(seeds, episodes)``) smooths every row at once.
+    """
     data = np.asarray(values, dtype=float)
-    cumulative = np.concatenate([[0.0], np.cumsum(data)])
-    stop = np.arange(1, data.size + 1)
+    zeros = np.zeros((*data.shape[:-1], 1))
+    cumulative = np.concatenate([zeros, np.cumsum(data, axis=-1)], axis=-1)
+    stop = np.arange(1, data.shape[-1] + 1)
     start = np.maximum(stop - max(int(window), 1), 0)
-    return (cumulative[stop] - cumulative[start]) / (stop - start)
+    return (cumulative[..., stop] - cumulative[..., start]) / (stop - start)
 
 
 def plot_learning_curve(
@@ -102,36 +109,186 @@ def plot_trajectories(
     fig, axes = plt.subplots(1, len(trajectories), figsize=(4.5 * len(trajectories), 6.5), squeeze=False,
                              constrained_layout=True)  # fmt: skip
     for axis, (label, positions) in zip(axes[0], trajectories.items()):
-        positions = np.asarray(positions, dtype=float)
-        axis.add_patch(plt.Rectangle((area_x[0], area_y[0]), area_x[1] - area_x[0], area_y[1] - area_y[0],
-                                     fill=False, ls="--", color="gray", label="flight area"))  # fmt: skip
-        colours = plt.cm.viridis(np.linspace(0, 1, positions.shape[1]))
-        for m in range(positions.shape[1]):
-            axis.plot(positions[:, m, 0], positions[:, m, 1], color=colours[m], lw=1.2)
-            axis.plot(*positions[0, m, :2], "o", color=colours[m], ms=4)
-            axis.plot(*positions[-1, m, :2], "s", color=colours[m], ms=5)
-        if users is not None and label in users:
-            track = np.asarray(users[label], dtype=float)
-            for u, name in enumerate(("user K (reflected)", "user J (transmitted)")):
-                axis.plot(track[:, u, 0], track[:, u, 1], ":", color="tab:red" if u == 0 else "tab:purple",
-                          lw=1, label=name)  # fmt: skip
-        axis.plot(*ris_xy, marker="*", color="black", ms=14, ls="none", label="STAR-RIS")
-        points = [positions[..., :2].reshape(-1, 2), np.array([ris_xy, (area_x[0], area_y[0]), (area_x[1], area_y[1])])]
-        if users is not None and label in users:
-            points.append(np.asarray(users[label], dtype=float)[..., :2].reshape(-1, 2))
-        low, high = np.min(np.concatenate(points), axis=0) - 10.0, np.max(np.concatenate(points), axis=0) + 10.0
-        axis.set_xlim(low[0], high[0])
-        axis.set_ylim(low[1], high[1])
+        track = users.get(label) if users is not None else None
+        _draw_top_view(plt, axis, positions, area_x, area_y, ris_xy, track)
         axis.set_title(f"{label}: circles start, squares end")
-        axis.set_xlabel("x (m)")
-        axis.set_ylabel("y (m)")
-        axis.set_aspect("equal")
-        axis.grid(alpha=0.3)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(title)
+    return _save(plt, fig, path)
+
+
+USER_STYLES = (("user K (reflected)", "tab:red"), ("user J (transmitted)", "tab:purple"))
+
+
+def _save(plt: Any, fig: Any, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _draw_top_view(
+    plt: Any,
+    axis: Any,
+    positions: np.ndarray,
+    area_x: tuple[float, float],
+    area_y: tuple[float, float],
+    ris_xy: tuple[float, float],
+    users: np.ndarray | None,
+) -> None:
+    """One top-view panel: flight area, UAV tracks (circles start, squares end), user tracks, STAR-RIS."""
+    positions = np.asarray(positions, dtype=float)
+    axis.add_patch(plt.Rectangle((area_x[0], area_y[0]), area_x[1] - area_x[0], area_y[1] - area_y[0],
+                                 fill=False, ls="--", color="gray", label="flight area"))  # fmt: skip
+    colours = plt.cm.viridis(np.linspace(0, 1, positions.shape[1]))
+    for m in range(positions.shape[1]):
+        axis.plot(positions[:, m, 0], positions[:, m, 1], color=colours[m], lw=1.2)
+        axis.plot(*positions[0, m, :2], "o", color=colours[m], ms=4)
+        axis.plot(*positions[-1, m, :2], "s", color=colours[m], ms=5)
+    points = [positions[..., :2].reshape(-1, 2), np.array([ris_xy, (area_x[0], area_y[0]), (area_x[1], area_y[1])])]
+    if users is not None:
+        track = np.asarray(users, dtype=float)
+        for u, (name, colour) in enumerate(USER_STYLES):
+            axis.plot(track[:, u, 0], track[:, u, 1], ":", color=colour, lw=1, label=name)
+        points.append(track[..., :2].reshape(-1, 2))
+    axis.plot(*ris_xy, marker="*", color="black", ms=14, ls="none", label="STAR-RIS")
+    low, high = np.min(np.concatenate(points), axis=0) - 10.0, np.max(np.concatenate(points), axis=0) + 10.0
+    axis.set_xlim(low[0], high[0])
+    axis.set_ylim(low[1], high[1])
+    axis.set_xlabel("x (m)")
+    axis.set_ylabel("y (m)")
+    axis.set_aspect("equal")
+    axis.grid(alpha=0.3)
+
+
+COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
+
+
+def plot_convergence(
+    curves: Mapping[str, Mapping[str, Sequence[float]]],
+    path: str | Path,
+    baselines: Mapping[str, Mapping[str, float]] | None = None,
+    xlabel: str = "training episode",
+    ylabel: str = "episode reward (team, eq. 21)",
+    title: str = "Convergence",
+) -> Path:
+    """Curves with a mean +- std band (over seeds), e.g. episode reward against training episodes.
+
+    :param curves: label -> ``{"x": ..., "mean": ..., "std": ...}`` (equal lengths per label).
+    :param path: PNG to write.
+    :param baselines: label -> ``{"mean": ..., "std": ...}`` drawn as a dashed line with a band
+        (e.g. the Random policy's evaluation reward).
+    :param xlabel: x-axis label.
+    :param ylabel: y-axis label.
+    :param title: figure title.
+    :return: the written path.
+    """
+    plt = _pyplot()
+    fig, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for (label, curve), colour in zip(curves.items(), COLOURS):
+        x, mean, std = (np.asarray(curve[key], dtype=float) for key in ("x", "mean", "std"))
+        axis.plot(x, mean, color=colour, lw=2, label=label)
+        axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2, lw=0)
+    for (label, line), colour in zip((baselines or {}).items(), COLOURS[::-1]):
+        axis.axhline(line["mean"], color=colour, ls="--", label=label)
+        axis.axhspan(line["mean"] - line.get("std", 0.0), line["mean"] + line.get("std", 0.0), color=colour,
+                     alpha=0.1, lw=0)  # fmt: skip
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8, loc="best")
+    axis.set_title(title)
+    return _save(plt, fig, path)
+
+
+def plot_sweep(
+    x: Sequence[float],
+    series: Mapping[str, Mapping[str, Mapping[str, Sequence[float]]]],
+    path: str | Path,
+    panels: Sequence[tuple[str, str]],
+    xlabel: str,
+    title: str,
+) -> Path:
+    """Grouped bars (mean, std as error bar) of evaluation metrics against a swept scenario value.
+
+    :param x: the swept values (one group of bars each).
+    :param series: label -> metric -> ``{"mean": [...], "std": [...]}`` (one entry per ``x``).
+    :param path: PNG to write.
+    :param panels: ``(metric, y label)`` per panel, side by side.
+    :param xlabel: x-axis label.
+    :param title: figure title.
+    :return: the written path.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False,
+                             constrained_layout=True)  # fmt: skip
+    groups = np.arange(len(x))
+    width = 0.8 / max(len(series), 1)
+    for axis, (metric, ylabel) in zip(axes[0], panels):
+        for index, ((label, metrics), colour) in enumerate(zip(series.items(), COLOURS)):
+            offsets = groups - 0.4 + width * (index + 0.5)
+            axis.bar(offsets, metrics[metric]["mean"], width, yerr=metrics[metric]["std"], color=colour,
+                     capsize=2, label=label)  # fmt: skip
+        axis.set_xticks(groups, [f"{value:g}" for value in x])
+        axis.set_xlabel(xlabel)
+        axis.set_ylabel(ylabel)
+        axis.grid(alpha=0.3, axis="y")
+    axes[0][0].legend(fontsize=8, loc="best")
+    fig.suptitle(title)
+    return _save(plt, fig, path)
+
+
+def plot_trajectories_3d(
+    positions: np.ndarray,
+    path: str | Path,
+    area_x: tuple[float, float],
+    area_y: tuple[float, float],
+    altitude: tuple[float, float],
+    ris_center: tuple[float, float, float],
+    users: np.ndarray | None = None,
+    title: str = "UAV trajectories",
+) -> Path:
+    """A 3D view and a top view of one episode's swarm flight (the paper's Fig. 6).
+
+    :param positions: UAV positions ``(T + 1, N, 3)`` in m (start included).
+    :param path: PNG to write.
+    :param area_x: flight box x range (m).
+    :param area_y: flight box y range (m).
+    :param altitude: flight box z range (m).
+    :param ris_center: STAR-RIS centre (m).
+    :param users: user positions ``(T + 1, 2, 2)`` (user K then J, x-y in m; drawn on the ground).
+    :param title: figure title.
+    :return: the written path.
+    """
+    plt = _pyplot()
+    positions = np.asarray(positions, dtype=float)
+    fig = plt.figure(figsize=(13, 6), constrained_layout=True)
+    axis = fig.add_subplot(1, 2, 1, projection="3d")
+    colours = plt.cm.viridis(np.linspace(0, 1, positions.shape[1]))
+    for m in range(positions.shape[1]):
+        axis.plot(positions[:, m, 0], positions[:, m, 1], positions[:, m, 2], color=colours[m], lw=1.2)
+        axis.scatter(*positions[0, m], color=colours[m], marker="o", s=12)
+        axis.scatter(*positions[-1, m], color=colours[m], marker="s", s=16)
+    # Flight box: its 12 edges from the 8 corners (corner pairs that differ in one coordinate).
+    corners = np.array(np.meshgrid(area_x, area_y, altitude, indexing="ij")).reshape(3, -1).T
+    pairs = np.argwhere(np.triu(np.sum(corners[:, None, :] != corners[None, :, :], axis=-1) == 1))
+    for k, (i, j) in enumerate(pairs):
+        axis.plot(*corners[[i, j]].T, color="gray", ls="--", lw=0.8, label=None if k else "flight box")
+    if users is not None:
+        track = np.asarray(users, dtype=float)
+        for u, (name, colour) in enumerate(USER_STYLES):
+            axis.plot(track[:, u, 0], track[:, u, 1], np.zeros(len(track)), ":", color=colour, lw=1.2, label=name)
+    axis.scatter(*ris_center, marker="*", color="black", s=150, label="STAR-RIS")
+    axis.plot([ris_center[0]] * 2, [ris_center[1]] * 2, [0.0, ris_center[2]], color="black", lw=2)
+    axis.set_xlabel("x (m)")
+    axis.set_ylabel("y (m)")
+    axis.set_zlabel("z (m)")
+    axis.set_title("3D view: circles start, squares end")
+    axis.legend(fontsize=8, loc="upper left")
+    top = fig.add_subplot(1, 2, 2)
+    _draw_top_view(plt, top, positions, area_x, area_y, (ris_center[0], ris_center[1]), users)
+    top.set_title("top view")
+    fig.suptitle(title)
+    return _save(plt, fig, path)

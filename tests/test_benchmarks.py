@@ -15,18 +15,33 @@ from benchmarks.report import render
 
 TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 TINY_PLAN = {
-    "env_steps": 40, "env_repeats": 2, "reference_steps": 20,
-    "atso_slots": 4, "atso_reference_slots": 2, "atso_repeats": 1,
-    "naive_repeats": 1, "breakdown_calls": 5, "breakdown_repeats": 2,
-    "scaling_n_uavs": [1, 2], "scaling_n_elements": [60, 100], "scaling_steps": 10, "scaling_repeats": 1,
-    "scaling_full_grid": False, "scaling_candidates": [1, 3],
+    "env_steps": 40,
+    "env_repeats": 2,
+    "reference_steps": 20,
+    "atso_slots": 4,
+    "atso_reference_slots": 2,
+    "atso_repeats": 1,
+    "naive_repeats": 1,
+    "breakdown_calls": 5,
+    "breakdown_repeats": 2,
+    "scaling_n_uavs": [1, 2],
+    "scaling_n_elements": [60, 100],
+    "scaling_steps": 10,
+    "scaling_repeats": 1,
+    "scaling_full_grid": False,
+    "scaling_candidates": [1, 3],
 }
 
 
 @pytest.fixture(scope="module")
 def results() -> dict:
-    return run_all.run(("env", "breakdown", "atso", "naive", "scaling"), quick=True, overrides=TINY, plan=TINY_PLAN,
-                       progress=lambda line: None)
+    return run_all.run(
+        ("env", "breakdown", "atso", "naive", "scaling"),
+        quick=True,
+        overrides=TINY,
+        plan=TINY_PLAN,
+        progress=lambda line: None,
+    )
 
 
 def test_quick_env_part_has_the_schema(results: dict) -> None:
@@ -60,8 +75,14 @@ def test_results_are_written_as_json_and_markdown(results: dict, tmp_path: Path)
     run_all.validate(loaded)
     text = md_path.read_text()
     assert text == render(loaded)
-    for heading in ("## Goals", "## Env throughput", "## Where an env step", "## ATSO per slot", "## Naive step",
-                    "## Env step scaling"):
+    for heading in (
+        "## Goals",
+        "## Env throughput",
+        "## Where an env step",
+        "## ATSO per slot",
+        "## Naive step",
+        "## Env step scaling",
+    ):
         assert heading in text
     assert results["machine"]["node"] in text
 

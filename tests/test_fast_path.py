@@ -129,8 +129,13 @@ def test_nan_action_raises_and_leaves_state_untouched(fast: bool) -> None:
     env.reset(seed=1)
     env.step(env.action_space.sample())
     sim = env._simulator
-    before = (sim.positions.copy(), sim.previous_speed.copy(), sim.users.positions.copy(), sim.slot,
-              sim.rng.bit_generator.state)
+    before = (
+        sim.positions.copy(),
+        sim.previous_speed.copy(),
+        sim.users.positions.copy(),
+        sim.slot,
+        sim.rng.bit_generator.state,
+    )
     bad = np.zeros(env.action_space.shape)
     bad[5] = np.nan
     with pytest.raises(ValueError, match=r"UAV\(s\) \[1\]"):
@@ -182,8 +187,9 @@ def test_standard_normal_is_chunking_invariant() -> None:
     """The fast path draws the Gauss-Markov and fading normals in one call; that needs this property."""
     n_elements = 7
     first, second = np.random.default_rng(4), np.random.default_rng(4)
-    split = np.concatenate([first.standard_normal((2, 2)).ravel(),
-                            first.standard_normal((2 + 2 * n_elements, 2)).ravel()])
+    split = np.concatenate(
+        [first.standard_normal((2, 2)).ravel(), first.standard_normal((2 + 2 * n_elements, 2)).ravel()]
+    )
     joint = second.standard_normal(normals_per_slot(n_elements))
     np.testing.assert_array_equal(split, joint)
     assert first.random() == second.random()
@@ -213,8 +219,9 @@ def test_compiled_cophase_matches_the_numpy_controller() -> None:
         reference = cophase_configuration(problem)
         np.testing.assert_allclose(fast.reflection_split, reference.reflection_split, rtol=RTOL, atol=ATOL)
         for name in ("reflection_phase", "transmission_phase"):  # compared on the circle
-            np.testing.assert_allclose(np.exp(1j * getattr(fast, name)), np.exp(1j * getattr(reference, name)),
-                                       rtol=0.0, atol=1e-9)
+            np.testing.assert_allclose(
+                np.exp(1j * getattr(fast, name)), np.exp(1j * getattr(reference, name)), rtol=0.0, atol=1e-9
+            )
         assert fast.objective == pytest.approx(reference.objective, rel=RTOL)
 
 
@@ -224,8 +231,9 @@ def test_fast_configure_keeps_subclassed_and_wrapped_controllers() -> None:
 
     class Marked(CophaseController):
         def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
-            return RisConfiguration(np.zeros(problem.n_elements), np.zeros(problem.n_elements),
-                                    np.zeros(problem.n_elements), -1.0)
+            return RisConfiguration(
+                np.zeros(problem.n_elements), np.zeros(problem.n_elements), np.zeros(problem.n_elements), -1.0
+            )
 
     problem = RisProblem(np.ones((2, 3), dtype=complex), np.ones(2, dtype=complex), 1.0, 1.0)
     assert fast_configure(Marked(), problem, np.random.default_rng(0)).objective == -1.0

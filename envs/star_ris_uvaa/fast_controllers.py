@@ -79,8 +79,9 @@ def cophase_kernel(
         received_j += cascade[1, s] * (math.sqrt(1.0 - split) * complex(math.cos(phase_t[s]), math.sin(phase_t[s])))
     received_k += direct[0]
     received_j += direct[1]
-    objective = bandwidth * (math.log2(1.0 + snr_scale * abs(received_k) ** 2)
-                             + math.log2(1.0 + snr_scale * abs(received_j) ** 2))
+    objective = bandwidth * (
+        math.log2(1.0 + snr_scale * abs(received_k) ** 2) + math.log2(1.0 + snr_scale * abs(received_j) ** 2)
+    )
     return split_out, phase_r, phase_t, objective
 
 
@@ -93,7 +94,10 @@ def fast_configure(controller: RisController, problem: RisProblem, rng: np.rando
     """
     if type(controller) is CophaseController and controller.objective == SUM_RATE:
         split, phase_r, phase_t, objective = cophase_kernel(
-            problem.cascade, problem.direct, float(problem.snr_scale), float(problem.bandwidth_hz),
+            problem.cascade,
+            problem.direct,
+            float(problem.snr_scale),
+            float(problem.bandwidth_hz),
             COPHASE_MULTIPLIERS,
         )
         return RisConfiguration(split, phase_r, phase_t, objective)

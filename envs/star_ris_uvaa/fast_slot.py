@@ -19,39 +19,81 @@ fading, see :func:`normals_per_slot`), then the controller draws its own.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numba
 import numpy as np
 
-from .physics.constants import GRAVITY_MPS2
-from .scenario import RIS_COL_AXIS, RIS_ROW_AXIS, Scenario
+from .fast_layout import (
+    N_ROWS,
+    P_ACT_HI,
+    P_ACT_LO,
+    P_AREA_HI,
+    P_AREA_LO,
+    P_BANDWIDTH,
+    P_BLADE,
+    P_BLOCKAGE,
+    P_BOUND_W,
+    P_COL_AX,
+    P_DT,
+    P_ENERGY_SCALE,
+    P_ENERGY_W,
+    P_EXP_D,
+    P_EXP_MS,
+    P_EXP_SU,
+    P_GAIN_NUM,
+    P_GM_A,
+    P_GM_DIR_STD,
+    P_GM_MEAN,
+    P_GM_NOISE,
+    P_GM_SPEED_STD,
+    P_HALF_DIAG,
+    P_HALF_MASS,
+    P_INDUCED,
+    P_K,
+    P_LOS_W,
+    P_MG,
+    P_MIN_SEP,
+    P_NLOS_W,
+    P_NOISE,
+    P_PARASITE,
+    P_PROX_W,
+    P_PT,
+    P_RATE_SCALE,
+    P_RATE_W,
+    P_REF,
+    P_RHO,
+    P_RIS_C,
+    P_ROW_AX,
+    P_SNR_NUM,
+    P_SPACING,
+    P_TIP_SQ,
+    P_V0_2,
+    P_V0_4,
+    ROW_ENERGY,
+    ROW_FEASIBLE,
+    ROW_SPEED,
+    ROW_TERMS,
+    ROW_TOTAL,
+    U_DIR,
+    U_MEAN_DIR,
+    U_POS,
+    U_SPEED,
+    FastSlot,
+    normals_per_slot,
+)
 
-# --- layout of the constant parameter vector (see FastSlot.params) ---
-P_DT, P_K, P_RHO, P_EXP_MS, P_EXP_SU, P_EXP_D, P_BLOCKAGE, P_LOS_W, P_NLOS_W, P_SNR_NUM = range(10)
-P_SPACING, P_MIN_SEP, P_GM_A, P_GM_MEAN, P_GM_SPEED_STD, P_GM_DIR_STD, P_GM_NOISE = range(10, 17)
-P_BLADE, P_INDUCED, P_TIP_SQ, P_V0_4, P_V0_2, P_PARASITE, P_HALF_MASS, P_MG = range(17, 25)
-P_RATE_W, P_RATE_SCALE, P_ENERGY_W, P_ENERGY_SCALE, P_PROX_W, P_BOUND_W, P_HALF_DIAG = range(25, 32)
-P_GAIN_NUM, P_PT, P_NOISE, P_BANDWIDTH, P_QOS_K, P_QOS_J = range(32, 38)
-P_AREA_LO, P_AREA_HI, P_RIS_C, P_REF, P_ROW_AX, P_COL_AX = 38, 41, 44, 47, 50, 53  # 3 entries each
-P_ACT_LO, P_ACT_HI = 56, 60  # 4 entries each
-N_PARAMS = 64
-
-# --- rows of the per-UAV float block returned by slot_before_ris, shape (N_ROWS, N) ---
-ROW_TERMS = 0  # rows 0-5: the reward terms in reward.TERM_NAMES order
-ROW_TOTAL = 6  # eq. 21 per-UAV reward
-ROW_ENERGY = 7  # E_m of the slot (J)
-ROW_SPEED = 8  # 3D speed of the slot (m/s), the next slot's previous speed
-ROW_FEASIBLE = 9  # 1.0 where constraints 17c-17f hold for the UAV
-N_ROWS = 10
-
-# --- layout of the users' float block, shape (10,) ---
-U_POS, U_SPEED, U_DIR, U_MEAN_DIR = 0, 4, 6, 8
-
-
-def normals_per_slot(n_elements: int, n_users: int = 2) -> int:
-    """Standard normals one slot draws before the controller: ``2 U`` (Gauss-Markov) ``+ 2 (2 + 2 N_S)`` (fading)."""
-    return 2 * n_users + 2 * (2 + 2 * n_elements)
+__all__ = [
+    "N_ROWS",
+    "ROW_ENERGY",
+    "ROW_FEASIBLE",
+    "ROW_SPEED",
+    "ROW_TERMS",
+    "ROW_TOTAL",
+    "FastSlot",
+    "normals_per_slot",
+    "slot_after_ris",
+    "slot_before_ris",
+]
 
 
 @numba.njit(cache=True)
@@ -71,9 +113,17 @@ def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> floa
 
 
 @numba.njit(cache=True)
-def _move_uavs(actions: np.ndarray, positions: np.ndarray, previous_speed: np.ndarray, params: np.ndarray,
-               new_positions: np.ndarray, moved: np.ndarray, block: np.ndarray, out_of_bounds: np.ndarray,
-               currents: np.ndarray) -> bool:
+def _move_uavs(
+    actions: np.ndarray,
+    positions: np.ndarray,
+    previous_speed: np.ndarray,
+    params: np.ndarray,
+    new_positions: np.ndarray,
+    moved: np.ndarray,
+    block: np.ndarray,
+    out_of_bounds: np.ndarray,
+    currents: np.ndarray,
+) -> bool:
     """Clip the actions, move the UAVs, energy of eq. 15; returns whether all ``I_m`` lie in ``[0, 1]`` (17b)."""
     dt = params[P_DT]
     excitation_ok = True
@@ -121,8 +171,9 @@ def _collisions(positions: np.ndarray, min_separation: float, counts: np.ndarray
 
 
 @numba.njit(cache=True)
-def _move_users(users: np.ndarray, normals: np.ndarray, regions: np.ndarray, params: np.ndarray,
-                out: np.ndarray) -> None:
+def _move_users(
+    users: np.ndarray, normals: np.ndarray, regions: np.ndarray, params: np.ndarray, out: np.ndarray
+) -> None:
     """One Gauss-Markov step of the two users (physics.mobility.gauss_markov_step) into ``out``."""
     a, dt = params[P_GM_A], params[P_DT]
     for u in range(2):
@@ -154,8 +205,15 @@ def _move_users(users: np.ndarray, normals: np.ndarray, regions: np.ndarray, par
 
 
 @numba.njit(cache=True)
-def _reward_terms_before_ris(positions: np.ndarray, moved: np.ndarray, out_of_bounds: np.ndarray,
-                             counts: np.ndarray, penalty: float, params: np.ndarray, block: np.ndarray) -> None:
+def _reward_terms_before_ris(
+    positions: np.ndarray,
+    moved: np.ndarray,
+    out_of_bounds: np.ndarray,
+    counts: np.ndarray,
+    penalty: float,
+    params: np.ndarray,
+    block: np.ndarray,
+) -> None:
     """The terms of eq. 21 that do not depend on the STAR-RIS (reward.reward_terms, same operations)."""
     to_ris = np.empty(3)  # q^R_m, UAV -> RIS
     to_reference = np.empty(3)  # q^xi_m, UAV -> reference point
@@ -196,9 +254,18 @@ def _upa(direction: np.ndarray, rows: int, cols: int, params: np.ndarray, out: n
 
 
 @numba.njit(cache=True)
-def _channels(positions: np.ndarray, currents: np.ndarray, users: np.ndarray, normals: np.ndarray, rows: int,
-              cols: int, steer: bool, params: np.ndarray, cascade: np.ndarray,
-              direct: np.ndarray) -> tuple[float, float]:
+def _channels(
+    positions: np.ndarray,
+    currents: np.ndarray,
+    users: np.ndarray,
+    normals: np.ndarray,
+    rows: int,
+    cols: int,
+    steer: bool,
+    params: np.ndarray,
+    cascade: np.ndarray,
+    direct: np.ndarray,
+) -> tuple[float, float]:
     """Eqs. 3-12 of one slot up to the controller (scenario.Scenario.radio_slot); returns ``(snr_scale, integral)``."""
     n = positions.shape[0]
     k = params[P_K]
@@ -213,7 +280,7 @@ def _channels(positions: np.ndarray, currents: np.ndarray, users: np.ndarray, no
         for i in range(3):
             relative[m, i] = positions[m, i] - centre[i]
     # Targets seen from the UVAA centre and from the RIS: the RIS / UVAA centre, user K, user J (z = 0).
-    ris_centre = params[P_RIS_C:P_RIS_C + 3]
+    ris_centre = params[P_RIS_C : P_RIS_C + 3]
     targets = np.zeros((3, 3))
     for u in range(2):
         targets[1 + u, 0], targets[1 + u, 1] = users[U_POS + 2 * u], users[U_POS + 2 * u + 1]
@@ -230,14 +297,16 @@ def _channels(positions: np.ndarray, currents: np.ndarray, users: np.ndarray, no
     for m in range(n):
         psi = 0.0
         if steer:
-            psi = -k * (relative[m, 0] * uvaa_dirs[0, 0] + relative[m, 1] * uvaa_dirs[0, 1]
-                        + relative[m, 2] * uvaa_dirs[0, 2])
+            psi = -k * (
+                relative[m, 0] * uvaa_dirs[0, 0] + relative[m, 1] * uvaa_dirs[0, 1] + relative[m, 2] * uvaa_dirs[0, 2]
+            )
         excitations[m] = currents[m] * _unit(psi)
     af = np.zeros(3, dtype=np.complex128)
     for d in range(3):
         for m in range(n):
-            phase = k * (uvaa_dirs[d, 0] * relative[m, 0] + uvaa_dirs[d, 1] * relative[m, 1]
-                         + uvaa_dirs[d, 2] * relative[m, 2])
+            phase = k * (
+                uvaa_dirs[d, 0] * relative[m, 0] + uvaa_dirs[d, 1] * relative[m, 1] + uvaa_dirs[d, 2] * relative[m, 2]
+            )
             af[d] += _unit(phase) * excitations[m]
     # Closed form of int int |AF|^2 sin th (REFERENCE.md sec. 3): 4 pi sum_mn Re(conj c_m c_n) sinc(k d_mn),
     # with numpy's sinc, sin(pi x) / (pi x) at x = k d / pi.
@@ -316,8 +385,9 @@ def slot_before_ris(
     block = np.empty((N_ROWS, n))
     out_of_bounds = np.empty(n, dtype=np.bool_)
     currents = np.empty(n)
-    excitation_ok = _move_uavs(actions, positions, previous_speed, params, new_positions, moved, block,
-                               out_of_bounds, currents)
+    excitation_ok = _move_uavs(
+        actions, positions, previous_speed, params, new_positions, moved, block, out_of_bounds, currents
+    )
     collisions = np.empty(n, dtype=np.int64)
     _collisions(new_positions, params[P_MIN_SEP], collisions)
     new_users = np.empty(10)
@@ -325,15 +395,27 @@ def slot_before_ris(
     _reward_terms_before_ris(new_positions, moved, out_of_bounds, collisions, penalty, params, block)
     cascade = np.empty((2, rows * cols), dtype=np.complex128)
     direct = np.empty(2, dtype=np.complex128)
-    snr_scale, integral = _channels(new_positions, currents, new_users, normals, rows, cols, steer, params,
-                                    cascade, direct)
+    snr_scale, integral = _channels(
+        new_positions, currents, new_users, normals, rows, cols, steer, params, cascade, direct
+    )
     observation = np.empty(3 * n + 4, dtype=np.float32)
     for i in range(3 * n + 4):  # eq. 18, normalised: clip((raw - mid) / half, -1, 1) as float32
         raw = new_positions[i // 3, i % 3] if i < 3 * n else new_users[U_POS + i - 3 * n]
         observation[i] = np.float32(min(max((raw - obs_mid[i]) / obs_half[i], -1.0), 1.0))
     flags = (excitation_ok, not out_of_bounds.any(), not collisions.any())
-    return (new_positions, block, collisions, out_of_bounds, new_users, cascade, direct, observation,
-            snr_scale, integral, flags)
+    return (
+        new_positions,
+        block,
+        collisions,
+        out_of_bounds,
+        new_users,
+        cascade,
+        direct,
+        observation,
+        snr_scale,
+        integral,
+        flags,
+    )
 
 
 @numba.njit(cache=True)
@@ -384,84 +466,3 @@ def slot_after_ris(
             total += block[ROW_TERMS + row, m]
         block[ROW_TOTAL, m] = total
     return rates[0], rates[1], phases_ok, split_ok, split_sum / n_s
-
-
-class FastSlot:
-    """The constants of a scenario packed for the kernels, and the glue that calls them.
-
-    :param scenario: the configured scenario (its constants are packed once into :attr:`params`).
-    :param obs_mid: observation centre of eq. 18's normalisation, shape ``(3 N + 4,)``.
-    :param obs_half: observation half-widths, shape ``(3 N + 4,)``.
-    """
-
-    def __init__(self, scenario: Scenario, obs_mid: np.ndarray, obs_half: np.ndarray) -> None:
-        config = scenario.config
-        rotor = scenario.rotorcraft
-        v0_sq = rotor.induced_velocity**2
-        a = config.user_memory
-        params = np.zeros(N_PARAMS)
-        # Each constant is formed with the reference's own operations, so that the kernels' arithmetic
-        # matches physics.* operation for operation.
-        scalars = {
-            P_DT: config.slot_s,
-            P_K: scenario.wavenumber,
-            P_RHO: scenario.reference_gain,
-            P_EXP_MS: config.path_loss_exponent_uav_ris,
-            P_EXP_SU: config.path_loss_exponent_ris_user,
-            P_EXP_D: config.path_loss_exponent_direct,
-            P_BLOCKAGE: 10.0 ** (-scenario.direct_blockage_db / 20.0),
-            P_LOS_W: np.sqrt(config.rician_factor / (1.0 + config.rician_factor)),
-            P_NLOS_W: np.sqrt(1.0 / (1.0 + config.rician_factor)),
-            P_SNR_NUM: scenario.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency,
-            P_SPACING: scenario.ris_spacing,
-            P_MIN_SEP: config.min_separation_m,
-            P_GM_A: a,
-            P_GM_MEAN: config.user_mean_speed_mps,
-            P_GM_SPEED_STD: config.user_speed_std_mps,
-            P_GM_DIR_STD: config.user_direction_std_rad,
-            P_GM_NOISE: np.sqrt(1.0 - a * a),
-            P_BLADE: rotor.blade_profile_power,
-            P_INDUCED: rotor.induced_power,
-            P_TIP_SQ: rotor.tip_speed**2,
-            P_V0_4: 4.0 * v0_sq * v0_sq,
-            P_V0_2: 2.0 * v0_sq,
-            P_PARASITE: 0.5 * rotor.fuselage_drag_ratio * rotor.air_density * rotor.rotor_solidity
-            * rotor.rotor_disc_area,
-            P_HALF_MASS: 0.5 * config.uav_mass_kg,
-            P_MG: config.uav_mass_kg * GRAVITY_MPS2,
-            P_RATE_W: config.rate_weight,
-            P_RATE_SCALE: config.rate_scale_bps,
-            P_ENERGY_W: config.energy_weight,
-            P_ENERGY_SCALE: scenario.energy_scale,
-            P_PROX_W: config.proximity_weight,
-            P_BOUND_W: config.boundary_weight,
-            P_HALF_DIAG: scenario.area_half_diagonal,
-            P_GAIN_NUM: 4.0 * np.pi * config.array_efficiency,
-            P_PT: config.transmit_power_w,
-            P_NOISE: scenario.noise_power,
-            P_BANDWIDTH: config.bandwidth_hz,
-            P_QOS_K: config.qos_min_rate_k_bps,
-            P_QOS_J: config.qos_min_rate_j_bps,
-        }
-        for index, value in scalars.items():
-            params[index] = value
-        vectors: dict[int, Any] = {
-            P_AREA_LO: scenario.area_low,
-            P_AREA_HI: scenario.area_high,
-            P_RIS_C: scenario.ris_center,
-            P_REF: scenario.reference_point,
-            P_ROW_AX: RIS_ROW_AXIS,
-            P_COL_AX: RIS_COL_AXIS,
-            P_ACT_LO: [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps],
-            P_ACT_HI: [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps],
-        }
-        for index, vector in vectors.items():
-            values = np.asarray(vector, dtype=float)
-            params[index : index + values.size] = values
-        self.params = params
-        self.regions = np.ascontiguousarray(scenario.user_regions, dtype=float)
-        self.obs_mid = np.ascontiguousarray(obs_mid, dtype=float)
-        self.obs_half = np.ascontiguousarray(obs_half, dtype=float)
-        self.rows, self.cols = config.ris_rows, config.ris_cols
-        self.steer = config.steering == "ris"
-        self.n_normals = normals_per_slot(config.n_ris_elements)
