@@ -38,7 +38,7 @@ def area(c: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def epsilon(c: ScenarioConfig, slot: int) -> float:
-    """eps_i = eps + (1 - eps) min(t / t_max, 1) of eq. 21 (t_max = the horizon unless set)."""
+    """eps_i = eps + (1 - eps) min(t / t_max, 1) of eq. 21, t = the slot index 1 .. L (t_max = the horizon unless set)."""
     t_max = c.penalty_ramp_slots or c.horizon
     return c.penalty_epsilon + (1 - c.penalty_epsilon) * min(slot / t_max, 1.0)
 
@@ -157,7 +157,7 @@ def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
     seen_feasible = seen_infeasible = False
     for _, _, _, info in steps:
         terms, positions = info["reward_terms"], info["uav_positions"]
-        eps = epsilon(config, info["slot"] - 1)
+        eps = epsilon(config, info["slot"])
         for u in range(4):
             oob, collisions = bool(info["out_of_bounds"][u]), int(info["collisions"][u])
             if not oob and collisions == 0:
@@ -195,7 +195,7 @@ def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_pa
         leaving = np.any((intended < low) | (intended > high), axis=1)
         np.testing.assert_array_equal(info["out_of_bounds"], leaving)
         np.testing.assert_allclose(info["uav_positions"], np.clip(intended, low, high), atol=1e-9)
-        eps = epsilon(config, info["slot"] - 1)
+        eps = epsilon(config, info["slot"])
         for u in np.flatnonzero(leaving & (info["collisions"] == 0)):
             assert rewards[f"uav_{u}"] == pytest.approx(-eps, rel=1e-12)
             assert info["reward_terms"]["out_of_bounds_penalty"][u] == pytest.approx(-eps, rel=1e-12)
@@ -232,7 +232,7 @@ def test_collisions_below_dmin_are_flagged_and_penalised_with_growing_weights(fa
         distances = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
         expected = ((distances < config.min_separation_m) & ~np.eye(3, dtype=bool)).sum(axis=1)
         np.testing.assert_array_equal(info["collisions"], expected)
-        eps = epsilon(config, info["slot"] - 1)
+        eps = epsilon(config, info["slot"])
         np.testing.assert_allclose(info["reward_terms"]["collision_penalty"], -eps * expected, rtol=1e-12)
         if expected[0]:
             weights.append(-rewards["uav_0"])

@@ -162,7 +162,7 @@ class UvaaSimulator:
         terms = reward_terms(
             sum_rate_bps=rate_total, energy_j=energy, positions=positions, displacements=moved,
             out_of_bounds=out_of_bounds, collision_counts=collision_counts, ris_center=scn.ris_center,
-            reference_point=scn.reference_point, area_half_diagonal=scn.area_half_diagonal, slot=self.slot,
+            reference_point=scn.reference_point, area_half_diagonal=scn.area_half_diagonal, slot=self.slot + 1,
             rate_weight=config.rate_weight, energy_weight=config.energy_weight,
             rate_scale_bps=config.rate_scale_bps, energy_scale_j=scn.energy_scale,
             proximity_weight=config.proximity_weight, boundary_weight=config.boundary_weight,
@@ -217,7 +217,7 @@ class UvaaSimulator:
         config = self.config
         assert self.users is not None
         normals = self.rng.standard_normal(fast.n_normals)  # Gauss-Markov (2 U), then fading (2 (2 + 2 N_S))
-        penalty = penalty_weight(config.penalty_epsilon, self.slot, config.penalty_ramp_slots or config.horizon)
+        penalty = penalty_weight(config.penalty_epsilon, self.slot + 1, config.penalty_ramp_slots or config.horizon)
         (positions, block, collisions, out_of_bounds, packed, cascade, direct, observation, snr_scale, integral,
          flags) = fast_slot.slot_before_ris(
             actions, np.ascontiguousarray(self.positions, dtype=float),

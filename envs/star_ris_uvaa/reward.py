@@ -57,7 +57,7 @@ def reward_terms(
     :param ris_center: STAR-RIS centre, shape ``(3,)`` (m).
     :param reference_point: ``xi``, shape ``(3,)`` (m).
     :param area_half_diagonal: ``h`` (m).
-    :param slot: ``t``, slots elapsed in the episode.
+    :param slot: ``t``, the index of this slot in the episode, 1 .. L (so ``eps_i`` reaches 1 at ``t = t_max``).
     :return: dict with :data:`TERM_NAMES` keys and ``"total"``.
     """
     feasible = ~out_of_bounds & (collision_counts == 0)

@@ -3,7 +3,7 @@
 One sweep per slot over the elements ``s = 0 .. N_S - 1``, warm-started from the previous slot:
 
 1. candidate sets adapt to the temperature ``T``: splits ``clip(a_s + T * da * o)`` and phases
-   ``theta_s + T * dtheta * o`` over odd, symmetric offset grids ``o`` in ``[-1, 1]`` (so the current value
+   ``theta_s + T * dtheta * 2k / n`` (``k = -(n-1)/2 .. (n-1)/2``, odd ``n``, so the current value
    is always a candidate; the sets narrow as ``T`` cools);
 2. every combination ``(a, theta^R, theta^T)`` is scored by the slot objective with the other elements
    held fixed (the contributions ``S_k, S_j`` are updated incrementally);
@@ -240,7 +240,8 @@ class AtsoController:
     :param amplitude_candidates: odd number of split candidates per element.
     :param phase_candidates: odd number of phase candidates per element and side.
     :param amplitude_spread: split step at ``T = 1`` (candidates span ``a +- T * spread``).
-    :param phase_spread: phase step at ``T = 1`` (rad).
+    :param phase_spread: phase reach at ``T = 1`` (rad): candidates ``theta + T spread 2k / n`` for
+        ``k = -(n-1)/2 .. (n-1)/2``, the whole circle in ``n`` equal steps when ``spread = pi``.
     :param selection_scale: ``kappa``: at temperature ``T`` a candidate whose normalised metric is
         ``kappa T`` below the best is ``e`` times less likely to be drawn.
     :param objective: ``"sum_rate"`` (default) or ``"paper_power"`` (the paper's ``|S_k + S_j|^2``).
@@ -272,9 +273,10 @@ class AtsoController:
         self.t_init, self.cooling, self.t_min = float(t_init), float(cooling), float(t_min)
         self.selection_scale = float(selection_scale)
         self.split_offsets = amplitude_spread * np.linspace(-1.0, 1.0, amplitude_candidates)
-        self.phase_offsets = phase_spread * np.linspace(-1.0, 1.0, phase_candidates)
-        if phase_candidates == 1:
-            self.phase_offsets = np.zeros(1)
+        # Offsets 2k/n for k = -(n-1)/2 .. (n-1)/2: at T = 1 and spread pi they are n distinct, equally
+        # spaced points of the circle (linspace(-1, 1) would put -pi and +pi, one phase, in twice).
+        half = phase_candidates // 2
+        self.phase_offsets = phase_spread * 2.0 * np.arange(-half, half + 1) / phase_candidates
         if amplitude_candidates == 1:
             self.split_offsets = np.zeros(1)
         self.objective = objective
