@@ -140,7 +140,7 @@ def _atso(
     """Algorithm 1, candidate by candidate (the same adaptive sets and tempered draw as the env)."""
     n_a, n_p = cfg.atso_amplitude_candidates, cfg.atso_phase_candidates
     a_off = [cfg.atso_amplitude_spread * (-1 + 2 * i / (n_a - 1)) if n_a > 1 else 0.0 for i in range(n_a)]
-    p_off = [cfg.atso_phase_spread_rad * (-1 + 2 * i / (n_p - 1)) if n_p > 1 else 0.0 for i in range(n_p)]
+    p_off = [cfg.atso_phase_spread_rad * 2 * (i - n_p // 2) / n_p for i in range(n_p)]  # distinct on the circle
     split, pr, pt = list(state.split), list(state.phase_r), list(state.phase_t)
     if state.direct_phase is not None:  # warm start in the direct paths' phase frame
         rot = (cmath.phase(hk) - state.direct_phase[0], cmath.phase(hj) - state.direct_phase[1])

@@ -65,14 +65,14 @@ class FigureDefaults:
 
 ALL = (*LEARNERS, "random")
 #: Per figure: slots per training run, seeds, algorithms, swept values. The learners start learning after
-#: the configs' ``learning_starts`` = 1,000 random slots, so these budgets give 2-5 learning episodes.
+#: the configs' ``learning_starts`` = 1,000 random slots, so these budgets give 2-10 learning episodes.
 DEFAULTS: dict[str, FigureDefaults] = {
-    "convergence": FigureDefaults(1500, (0, 1), ALL),
-    "lr": FigureDefaults(1500, (0, 1), ("hmcd",), (7e-4, 3e-3, 1e-4), (7e-4, 3e-3, 1e-4)),
-    "gamma": FigureDefaults(1500, (0, 1), ("hmcd",), (0.90, 0.99, 0.999), (0.90, 0.99, 0.999)),
+    "convergence": FigureDefaults(2000, (0, 1), ALL),
+    "lr": FigureDefaults(2000, (0, 1), ("hmcd",), (7e-4, 3e-3, 1e-4), (7e-4, 3e-3, 1e-4)),
+    "gamma": FigureDefaults(2000, (0, 1), ("hmcd",), (0.90, 0.99, 0.999), (0.90, 0.99, 0.999)),
     "uav_count": FigureDefaults(1200, (0,), ALL, (4, 8, 12, 16), (2, 3)),
     "ris_size": FigureDefaults(1200, (0,), ALL, (60, 70, 80, 90, 100), (6, 9)),
-    "trajectory": FigureDefaults(1500, (0,), ("hmcd",)),
+    "trajectory": FigureDefaults(2000, (0,), ("hmcd",)),
 }
 
 

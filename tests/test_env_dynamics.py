@@ -38,7 +38,7 @@ def area(c: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def epsilon(c: ScenarioConfig, slot: int) -> float:
-    """eps_i = eps + (1 - eps) min(t / t_max, 1) of eq. 21, t = the slot index 1 .. L (t_max = the horizon unless set)."""
+    """eps_i = eps + (1 - eps) min(t / t_max, 1) of eq. 21; t = slot index 1 .. L, t_max = horizon unless set."""
     t_max = c.penalty_ramp_slots or c.horizon
     return c.penalty_epsilon + (1 - c.penalty_epsilon) * min(slot / t_max, 1.0)
 

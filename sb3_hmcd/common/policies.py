@@ -183,7 +183,9 @@ class MultiAgentPolicy(SACPolicy):
     :param observation_layout: ``{"per_agent": p, "shared": c}``, needed for local observations.
     :param critic_type: ``"attention"`` (HMCD, eqs. 27-28), ``"mlp"`` (centralised MLP critics) or
         ``"local"`` (independent critics on local observation and own action, SAL).
-    :param attention_dim: Size of queries, keys and values of the attention critic.
+    :param attention_dim: Size ``d_k`` of queries, keys and values of the attention critic (eq. 28).
+        The paper does not state it (its complexity analysis reads as ``d_k`` = the hidden width);
+        64 keeps the critic's cost close to an MLP critic's.
     :param local_observations: Whether the actors see only their local observation (SAL).
     :param deterministic_actor: Deterministic actors (MADDPG) instead of squashed Gaussians.
     :param target_actor: Whether to keep target actors (eq. 23 samples the next action from them).
