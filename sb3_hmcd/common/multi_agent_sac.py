@@ -22,6 +22,26 @@ from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
 __all__ = ["MultiAgentSAC"]
 
+_allocator_warmed = False
+
+
+def _keep_freed_cpu_memory() -> None:
+    """
+    Let glibc keep freed CPU memory instead of returning it to the OS after every gradient step.
+
+    The per-agent networks' temporaries are large (``n_critics * N * batch * hidden`` floats, 4 MB at
+    the paper's sizes). With glibc's default thresholds the heap is trimmed after each backward pass
+    and every page is faulted in again on the next step (thousands of page faults per step, about a
+    tenth of its time). Freeing one 32 MB block raises glibc's dynamic mmap and trim thresholds to
+    their maximum, as any program that frees such a block would; elsewhere it does nothing.
+    """
+    global _allocator_warmed
+    if not _allocator_warmed:
+        block = th.empty((32 << 20) // 4 - 1024, dtype=th.float32)
+        del block
+        _allocator_warmed = True
+
+
 SelfMultiAgentSAC = TypeVar("SelfMultiAgentSAC", bound="MultiAgentSAC")
 
 
@@ -246,6 +266,8 @@ class MultiAgentSAC(SAC):
     def _setup_model(self) -> None:
         self._check_hyperparameters()
         self._setup_layout()
+        if self.device.type == "cpu":
+            _keep_freed_cpu_memory()
         for key, value in self._policy_structure().items():
             if key in self.policy_kwargs and self.policy_kwargs[key] != value:
                 raise ValueError(
