@@ -125,6 +125,12 @@ def saved_env_kwargs(model: Path) -> dict[str, Any]:
     return {}
 
 
+def _progress(label: str, run: Run) -> None:
+    """One line per finished run (long sweeps print as they go)."""
+    if run.timesteps:
+        print(f"  {label}, seed {run.seed}: {run.timesteps} slots in {run.train_seconds:.0f} s", flush=True)
+
+
 # --------------------------------------------------------------------------- Fig. 2: convergence
 def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str, Any]]], title: str) -> dict[str, Any]:
     """Train every ``(algo, label, hyperparameter overrides)`` on every seed; curves, evaluations, figure."""
@@ -141,6 +147,7 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
         for seed in settings.seeds:  # one run alive at a time: its replay buffer goes with it
             run = train_run(algo, settings.env_kwargs, settings.budget(algo), seed, settings.overrides(algo, **extra))
             episodes.append(evaluate_run(run, settings.env_kwargs, seeds))
+            _progress(label, run)
             if settings.save_models:
                 tag = "".join(f"_{key}{value:g}" for key, value in extra.items())
                 models.append(str(save_model(settings, run, settings.env_kwargs, tag)))
@@ -154,9 +161,12 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
         randoms = [train_run("random", settings.env_kwargs, 0, seed) for seed in settings.seeds]
         evaluation["Random"] = pooled_summary([evaluate_run(run, settings.env_kwargs, seeds) for run in randoms])
         baselines["Random (evaluation)"] = evaluation["Random"]["episode_reward"]
+    horizon = star_ris_uvaa.ScenarioConfig.from_kwargs(**settings.env_kwargs).horizon
+    starts = sorted({int(params.get("learning_starts", 0)) for params in hyperparams.values()})
+    vlines = {f"learning starts ({value} slots)": value / horizon + 0.5 for value in starts if value > 0}
     png = plot_convergence(
         {label: {"x": c["episodes"], "mean": c["reward_mean"], "std": c["reward_std"]} for label, c in curves.items()},
-        settings.out / f"{settings.figure}.png", baselines=baselines,
+        settings.out / f"{settings.figure}.png", baselines=baselines, vlines=vlines,
         ylabel=f"episode reward (team, eq. 21; mean of {settings.window})", title=title,
     )  # fmt: skip
     lines = [f"{'run':<24}{'final training reward':>26}{'train s/run':>14}"]
@@ -165,7 +175,8 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
                      f"{np.mean(seconds[label]):>14.0f}")  # fmt: skip
     table = "\n".join([*lines, format_table(evaluation, len(seeds) * len(settings.seeds))])
     return {"curves": curves, "evaluation": evaluation, "eval_seeds": seeds, "train_seconds": seconds,
-            "hyperparams": hyperparams, "models": models, "png": str(png), "table": table}  # fmt: skip
+            "hyperparams": hyperparams, "models": models, "vlines": vlines, "png": str(png),
+            "table": table}  # fmt: skip
 
 
 def convergence(settings: Settings) -> dict[str, Any]:
@@ -217,6 +228,7 @@ def _scenario_sweep(
                 config = run.env_config  # read back from the env the model was built on
                 episodes.append(evaluate_run(run, env_kwargs, seeds))
                 seconds.append(run.train_seconds)
+                _progress(f"{label}, {xlabel.split()[0]} = {value:g}", run)
                 if settings.save_models and algo != "random":
                     save_model(settings, run, env_kwargs, f"_{xlabel.split()[0]}{value:g}")
             summary = pooled_summary(episodes)

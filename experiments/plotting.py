@@ -170,6 +170,7 @@ def plot_convergence(
     curves: Mapping[str, Mapping[str, Sequence[float]]],
     path: str | Path,
     baselines: Mapping[str, Mapping[str, float]] | None = None,
+    vlines: Mapping[str, float] | None = None,
     xlabel: str = "training episode",
     ylabel: str = "episode reward (team, eq. 21)",
     title: str = "Convergence",
@@ -180,6 +181,7 @@ def plot_convergence(
     :param path: PNG to write.
     :param baselines: label -> ``{"mean": ..., "std": ...}`` drawn as a dashed line with a band
         (e.g. the Random policy's evaluation reward).
+    :param vlines: label -> x of a dotted vertical line (e.g. where learning starts).
     :param xlabel: x-axis label.
     :param ylabel: y-axis label.
     :param title: figure title.
@@ -195,6 +197,9 @@ def plot_convergence(
         axis.axhline(line["mean"], color=colour, ls="--", label=label)
         axis.axhspan(line["mean"] - line.get("std", 0.0), line["mean"] + line.get("std", 0.0), color=colour,
                      alpha=0.1, lw=0)  # fmt: skip
+    for label, x_line in (vlines or {}).items():
+        axis.axvline(x_line, color="black", ls=":", lw=1, label=label)
+    axis.xaxis.get_major_locator().set_params(integer=True)  # episodes
     axis.set_xlabel(xlabel)
     axis.set_ylabel(ylabel)
     axis.grid(alpha=0.3)
