@@ -227,3 +227,15 @@ def test_bad_action_shapes_and_missing_agents_raise(small_scenario: dict[str, An
         parallel.step({"uav_0": np.zeros(4), "uav_1": np.zeros(4)})
     with pytest.raises(ValueError, match=r"actions must have shape \(3, 4\)"):
         parallel.step({a: np.zeros(5) for a in parallel.agents})
+
+
+def test_sb3_make_vec_env_builds_the_env() -> None:
+    """SB3's make_vec_env asks for a render mode ("rgb_array"); the env accepts it and steps as usual."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    vec = make_vec_env("StarRisUvaa-v0", n_envs=2, env_kwargs={"n_uavs": 2, "ris_rows": 2, "ris_cols": 3})
+    observations = vec.reset()
+    assert observations.shape == (2, 3 * 2 + 4)
+    observations, rewards, _, infos = vec.step(np.zeros((2, 8), dtype=np.float32))
+    assert rewards.shape == (2,) and infos[0]["agent_rewards"].shape == (2,)
+    vec.close()
