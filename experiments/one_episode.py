@@ -61,8 +61,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     summary = run_episode(args.seed, **parse_overrides(args.overrides))
     print(f"one episode of {summary['slots']} slots, random UAV actions, seed {args.seed}")
-    print(f"  mean sum rate      {summary['rate'] / 1e6:8.3f} Mbit/s "
-          f"(K {summary['rate_k'] / 1e6:.3f}, J {summary['rate_j'] / 1e6:.3f})")
+    print(
+        f"  mean sum rate      {summary['rate'] / 1e6:8.3f} Mbit/s "
+        f"(K {summary['rate_k'] / 1e6:.3f}, J {summary['rate_j'] / 1e6:.3f})"
+    )
     print(f"  mean UAV energy    {summary['energy']:8.1f} J per UAV per slot")
     print(f"  mean team reward   {summary['reward']:8.3f}")
     for name, value in summary["terms"].items():

@@ -14,18 +14,24 @@ command            figure       what it runs and plots
                                 trained briefly)
 =================  ===========  ==========================================================================
 
-Usage: ``python -m experiments.paper FIGURE [--timesteps N | --paper-budget] [--seeds 0 1]
+Usage: ``python -m experiments.paper FIGURE [key=value ...] [--timesteps N | --paper-budget] [--seeds 0 1]
 [--eval-episodes 5] [--algos hmcd masac ...] [--values ...] [--param key=value ...] [--out outputs/paper]
-[--quick] [key=value ...]`` where each ``key=value`` overrides a :class:`star_ris_uvaa.ScenarioConfig`
-field (e.g. ``direct_blockage_db=10``, the regime where N_M and N_S matter as in the paper).
+[--quick]`` where each ``key=value`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field (e.g.
+``direct_blockage_db=10``, the regime where N_M and N_S matter as in the paper). Put the overrides right
+after ``FIGURE`` or after ``--``: the list flags (``--seeds``, ``--values``, ``--algos``) take every
+following word.
 
 Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
 ``--param`` overrides them like rl_zoo3's ``-params``. The default budgets are CPU-sized (see
 ``DEFAULTS`` and docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
 ``n_timesteps``), so the figures show the start of learning, not the paper's converged policies.
 Each figure writes ``<out>/<figure>/results.json`` (every plotted number, settings, seeds, budgets, wall
-times) and ``<out>/<figure>/<figure>.png``. Wall times measured on this project's 2-core machine are in
-docs/experiments.md.
+times) and ``<out>/<figure>/<figure>.png``.
+
+Measured wall times of the default commands on this project's 2-core development machine (shared, load
+average 0.9-2.3, 1 torch thread; docs/experiments.md): ``convergence`` 856 s (2,000 slots x 2 seeds x 4
+learners), ``lr`` 718 s, ``gamma`` 660 s, ``uav_count`` 377 s, ``ris_size`` 341 s, ``trajectory`` 126 s;
+each ``--quick`` command 6-10 s.
 """
 
 from __future__ import annotations

@@ -41,6 +41,8 @@ FIGURES: dict[str, str] = {
     "ris_size": "Fig. 5: average sum rate against the number of STAR-RIS elements N_S",
     "trajectory": "Fig. 6: 3D and top-view UAV trajectories of one evaluation episode",
 }
+#: One colour per algorithm in every figure.
+COLOURS: dict[str, str] = dict(zip(LABELS.values(), ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:gray"]))
 #: Evaluation metrics of the sweeps: (key of :func:`experiments.main_job.summarise`, axis label).
 RATE = ("rate_mbps", "average sum rate (Mbit/s)")
 ENERGY = ("energy_kj", "total UAV energy per episode (kJ)")
@@ -166,7 +168,7 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
     vlines = {f"learning starts ({value} slots)": value / horizon + 0.5 for value in starts if value > 0}
     png = plot_convergence(
         {label: {"x": c["episodes"], "mean": c["reward_mean"], "std": c["reward_std"]} for label, c in curves.items()},
-        settings.out / f"{settings.figure}.png", baselines=baselines, vlines=vlines,
+        settings.out / f"{settings.figure}.png", baselines=baselines, vlines=vlines, colours=COLOURS,
         ylabel=f"episode reward (team, eq. 21; mean of {settings.window})", title=title,
     )  # fmt: skip
     lines = [f"{'run':<24}{'final training reward':>26}{'train s/run':>14}"]
@@ -241,7 +243,7 @@ def _scenario_sweep(
                 "env_ris_elements": config.ris_rows * config.ris_cols, "summary": summary,
                 "per_seed": {key: [summarise(e)[key]["mean"] for e in episodes] for key, _ in panels},
             })  # fmt: skip
-    png = plot_sweep(settings.values, series, settings.out / f"{settings.figure}.png", panels, xlabel, title)
+    png = plot_sweep(settings.values, series, settings.out / f"{settings.figure}.png", panels, xlabel, title, COLOURS)
     header = f"{'policy':<10}" + "".join(f"{f'{xlabel.split()[0]} = {value:g}':>24}" for value in settings.values)
     lines = [f"evaluation on {len(seeds)} episodes x {len(settings.seeds)} seed(s): "
              + ", ".join(name for _, name in panels), header]  # fmt: skip

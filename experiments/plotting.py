@@ -171,6 +171,7 @@ def plot_convergence(
     path: str | Path,
     baselines: Mapping[str, Mapping[str, float]] | None = None,
     vlines: Mapping[str, float] | None = None,
+    colours: Mapping[str, str] | None = None,
     xlabel: str = "training episode",
     ylabel: str = "episode reward (team, eq. 21)",
     title: str = "Convergence",
@@ -182,6 +183,7 @@ def plot_convergence(
     :param baselines: label -> ``{"mean": ..., "std": ...}`` drawn as a dashed line with a band
         (e.g. the Random policy's evaluation reward).
     :param vlines: label -> x of a dotted vertical line (e.g. where learning starts).
+    :param colours: label -> matplotlib colour (default: :data:`COLOURS` in order).
     :param xlabel: x-axis label.
     :param ylabel: y-axis label.
     :param title: figure title.
@@ -189,7 +191,8 @@ def plot_convergence(
     """
     plt = _pyplot()
     fig, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    for (label, curve), colour in zip(curves.items(), COLOURS):
+    for (label, curve), default in zip(curves.items(), COLOURS):
+        colour = (colours or {}).get(label, default)
         x, mean, std = (np.asarray(curve[key], dtype=float) for key in ("x", "mean", "std"))
         axis.plot(x, mean, color=colour, lw=2, label=label)
         axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2, lw=0)
@@ -215,6 +218,7 @@ def plot_sweep(
     panels: Sequence[tuple[str, str]],
     xlabel: str,
     title: str,
+    colours: Mapping[str, str] | None = None,
 ) -> Path:
     """Grouped bars (mean, std as error bar) of evaluation metrics against a swept scenario value.
 
@@ -224,6 +228,7 @@ def plot_sweep(
     :param panels: ``(metric, y label)`` per panel, side by side.
     :param xlabel: x-axis label.
     :param title: figure title.
+    :param colours: label -> matplotlib colour (default: :data:`COLOURS` in order).
     :return: the written path.
     """
     plt = _pyplot()
@@ -232,7 +237,8 @@ def plot_sweep(
     groups = np.arange(len(x))
     width = 0.8 / max(len(series), 1)
     for axis, (metric, ylabel) in zip(axes[0], panels):
-        for index, ((label, metrics), colour) in enumerate(zip(series.items(), COLOURS)):
+        for index, ((label, metrics), default) in enumerate(zip(series.items(), COLOURS)):
+            colour = (colours or {}).get(label, default)
             offsets = groups - 0.4 + width * (index + 0.5)
             axis.bar(offsets, metrics[metric]["mean"], width, yerr=metrics[metric]["std"], color=colour,
                      capsize=2, label=label)  # fmt: skip
@@ -240,7 +246,8 @@ def plot_sweep(
         axis.set_xlabel(xlabel)
         axis.set_ylabel(ylabel)
         axis.grid(alpha=0.3, axis="y")
-    axes[0][0].legend(fontsize=8, loc="best")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(title)
     return _save(plt, fig, path)
 
