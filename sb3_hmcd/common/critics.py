@@ -11,6 +11,7 @@ the joint action ``actions`` with agent ``m``'s block replaced by ``own_actions`
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import torch as th
 from gymnasium import spaces
@@ -19,7 +20,7 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from sb3_hmcd.common.torch_layers import BatchedLinear, create_batched_mlp, make_activation
+from sb3_hmcd.common.torch_layers import BatchedLinear, apply_to_concat, create_batched_mlp, make_activation
 
 __all__ = ["AttentionCritic", "CentralisedCritic", "LocalCritic", "MultiAgentCritic"]
 
@@ -28,6 +29,37 @@ def _softmax_last(scores: th.Tensor) -> th.Tensor:
     """Softmax over a short last dimension (``th.softmax`` is several times slower there on CPU)."""
     exp = (scores - scores.amax(dim=-1, keepdim=True)).exp_()
     return exp / exp.sum(dim=-1, keepdim=True)
+
+
+class _SharedInputProducts(th.autograd.Function):
+    """
+    ``h W_f`` (per member) and ``h S`` (per twin critic, members of a twin stacked) from one input.
+
+    Autograd would compute the input gradient of each product separately and then add them; here the
+    narrow second one (``S`` is ``(g_dim, d)``) is accumulated in place into the first.
+    """
+
+    @staticmethod
+    def forward(ctx: Any, hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        ctx.set_materialize_grads(False)
+        ctx.save_for_backward(hidden, weight, side_weight)
+        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
+        return th.bmm(hidden, weight), th.bmm(stacked, side_weight)
+
+    @staticmethod
+    def backward(ctx: Any, grad: th.Tensor | None, side_grad: th.Tensor | None) -> tuple[th.Tensor | None, ...]:
+        hidden, weight, side_weight = ctx.saved_tensors
+        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
+        grad_hidden = grad_weight = grad_side = None
+        if ctx.needs_input_grad[0]:
+            grad_hidden = th.bmm(grad, weight.transpose(1, 2)) if grad is not None else th.zeros_like(hidden)
+            if side_grad is not None:
+                grad_hidden.view_as(stacked).baddbmm_(side_grad, side_weight.transpose(1, 2))
+        if ctx.needs_input_grad[1] and grad is not None:
+            grad_weight = th.bmm(hidden.transpose(1, 2), grad)
+        if ctx.needs_input_grad[2] and side_grad is not None:
+            grad_side = th.bmm(stacked.transpose(1, 2), side_grad)
+        return grad_hidden, grad_weight, grad_side
 
 
 class MultiAgentCritic(BaseModel):
@@ -141,7 +173,7 @@ class CentralisedCritic(MultiAgentCritic):
             mixed = th.where(self.own_mask, self._agent_blocks(own_actions), self._agent_blocks(actions))
             joint = mixed.reshape(self.n_members, batch, -1)
         states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
-        return self._split_members(self.q_net(th.cat([states, joint], dim=2)))
+        return self._split_members(apply_to_concat(self.q_net, [states, joint]))
 
 
 class LocalCritic(MultiAgentCritic):
@@ -173,7 +205,7 @@ class LocalCritic(MultiAgentCritic):
         local = features[:, self.local_obs_indices.reshape(-1)].reshape(batch, self.n_agents, -1)
         local = local.transpose(0, 1).repeat(self.n_critics, 1, 1)
         own = self._own_per_member(actions if own_actions is None else own_actions)
-        return self._split_members(self.q_net(th.cat([local, own], dim=2)))
+        return self._split_members(apply_to_concat(self.q_net, [local, own]))
 
 
 class AttentionCritic(MultiAgentCritic):
@@ -223,30 +255,57 @@ class AttentionCritic(MultiAgentCritic):
         #: Attention weights of the latest forward pass, ``(n_critics, B, N, N)`` (detached), or ``None``.
         self.latest_attention: th.Tensor | None = None
 
+    def score_map(self) -> th.Tensor:
+        """
+        ``W_q W_k^T / sqrt(d_k)`` of each twin critic, shape ``(n_critics, g_dim, d)``.
+
+        The scores of eq. 28 are ``q_m k_n^T / sqrt(d_k) = (h_m W_q W_k^T / sqrt(d_k)) a_n^T``: through
+        this map (``d`` = one agent's action size, 4 here, much smaller than ``d_k``) they need no
+        ``(B, N, d_k)`` queries and keys.
+        """
+        return th.bmm(self.query.weight, self.key.weight.transpose(1, 2)) / math.sqrt(self.attention_dim)
+
+    def mixed_actions(self, hidden: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """
+        Attention-weighted average of the other agents' actions, ``abar_m = sum_{n != m} w_mn a_n``.
+
+        :param hidden: ``g_m(s, a_m)`` for every member, shape ``(K, B, g_dim)``.
+        :param actions: Joint actions the keys and values are computed from, shape ``(B, N * d)``.
+        :return: The averages for every member, shape ``(K, B, d)``; the weights ``w_mn`` are kept in
+            :attr:`latest_attention`.
+        """
+        projected = th.bmm(hidden.reshape(self.n_critics, -1, hidden.shape[2]), self.score_map())
+        return self._mix(projected, actions)
+
+    def _mix(self, projected: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``abar_m`` from the queries mapped into the action space, ``(n_critics, N * B, d)``."""
+        n_c, n_agents, d = self.n_critics, self.n_agents, self.agent_action_dim
+        batch = actions.shape[0]
+        projected = projected.reshape(n_c, n_agents, batch, d).transpose(1, 2)  # (n_c, B, N, d)
+        per_agent = self._agent_blocks(actions)  # (B, N, d)
+        scores = th.matmul(projected, per_agent.transpose(1, 2))  # (n_c, B, N, N)
+        weights = _softmax_last(scores.masked_fill(self.self_mask, float("-inf")))
+        self.latest_attention = weights.detach()
+        mixed = th.matmul(weights, per_agent)  # (n_c, B, N, d)
+        return mixed.transpose(1, 2).reshape(self.n_members, batch, d)
+
     def attend(self, hidden: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """
         Attention summary ``x_m`` of the other agents' actions (eq. 28).
+
+        ``x_m = sum_{n != m} w_mn a_n W_v = (sum_{n != m} w_mn a_n) W_v``; :meth:`forward` folds ``W_v``
+        into the first layer of ``f`` instead of forming ``x_m``.
 
         :param hidden: ``g_m(s, a_m)`` for every member, shape ``(K, B, g_dim)``.
         :param actions: Joint actions the keys and values are computed from, shape ``(B, N * d)``.
         :return: ``x_m`` for every member, shape ``(K, B, attention_dim)``.
         """
-        n_c, n_agents, d_k = self.n_critics, self.n_agents, self.attention_dim
         batch = actions.shape[0]
-        if n_agents == 1:
+        if self.n_agents == 1:
             self.latest_attention = None
-            return hidden.new_zeros(self.n_members, batch, d_k)
-        # (n_c, N * B, g) -> (n_c, B, N, d_k)
-        queries = self.query(hidden.reshape(n_c, n_agents * batch, -1)).reshape(n_c, n_agents, batch, d_k)
-        queries = queries.transpose(1, 2)
-        flat_actions = actions.reshape(1, batch * n_agents, self.agent_action_dim).expand(n_c, -1, -1)
-        keys = self.key(flat_actions).reshape(n_c, batch, n_agents, d_k)
-        values = self.value(flat_actions).reshape(n_c, batch, n_agents, d_k)
-        scores = th.matmul(queries, keys.transpose(2, 3)) / math.sqrt(d_k)
-        weights = _softmax_last(scores.masked_fill(self.self_mask, float("-inf")))
-        self.latest_attention = weights.detach()
-        summary = th.matmul(weights, values)  # (n_c, B, N, d_k)
-        return summary.transpose(1, 2).reshape(self.n_members, batch, d_k)
+            return hidden.new_zeros(self.n_members, batch, self.attention_dim)
+        mixed = self.mixed_actions(hidden, actions).reshape(self.n_critics, self.n_agents * batch, -1)
+        return th.bmm(mixed, self.value.weight).reshape(self.n_members, batch, self.attention_dim)
 
     def forward(
         self, obs: th.Tensor, actions: th.Tensor, own_actions: th.Tensor | None = None
@@ -255,14 +314,23 @@ class AttentionCritic(MultiAgentCritic):
         batch = features.shape[0]
         own = self._own_per_member(actions if own_actions is None else own_actions)
         states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
-        hidden = self.g(th.cat([states, own], dim=2))
-        pre_activation = self.f_in(hidden)
-        if self.n_agents > 1:
-            # [h_m, x_m] W_f = h_m W_f,h + x_m W_f,x: the second product is accumulated in place into the
-            # first (a fresh tensor that f_in's backward does not need).
-            pre_activation = pre_activation.baddbmm_(self.attend(hidden, actions), self.f_in_attention.weight)
-        else:
+        g_layer = self.g[0]
+        assert isinstance(g_layer, BatchedLinear)
+        hidden = self.g[1](g_layer.forward_concat([states, own]))
+        if self.n_agents == 1:
             self.latest_attention = None
+            return self._split_members(self.f_out(self.f_in(hidden)))
+        # [h_m, x_m] W_f + b_f = h_m W_f,h + [abar_m, 1] [W_v W_f,x; b_f] for the mixed actions abar_m
+        # (x_m = abar_m W_v): the attention enters through a (d + 1, f) product per member instead
+        # of x_m itself. Accumulated in place into the first product (a fresh tensor that f_in's
+        # backward does not need).
+        value_weight = self.value.weight.repeat_interleave(self.n_agents, dim=0)  # (K, d, d_k)
+        assert self.f_in.bias is not None
+        mixed_weight = th.cat([th.bmm(value_weight, self.f_in_attention.weight), self.f_in.bias], dim=1)
+        pre_activation, projected = _SharedInputProducts.apply(hidden, self.f_in.weight, self.score_map())
+        ones = hidden.new_ones(1, 1, 1).expand(self.n_members, batch, 1)
+        mixed = th.cat([self._mix(projected, actions), ones], dim=2)
+        pre_activation = pre_activation.baddbmm_(mixed, mixed_weight)
         return self._split_members(self.f_out(pre_activation))
 
     def attention_entropy(self) -> th.Tensor | None:

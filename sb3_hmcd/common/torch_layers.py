@@ -1,20 +1,27 @@
 """Per-agent networks evaluated for all agents at once.
 
 ``K`` independent networks (one per agent, or one per agent and twin critic) are stored as stacked
-weights of shape ``(K, in, out)`` and evaluated with one ``torch.baddbmm`` per layer on inputs of
-shape ``(K, batch, in)``. There is no Python loop over agents in the forward or backward pass, and
+weights of shape ``(K, in, out)`` and evaluated with one batched matrix product per layer on inputs
+of shape ``(K, batch, in)``. There is no Python loop over agents in the forward or backward pass, and
 the parameters of different members never mix, so one optimizer can serve all of them (Adam is
 element-wise).
+
+On a CPU these layers are bound by passes over their ``(K, batch, width)`` activations more than by
+FLOPs, so narrow layers avoid some: a narrow input takes the bias as an extra weight row (no
+broadcast of the bias into the wide output) and a one-wide output (the Q heads) gets its input
+gradient as a broadcast product rather than a matrix product with inner dimension 1.
+tests/test_algo_fused_ops.py checks every path against the plain definition.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import torch as th
 from torch import nn
 
-__all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "create_batched_mlp", "make_activation"]
+__all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "apply_to_concat", "create_batched_mlp", "make_activation"]
 
 
 class BatchedLinear(nn.Module):
@@ -50,15 +57,77 @@ class BatchedLinear(nn.Module):
         :param x: Inputs of shape ``(K, batch, in_features)`` (an expanded view is fine).
         :return: Outputs of shape ``(K, batch, out_features)``.
         """
+        if self.out_features == 1:
+            return _ScalarOutput.apply(x, self.weight, self.bias)
         if self.bias is None:
             return th.bmm(x, self.weight)
+        if self._folds_bias():
+            return self.forward_concat([x])
         return th.baddbmm(self.bias, x, self.weight)
+
+    def forward_concat(self, parts: list[th.Tensor]) -> th.Tensor:
+        """
+        The layer applied to the concatenation of ``parts`` along the feature dimension.
+
+        For narrow inputs the bias enters as a weight row against an appended column of ones, in the
+        same concatenation: that costs a copy of the narrow input instead of a pass over the wide
+        output to broadcast the bias into it.
+
+        :param parts: Tensors of shape ``(K, batch, in_i)`` with ``sum in_i = in_features``.
+        :return: Outputs of shape ``(K, batch, out_features)``.
+        """
+        if self.bias is None or not self._folds_bias():
+            return self(th.cat(parts, dim=2))
+        first = parts[0]
+        ones = first.new_ones(1, 1, 1).expand(first.shape[0], first.shape[1], 1)
+        # [x_k, 1] @ [W_k; b_k] = x_k W_k + b_k
+        return th.bmm(th.cat([*parts, ones], dim=2), th.cat([self.weight, self.bias], dim=1))
+
+    def _folds_bias(self) -> bool:
+        """Whether copying the input once more is cheaper than broadcasting the bias into the output."""
+        return self.out_features >= 4 * (self.in_features + 1)
 
     def extra_repr(self) -> str:
         return (
             f"n_members={self.n_members}, in_features={self.in_features}, "
             f"out_features={self.out_features}, bias={self.bias is not None}"
         )
+
+
+class _ScalarOutput(th.autograd.Function):
+    """
+    ``x_k w_k + b_k`` for one output (the Q-value heads), with the input gradient computed as the
+    broadcast product ``grad_k w_k^T`` instead of a matrix product with inner dimension 1 (several
+    times slower on CPU).
+    """
+
+    @staticmethod
+    def forward(ctx: Any, x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+        ctx.save_for_backward(x, weight)
+        ctx.has_bias = bias is not None
+        return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
+
+    @staticmethod
+    def backward(ctx: Any, grad: th.Tensor) -> tuple[th.Tensor | None, ...]:
+        x, weight = ctx.saved_tensors
+        grad_x = grad * weight.transpose(1, 2) if ctx.needs_input_grad[0] else None
+        grad_weight = th.bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
+        grad_bias = grad.sum(dim=1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
+        return grad_x, grad_weight, grad_bias
+
+
+def apply_to_concat(network: nn.Sequential, parts: list[th.Tensor]) -> th.Tensor:
+    """
+    ``network(th.cat(parts, dim=2))`` for a network that starts with a :class:`BatchedLinear`, with
+    the concatenation done by that layer (see :meth:`BatchedLinear.forward_concat`).
+    """
+    first, *rest = list(network)
+    if not isinstance(first, BatchedLinear):
+        return network(th.cat(parts, dim=2))
+    out = first.forward_concat(parts)
+    for layer in rest:
+        out = layer(out)
+    return out
 
 
 def create_batched_mlp(

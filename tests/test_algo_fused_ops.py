@@ -1,0 +1,177 @@
+"""The fast forms of the critics and layers against the paper's equations written out per agent.
+
+The attention critic computes eq. 28 through ``W_q W_k^T`` and folds ``W_v`` into ``f``'s first
+layer, some layers fold their bias into the matrix product, and two custom autograd functions
+hand-write their backward passes. Here every one of them is compared, in float64, with a plain
+per-agent, per-twin computation of eqs. 27-28 (values and gradients) or checked by ``gradcheck``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from toy_env import single_thread
+
+from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic, _SharedInputProducts
+from sb3_hmcd.common.policies import MultiAgentPolicy
+from sb3_hmcd.common.torch_layers import BatchedLinear, _ScalarOutput
+
+_single_thread = pytest.fixture(autouse=True)(single_thread)
+
+
+def make_critic(n_agents: int, critic_type: str, net_arch: list[int], attention_dim: int = 8) -> th.nn.Module:
+    obs_space = spaces.Box(-1.0, 1.0, (3 * n_agents + 4,), np.float32)
+    act_space = spaces.Box(-1.0, 1.0, (4 * n_agents,), np.float32)
+    policy = MultiAgentPolicy(
+        obs_space,
+        act_space,
+        lambda _: 1e-3,
+        net_arch=net_arch,
+        n_agents=n_agents,
+        observation_layout={"per_agent": 3, "shared": 4},
+        critic_type=critic_type,
+        attention_dim=attention_dim,
+    )
+    return policy.critic.double()
+
+
+def inputs(n_agents: int, size: int = 6, seed: int = 0) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    gen = th.Generator().manual_seed(seed)
+    # SB3's preprocessing casts Box observations to float32: start from values it leaves unchanged.
+    obs = (th.rand(size, 3 * n_agents + 4, generator=gen) * 2 - 1).double()
+    actions = th.rand(size, 4 * n_agents, generator=gen, dtype=th.float64) * 2 - 1
+    fresh = th.rand(size, 4 * n_agents, generator=gen, dtype=th.float64) * 2 - 1
+    return obs, actions, fresh
+
+
+def attention_reference(critic: AttentionCritic, obs: th.Tensor, actions: th.Tensor, own: th.Tensor) -> list:
+    """Eqs. 27-28 for each twin c and agent m, one at a time, with queries, keys and values formed."""
+    n_agents, d = critic.n_agents, critic.agent_action_dim
+    blocks, own_blocks = actions.reshape(-1, n_agents, d), own.reshape(-1, n_agents, d)
+    out = []
+    for c in range(critic.n_critics):
+        w_q, w_k, w_v = critic.query.weight[c], critic.key.weight[c], critic.value.weight[c]
+        columns = []
+        for m in range(n_agents):
+            k = c * n_agents + m
+            g_in = th.cat([obs, own_blocks[:, m]], dim=1)
+            h = th.relu(g_in @ critic.g[0].weight[k] + critic.g[0].bias[k])  # g_m, one layer
+            if n_agents > 1:
+                q = h @ w_q
+                others = [n for n in range(n_agents) if n != m]
+                keys = th.stack([blocks[:, n] @ w_k for n in others], dim=1)  # (B, N-1, d_k)
+                values = th.stack([blocks[:, n] @ w_v for n in others], dim=1)
+                weights = th.softmax((keys @ q.unsqueeze(-1)).squeeze(-1) / math.sqrt(critic.attention_dim), dim=1)
+                x = (weights.unsqueeze(-1) * values).sum(dim=1)
+            else:
+                x = th.zeros(obs.shape[0], critic.attention_dim, dtype=obs.dtype)
+            f_weight = th.cat([critic.f_in.weight[k], critic.f_in_attention.weight[k]], dim=0)
+            hidden = th.cat([h, x], dim=1) @ f_weight + critic.f_in.bias[k]  # f_m: [ReLU, layer]s
+            for layer in critic.f_out:
+                hidden = (
+                    hidden @ layer.weight[k] + layer.bias[k] if isinstance(layer, BatchedLinear) else th.relu(hidden)
+                )
+            columns.append(hidden.squeeze(-1))
+        out.append(th.stack(columns, dim=1))
+    return out
+
+
+@pytest.mark.parametrize(("n_agents", "net_arch"), [(1, [8, 6]), (2, [8, 6]), (4, [10, 12]), (3, [9, 7, 5])])
+def test_attention_critic_matches_eqs_27_28_with_gradients(n_agents: int, net_arch: list[int]) -> None:
+    critic = make_critic(n_agents, "attention", net_arch)
+    assert isinstance(critic, AttentionCritic)
+    obs, actions, fresh = inputs(n_agents)
+    for own in (None, fresh):
+        fast_own = own.clone().requires_grad_(True) if own is not None else None
+        ref_own = own.clone().requires_grad_(True) if own is not None else actions
+        wrt_own = [fast_own] if fast_own is not None else []
+        fast = critic(obs, actions, own_actions=fast_own)
+        fast_grads = th.autograd.grad(
+            sum(q.square().sum() for q in fast), [*critic.parameters(), *wrt_own], allow_unused=True
+        )
+        ref = attention_reference(critic, obs, actions, ref_own)
+        wrt_ref = [ref_own] if own is not None else []
+        ref_grads = th.autograd.grad(
+            sum(q.square().sum() for q in ref), [*critic.parameters(), *wrt_ref], allow_unused=True
+        )
+        for a, b in zip(fast, ref):
+            th.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+        names = [name for name, _ in critic.named_parameters()] + ["own_actions"]
+        for name, a, b in zip(names, fast_grads, ref_grads):
+            if b is None or a is None:  # unused on one side: must be zero on the other
+                assert all(g is None or th.count_nonzero(g) == 0 for g in (a, b)), name
+            else:
+                th.testing.assert_close(a, b, rtol=1e-9, atol=1e-12, msg=f"gradient of {name}")
+
+
+def test_attention_weights_are_softmax_over_the_other_agents() -> None:
+    critic = make_critic(3, "attention", [8, 6])
+    obs, actions, _ = inputs(3)
+    critic(obs, actions)
+    weights = critic.latest_attention
+    assert weights is not None and weights.shape == (2, 6, 3, 3)
+    th.testing.assert_close(weights.sum(-1), th.ones(2, 6, 3, dtype=th.float64))
+    assert th.all(th.diagonal(weights, dim1=-2, dim2=-1) == 0)
+    # attend() gives x_m = sum_n w_mn a_n W_v for the same weights.
+    with th.no_grad():
+        hidden = critic.g[1](critic.g[0](th.cat([obs.expand(6, -1, -1), critic._own_per_member(actions)], dim=2)))
+        x = critic.attend(hidden, actions)
+        blocks = actions.reshape(6, 3, 4)
+        expected = th.einsum("cbmn,bnd,cde->cmbe", critic.latest_attention, blocks, critic.value.weight)
+    th.testing.assert_close(x, expected.reshape(6, 6, -1))
+
+
+def test_centralised_critic_matches_per_agent_mlps() -> None:
+    critic = make_critic(3, "mlp", [8, 6])
+    assert isinstance(critic, CentralisedCritic)
+    obs, actions, fresh = inputs(3)
+    q_fast = critic(obs, actions, own_actions=fresh)
+    layers = [layer for layer in critic.q_net if isinstance(layer, BatchedLinear)]
+    for c, q in enumerate(q_fast):
+        for m in range(3):
+            k = c * 3 + m
+            joint = actions.clone().reshape(-1, 3, 4)
+            joint[:, m] = fresh.reshape(-1, 3, 4)[:, m]
+            hidden = th.cat([obs, joint.reshape(-1, 12)], dim=1)
+            for index, layer in enumerate(layers):
+                hidden = hidden @ layer.weight[k] + layer.bias[k]
+                if index < len(layers) - 1:
+                    hidden = th.relu(hidden)
+            th.testing.assert_close(q[:, m], hidden.squeeze(-1), rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize(("in_features", "out_features"), [(3, 40), (9, 40), (40, 9), (5, 1)])
+def test_batched_linear_paths_agree_with_the_definition(in_features: int, out_features: int) -> None:
+    """Folded bias (narrow inputs), plain baddbmm and the scalar head all compute x W + b."""
+    layer = BatchedLinear(3, in_features, out_features).double()
+    x = th.randn(3, 7, in_features, dtype=th.float64, requires_grad=True)
+    out = layer(x)
+    expected = th.stack([x[k] @ layer.weight[k] + layer.bias[k] for k in range(3)])
+    th.testing.assert_close(out, expected)
+    grads = th.autograd.grad(out.square().sum(), [x, layer.weight, layer.bias])
+    expected_grads = th.autograd.grad(expected.square().sum(), [x, layer.weight, layer.bias])
+    for a, b in zip(grads, expected_grads):
+        th.testing.assert_close(a, b)
+    split = in_features // 2
+    th.testing.assert_close(layer.forward_concat([x[..., :split], x[..., split:]]), expected)
+
+
+def test_hand_written_backward_passes_pass_gradcheck() -> None:
+    gen = th.Generator().manual_seed(1)
+    x = th.randn(4, 5, 6, dtype=th.float64, generator=gen, requires_grad=True)
+    w = th.randn(4, 6, 1, dtype=th.float64, generator=gen, requires_grad=True)
+    b = th.randn(4, 1, 1, dtype=th.float64, generator=gen, requires_grad=True)
+    assert th.autograd.gradcheck(_ScalarOutput.apply, (x, w, b))
+    assert th.autograd.gradcheck(_ScalarOutput.apply, (x, w, None))
+    # hidden (K = 2 twins x 2 agents, B, g), per-member weight (K, g, f), per-twin side weight (2, g, d)
+    hidden = th.randn(4, 5, 6, dtype=th.float64, generator=gen, requires_grad=True)
+    weight = th.randn(4, 6, 3, dtype=th.float64, generator=gen, requires_grad=True)
+    side = th.randn(2, 6, 2, dtype=th.float64, generator=gen, requires_grad=True)
+    assert th.autograd.gradcheck(_SharedInputProducts.apply, (hidden, weight, side))
+    # Only one of the two outputs used.
+    assert th.autograd.gradcheck(lambda h, w, s: _SharedInputProducts.apply(h, w, s)[1], (hidden, weight, side))
+    assert th.autograd.gradcheck(lambda h, w, s: _SharedInputProducts.apply(h, w, s)[0], (hidden, weight, side))
