@@ -14,11 +14,13 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 from toy_env import single_thread
 
-from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic, _SharedInputProducts
+from sb3_hmcd.common.autograd_ops import masked_attention_mix, scalar_output, shared_input_products
+from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic
 from sb3_hmcd.common.policies import MultiAgentPolicy
-from sb3_hmcd.common.torch_layers import BatchedLinear, _ScalarOutput
+from sb3_hmcd.common.torch_layers import BatchedLinear
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 
@@ -165,13 +167,45 @@ def test_hand_written_backward_passes_pass_gradcheck() -> None:
     x = th.randn(4, 5, 6, dtype=th.float64, generator=gen, requires_grad=True)
     w = th.randn(4, 6, 1, dtype=th.float64, generator=gen, requires_grad=True)
     b = th.randn(4, 1, 1, dtype=th.float64, generator=gen, requires_grad=True)
-    assert th.autograd.gradcheck(_ScalarOutput.apply, (x, w, b))
-    assert th.autograd.gradcheck(_ScalarOutput.apply, (x, w, None))
+    assert th.autograd.gradcheck(scalar_output, (x, w, b))
+    assert th.autograd.gradcheck(scalar_output, (x, w, None))
     # hidden (K = 2 twins x 2 agents, B, g), per-member weight (K, g, f), per-twin side weight (2, g, d)
     hidden = th.randn(4, 5, 6, dtype=th.float64, generator=gen, requires_grad=True)
     weight = th.randn(4, 6, 3, dtype=th.float64, generator=gen, requires_grad=True)
     side = th.randn(2, 6, 2, dtype=th.float64, generator=gen, requires_grad=True)
-    assert th.autograd.gradcheck(_SharedInputProducts.apply, (hidden, weight, side))
+    assert th.autograd.gradcheck(shared_input_products, (hidden, weight, side))
     # Only one of the two outputs used.
-    assert th.autograd.gradcheck(lambda h, w, s: _SharedInputProducts.apply(h, w, s)[1], (hidden, weight, side))
-    assert th.autograd.gradcheck(lambda h, w, s: _SharedInputProducts.apply(h, w, s)[0], (hidden, weight, side))
+    assert th.autograd.gradcheck(lambda h, w, s: shared_input_products(h, w, s)[1], (hidden, weight, side))
+    assert th.autograd.gradcheck(lambda h, w, s: shared_input_products(h, w, s)[0], (hidden, weight, side))
+
+
+def test_masked_attention_mix_matches_softmax_attention_and_passes_gradcheck() -> None:
+    gen = th.Generator().manual_seed(2)
+    n_groups, n_agents, batch, dim = 2, 3, 5, 4
+    queries = th.randn(n_groups, n_agents * batch, dim, dtype=th.float64, generator=gen, requires_grad=True)
+    actions = th.randn(batch, n_agents * dim, dtype=th.float64, generator=gen, requires_grad=True)
+    mask = th.eye(n_agents, dtype=th.bool)
+    mixed, weights = masked_attention_mix(queries, actions, mask)
+    per_agent = actions.reshape(batch, n_agents, dim)
+    q = queries.reshape(n_groups, n_agents, batch, dim)
+    scores = th.einsum("cmbd,bnd->cbmn", q, per_agent).masked_fill(mask, float("-inf"))
+    expected_weights = th.softmax(scores, dim=-1)
+    expected = th.einsum("cbmn,bnd->cmbd", expected_weights, per_agent).reshape(n_groups * n_agents, batch, dim)
+    th.testing.assert_close(mixed, expected)
+    th.testing.assert_close(weights.view(batch, n_groups, n_agents, n_agents).transpose(0, 1), expected_weights)
+    assert th.autograd.gradcheck(lambda q, a: masked_attention_mix(q, a, mask)[0], (queries, actions))
+
+
+def test_actor_heads_in_one_product_match_sb3s_separate_heads() -> None:
+    obs_space = spaces.Box(-1.0, 1.0, (3 * 3 + 4,), np.float32)
+    act_space = spaces.Box(-1.0, 1.0, (4 * 3,), np.float32)
+    actor = MultiAgentPolicy(obs_space, act_space, lambda _: 1e-3, net_arch=[8, 6], n_agents=3).actor
+    with th.no_grad():
+        actor.log_std[0].bias.fill_(-30.0)  # below SB3's LOG_STD_MIN for half of the outputs
+        actor.log_std[0].bias[:, :, :2] = 5.0  # above LOG_STD_MAX
+    obs = th.rand(5, 13) * 2 - 1
+    mean, log_std, extra = actor.get_action_dist_params(obs)
+    latent = actor.latent_pi(actor.extract_features(obs, actor.features_extractor))
+    th.testing.assert_close(mean, actor.mu(latent))
+    th.testing.assert_close(log_std, th.clamp(actor.log_std(latent), LOG_STD_MIN, LOG_STD_MAX))
+    assert extra == {} and log_std.min() == LOG_STD_MIN and log_std.max() == LOG_STD_MAX

@@ -11,7 +11,6 @@ the joint action ``actions`` with agent ``m``'s block replaced by ``own_actions`
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import torch as th
 from gymnasium import spaces
@@ -20,46 +19,10 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from sb3_hmcd.common.autograd_ops import masked_attention_mix, shared_input_products
 from sb3_hmcd.common.torch_layers import BatchedLinear, apply_to_concat, create_batched_mlp, make_activation
 
 __all__ = ["AttentionCritic", "CentralisedCritic", "LocalCritic", "MultiAgentCritic"]
-
-
-def _softmax_last(scores: th.Tensor) -> th.Tensor:
-    """Softmax over a short last dimension (``th.softmax`` is several times slower there on CPU)."""
-    exp = (scores - scores.amax(dim=-1, keepdim=True)).exp_()
-    return exp / exp.sum(dim=-1, keepdim=True)
-
-
-class _SharedInputProducts(th.autograd.Function):
-    """
-    ``h W_f`` (per member) and ``h S`` (per twin critic, members of a twin stacked) from one input.
-
-    Autograd would compute the input gradient of each product separately and then add them; here the
-    narrow second one (``S`` is ``(g_dim, d)``) is accumulated in place into the first.
-    """
-
-    @staticmethod
-    def forward(ctx: Any, hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        ctx.set_materialize_grads(False)
-        ctx.save_for_backward(hidden, weight, side_weight)
-        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
-        return th.bmm(hidden, weight), th.bmm(stacked, side_weight)
-
-    @staticmethod
-    def backward(ctx: Any, grad: th.Tensor | None, side_grad: th.Tensor | None) -> tuple[th.Tensor | None, ...]:
-        hidden, weight, side_weight = ctx.saved_tensors
-        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
-        grad_hidden = grad_weight = grad_side = None
-        if ctx.needs_input_grad[0]:
-            grad_hidden = th.bmm(grad, weight.transpose(1, 2)) if grad is not None else th.zeros_like(hidden)
-            if side_grad is not None:
-                grad_hidden.view_as(stacked).baddbmm_(side_grad, side_weight.transpose(1, 2))
-        if ctx.needs_input_grad[1] and grad is not None:
-            grad_weight = th.bmm(hidden.transpose(1, 2), grad)
-        if ctx.needs_input_grad[2] and side_grad is not None:
-            grad_side = th.bmm(stacked.transpose(1, 2), side_grad)
-        return grad_hidden, grad_weight, grad_side
 
 
 class MultiAgentCritic(BaseModel):
@@ -279,15 +242,12 @@ class AttentionCritic(MultiAgentCritic):
 
     def _mix(self, projected: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """``abar_m`` from the queries mapped into the action space, ``(n_critics, N * B, d)``."""
-        n_c, n_agents, d = self.n_critics, self.n_agents, self.agent_action_dim
+        mixed, weights = masked_attention_mix(projected, actions, self.self_mask)
         batch = actions.shape[0]
-        projected = projected.reshape(n_c, n_agents, batch, d).transpose(1, 2)  # (n_c, B, N, d)
-        per_agent = self._agent_blocks(actions)  # (B, N, d)
-        scores = th.matmul(projected, per_agent.transpose(1, 2))  # (n_c, B, N, N)
-        weights = _softmax_last(scores.masked_fill(self.self_mask, float("-inf")))
-        self.latest_attention = weights.detach()
-        mixed = th.matmul(weights, per_agent)  # (n_c, B, N, d)
-        return mixed.transpose(1, 2).reshape(self.n_members, batch, d)
+        self.latest_attention = (
+            weights.detach().view(batch, self.n_critics, self.n_agents, self.n_agents).transpose(0, 1)
+        )
+        return mixed
 
     def attend(self, hidden: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """
@@ -327,7 +287,7 @@ class AttentionCritic(MultiAgentCritic):
         value_weight = self.value.weight.repeat_interleave(self.n_agents, dim=0)  # (K, d, d_k)
         assert self.f_in.bias is not None
         mixed_weight = th.cat([th.bmm(value_weight, self.f_in_attention.weight), self.f_in.bias], dim=1)
-        pre_activation, projected = _SharedInputProducts.apply(hidden, self.f_in.weight, self.score_map())
+        pre_activation, projected = shared_input_products(hidden, self.f_in.weight, self.score_map())
         ones = hidden.new_ones(1, 1, 1).expand(self.n_members, batch, 1)
         mixed = th.cat([self._mix(projected, actions), ones], dim=2)
         pre_activation = pre_activation.baddbmm_(mixed, mixed_weight)

@@ -8,7 +8,7 @@ out per agent, which the per-agent entropy coefficients need.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import torch as th
 from gymnasium import spaces
@@ -16,7 +16,7 @@ from stable_baselines3.common.distributions import SquashedDiagGaussianDistribut
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.sac.policies import Actor, SACPolicy
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from stable_baselines3.td3.policies import Actor as TD3Actor
 from torch import nn
 
@@ -103,6 +103,24 @@ class MultiAgentActor(Actor):
         data = super()._get_constructor_parameters()
         data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
         return data
+
+    def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
+        """
+        SB3's parameters of the action distribution, per agent: means and log standard deviations
+        (clamped as SB3 does), each of shape ``(B * N, d)``.
+
+        The mean and log-std heads are evaluated in one product: one pass over the latent instead
+        of two, and one input gradient instead of two summed ones.
+        """
+        latent_pi = self.latent_pi(self.extract_features(obs, self.features_extractor))  # (N, B, H)
+        mean_head, log_std_head = cast(nn.Sequential, self.mu)[0], cast(nn.Sequential, self.log_std)[0]
+        assert isinstance(mean_head, BatchedLinear) and isinstance(log_std_head, BatchedLinear)
+        assert mean_head.bias is not None and log_std_head.bias is not None
+        weight = th.cat([mean_head.weight, log_std_head.weight], dim=2)
+        bias = th.cat([mean_head.bias, log_std_head.bias], dim=2)
+        heads = MembersToBatch()(th.baddbmm(bias, latent_pi, weight))  # (B * N, 2 d)
+        mean_actions, log_std = heads.split(self.agent_action_dim, dim=1)
+        return mean_actions, th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX), {}
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         """:return: Joint actions in [-1, 1], shape ``(B, N * d)``."""

@@ -9,17 +9,19 @@ element-wise).
 On a CPU these layers are bound by passes over their ``(K, batch, width)`` activations more than by
 FLOPs, so narrow layers avoid some: a narrow input takes the bias as an extra weight row (no
 broadcast of the bias into the wide output) and a one-wide output (the Q heads) gets its input
-gradient as a broadcast product rather than a matrix product with inner dimension 1.
-tests/test_algo_fused_ops.py checks every path against the plain definition.
+gradient as a broadcast product rather than a matrix product with inner dimension 1
+(:mod:`sb3_hmcd.common.autograd_ops`). tests/test_algo_fused_ops.py checks every path against the
+plain definition.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import torch as th
 from torch import nn
+
+from sb3_hmcd.common.autograd_ops import scalar_output
 
 __all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "apply_to_concat", "create_batched_mlp", "make_activation"]
 
@@ -58,7 +60,7 @@ class BatchedLinear(nn.Module):
         :return: Outputs of shape ``(K, batch, out_features)``.
         """
         if self.out_features == 1:
-            return _ScalarOutput.apply(x, self.weight, self.bias)
+            return scalar_output(x, self.weight, self.bias)
         if self.bias is None:
             return th.bmm(x, self.weight)
         if self._folds_bias():
@@ -92,28 +94,6 @@ class BatchedLinear(nn.Module):
             f"n_members={self.n_members}, in_features={self.in_features}, "
             f"out_features={self.out_features}, bias={self.bias is not None}"
         )
-
-
-class _ScalarOutput(th.autograd.Function):
-    """
-    ``x_k w_k + b_k`` for one output (the Q-value heads), with the input gradient computed as the
-    broadcast product ``grad_k w_k^T`` instead of a matrix product with inner dimension 1 (several
-    times slower on CPU).
-    """
-
-    @staticmethod
-    def forward(ctx: Any, x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
-        ctx.save_for_backward(x, weight)
-        ctx.has_bias = bias is not None
-        return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
-
-    @staticmethod
-    def backward(ctx: Any, grad: th.Tensor) -> tuple[th.Tensor | None, ...]:
-        x, weight = ctx.saved_tensors
-        grad_x = grad * weight.transpose(1, 2) if ctx.needs_input_grad[0] else None
-        grad_weight = th.bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
-        grad_bias = grad.sum(dim=1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
-        return grad_x, grad_weight, grad_bias
 
 
 def apply_to_concat(network: nn.Sequential, parts: list[th.Tensor]) -> th.Tensor:

@@ -1,0 +1,140 @@
+"""Autograd functions with hand-written backward passes for the batched per-agent networks.
+
+On a CPU the per-agent networks are bound by passes over their ``(K, batch, width)`` activations
+and by the count of small operations more than by FLOPs. Each function here computes what a few
+plain torch operations would, with fewer passes or fewer operations in its backward pass;
+``tests/test_algo_fused_ops.py`` checks each against the plain definition with ``gradcheck``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+
+__all__ = ["masked_attention_mix", "scalar_output", "shared_input_products"]
+
+
+class _ScalarOutput(th.autograd.Function):
+    @staticmethod
+    def forward(ctx: Any, x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+        ctx.save_for_backward(x, weight)
+        ctx.has_bias = bias is not None
+        return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
+
+    @staticmethod
+    def backward(ctx: Any, grad: th.Tensor) -> tuple[th.Tensor | None, ...]:
+        x, weight = ctx.saved_tensors
+        grad_x = grad * weight.transpose(1, 2) if ctx.needs_input_grad[0] else None
+        grad_weight = th.bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
+        grad_bias = grad.sum(dim=1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
+        return grad_x, grad_weight, grad_bias
+
+
+def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+    """
+    ``x_k w_k + b_k`` for one output per member (the Q-value heads).
+
+    The input gradient is the broadcast product ``grad_k w_k^T`` instead of a matrix product with
+    inner dimension 1 (several times slower on CPU).
+
+    :param x: Inputs, shape ``(K, B, H)``.
+    :param weight: Weights, shape ``(K, H, 1)``.
+    :param bias: Biases, shape ``(K, 1, 1)``, or ``None``.
+    :return: Outputs, shape ``(K, B, 1)``.
+    """
+    return _ScalarOutput.apply(x, weight, bias)
+
+
+class _SharedInputProducts(th.autograd.Function):
+    @staticmethod
+    def forward(ctx: Any, hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        ctx.set_materialize_grads(False)
+        ctx.save_for_backward(hidden, weight, side_weight)
+        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
+        return th.bmm(hidden, weight), th.bmm(stacked, side_weight)
+
+    @staticmethod
+    def backward(ctx: Any, grad: th.Tensor | None, side_grad: th.Tensor | None) -> tuple[th.Tensor | None, ...]:
+        hidden, weight, side_weight = ctx.saved_tensors
+        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
+        grad_hidden = grad_weight = grad_side = None
+        if ctx.needs_input_grad[0]:
+            grad_hidden = th.bmm(grad, weight.transpose(1, 2)) if grad is not None else th.zeros_like(hidden)
+            if side_grad is not None:
+                grad_hidden.view_as(stacked).baddbmm_(side_grad, side_weight.transpose(1, 2))
+        if ctx.needs_input_grad[1] and grad is not None:
+            grad_weight = th.bmm(hidden.transpose(1, 2), grad)
+        if ctx.needs_input_grad[2] and side_grad is not None:
+            grad_side = th.bmm(stacked.transpose(1, 2), side_grad)
+        return grad_hidden, grad_weight, grad_side
+
+
+def shared_input_products(hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """
+    ``hidden_k W_k`` per member and ``hidden S_c`` per group of members, from one input.
+
+    Autograd would form the input gradient of each product separately and add them; here the narrow
+    second one is accumulated in place into the first.
+
+    :param hidden: Inputs, shape ``(K, B, H)``; ``K = C * M`` members in ``C`` groups of ``M``.
+    :param weight: Per-member weights, shape ``(K, H, F)``.
+    :param side_weight: Per-group weights, shape ``(C, H, D)``.
+    :return: ``(K, B, F)`` and ``(C, M * B, D)`` (group ``c``'s members stacked along the rows).
+    """
+    return _SharedInputProducts.apply(hidden, weight, side_weight)
+
+
+class _MaskedAttentionMix(th.autograd.Function):
+    @staticmethod
+    def forward(ctx: Any, queries: th.Tensor, actions: th.Tensor, mask: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        n_groups, n_agents_batch, dim = queries.shape
+        batch, n_agents = actions.shape[0], mask.shape[0]
+        per_agent = actions.reshape(batch, n_agents, dim)
+        # Rows (b, c, m): one small matrix product per sample for every group and agent at once.
+        rows = queries.reshape(n_groups, n_agents, batch, dim).permute(2, 0, 1, 3).reshape(batch, -1, dim)
+        weights = th.bmm(rows, per_agent.transpose(1, 2))  # scores, (B, C * M, N)
+        weights.view(batch, n_groups, n_agents, n_agents).masked_fill_(mask, float("-inf"))
+        weights.sub_(weights.amax(dim=2, keepdim=True)).exp_()
+        weights.div_(weights.sum(dim=2, keepdim=True))
+        mixed = th.bmm(weights, per_agent)  # (B, C * M, d)
+        ctx.save_for_backward(rows, per_agent, weights)
+        ctx.shape = (n_groups, n_agents, batch, dim, n_agents_batch)
+        ctx.mark_non_differentiable(weights)
+        return mixed.permute(1, 0, 2), weights
+
+    @staticmethod
+    def backward(ctx: Any, grad_mixed: th.Tensor, _grad_weights: Any) -> tuple[th.Tensor | None, ...]:
+        rows, per_agent, weights = ctx.saved_tensors
+        n_groups, n_agents, batch, dim, n_agents_batch = ctx.shape
+        grad_rows = grad_mixed.permute(1, 0, 2)  # (B, C * M, d)
+        grad_weights = th.bmm(grad_rows, per_agent.transpose(1, 2))
+        # Softmax backward; the masked entries have weight 0 and get no gradient.
+        grad_scores = grad_weights.sub_((grad_weights * weights).sum(dim=2, keepdim=True)).mul_(weights)
+        grad_queries = grad_actions = None
+        if ctx.needs_input_grad[0]:
+            grad_queries = (
+                th.bmm(grad_scores, per_agent)
+                .reshape(batch, n_groups, n_agents, dim)
+                .permute(1, 2, 0, 3)
+                .reshape(n_groups, n_agents_batch, dim)
+            )
+        if ctx.needs_input_grad[1]:
+            grad_actions = th.bmm(weights.transpose(1, 2), grad_rows) + th.bmm(grad_scores.transpose(1, 2), rows)
+            grad_actions = grad_actions.reshape(batch, n_agents * dim)
+        return grad_queries, grad_actions, None
+
+
+def masked_attention_mix(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """
+    Attention of each agent over the others' action blocks: ``abar_m = sum_n w_mn a_n`` with
+    ``w_m = softmax_n(q_m . a_n)`` over the agents ``n`` that ``mask[m]`` does not exclude.
+
+    :param queries: Queries in the action space, shape ``(C, M * B, d)`` (rows ``(m, b)`` per group
+        ``c``; ``M`` agents, batch ``B``).
+    :param actions: Joint actions, shape ``(B, M * d)`` (agent-major).
+    :param mask: ``(M, M)`` booleans, ``True`` where agent ``m`` must not attend to agent ``n``.
+    :return: ``abar``, shape ``(C * M, B, d)`` (member ``c * M + m``), and the weights (not
+        differentiable), shape ``(B, C * M, M)``.
+    """
+    return _MaskedAttentionMix.apply(queries, actions, mask)
