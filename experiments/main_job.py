@@ -8,7 +8,7 @@
 3. Prints a table (sum rate, energy, reward), writes ``results.json``, a learning-curve PNG and a
    top-view trajectory PNG, and prints where everything went.
 
-Usage: ``python -m experiments.main_job [--timesteps 5000] [--eval-episodes 5] [--seed 0]
+Usage: ``python -m experiments.main_job [--timesteps 6000] [--eval-episodes 5] [--seed 0]
 [--out outputs/main_job] [--track] [key=value ...]`` where each ``key=value`` overrides a
 :class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``).
 """
@@ -35,7 +35,7 @@ from sb3_hmcd import train as zoo_train
 from sb3_hmcd.callbacks import EpisodeMetrics
 
 #: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
-DEFAULT_TIMESTEPS = 5000
+DEFAULT_TIMESTEPS = 6000
 #: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
 EVAL_SEED_BASE = 100_000
 CONFIG = Path(__file__).resolve().parent.parent / "zoo_configs" / "hmcd.yml"
