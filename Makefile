@@ -39,6 +39,7 @@ episode: $(VENV)/.installed
 
 test: $(STAMP)
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 	$(PY) -m mypy
 	$(PY) -m pytest -n 2 --durations=15
 

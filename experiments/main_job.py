@@ -34,7 +34,7 @@ from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd import train as zoo_train
 from sb3_hmcd.callbacks import EpisodeMetrics
 
-#: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
+#: Training budget of ``make train`` (slots); sized for under 10 minutes on 2 CPU cores (see docs/training.md).
 DEFAULT_TIMESTEPS = 6000
 #: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
 EVAL_SEED_BASE = 100_000

@@ -128,8 +128,12 @@ def test_cross_field_constraints() -> None:
     with pytest.raises(ValueError, match=r"uav_area_y_m must satisfy y <= 1500\.0"):
         ScenarioConfig(uav_area_y_m=(1350.0, 1501.0))
     with pytest.raises(ValueError, match=r"user_j_area_y_m must satisfy y >= 1400\.0"):
-        ScenarioConfig(ris_center_m=(1500.0, 1400.0, 20.0), uav_area_y_m=(1300.0, 1400.0),
-                       user_k_area_y_m=(1350.0, 1390.0), user_j_area_y_m=(1390.0, 1600.0))
+        ScenarioConfig(
+            ris_center_m=(1500.0, 1400.0, 20.0),
+            uav_area_y_m=(1300.0, 1400.0),
+            user_k_area_y_m=(1350.0, 1390.0),
+            user_j_area_y_m=(1390.0, 1600.0),
+        )
     # The same limits themselves are accepted.
     ScenarioConfig(min_horizontal_speed_mps=5.0, max_horizontal_speed_mps=5.0, atso_t_init=0.5, atso_t_min=0.5)
     assert ScenarioConfig(reference_point_m=(1450.0, 1450.0, 60.0)).reference_point == (1450.0, 1450.0, 60.0)
@@ -139,7 +143,9 @@ def test_defaults_match_reference_table() -> None:
     config = ScenarioConfig()
     assert config.n_uavs == 8 and config.min_separation_m == 0.5
     assert (config.uav_area_x_m, config.uav_area_y_m, config.uav_altitude_m) == (
-        (1450.0, 1550.0), (1350.0, 1450.0), (60.0, 90.0)
+        (1450.0, 1550.0),
+        (1350.0, 1450.0),
+        (60.0, 90.0),
     )
     assert config.ris_center_m == (1500.0, 1500.0, 20.0) and config.n_ris_elements == 60
     assert (config.user_k_area_x_m, config.user_k_area_y_m) == ((1480.0, 1530.0), (1400.0, 1490.0))
@@ -173,7 +179,11 @@ def test_from_kwargs_converts_lists_and_replace_validates_and_copies() -> None:
 def test_numeric_values_are_stored_as_plain_python_types() -> None:
     """Integral floats and numpy scalars are accepted and stored as int / float (the env builds on them)."""
     config = ScenarioConfig.from_kwargs(
-        n_uavs=3.0, ris_rows=np.int64(2), horizon=np.int32(7), carrier_hz=np.float32(2.4e9), slot_s=1,
+        n_uavs=3.0,
+        ris_rows=np.int64(2),
+        horizon=np.int32(7),
+        carrier_hz=np.float32(2.4e9),
+        slot_s=1,
         ris_center_m=np.array([1500, 1500, 20]).tolist(),
     )
     assert type(config.n_uavs) is int and config.n_uavs == 3

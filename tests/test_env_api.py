@@ -84,10 +84,12 @@ def test_parallel_env_spaces_and_agents(small_scenario: dict[str, Any]) -> None:
     assert env.possible_agents == ["uav_0", "uav_1", "uav_2"] and env.agents == []
     low, high = env.action_space("uav_1").low, env.action_space("uav_1").high
     config = env.config
-    np.testing.assert_allclose(low, [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps],
-                               rtol=1e-6)
-    np.testing.assert_allclose(high, [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps],
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        low, [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        high, [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], rtol=1e-6
+    )
     assert env.observation_space("uav_2").shape == (13,)
     observations, infos = env.reset(seed=3)
     assert env.agents == env.possible_agents and set(observations) == set(infos) == set(env.agents)
@@ -147,8 +149,9 @@ def test_parallel_and_centralised_envs_agree(small_scenario: dict[str, Any]) -> 
 
 @pytest.mark.parametrize("dumps", [pickle.dumps, cloudpickle.dumps], ids=["pickle", "cloudpickle"])
 @pytest.mark.parametrize("fast_path", PATHS, ids=PATH_IDS)
-def test_pickle_round_trip_mid_episode_gives_identical_steps(small_scenario: dict[str, Any], dumps: Any,
-                                                              fast_path: bool) -> None:
+def test_pickle_round_trip_mid_episode_gives_identical_steps(
+    small_scenario: dict[str, Any], dumps: Any, fast_path: bool
+) -> None:
     env = star_ris_uvaa.StarRisUvaaEnv(fast_path=fast_path, **small_scenario)
     run_episode(env, 11, 5)
     copy = pickle.loads(dumps(env))

@@ -16,25 +16,53 @@ from star_ris_uvaa import ScenarioConfig
 
 PATHS = pytest.mark.parametrize("fast_path", [True, False], ids=["fast", "reference"])
 TERMS = {"rate", "energy", "ris_proximity", "boundary", "out_of_bounds_penalty", "collision_penalty"}
-INFO_KEYS = {"rate_bps", "rate_k_bps", "rate_j_bps", "energy_j", "agent_rewards", "reward_terms", "collisions",
-             "out_of_bounds", "qos_met", "ris_objective", "uav_positions", "user_positions", "slot", "constraints"}
+INFO_KEYS = {
+    "rate_bps",
+    "rate_k_bps",
+    "rate_j_bps",
+    "energy_j",
+    "agent_rewards",
+    "reward_terms",
+    "collisions",
+    "out_of_bounds",
+    "qos_met",
+    "ris_objective",
+    "uav_positions",
+    "user_positions",
+    "slot",
+    "constraints",
+}
 
 
 def propulsion_power(v: float, c: ScenarioConfig) -> float:
     """Eq. 14 from the config's rotor fields, written out."""
-    p_b = c.profile_drag_coefficient / 8 * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 \
-        * c.blade_angular_velocity_rad_s**3 * c.rotor_radius_m**3
-    p_i = ((1 + c.induced_power_correction) * c.aircraft_weight_n**1.5
-           / math.sqrt(2 * c.air_density_kg_m3 * c.rotor_disc_area_m2))
+    p_b = (
+        c.profile_drag_coefficient
+        / 8
+        * c.air_density_kg_m3
+        * c.rotor_solidity
+        * c.rotor_disc_area_m2
+        * c.blade_angular_velocity_rad_s**3
+        * c.rotor_radius_m**3
+    )
+    p_i = (
+        (1 + c.induced_power_correction)
+        * c.aircraft_weight_n**1.5
+        / math.sqrt(2 * c.air_density_kg_m3 * c.rotor_disc_area_m2)
+    )
     v0 = c.rotor_induced_velocity_mps
-    return (p_b * (1 + 3 * v**2 / c.rotor_tip_speed_mps**2)
-            + p_i * math.sqrt(math.sqrt(1 + v**4 / (4 * v0**4)) - v**2 / (2 * v0**2))
-            + 0.5 * c.fuselage_drag_ratio * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 * v**3)
+    return (
+        p_b * (1 + 3 * v**2 / c.rotor_tip_speed_mps**2)
+        + p_i * math.sqrt(math.sqrt(1 + v**4 / (4 * v0**4)) - v**2 / (2 * v0**2))
+        + 0.5 * c.fuselage_drag_ratio * c.air_density_kg_m3 * c.rotor_solidity * c.rotor_disc_area_m2 * v**3
+    )
 
 
 def area(c: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
-    return (np.array([c.uav_area_x_m[0], c.uav_area_y_m[0], c.uav_altitude_m[0]]),
-            np.array([c.uav_area_x_m[1], c.uav_area_y_m[1], c.uav_altitude_m[1]]))
+    return (
+        np.array([c.uav_area_x_m[0], c.uav_area_y_m[0], c.uav_altitude_m[0]]),
+        np.array([c.uav_area_x_m[1], c.uav_area_y_m[1], c.uav_altitude_m[1]]),
+    )
 
 
 def epsilon(c: ScenarioConfig, slot: int) -> float:
@@ -51,11 +79,13 @@ def physical_to_normalised(env: star_ris_uvaa.StarRisUvaaEnv, physical: np.ndarr
 Step = tuple[np.ndarray, np.ndarray, float, dict[str, Any]]
 
 
-def random_episode(fast_path: bool, steps: int = 30, seed: int = 0, **overrides: Any
-                   ) -> tuple[ScenarioConfig, dict[str, Any], list[Step]]:
+def random_episode(
+    fast_path: bool, steps: int = 30, seed: int = 0, **overrides: Any
+) -> tuple[ScenarioConfig, dict[str, Any], list[Step]]:
     """Actions uniform in [-1.3, 1.3] (some out of range, many UAVs pushing at the walls)."""
-    env = star_ris_uvaa.StarRisUvaaEnv(fast_path=fast_path, **{"n_uavs": 4, "ris_rows": 2, "ris_cols": 3,
-                                                                 "horizon": 40, **overrides})
+    env = star_ris_uvaa.StarRisUvaaEnv(
+        fast_path=fast_path, **{"n_uavs": 4, "ris_rows": 2, "ris_cols": 3, "horizon": 40, **overrides}
+    )
     _, reset_info = env.reset(seed=seed)
     actions = np.random.default_rng(seed).uniform(-1.3, 1.3, (steps, *env.action_space.shape))
     out = []
@@ -67,8 +97,12 @@ def random_episode(fast_path: bool, steps: int = 30, seed: int = 0, **overrides:
 
 VARIANTS = pytest.mark.parametrize(
     "overrides",
-    [{}, {"slot_s": 0.5, "steering": "none", "direct_blockage_db": 10.0}, {"ris_controller": "cophase"},
-     {"atso_objective": "paper_power", "min_horizontal_speed_mps": 2.0, "penalty_ramp_slots": 3}],
+    [
+        {},
+        {"slot_s": 0.5, "steering": "none", "direct_blockage_db": 10.0},
+        {"ris_controller": "cophase"},
+        {"atso_objective": "paper_power", "min_horizontal_speed_mps": 2.0, "penalty_ramp_slots": 3},
+    ],
     ids=["defaults", "half-second-unsteered-blocked", "cophase", "paper-power"],
 )
 
@@ -86,8 +120,12 @@ def test_info_of_every_step(fast_path: bool, overrides: dict[str, Any]) -> None:
         assert info["rate_bps"] == pytest.approx(info["rate_k_bps"] + info["rate_j_bps"], rel=1e-12)
         if config.atso_objective == "sum_rate":  # the controller's objective is the slot's own rate
             assert info["ris_objective"] == pytest.approx(info["rate_bps"], rel=1e-9)
-        for key, dtype in (("energy_j", np.floating), ("agent_rewards", np.floating), ("collisions", np.integer),
-                           ("out_of_bounds", np.bool_)):
+        for key, dtype in (
+            ("energy_j", np.floating),
+            ("agent_rewards", np.floating),
+            ("collisions", np.integer),
+            ("out_of_bounds", np.bool_),
+        ):
             assert info[key].shape == (4,) and np.issubdtype(info[key].dtype, dtype), key
         assert set(info["reward_terms"]) == TERMS
         total = sum(info["reward_terms"].values())
@@ -103,8 +141,9 @@ def test_info_of_every_step(fast_path: bool, overrides: dict[str, Any]) -> None:
         assert constraints["excitation_17b"] and constraints["ris_phases_17i"] and constraints["ris_split_17j_17k"]
         assert np.all((info["uav_positions"] >= low) & (info["uav_positions"] <= high))
         users = info["user_positions"]
-        for user, (xs, ys) in zip(users, ((config.user_k_area_x_m, config.user_k_area_y_m),
-                                          (config.user_j_area_x_m, config.user_j_area_y_m))):
+        for user, (xs, ys) in zip(
+            users, ((config.user_k_area_x_m, config.user_k_area_y_m), (config.user_j_area_x_m, config.user_j_area_y_m))
+        ):
             assert xs[0] <= user[0] <= xs[1] and ys[0] <= user[1] <= ys[1]
     assert any(info["out_of_bounds"].any() for _, _, _, info in steps)  # the episode does push at the walls
 
@@ -113,8 +152,9 @@ def test_info_of_every_step(fast_path: bool, overrides: dict[str, Any]) -> None:
 def test_observation_is_the_normalised_state_of_eq18(fast_path: bool) -> None:
     config, _, steps = random_episode(fast_path, steps=10)
     low, high = area(config)
-    regions = np.array([[config.user_k_area_x_m, config.user_k_area_y_m],
-                        [config.user_j_area_x_m, config.user_j_area_y_m]])
+    regions = np.array(
+        [[config.user_k_area_x_m, config.user_k_area_y_m], [config.user_j_area_x_m, config.user_j_area_y_m]]
+    )
     for _, observation, _, info in steps:
         assert observation.shape == (3 * 4 + 4,) and observation.dtype == np.float32
         assert np.all(np.abs(observation) <= 1.0)
@@ -135,8 +175,11 @@ def test_energy_follows_eq15_along_the_trajectory(fast_path: bool, overrides: di
         for u in range(4):
             horizontal = math.hypot(moved[u, 0], moved[u, 1]) / dt
             speed = float(np.linalg.norm(moved[u])) / dt
-            expected = (propulsion_power(horizontal, config) * dt + 0.5 * m * (speed**2 - previous_speed[u] ** 2)
-                        + m * g * moved[u, 2])
+            expected = (
+                propulsion_power(horizontal, config) * dt
+                + 0.5 * m * (speed**2 - previous_speed[u] ** 2)
+                + m * g * moved[u, 2]
+            )
             assert info["energy_j"][u] == pytest.approx(expected, rel=1e-9, abs=1e-9)
             previous_speed[u] = speed
         previous_position = info["uav_positions"]
@@ -145,9 +188,17 @@ def test_energy_follows_eq15_along_the_trajectory(fast_path: bool, overrides: di
 @PATHS
 @pytest.mark.parametrize("slot_s", [1.0, 0.5])
 def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
-    weights: dict[str, Any] = {"rate_weight": 2.0, "energy_weight": 0.5, "rate_scale_bps": 2e6, "energy_scale_j": 100.0,
-                               "proximity_weight": 0.3, "boundary_weight": 0.4, "penalty_epsilon": 0.2,
-                               "penalty_ramp_slots": 10, "slot_s": slot_s}
+    weights: dict[str, Any] = {
+        "rate_weight": 2.0,
+        "energy_weight": 0.5,
+        "rate_scale_bps": 2e6,
+        "energy_scale_j": 100.0,
+        "proximity_weight": 0.3,
+        "boundary_weight": 0.4,
+        "penalty_epsilon": 0.2,
+        "penalty_ramp_slots": 10,
+        "slot_s": slot_s,
+    }
     config, reset_info, steps = random_episode(fast_path, seed=3, **weights)
     low, high = area(config)
     ris = np.array(config.ris_center_m)
@@ -168,8 +219,9 @@ def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
                 assert terms["rate"][u] == pytest.approx(2.0 * info["rate_bps"] / 2e6, rel=1e-12)
                 assert terms["energy"][u] == pytest.approx(-0.5 * info["energy_j"][u] / 100.0, rel=1e-12)
                 assert terms["ris_proximity"][u] == pytest.approx(0.3 * cosine, rel=1e-9, abs=1e-12)
-                assert terms["boundary"][u] == pytest.approx(-0.4 * np.linalg.norm(xi - positions[u]) / half_diagonal,
-                                                             rel=1e-9)
+                assert terms["boundary"][u] == pytest.approx(
+                    -0.4 * np.linalg.norm(xi - positions[u]) / half_diagonal, rel=1e-9
+                )
                 assert terms["out_of_bounds_penalty"][u] == 0 and terms["collision_penalty"][u] == 0
             else:
                 seen_infeasible = True
@@ -216,8 +268,9 @@ def _move_towards(position: np.ndarray, target: np.ndarray, config: ScenarioConf
 
 @PATHS
 def test_collisions_below_dmin_are_flagged_and_penalised_with_growing_weights(fast_path: bool) -> None:
-    env = star_ris_uvaa.parallel_env(fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=30,
-                                     penalty_epsilon=0.3, penalty_ramp_slots=6)
+    env = star_ris_uvaa.parallel_env(
+        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=30, penalty_epsilon=0.3, penalty_ramp_slots=6
+    )
     config = env.config
     _, infos = env.reset(seed=8)
     positions = infos["uav_0"]["uav_positions"]
@@ -285,8 +338,9 @@ def test_finite_out_of_range_actions_are_clipped(fast_path: bool) -> None:
     penv, ptwin = _twin_envs(fast_path, parallel=True)
     low, high = penv.action_space("uav_0").low.astype(float), penv.action_space("uav_0").high.astype(float)
     wild = np.array([3.0, 250.0, -9.0, -40.0])
-    assert data_equivalence(penv.step({a: wild for a in penv.agents}),
-                            ptwin.step({a: np.clip(wild, low, high) for a in ptwin.agents}))
+    assert data_equivalence(
+        penv.step({a: wild for a in penv.agents}), ptwin.step({a: np.clip(wild, low, high) for a in ptwin.agents})
+    )
 
 
 @PATHS
@@ -308,8 +362,9 @@ def test_hover_and_max_endurance_flight_energy(fast_path: bool) -> None:
     heading = np.arctan2(far[:, 1] - info["uav_positions"][:, 1], far[:, 0] - info["uav_positions"][:, 0])
     fly = physical_to_normalised(env, np.column_stack([np.ones(2), np.full(2, v_me), heading, np.zeros(2)]))
     _, _, _, _, info = env.step(fly)  # accelerating from hover adds m v^2 / 2
-    np.testing.assert_allclose(info["energy_j"], propulsion_power(v_me, config) + 0.5 * config.uav_mass_kg * v_me**2,
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        info["energy_j"], propulsion_power(v_me, config) + 0.5 * config.uav_mass_kg * v_me**2, rtol=1e-6
+    )
     _, _, _, _, info = env.step(fly)
     np.testing.assert_allclose(info["energy_j"], propulsion_power(v_me, config) * config.slot_s, rtol=1e-6)
     np.testing.assert_allclose(info["energy_j"], 126.0, atol=0.05)
@@ -327,8 +382,14 @@ def test_zero_excitation_radiates_nothing(fast_path: bool) -> None:
 
 def test_initial_state_respects_the_area_and_the_separation() -> None:
     for seed in range(5):
-        env = star_ris_uvaa.StarRisUvaaEnv(n_uavs=40, uav_area_x_m=(1450.0, 1452.0), uav_area_y_m=(1440.0, 1442.0),
-                                           uav_altitude_m=(60.0, 62.0), ris_rows=2, ris_cols=3)
+        env = star_ris_uvaa.StarRisUvaaEnv(
+            n_uavs=40,
+            uav_area_x_m=(1450.0, 1452.0),
+            uav_area_y_m=(1440.0, 1442.0),
+            uav_altitude_m=(60.0, 62.0),
+            ris_rows=2,
+            ris_cols=3,
+        )
         _, info = env.reset(seed=seed)
         positions = info["uav_positions"]
         low, high = area(env.config)
@@ -338,7 +399,13 @@ def test_initial_state_respects_the_area_and_the_separation() -> None:
         users = info["user_positions"]
         assert env.config.user_k_area_x_m[0] <= users[0, 0] <= env.config.user_k_area_x_m[1]
         assert env.config.user_j_area_y_m[0] <= users[1, 1] <= env.config.user_j_area_y_m[1]
-    crowded = star_ris_uvaa.StarRisUvaaEnv(n_uavs=50, uav_area_x_m=(1450.0, 1450.5), uav_area_y_m=(1440.0, 1440.5),
-                                           uav_altitude_m=(60.0, 60.5), ris_rows=2, ris_cols=3)
+    crowded = star_ris_uvaa.StarRisUvaaEnv(
+        n_uavs=50,
+        uav_area_x_m=(1450.0, 1450.5),
+        uav_area_y_m=(1440.0, 1440.5),
+        uav_altitude_m=(60.0, 60.5),
+        ris_rows=2,
+        ris_cols=3,
+    )
     with pytest.raises(ValueError, match="could not place the UAVs with min_separation_m"):
         crowded.reset(seed=0)

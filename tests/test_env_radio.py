@@ -45,8 +45,16 @@ class HalfSplitRandomPhases(GivenController):
         return super().configure(problem, rng)
 
 
-def independent_slot(config: ScenarioConfig, uavs: np.ndarray, currents: np.ndarray, users: np.ndarray,
-                     split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray, seed: int) -> dict[str, Any]:
+def independent_slot(
+    config: ScenarioConfig,
+    uavs: np.ndarray,
+    currents: np.ndarray,
+    users: np.ndarray,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+    seed: int,
+) -> dict[str, Any]:
     """Eqs. 3-13 for one slot written out element by element, from the paper and REFERENCE.md only.
 
     Conventions taken from the docs: the UVAA phase centre is the swarm's centroid; the STAR-RIS is a UPA
@@ -74,46 +82,79 @@ def independent_slot(config: ScenarioConfig, uavs: np.ndarray, currents: np.ndar
 
     def af(theta: float, phi: float, psi: list[float]) -> complex:
         return sum(
-            currents[m] * cmath.exp(1j * (psi[m] + k * (rel[m, 0] * math.sin(theta) * math.cos(phi)
-                                                        + rel[m, 1] * math.sin(theta) * math.sin(phi)
-                                                        + rel[m, 2] * math.cos(theta))))
+            currents[m]
+            * cmath.exp(
+                1j
+                * (
+                    psi[m]
+                    + k
+                    * (
+                        rel[m, 0] * math.sin(theta) * math.cos(phi)
+                        + rel[m, 1] * math.sin(theta) * math.sin(phi)
+                        + rel[m, 2] * math.cos(theta)
+                    )
+                )
+            )
             for m in range(len(uavs))
         )
 
     theta_s, phi_s = angles(ris_c - centre)
     if config.steering == "ris":
-        psi = [-k * (x * math.sin(theta_s) * math.cos(phi_s) + y * math.sin(theta_s) * math.sin(phi_s)
-                     + z * math.cos(theta_s)) for x, y, z in rel]
+        psi = [
+            -k
+            * (
+                x * math.sin(theta_s) * math.cos(phi_s)
+                + y * math.sin(theta_s) * math.sin(phi_s)
+                + z * math.cos(theta_s)
+            )
+            for x, y, z in rel
+        ]
     else:
         psi = [0.0] * len(uavs)
     spacing = config.ris_spacing_wavelengths * wavelength
-    elements = [ris_c + r * spacing * np.array([0.0, 0.0, 1.0]) + q * spacing * np.array([1.0, 0.0, 0.0])
-                for r in range(rows) for q in range(cols)]
+    elements = [
+        ris_c + r * spacing * np.array([0.0, 0.0, 1.0]) + q * spacing * np.array([1.0, 0.0, 0.0])
+        for r in range(rows)
+        for q in range(cols)
+    ]
 
     def steering(u: np.ndarray) -> list[complex]:
         return [cmath.exp(-1j * k * float((p - elements[0]) @ u)) for p in elements]
 
     to_uvaa = centre - ris_c
     a_ms = steering(to_uvaa / np.linalg.norm(to_uvaa))
-    h_ms = [af(theta_s, phi_s, psi) * math.sqrt(rho * np.linalg.norm(to_uvaa) ** -config.path_loss_exponent_uav_ris)
-            * a for a in a_ms]
+    h_ms = [
+        af(theta_s, phi_s, psi) * math.sqrt(rho * np.linalg.norm(to_uvaa) ** -config.path_loss_exponent_uav_ris) * a
+        for a in a_ms
+    ]
     beta = config.rician_factor
-    integral = 4 * math.pi * sum(
-        (currents[m] * cmath.exp(1j * psi[m]) * (currents[n] * cmath.exp(1j * psi[n])).conjugate()).real
-        * (1.0 if m == n else math.sin(k * np.linalg.norm(rel[m] - rel[n])) / (k * np.linalg.norm(rel[m] - rel[n])))
-        for m in range(len(uavs)) for n in range(len(uavs))
+    integral = (
+        4
+        * math.pi
+        * sum(
+            (currents[m] * cmath.exp(1j * psi[m]) * (currents[n] * cmath.exp(1j * psi[n])).conjugate()).real
+            * (1.0 if m == n else math.sin(k * np.linalg.norm(rel[m] - rel[n])) / (k * np.linalg.norm(rel[m] - rel[n])))
+            for m in range(len(uavs))
+            for n in range(len(uavs))
+        )
     )
     out: dict[str, Any] = {"integral": integral, "cascade": [], "direct": [], "gains": [], "rates": []}
     for side, user in enumerate(user_points):
         d_user = np.linalg.norm(user - centre)
-        direct = (af(*angles(user - centre), psi) * math.sqrt(rho * d_user ** -config.path_loss_exponent_direct)
-                  * fading[side] * 10 ** (-config.direct_blockage_db / 20))
+        direct = (
+            af(*angles(user - centre), psi)
+            * math.sqrt(rho * d_user**-config.path_loss_exponent_direct)
+            * fading[side]
+            * 10 ** (-config.direct_blockage_db / 20)
+        )
         to_user = user - ris_c
         d_su = np.linalg.norm(to_user)
         a_su = steering(to_user / d_su)
-        h_su = [math.sqrt(rho * d_su ** -config.path_loss_exponent_ris_user)
-                * (math.sqrt(beta / (1 + beta)) * a_su[s] + math.sqrt(1 / (1 + beta)) * fading[2 + side * n_s + s])
-                for s in range(n_s)]
+        h_su = [
+            math.sqrt(rho * d_su**-config.path_loss_exponent_ris_user)
+            * (math.sqrt(beta / (1 + beta)) * a_su[s] + math.sqrt(1 / (1 + beta)) * fading[2 + side * n_s + s])
+            for s in range(n_s)
+        ]
         amplitude = np.sqrt(split) if side == 0 else np.sqrt(1 - split)
         phase = phase_r if side == 0 else phase_t
         y = sum(h_ms[s] * amplitude[s] * cmath.exp(1j * phase[s]) * h_su[s] for s in range(n_s)) + direct
@@ -142,12 +183,14 @@ def test_radio_slot_matches_an_independent_computation(rng: np.random.Generator,
         n, n_s = config.n_uavs, config.n_ris_elements
         uavs = np.column_stack([rng.uniform(1450, 1550, n), rng.uniform(1350, 1450, n), rng.uniform(60, 90, n)])
         currents = rng.uniform(0.2, 1.0, n)
-        users = np.array([[rng.uniform(1480, 1530), rng.uniform(1400, 1490)],
-                          [rng.uniform(1480, 1530), rng.uniform(1510, 1600)]])
+        users = np.array(
+            [[rng.uniform(1480, 1530), rng.uniform(1400, 1490)], [rng.uniform(1480, 1530), rng.uniform(1510, 1600)]]
+        )
         split, phase_r, phase_t = rng.uniform(0, 1, n_s), rng.uniform(0, 2 * np.pi, n_s), rng.uniform(0, 2 * np.pi, n_s)
         seed = 1000 + trial
-        slot = scenario.radio_slot(uavs, currents, users, GivenController(split, phase_r, phase_t),
-                                   np.random.default_rng(seed))
+        slot = scenario.radio_slot(
+            uavs, currents, users, GivenController(split, phase_r, phase_t), np.random.default_rng(seed)
+        )
         expected = independent_slot(config, uavs, currents, users, split, phase_r, phase_t, seed)
         assert slot.normalising_integral == pytest.approx(expected["integral"], rel=1e-9)
         np.testing.assert_allclose(slot.problem.direct, expected["direct"], rtol=1e-9)
@@ -157,8 +200,13 @@ def test_radio_slot_matches_an_independent_computation(rng: np.random.Generator,
         assert slot.ris.objective == pytest.approx(sum(expected["rates"]), rel=1e-9)
         # The STAR-RIS problem's SNR scale turns |h_eff|^2 into the SNR: P_t 4 pi eta / (sigma^2 integral).
         assert slot.problem.snr_scale == pytest.approx(
-            config.transmit_power_w * 4 * np.pi * config.array_efficiency
-            / (config.noise_power_w * slot.normalising_integral), rel=1e-12)
+            config.transmit_power_w
+            * 4
+            * np.pi
+            * config.array_efficiency
+            / (config.noise_power_w * slot.normalising_integral),
+            rel=1e-12,
+        )
 
 
 def test_steered_array_factor_toward_the_ris_is_the_sum_of_currents(rng: np.random.Generator) -> None:
@@ -172,7 +220,7 @@ def test_steered_array_factor_toward_the_ris_is_the_sum_of_currents(rng: np.rand
     d_ms = np.linalg.norm(uavs.mean(axis=0) - np.array(config.ris_center_m))
     d_su = np.linalg.norm(np.column_stack([users, np.zeros(2)]) - np.array(config.ris_center_m), axis=1)
     # With beta = 1e6 the RIS-user links are LoS up to a 1e-3 scattered part: |c_U,s| = |h_MS,s| sqrt(rho d_SU^-2.7).
-    expected = currents.sum() * np.sqrt(config.reference_gain) / d_ms * np.sqrt(config.reference_gain * d_su ** -2.7)
+    expected = currents.sum() * np.sqrt(config.reference_gain) / d_ms * np.sqrt(config.reference_gain * d_su**-2.7)
     np.testing.assert_allclose(np.abs(slot.problem.cascade), np.repeat(expected[:, None], 6, axis=1), rtol=5e-3)
 
 
@@ -180,8 +228,12 @@ def test_direct_blockage_scales_only_the_direct_links() -> None:
     uavs = np.array([[1460.0, 1440.0, 70.0], [1500.0, 1430.0, 80.0], [1530.0, 1445.0, 65.0]])
     users = np.array([[1500.0, 1450.0], [1510.0, 1560.0]])
     controller = GivenController(np.full(6, 0.5), np.zeros(6), np.zeros(6))
-    slots = [Scenario(ScenarioConfig(n_uavs=3, ris_rows=2, ris_cols=3, direct_blockage_db=db)).radio_slot(
-        uavs, np.ones(3), users, controller, np.random.default_rng(9)) for db in (0.0, 20.0)]
+    slots = [
+        Scenario(ScenarioConfig(n_uavs=3, ris_rows=2, ris_cols=3, direct_blockage_db=db)).radio_slot(
+            uavs, np.ones(3), users, controller, np.random.default_rng(9)
+        )
+        for db in (0.0, 20.0)
+    ]
     np.testing.assert_allclose(slots[1].problem.direct, 0.1 * slots[0].problem.direct, rtol=1e-12)
     np.testing.assert_array_equal(slots[1].problem.cascade, slots[0].problem.cascade)
 
@@ -215,12 +267,12 @@ def test_radio_slot_fading_statistics_over_many_slots() -> None:
         u = (user - centre) / np.linalg.norm(user - centre)
         af_users.append(abs(sum(np.exp(1j * k * (p @ u - p @ u_ris)) for p in rel)))
     d_mu = np.linalg.norm(user_points - centre, axis=1)
-    mean_direct = np.array(af_users) ** 2 * rho * d_mu ** -config.path_loss_exponent_direct
+    mean_direct = np.array(af_users) ** 2 * rho * d_mu**-config.path_loss_exponent_direct
     measured_direct = np.mean(np.abs(direct) ** 2, axis=0)
     assert np.all(np.abs(measured_direct - mean_direct) < 5 * mean_direct / np.sqrt(t))
     d_ms = np.linalg.norm(centre - ris_c)
     d_su = np.linalg.norm(user_points - ris_c, axis=1)
-    h_ms_power = (4.0 ** 2) * rho / d_ms**2  # sum of currents = 4, steered
+    h_ms_power = (4.0**2) * rho / d_ms**2  # sum of currents = 4, steered
     beta = config.rician_factor
     se = math.sqrt((1 + 2 * beta) / (1 + beta) ** 2 / (10 * t))
     for side in range(2):
@@ -236,8 +288,12 @@ def _mean_rates(config: ScenarioConfig, controllers: dict[str, object], slots: i
     users at the centres of their regions, all currents 1."""
     scenario = Scenario(config)
     rng = np.random.default_rng(seed)
-    users = np.array([[np.mean(config.user_k_area_x_m), np.mean(config.user_k_area_y_m)],
-                      [np.mean(config.user_j_area_x_m), np.mean(config.user_j_area_y_m)]])
+    users = np.array(
+        [
+            [np.mean(config.user_k_area_x_m), np.mean(config.user_k_area_y_m)],
+            [np.mean(config.user_j_area_x_m), np.mean(config.user_j_area_y_m)],
+        ]
+    )
     n = config.n_uavs
     totals = dict.fromkeys(controllers, 0.0)
     for _ in range(slots):
@@ -262,8 +318,9 @@ def test_rate_scale_at_the_defaults_matches_reference_section_7() -> None:
 def test_rate_grows_with_the_swarm_when_the_direct_path_is_blocked() -> None:
     """direct_blockage_db = 10: about 1.2 / 1.5 / 1.9 Mbit/s for 4 / 8 / 16 UAVs (co-phased), REFERENCE.md sec. 7."""
     base = ScenarioConfig(direct_blockage_db=10.0)
-    rates = [_mean_rates(base.replace(n_uavs=n), {"cophase": CophaseController()}, 200, 1)["cophase"]
-             for n in (4, 8, 16)]
+    rates = [
+        _mean_rates(base.replace(n_uavs=n), {"cophase": CophaseController()}, 200, 1)["cophase"] for n in (4, 8, 16)
+    ]
     np.testing.assert_allclose(rates, [1.2, 1.5, 1.9], rtol=0.15)
     assert rates[0] < rates[1] < rates[2]
 
@@ -276,8 +333,9 @@ def test_gains_are_invariant_to_a_common_scaling_of_the_currents(rng: np.random.
     users = np.array([[1500.0, 1450.0], [1510.0, 1560.0]])
     currents = rng.uniform(0.2, 1.0, 5)
     controller = GivenController(rng.uniform(0, 1, 6), rng.uniform(0, 6, 6), rng.uniform(0, 6, 6))
-    slots = [scenario.radio_slot(uavs, scale * currents, users, controller, np.random.default_rng(4))
-             for scale in (1.0, 0.3)]
+    slots = [
+        scenario.radio_slot(uavs, scale * currents, users, controller, np.random.default_rng(4)) for scale in (1.0, 0.3)
+    ]
     np.testing.assert_allclose(slots[1].gains, slots[0].gains, rtol=1e-9)
     np.testing.assert_allclose(slots[1].rates_bps, slots[0].rates_bps, rtol=1e-9)
     assert slots[1].normalising_integral == pytest.approx(0.09 * slots[0].normalising_integral, rel=1e-12)

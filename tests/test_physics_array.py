@@ -19,8 +19,9 @@ def paper_array_factor(currents, phases, positions, theta, phi) -> complex:  # t
     """Eq. 3 with the steering phase, written as an explicit per-element sum over (theta, phi)."""
     total = 0j
     for current, psi, (x, y, z) in zip(currents, phases, positions):
-        arg = psi + K * (x * math.sin(theta) * math.cos(phi) + y * math.sin(theta) * math.sin(phi)
-                         + z * math.cos(theta))
+        arg = psi + K * (
+            x * math.sin(theta) * math.cos(phi) + y * math.sin(theta) * math.sin(phi) + z * math.cos(theta)
+        )
         total += current * complex(math.cos(arg), math.sin(arg))
     return total
 
@@ -68,8 +69,10 @@ def test_steered_array_factor_equals_sum_of_currents(rng: np.random.Generator) -
         assert af == pytest.approx(currents.sum(), rel=1e-9, abs=1e-9)
         # ... which is the maximum of |AF| over all directions (triangle inequality).
         others = spherical_unit_vectors(rng.uniform(0, np.pi, 200), rng.uniform(-np.pi, np.pi, 200))
-        assert np.all(np.abs(array.array_factor(array.element_excitations(currents, phases), positions, others, K))
-                      <= currents.sum() * (1 + 1e-12))
+        assert np.all(
+            np.abs(array.array_factor(array.element_excitations(currents, phases), positions, others, K))
+            <= currents.sum() * (1 + 1e-12)
+        )
 
 
 def test_array_factor_magnitude_is_independent_of_the_phase_centre(rng: np.random.Generator) -> None:
@@ -124,8 +127,9 @@ def test_closed_form_against_scipy_dblquad(rng: np.random.Generator) -> None:
         n = int(rng.integers(2, 9))
         positions, excitations = random_geometry(rng, n, 1.5)
 
-        def integrand(theta: float, phi: float, positions: np.ndarray = positions,
-                      excitations: np.ndarray = excitations) -> float:
+        def integrand(
+            theta: float, phi: float, positions: np.ndarray = positions, excitations: np.ndarray = excitations
+        ) -> float:
             u = np.array([math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), math.cos(theta)])
             af = np.sum(excitations * np.exp(1j * K * positions @ u))
             return float(abs(af) ** 2 * math.sin(theta))
@@ -149,8 +153,9 @@ def test_closed_form_of_widely_spaced_elements_tends_to_incoherent_sum(rng: np.r
 
 def test_quadrature_with_isotropic_pattern_equals_closed_form(rng: np.random.Generator) -> None:
     positions, excitations = random_geometry(rng, 5, 2.0)
-    unit = array.normalising_integral_quadrature(excitations, positions, K, pattern=lambda t, p: np.ones_like(t),
-                                                 n_theta=96, n_phi=96)
+    unit = array.normalising_integral_quadrature(
+        excitations, positions, K, pattern=lambda t, p: np.ones_like(t), n_theta=96, n_phi=96
+    )
     assert unit == pytest.approx(array.normalising_integral_closed_form(excitations, positions, K), rel=1e-9)
 
 
@@ -164,8 +169,9 @@ def test_quadrature_with_isotropic_pattern_equals_closed_form(rng: np.random.Gen
     ids=["abs-cos-theta", "sin-theta", "sin-theta-abs-cos-phi"],
 )
 def test_quadrature_with_non_isotropic_pattern_single_element(pattern, expected: float) -> None:  # type: ignore[no-untyped-def]
-    value = array.normalising_integral_quadrature(np.array([1.0 + 0j]), np.zeros((1, 3)), K, pattern=pattern,
-                                                  n_theta=64, n_phi=64)
+    value = array.normalising_integral_quadrature(
+        np.array([1.0 + 0j]), np.zeros((1, 3)), K, pattern=pattern, n_theta=64, n_phi=64
+    )
     assert value == pytest.approx(expected, rel=1e-10)
 
 

@@ -97,22 +97,25 @@ def test_received_signal_gains_and_rates_by_hand() -> None:
     theta = np.array([[0.6 * np.exp(0.3j), 0.8 * np.exp(-1.2j)], [0.8 * np.exp(2.0j), 0.6 * np.exp(0.5j)]])
     direct = np.array([0.1 - 0.2j, -0.3 + 0.05j])
     cascade = rate.cascade_coefficients(h_ms, h_su)
-    np.testing.assert_allclose(cascade, [[h_ms[0] * h_su[0, 0], h_ms[1] * h_su[0, 1]],
-                                         [h_ms[0] * h_su[1, 0], h_ms[1] * h_su[1, 1]]])
+    np.testing.assert_allclose(
+        cascade, [[h_ms[0] * h_su[0, 0], h_ms[1] * h_su[0, 1]], [h_ms[0] * h_su[1, 0], h_ms[1] * h_su[1, 1]]]
+    )
     received = rate.received_amplitudes(cascade, theta, direct)
     y_k = h_ms[0] * theta[0, 0] * h_su[0, 0] + h_ms[1] * theta[0, 1] * h_su[0, 1] + direct[0]
     y_j = h_ms[0] * theta[1, 0] * h_su[1, 0] + h_ms[1] * theta[1, 1] * h_su[1, 1] + direct[1]
     np.testing.assert_allclose(received, [y_k, y_j], rtol=1e-14)
     integral, eta = 7.5, 0.9
     gains = rate.beamforming_gains(received, integral, eta)
-    np.testing.assert_allclose(gains, [4 * np.pi * abs(y_k) ** 2 * eta / integral,
-                                       4 * np.pi * abs(y_j) ** 2 * eta / integral], rtol=1e-14)
+    np.testing.assert_allclose(
+        gains, [4 * np.pi * abs(y_k) ** 2 * eta / integral, 4 * np.pi * abs(y_j) ** 2 * eta / integral], rtol=1e-14
+    )
     np.testing.assert_array_equal(rate.beamforming_gains(received, 0.0), [0.0, 0.0])
     # SNR 1 gives B bit/s and SNR 3 gives 2 B bit/s.
     bandwidth, noise = 2e6, 1e-12
     snr_gains = np.array([1.0, 3.0]) * noise / 0.1
-    np.testing.assert_allclose(rate.user_rates(snr_gains, 0.1, noise, bandwidth), [bandwidth, 2 * bandwidth],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        rate.user_rates(snr_gains, 0.1, noise, bandwidth), [bandwidth, 2 * bandwidth], rtol=1e-12
+    )
     assert rate.sum_rate(snr_gains, 0.1, noise, bandwidth) == pytest.approx(3 * bandwidth, rel=1e-12)
     expected = sum(bandwidth * math.log2(1 + 0.1 * g / noise) for g in gains)
     assert rate.sum_rate(gains, 0.1, noise, bandwidth) == pytest.approx(expected, rel=1e-12)

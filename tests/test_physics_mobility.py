@@ -117,8 +117,9 @@ def test_position_update_uses_previous_speed_and_direction(rng: np.random.Genera
     regions = unbounded_regions(20)
     state = initial_user_state(regions, params, rng)
     for _ in range(50):
-        before = UserMotionState(state.positions.copy(), state.speeds.copy(), state.directions.copy(),
-                                 state.mean_directions.copy())
+        before = UserMotionState(
+            state.positions.copy(), state.speeds.copy(), state.directions.copy(), state.mean_directions.copy()
+        )
         dt = 0.7
         state = gauss_markov_step(before, regions, params, dt, rng)
         expected = before.positions + dt * before.speeds[:, None] * np.column_stack(
@@ -134,8 +135,9 @@ def test_gauss_markov_recursion_of_speed_and_direction() -> None:
     """One step written out with the same normals: s' = max(a s + (1-a) s_mean + sqrt(1-a^2) sigma_s n0, 0)."""
     params = GaussMarkovParameters(memory=0.7, mean_speed=1.5, speed_std=0.4, direction_std=0.2)
     regions = unbounded_regions(3)
-    state = UserMotionState(np.zeros((3, 2)), np.array([0.1, 1.0, 3.0]), np.array([0.0, 1.0, -2.0]),
-                            np.array([0.5, 0.5, 0.5]))
+    state = UserMotionState(
+        np.zeros((3, 2)), np.array([0.1, 1.0, 3.0]), np.array([0.0, 1.0, -2.0]), np.array([0.5, 0.5, 0.5])
+    )
     noise = np.random.default_rng(7).standard_normal((2, 3))
     new = gauss_markov_step(state, regions, params, 1.0, np.random.default_rng(7))
     a, root = params.memory, math.sqrt(1 - params.memory**2)

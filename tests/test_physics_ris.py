@@ -21,8 +21,9 @@ def test_upa_element_offsets_from_explicit_positions(rng: np.random.Generator) -
     rows, cols, d_r, d_c = 4, 5, 0.06, 0.07
     offsets = ris.upa_element_offsets(rows, cols, d_r, d_c, RIS_ROW_AXIS, RIS_COL_AXIS)
     centre = np.array([1500.0, 1500.0, 20.0])
-    expected = [centre + r * d_r * RIS_ROW_AXIS + q * d_c * RIS_COL_AXIS - centre
-                for r in range(rows) for q in range(cols)]
+    expected = [
+        centre + r * d_r * RIS_ROW_AXIS + q * d_c * RIS_COL_AXIS - centre for r in range(rows) for q in range(cols)
+    ]
     np.testing.assert_allclose(offsets, expected, atol=1e-15)
     # The RIS lies in the x-z plane: every element offset is orthogonal to the surface normal (+y).
     np.testing.assert_allclose(offsets @ RIS_NORMAL, 0.0, atol=1e-15)
@@ -38,8 +39,9 @@ def test_upa_response_unit_modulus_and_far_field_phase(rng: np.random.Generator)
     np.testing.assert_allclose(np.abs(response), 1.0, rtol=1e-12)
     # Far-field phase -k (p_s - p_0) . u from explicit element positions, element s = r * cols + q.
     p0 = np.array([1500.0, 1500.0, 20.0])
-    positions = np.array([p0 + r * spacing * RIS_ROW_AXIS + q * spacing * RIS_COL_AXIS
-                          for r in range(rows) for q in range(cols)])
+    positions = np.array(
+        [p0 + r * spacing * RIS_ROW_AXIS + q * spacing * RIS_COL_AXIS for r in range(rows) for q in range(cols)]
+    )
     expected = np.exp(-1j * K * directions @ (positions - p0).T)
     np.testing.assert_allclose(response, expected, rtol=1e-9, atol=1e-9)
     assert np.all(response[:, 0] == 1.0)  # the first element is the phase reference

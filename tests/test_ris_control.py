@@ -48,19 +48,43 @@ def random_state(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarr
     return split, rng.uniform(0, 2 * np.pi, n), rng.uniform(0, 2 * np.pi, n)
 
 
-def config_objective(problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray,
-                     objective: str) -> float:
+def config_objective(
+    problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray, objective: str
+) -> float:
     return objective_value(problem, RisConfiguration(split, phase_r, phase_t, 0.0).coefficients(), objective)
 
 
-def sweep_arguments(problem: RisProblem, state: tuple[np.ndarray, np.ndarray, np.ndarray], uniforms: np.ndarray,
-                    t_init: float, cooling: float, t_min: float, scale: float, n_a: int, n_p: int,
-                    objective: str) -> tuple:  # type: ignore[type-arg]
+def sweep_arguments(
+    problem: RisProblem,
+    state: tuple[np.ndarray, np.ndarray, np.ndarray],
+    uniforms: np.ndarray,
+    t_init: float,
+    cooling: float,
+    t_min: float,
+    scale: float,
+    n_a: int,
+    n_p: int,
+    objective: str,
+) -> tuple:  # type: ignore[type-arg]
     split, phase_r, phase_t = (np.array(x, dtype=float) for x in state)
     return (
-        problem.cascade[0].copy(), problem.cascade[1].copy(), complex(problem.direct[0]), complex(problem.direct[1]),
-        problem.snr_scale, problem.bandwidth_hz, split, phase_r, phase_t, uniforms, t_init, cooling, t_min, scale,
-        0.5 * np.linspace(-1, 1, n_a), np.pi * np.linspace(-1, 1, n_p), objective == PAPER_POWER,
+        problem.cascade[0].copy(),
+        problem.cascade[1].copy(),
+        complex(problem.direct[0]),
+        complex(problem.direct[1]),
+        problem.snr_scale,
+        problem.bandwidth_hz,
+        split,
+        phase_r,
+        phase_t,
+        uniforms,
+        t_init,
+        cooling,
+        t_min,
+        scale,
+        0.5 * np.linspace(-1, 1, n_a),
+        np.pi * np.linspace(-1, 1, n_p),
+        objective == PAPER_POWER,
     )
 
 
@@ -126,8 +150,9 @@ def test_cophase_aligns_every_element_with_its_direct_path(rng: np.random.Genera
         # |h_eff,K| = |h_MK| + sum sqrt(a) |c_K| and likewise for J.
         received = np.einsum("us,us->u", problem.cascade, coefficients) + problem.direct
         split = config.reflection_split
-        expected = np.abs(problem.direct) + np.array([np.sqrt(split) @ np.abs(problem.cascade[0]),
-                                                      np.sqrt(1 - split) @ np.abs(problem.cascade[1])])
+        expected = np.abs(problem.direct) + np.array(
+            [np.sqrt(split) @ np.abs(problem.cascade[0]), np.sqrt(1 - split) @ np.abs(problem.cascade[1])]
+        )
         np.testing.assert_allclose(np.abs(received), expected, rtol=1e-9)
         assert config.objective == pytest.approx(objective_value(problem, coefficients), rel=1e-12)
 
@@ -151,15 +176,21 @@ def test_cophase_is_the_global_sum_rate_optimum_of_small_problems(rng: np.random
         best_known = cophase_configuration(problem, n_multipliers=20_001).objective
         cascade, direct, snr = problem.cascade, problem.direct, problem.snr_scale
 
-        def negative_rate(x: np.ndarray, cascade: np.ndarray = cascade, direct: np.ndarray = direct,
-                          snr: float = snr) -> float:
-            u, phase_r, phase_t = x[:n], x[n:2 * n], x[2 * n:]
+        def negative_rate(
+            x: np.ndarray, cascade: np.ndarray = cascade, direct: np.ndarray = direct, snr: float = snr
+        ) -> float:
+            u, phase_r, phase_t = x[:n], x[n : 2 * n], x[2 * n :]
             z_k = direct[0] + np.sum(np.sin(u) * np.exp(1j * phase_r) * cascade[0])
             z_j = direct[1] + np.sum(np.cos(u) * np.exp(1j * phase_t) * cascade[1])
             return -float(np.log2(1 + snr * abs(z_k) ** 2) + np.log2(1 + snr * abs(z_j) ** 2))
 
-        found = max(-optimize.minimize(negative_rate, rng.uniform(0, 2 * np.pi, 3 * n), method="BFGS").fun
-                    for _ in range(10)) * BANDWIDTH
+        found = (
+            max(
+                -optimize.minimize(negative_rate, rng.uniform(0, 2 * np.pi, 3 * n), method="BFGS").fun
+                for _ in range(10)
+            )
+            * BANDWIDTH
+        )
         assert found <= best_known * (1 + 1e-6)  # the 20001-point grid itself resolves the optimum to ~1e-8
         assert found >= best_known * (1 - 1e-3)  # the search is good enough for the bound to mean something
 
@@ -168,8 +199,11 @@ def test_random_and_fixed_controllers() -> None:
     rng = np.random.default_rng(3)
     problem = random_problem(rng, 2000)
     random_config = RandomController().configure(problem, rng)
-    for values, high in ((random_config.reflection_split, 1.0), (random_config.reflection_phase, 2 * np.pi),
-                         (random_config.transmission_phase, 2 * np.pi)):
+    for values, high in (
+        (random_config.reflection_split, 1.0),
+        (random_config.reflection_phase, 2 * np.pi),
+        (random_config.transmission_phase, 2 * np.pi),
+    ):
         assert np.all((values >= 0) & (values < high))
         # Uniform on [0, high): mean high / 2 with SE high / sqrt(12 n).
         assert abs(values.mean() - high / 2) < 5 * high / np.sqrt(12 * values.size)
@@ -183,8 +217,9 @@ def test_random_and_fixed_controllers() -> None:
 
 
 def test_make_controller_and_bad_controller_arguments() -> None:
-    config = ScenarioConfig(atso_t_init=2.0, atso_cooling=0.9, atso_t_min=0.2, atso_phase_candidates=7,
-                            atso_objective=PAPER_POWER)
+    config = ScenarioConfig(
+        atso_t_init=2.0, atso_cooling=0.9, atso_t_min=0.2, atso_phase_candidates=7, atso_objective=PAPER_POWER
+    )
     atso = make_controller(config)
     assert isinstance(atso, AtsoController)
     assert (atso.t_init, atso.cooling, atso.t_min, atso.objective) == (2.0, 0.9, 0.2, PAPER_POWER)
@@ -213,8 +248,15 @@ def test_atso_sweep_compiled_matches_reference(rng: np.random.Generator, objecti
         state = random_state(rng, n)
         uniforms = rng.random(n)
         t_init = float(rng.choice([0.05, 0.5, 1.0, 3.0]))
-        settings = (t_init, float(rng.uniform(0.5, 1.0)), float(rng.uniform(0, t_init)), float(rng.uniform(0.01, 1)),
-                    int(rng.choice([1, 3, 5])), int(rng.choice([1, 3, 5, 7])), objective)
+        settings = (
+            t_init,
+            float(rng.uniform(0.5, 1.0)),
+            float(rng.uniform(0, t_init)),
+            float(rng.uniform(0.01, 1)),
+            int(rng.choice([1, 3, 5])),
+            int(rng.choice([1, 3, 5, 7])),
+            objective,
+        )
         compiled_args = sweep_arguments(problem, state, uniforms, *settings)
         reference_args = sweep_arguments(problem, state, uniforms, *settings)
         best_c, start_c = atso_sweep(*compiled_args)
@@ -300,8 +342,9 @@ def test_atso_controller_improves_monotonically_on_a_fixed_problem(rng: np.rando
         values = []
         for _ in range(15):
             config = controller.configure(problem, rng)
-            assert config.objective == pytest.approx(objective_value(problem, config.coefficients(), objective),
-                                                     rel=1e-9)
+            assert config.objective == pytest.approx(
+                objective_value(problem, config.coefficients(), objective), rel=1e-9
+            )
             values.append(config.objective)
         assert np.all(np.diff(values) >= -1e-9 * abs(values[-1]))
         if objective == SUM_RATE:
@@ -338,8 +381,7 @@ def test_atso_against_cophase_and_random_on_the_default_scenario() -> None:
 def test_paper_power_atso_in_the_env_reports_its_own_objective() -> None:
     recorder = record_episode(1, 10, atso_objective=PAPER_POWER, n_uavs=4)
     for problem, config in zip(recorder.problems, recorder.configurations):
-        assert config.objective == pytest.approx(objective_value(problem, config.coefficients(), PAPER_POWER),
-                                                 rel=1e-9)
+        assert config.objective == pytest.approx(objective_value(problem, config.coefficients(), PAPER_POWER), rel=1e-9)
 
 
 @pytest.mark.parametrize("controller", ["atso", "cophase", "random", "fixed"])

@@ -160,13 +160,24 @@ class UvaaSimulator:
         radio = scn.radio_slot(positions, currents, users.positions, self.controller, self.rng)
         rate_total = float(radio.rates_bps.sum())
         terms = reward_terms(
-            sum_rate_bps=rate_total, energy_j=energy, positions=positions, displacements=moved,
-            out_of_bounds=out_of_bounds, collision_counts=collision_counts, ris_center=scn.ris_center,
-            reference_point=scn.reference_point, area_half_diagonal=scn.area_half_diagonal, slot=self.slot + 1,
-            rate_weight=config.rate_weight, energy_weight=config.energy_weight,
-            rate_scale_bps=config.rate_scale_bps, energy_scale_j=scn.energy_scale,
-            proximity_weight=config.proximity_weight, boundary_weight=config.boundary_weight,
-            penalty_epsilon=config.penalty_epsilon, penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
+            sum_rate_bps=rate_total,
+            energy_j=energy,
+            positions=positions,
+            displacements=moved,
+            out_of_bounds=out_of_bounds,
+            collision_counts=collision_counts,
+            ris_center=scn.ris_center,
+            reference_point=scn.reference_point,
+            area_half_diagonal=scn.area_half_diagonal,
+            slot=self.slot + 1,
+            rate_weight=config.rate_weight,
+            energy_weight=config.energy_weight,
+            rate_scale_bps=config.rate_scale_bps,
+            energy_scale_j=scn.energy_scale,
+            proximity_weight=config.proximity_weight,
+            boundary_weight=config.boundary_weight,
+            penalty_epsilon=config.penalty_epsilon,
+            penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
         )
         rewards = terms.pop("total")
         self.positions, self.previous_speed, self.users = positions, speed_3d, users
@@ -218,17 +229,44 @@ class UvaaSimulator:
         assert self.users is not None
         normals = self.rng.standard_normal(fast.n_normals)  # Gauss-Markov (2 U), then fading (2 (2 + 2 N_S))
         penalty = penalty_weight(config.penalty_epsilon, self.slot + 1, config.penalty_ramp_slots or config.horizon)
-        (positions, block, collisions, out_of_bounds, packed, cascade, direct, observation, snr_scale, integral,
-         flags) = fast_slot.slot_before_ris(
-            actions, np.ascontiguousarray(self.positions, dtype=float),
-            np.ascontiguousarray(self.previous_speed, dtype=float), self._users_vector(self.users), normals,
-            fast.regions, fast.params, fast.obs_mid, fast.obs_half, fast.rows, fast.cols, fast.steer, penalty,
+        (
+            positions,
+            block,
+            collisions,
+            out_of_bounds,
+            packed,
+            cascade,
+            direct,
+            observation,
+            snr_scale,
+            integral,
+            flags,
+        ) = fast_slot.slot_before_ris(
+            actions,
+            np.ascontiguousarray(self.positions, dtype=float),
+            np.ascontiguousarray(self.previous_speed, dtype=float),
+            self._users_vector(self.users),
+            normals,
+            fast.regions,
+            fast.params,
+            fast.obs_mid,
+            fast.obs_half,
+            fast.rows,
+            fast.cols,
+            fast.steer,
+            penalty,
         )
         problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
         ris = fast_controllers.fast_configure(self.controller, problem, self.rng)
         rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(
-            cascade, direct, ris.reflection_split, ris.reflection_phase, ris.transmission_phase, integral,
-            fast.params, block,
+            cascade,
+            direct,
+            ris.reflection_split,
+            ris.reflection_phase,
+            ris.transmission_phase,
+            integral,
+            fast.params,
+            block,
         )
         users = UserMotionState(packed[0:4].reshape(2, 2), packed[4:6], packed[6:8], packed[8:10])
         self._packed_users = (users, packed)

@@ -81,9 +81,9 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         info = self.simulator.reset_info()
         return {a: observation for a in self.agents}, {a: info for a in self.agents}
 
-    def step(self, actions: dict[str, np.ndarray]) -> tuple[
-        dict[str, np.ndarray], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]
-    ]:
+    def step(
+        self, actions: dict[str, np.ndarray]
+    ) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]]:
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         missing = [a for a in self.agents if a not in actions]

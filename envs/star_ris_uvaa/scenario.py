@@ -104,8 +104,14 @@ class Scenario:
         # Directions from the RIS to the UVAA centre and the users (AoA of eq. 5, AoDs of eq. 9).
         ris_dirs, ris_dist = displacement(self.ris_center, np.vstack([centre, users]))
         responses = ris.upa_response(
-            ris_dirs, config.ris_rows, config.ris_cols, self.ris_spacing, self.ris_spacing,
-            RIS_ROW_AXIS, RIS_COL_AXIS, k,
+            ris_dirs,
+            config.ris_rows,
+            config.ris_cols,
+            self.ris_spacing,
+            self.ris_spacing,
+            RIS_ROW_AXIS,
+            RIS_COL_AXIS,
+            k,
         )
         n_elements = config.n_ris_elements
         fading = channels.sample_complex_gaussian(rng, (2 + 2 * n_elements,))
@@ -113,12 +119,20 @@ class Scenario:
             af[0], uvaa_dist[0], self.reference_gain, responses[0], config.path_loss_exponent_uav_ris
         )
         direct = channels.uvaa_user_channel(
-            af[1:], uvaa_dist[1:], self.reference_gain, config.path_loss_exponent_direct, fading[:2],
+            af[1:],
+            uvaa_dist[1:],
+            self.reference_gain,
+            config.path_loss_exponent_direct,
+            fading[:2],
             self.direct_blockage_db,
         )
         ris_users = channels.ris_user_channel(
-            ris_dist[1:], self.reference_gain, config.path_loss_exponent_ris_user, config.rician_factor,
-            responses[1:], fading[2:].reshape(2, n_elements),
+            ris_dist[1:],
+            self.reference_gain,
+            config.path_loss_exponent_ris_user,
+            config.rician_factor,
+            responses[1:],
+            fading[2:].reshape(2, n_elements),
         )
         cascade = rate.cascade_coefficients(uvaa_ris, ris_users)
         snr_scale = 0.0

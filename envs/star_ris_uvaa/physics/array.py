@@ -60,9 +60,7 @@ def array_factor(
     return np.exp(1j * phase) @ excitations
 
 
-def normalising_integral_closed_form(
-    excitations: np.ndarray, positions: np.ndarray, wavenumber: float
-) -> float:
+def normalising_integral_closed_form(excitations: np.ndarray, positions: np.ndarray, wavenumber: float) -> float:
     """Exact ``int int |AF|^2 sin th dth dph`` for isotropic elements (``w = 1``).
 
     Uses ``4 pi sum_m sum_n c_m conj(c_n) sinc(k d_mn)`` with ``sinc(x) = sin(x) / x`` (Costa and Abrao,

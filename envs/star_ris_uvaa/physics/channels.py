@@ -23,9 +23,7 @@ def sample_complex_gaussian(rng: np.random.Generator, shape: tuple[int, ...]) ->
     return (draws[..., 0] + 1j * draws[..., 1]) * np.sqrt(0.5)
 
 
-def path_amplitude(
-    reference_gain: float, distance: np.ndarray | float, exponent: float
-) -> np.ndarray | float:
+def path_amplitude(reference_gain: float, distance: np.ndarray | float, exponent: float) -> np.ndarray | float:
     """Large-scale amplitude ``sqrt(rho d^-alpha)``.
 
     :param reference_gain: ``rho`` at 1 m (linear).

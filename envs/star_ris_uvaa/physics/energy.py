@@ -75,13 +75,7 @@ def propulsion_power(speed: np.ndarray | float, params: RotorcraftParameters) ->
     blade = params.blade_profile_power * (1.0 + 3.0 * v2 / params.tip_speed**2)
     induced = params.induced_power * np.sqrt(np.sqrt(1.0 + v2 * v2 / (4.0 * v0_sq * v0_sq)) - v2 / (2.0 * v0_sq))
     parasite = (
-        0.5
-        * params.fuselage_drag_ratio
-        * params.air_density
-        * params.rotor_solidity
-        * params.rotor_disc_area
-        * v2
-        * v
+        0.5 * params.fuselage_drag_ratio * params.air_density * params.rotor_solidity * params.rotor_disc_area * v2 * v
     )
     return blade + induced + parasite
 
@@ -89,7 +83,9 @@ def propulsion_power(speed: np.ndarray | float, params: RotorcraftParameters) ->
 def max_endurance_speed(params: RotorcraftParameters, upper: float = 60.0) -> float:
     """``v_me = argmin_v P(v)``, the speed of least power (m/s), found numerically."""
     result = minimize_scalar(
-        lambda v: float(propulsion_power(v, params)), bounds=(0.0, upper), method="bounded",
+        lambda v: float(propulsion_power(v, params)),
+        bounds=(0.0, upper),
+        method="bounded",
         options={"xatol": 1e-9},
     )
     return float(result.x)
@@ -98,7 +94,9 @@ def max_endurance_speed(params: RotorcraftParameters, upper: float = 60.0) -> fl
 def max_range_speed(params: RotorcraftParameters, upper: float = 60.0) -> float:
     """``v_mr = argmin_v P(v) / v``, the speed of least energy per metre (m/s), found numerically."""
     result = minimize_scalar(
-        lambda v: float(propulsion_power(v, params)) / v, bounds=(1e-3, upper), method="bounded",
+        lambda v: float(propulsion_power(v, params)) / v,
+        bounds=(1e-3, upper),
+        method="bounded",
         options={"xatol": 1e-9},
     )
     return float(result.x)

@@ -44,9 +44,7 @@ class UserMotionState:
     mean_directions: np.ndarray
 
 
-def initial_user_state(
-    regions: np.ndarray, params: GaussMarkovParameters, rng: np.random.Generator
-) -> UserMotionState:
+def initial_user_state(regions: np.ndarray, params: GaussMarkovParameters, rng: np.random.Generator) -> UserMotionState:
     """Users uniform in their regions, at the mean speed, with uniform directions.
 
     :param regions: per-user rectangles ``[[x_lo, y_lo], [x_hi, y_hi]]``, shape ``(U, 2, 2)`` (m).
@@ -59,9 +57,7 @@ def initial_user_state(
     return UserMotionState(positions, np.full(len(regions), params.mean_speed), directions, directions.copy())
 
 
-def _reflect(
-    position: np.ndarray, low: np.ndarray, high: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def _reflect(position: np.ndarray, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mirror coordinates back into ``[low, high]``; also return which coordinates were mirrored."""
     below, above = position < low, position > high
     reflected = np.where(below, 2.0 * low - position, np.where(above, 2.0 * high - position, position))

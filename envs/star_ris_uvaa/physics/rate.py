@@ -30,9 +30,7 @@ def received_amplitudes(cascade: np.ndarray, ris_coefficients: np.ndarray, direc
     return np.einsum("us,us->u", cascade, ris_coefficients) + direct
 
 
-def beamforming_gains(
-    received: np.ndarray, normalising_integral: float, array_efficiency: float = 1.0
-) -> np.ndarray:
+def beamforming_gains(received: np.ndarray, normalising_integral: float, array_efficiency: float = 1.0) -> np.ndarray:
     """Gains ``G_U = 4 pi |h_eff|^2 eta / int int |AF|^2 w^2 sin th`` (eqs. 11-12).
 
     :param received: effective channels, complex shape ``(U,)``.

@@ -309,10 +309,23 @@ class AtsoController:
             phase_t = np.mod(phase_t + rotation[1], TWO_PI)
         self._direct_phase = direct_phase
         best, _ = self._sweep(
-            problem.cascade[0], problem.cascade[1], complex(problem.direct[0]), complex(problem.direct[1]),
-            float(problem.snr_scale), float(problem.bandwidth_hz), split, phase_r, phase_t,
-            rng.random(problem.n_elements), self.t_init, self.cooling, self.t_min, self.selection_scale,
-            self.split_offsets, self.phase_offsets, self.objective == PAPER_POWER,
+            problem.cascade[0],
+            problem.cascade[1],
+            complex(problem.direct[0]),
+            complex(problem.direct[1]),
+            float(problem.snr_scale),
+            float(problem.bandwidth_hz),
+            split,
+            phase_r,
+            phase_t,
+            rng.random(problem.n_elements),
+            self.t_init,
+            self.cooling,
+            self.t_min,
+            self.selection_scale,
+            self.split_offsets,
+            self.phase_offsets,
+            self.objective == PAPER_POWER,
         )
         self._state = (split, phase_r, phase_t)
         return RisConfiguration(split.copy(), phase_r.copy(), phase_t.copy(), float(best))

@@ -9,8 +9,9 @@ from .base import SUM_RATE, RisConfiguration, RisProblem, objective_value
 TWO_PI = 2.0 * np.pi
 
 
-def _configuration(problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray,
-                   objective: str) -> RisConfiguration:
+def _configuration(
+    problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray, objective: str
+) -> RisConfiguration:
     split = np.clip(split, 0.0, 1.0)
     phase_r, phase_t = np.mod(phase_r, TWO_PI), np.mod(phase_t, TWO_PI)
     config = RisConfiguration(split, phase_r, phase_t, 0.0)
