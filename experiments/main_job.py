@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/main_job"))
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest on 2 shared cores)")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (see docs/training.md)")
     parser.add_argument("--track", action="store_true", help="also track the run in wandb (offline by default)")
     parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
     args = parser.parse_args(argv)
