@@ -188,6 +188,10 @@ class AttentionCritic(MultiAgentCritic):
     actor's fresh action of agent ``m`` while keys and values come from the buffer actions of the
     others, which is what ``forward(obs, actions, own_actions)`` computes.
 
+    ``forward`` evaluates eq. 28 through the ``d``-entry action space (:meth:`score_map`, and
+    ``x_m W_f,x = (sum_n w_mn a_n) W_v W_f,x``), the same function with fewer FLOPs and passes since
+    ``d`` = 4 is much smaller than ``d_k``; :meth:`attend` forms ``x_m`` itself.
+
     :param attention_dim: Size ``d_k`` of queries, keys and values.
     """
 
