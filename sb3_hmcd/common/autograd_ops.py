@@ -133,7 +133,8 @@ def masked_attention_mix(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
     :param queries: Queries in the action space, shape ``(C, M * B, d)`` (rows ``(m, b)`` per group
         ``c``; ``M`` agents, batch ``B``).
     :param actions: Joint actions, shape ``(B, M * d)`` (agent-major).
-    :param mask: ``(M, M)`` booleans, ``True`` where agent ``m`` must not attend to agent ``n``.
+    :param mask: ``(M, M)`` booleans, ``True`` where agent ``m`` must not attend to agent ``n``; every
+        row must leave at least one agent (a fully masked row has no softmax).
     :return: ``abar``, shape ``(C * M, B, d)`` (member ``c * M + m``), and the weights (not
         differentiable), shape ``(B, C * M, M)``.
     """
