@@ -6,6 +6,8 @@ No timed assertions: the figures depend on the machine and its load; only the la
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -102,3 +104,11 @@ def test_missing_learner_module_is_skipped_with_a_note(monkeypatch: pytest.Monke
     section = learner.learner_section(2, 8, 4, 1, 1, 0, 0)
     assert section == {"status": "skipped", "note": "sb3_hmcd does not provide HMCD yet"}
     assert learner.flops_section(section, {"gflops": 1.0}, 4)["status"] == "skipped"
+
+
+def test_training_throughput_script_runs() -> None:
+    """benchmarks/bench_training.py end to end with a tiny budget (one fresh process per thread count)."""
+    script = Path(run_all.__file__).with_name("bench_training.py")
+    command = [sys.executable, str(script), "--threads", "1", "--slots", "3", "--warmup", "6"]
+    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300).stdout
+    assert "1 torch thread(s):" in out and float(out.split()[-2]) > 0
