@@ -162,17 +162,7 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
         if env is None:
             env = env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
         return env_bench.naive_section(base, env["us_per_step"], p["naive_repeats"])
-    if name == "learner":
-        return learner.learner_section(
-            p["learner_n_agents"],
-            p["learner_hidden"],
-            p["learner_batch"],
-            p["learner_steps"],
-            p["learner_rounds"],
-            p["learner_warmup"],
-            p["torch_threads"],
-        )
-    if name == "flops":
+    if name in ("learner", "flops"):
         learned = done.get("learner") or learner.learner_section(
             p["learner_n_agents"],
             p["learner_hidden"],
@@ -182,6 +172,8 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
             p["learner_warmup"],
             p["torch_threads"],
         )
+        if name == "learner":
+            return learned
         return learner.flops_section(learned, learner.matmul_gflops(), p["learner_batch"])
     if name == "learner_scaling":
         return learner.learner_scaling_section(

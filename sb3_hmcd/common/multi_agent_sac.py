@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
@@ -11,13 +11,14 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import LinearSchedule, polyak_update
 
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.critics import AttentionCritic, MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
 from sb3_hmcd.common.policies import MultiAgentActor, MultiAgentDeterministicActor, MultiAgentPolicy
+from sb3_hmcd.common.run_names import RunNamedAfterClass
 from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
 __all__ = ["MultiAgentSAC"]
@@ -42,10 +43,7 @@ def _keep_freed_cpu_memory() -> None:
         _allocator_warmed = True
 
 
-SelfMultiAgentSAC = TypeVar("SelfMultiAgentSAC", bound="MultiAgentSAC")
-
-
-class MultiAgentSAC(SAC):
+class MultiAgentSAC(RunNamedAfterClass, SAC):
     """
     Multi-agent soft actor-critic with per-agent actors, critics, rewards and entropy coefficients.
 
@@ -435,24 +433,6 @@ class MultiAgentSAC(SAC):
         if mean.ndim == 1:
             for agent, value in enumerate(mean):
                 self.logger.record(f"train/{name}_uav_{agent}", float(value))
-
-    def learn(
-        self: SelfMultiAgentSAC,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "MultiAgentSAC",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfMultiAgentSAC:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
 
 
 def _is_positive_float(text: str) -> bool:

@@ -13,6 +13,7 @@ from typing import Any, ClassVar, cast
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
@@ -43,7 +44,28 @@ def _agent_action_dim(action_space: spaces.Box, n_agents: int) -> int:
     return action_dim // n_agents
 
 
-class MultiAgentActor(Actor):
+class _PerAgentActor(BasePolicy):
+    """What both multi-agent actors add to SB3's actors: the agents and each one's input."""
+
+    n_agents: int
+    agent_action_dim: int
+    local_obs_indices: list[list[int]] | None
+
+    def _set_agents(
+        self, action_space: spaces.Box, n_agents: int, features_dim: int, local_obs_indices: list[list[int]] | None
+    ) -> tuple[AgentInputs, int]:
+        self.n_agents = n_agents
+        self.agent_action_dim = _agent_action_dim(action_space, n_agents)
+        self.local_obs_indices = local_obs_indices
+        return _agent_inputs(n_agents, features_dim, local_obs_indices)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
+        return data
+
+
+class MultiAgentActor(_PerAgentActor, Actor):
     """
     Stochastic per-agent actors ``pi_m(a_m | s)`` (eq. 22) with SB3's squashed Gaussian per agent.
 
@@ -87,22 +109,14 @@ class MultiAgentActor(Actor):
             clip_mean=clip_mean,
             normalize_images=normalize_images,
         )
-        self.n_agents = n_agents
-        self.agent_action_dim = _agent_action_dim(action_space, n_agents)
-        self.local_obs_indices = local_obs_indices
-        inputs, input_dim = _agent_inputs(n_agents, features_dim, local_obs_indices)
+        inputs, input_dim = self._set_agents(action_space, n_agents, features_dim, local_obs_indices)
         last_dim = net_arch[-1] if len(net_arch) > 0 else input_dim
-        # Replace SB3's joint layers by per-agent ones; SB3's get_action_dist_params is reused as is.
+        # Replace SB3's joint layers by per-agent ones (evaluated by get_action_dist_params below).
         self.latent_pi = nn.Sequential(inputs, *create_batched_mlp(n_agents, input_dim, -1, net_arch, activation_fn))
         self.mu = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         self.log_std = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         # One row per (sample, agent): log-probabilities come out per agent.
         self.action_dist = SquashedDiagGaussianDistribution(self.agent_action_dim)  # type: ignore[assignment]
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
-        return data
 
     def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
         """
@@ -137,7 +151,7 @@ class MultiAgentActor(Actor):
         return actions.reshape(-1, self.n_agents * self.agent_action_dim), log_prob.reshape(-1, self.n_agents)
 
 
-class MultiAgentDeterministicActor(TD3Actor):
+class MultiAgentDeterministicActor(_PerAgentActor, TD3Actor):
     """
     Deterministic per-agent actors ``mu_m(s)`` of MADDPG, batched over agents.
 
@@ -166,19 +180,11 @@ class MultiAgentDeterministicActor(TD3Actor):
             activation_fn=activation_fn,
             normalize_images=normalize_images,
         )
-        self.n_agents = n_agents
-        self.agent_action_dim = _agent_action_dim(action_space, n_agents)
-        self.local_obs_indices = local_obs_indices
-        inputs, input_dim = _agent_inputs(n_agents, features_dim, local_obs_indices)
+        inputs, input_dim = self._set_agents(action_space, n_agents, features_dim, local_obs_indices)
         layers = create_batched_mlp(
             n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
         )
         self.mu = nn.Sequential(inputs, *layers, MembersToBatch())
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
-        return data
 
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
         """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""

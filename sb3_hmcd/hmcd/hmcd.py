@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any
 
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.policies import MultiAgentPolicy
 
 __all__ = ["HMCD"]
-
-SelfHMCD = TypeVar("SelfHMCD", bound="HMCD")
 
 
 class HMCD(MultiAgentSAC):
@@ -53,21 +51,3 @@ class HMCD(MultiAgentSAC):
 
     def _policy_structure(self) -> dict[str, Any]:
         return {**super()._policy_structure(), "critic_type": "attention" if self.attention else "mlp"}
-
-    def learn(
-        self: SelfHMCD,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "HMCD",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfHMCD:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )

@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.policies import MultiAgentPolicy
 
 __all__ = ["MADDPG"]
-
-SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
 
 
 class MADDPG(MultiAgentSAC):
@@ -58,21 +56,3 @@ class MADDPG(MultiAgentSAC):
         if self.action_noise is None and self.exploration_std > 0.0:
             action_dim = get_action_dim(self.action_space)
             self.action_noise = NormalActionNoise(np.zeros(action_dim), self.exploration_std * np.ones(action_dim))
-
-    def learn(
-        self: SelfMADDPG,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "MADDPG",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfMADDPG:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )

@@ -2,15 +2,9 @@
 
 from __future__ import annotations
 
-from typing import TypeVar
-
-from stable_baselines3.common.type_aliases import MaybeCallback
-
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 
 __all__ = ["MASAC"]
-
-SelfMASAC = TypeVar("SelfMASAC", bound="MASAC")
 
 
 class MASAC(MultiAgentSAC):
@@ -25,21 +19,3 @@ class MASAC(MultiAgentSAC):
     """
 
     critic_type = "mlp"
-
-    def learn(
-        self: SelfMASAC,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "MASAC",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfMASAC:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )

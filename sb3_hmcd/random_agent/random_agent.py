@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, PyTorchObs, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, PyTorchObs, Schedule
+
+from sb3_hmcd.common.run_names import RunNamedAfterClass
 
 __all__ = ["RandomAgent", "RandomPolicy"]
-
-SelfRandomAgent = TypeVar("SelfRandomAgent", bound="RandomAgent")
 
 
 class RandomPolicy(BasePolicy):
@@ -50,7 +50,7 @@ class RandomPolicy(BasePolicy):
         return self._predict(obs, deterministic)
 
 
-class RandomAgent(OffPolicyAlgorithm):
+class RandomAgent(RunNamedAfterClass, OffPolicyAlgorithm):
     """
     The paper's random baseline: each UAV acts uniformly at random at every step.
 
@@ -120,21 +120,3 @@ class RandomAgent(OffPolicyAlgorithm):
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
         """Nothing to learn."""
-
-    def learn(
-        self: SelfRandomAgent,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "RandomAgent",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfRandomAgent:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any
 
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.policies import MultiAgentPolicy
 
 __all__ = ["SAL"]
-
-SelfSAL = TypeVar("SelfSAL", bound="SAL")
 
 
 class SAL(MultiAgentSAC):
@@ -40,21 +38,3 @@ class SAL(MultiAgentSAC):
         **kwargs: Any,
     ):
         super().__init__(policy, env, target_actor=target_actor, **kwargs)
-
-    def learn(
-        self: SelfSAL,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "SAL",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfSAL:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
