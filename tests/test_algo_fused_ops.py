@@ -17,10 +17,10 @@ from gymnasium import spaces
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 from toy_env import single_thread
 
-from sb3_hmcd.common.autograd_ops import masked_attention_mix, scalar_output, shared_input_products
+from sb3_hmcd.common.autograd_ops import masked_attention_mix, relu_linear, scalar_output, shared_input_products
 from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic
 from sb3_hmcd.common.policies import MultiAgentPolicy
-from sb3_hmcd.common.torch_layers import BatchedLinear
+from sb3_hmcd.common.torch_layers import BatchedLinear, BatchedSequential, create_batched_mlp
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 
@@ -177,6 +177,68 @@ def test_hand_written_backward_passes_pass_gradcheck() -> None:
     # Only one of the two outputs used.
     assert th.autograd.gradcheck(lambda h, w, s: shared_input_products(h, w, s)[1], (hidden, weight, side))
     assert th.autograd.gradcheck(lambda h, w, s: shared_input_products(h, w, s)[0], (hidden, weight, side))
+
+
+def test_relu_linear_passes_gradcheck_and_applies_the_relu_in_place() -> None:
+    gen = th.Generator().manual_seed(3)
+    pre = th.randn(3, 6, 5, dtype=th.float64, generator=gen, requires_grad=True)
+    for n_out in (1, 4):
+        w = th.randn(3, 5, n_out, dtype=th.float64, generator=gen, requires_grad=True)
+        b = th.randn(3, 1, n_out, dtype=th.float64, generator=gen, requires_grad=True)
+        # The function overwrites its input, so gradcheck hands it a copy.
+        assert th.autograd.gradcheck(lambda p, w, b: relu_linear(p.clone(), w, b), (pre, w, b))
+        assert th.autograd.gradcheck(lambda p, w: relu_linear(p.clone(), w, None), (pre, w))
+        # The overwritten input is the ReLU's output, and gradients through it are counted too.
+        copy = pre.clone()
+        out = relu_linear(copy, w, b)
+        th.testing.assert_close(copy, th.relu(pre))
+        th.testing.assert_close(out, th.baddbmm(b, th.relu(pre), w))
+        grads = th.autograd.grad(out.sum() + copy.square().sum(), [pre, w])
+        expected = th.autograd.grad(th.baddbmm(b, th.relu(pre), w).sum() + th.relu(pre).square().sum(), [pre, w])
+        for got, want in zip(grads, expected):
+            th.testing.assert_close(got, want)
+    hidden = th.randn(4, 5, 6, dtype=th.float64, generator=gen, requires_grad=True)
+    weight = th.randn(4, 6, 3, dtype=th.float64, generator=gen, requires_grad=True)
+    side = th.randn(2, 6, 2, dtype=th.float64, generator=gen, requires_grad=True)
+    fused = th.autograd.gradcheck(
+        lambda h, w, s: shared_input_products(h.clone(), w, s, relu_input=True), (hidden, weight, side)
+    )
+    assert fused
+    product, side_product = shared_input_products(hidden.clone(), weight, side, relu_input=True)
+    th.testing.assert_close(product, th.bmm(th.relu(hidden), weight))
+    th.testing.assert_close(side_product, th.bmm(th.relu(hidden).reshape(2, -1, 6), side))
+
+
+def _autograd_node_names(tensor: th.Tensor) -> set[str]:
+    names, stack, seen = set(), [tensor.grad_fn], set()
+    while stack:
+        node = stack.pop()
+        if node is None or node in seen:
+            continue
+        seen.add(node)
+        names.add(type(node).__name__)
+        stack.extend(next_node for next_node, _ in node.next_functions)
+    return names
+
+
+def test_batched_sequential_fuses_relu_into_the_next_layer_and_matches_nn_sequential() -> None:
+    gen = th.Generator().manual_seed(4)
+    layers = create_batched_mlp(3, 5, 2, [7, 6], th.nn.ReLU)
+    fused, plain = BatchedSequential(*layers).double(), th.nn.Sequential(*layers).double()
+    assert list(fused.state_dict()) == list(plain.state_dict())
+    x = th.randn(3, 4, 5, dtype=th.float64, generator=gen, requires_grad=True)
+    out, expected = fused(x), plain(x.clone())
+    th.testing.assert_close(out, expected)
+    assert "ReluBackward0" not in _autograd_node_names(out)
+    assert "ReluBackward0" in _autograd_node_names(expected)
+    params = [x, *fused.parameters()]
+    for got, want in zip(
+        th.autograd.grad(out.square().sum(), params), th.autograd.grad(expected.square().sum(), params)
+    ):
+        th.testing.assert_close(got, want)
+    # Other activations run unfused.
+    tanh_net = BatchedSequential(*create_batched_mlp(3, 5, 2, [7], th.nn.Tanh)).double()
+    th.testing.assert_close(tanh_net(x), th.nn.Sequential(*tanh_net)(x))
 
 
 def test_masked_attention_mix_matches_softmax_attention_and_passes_gradcheck() -> None:

@@ -12,7 +12,21 @@ from typing import Any
 
 import torch as th
 
-__all__ = ["masked_attention_mix", "scalar_output", "shared_input_products"]
+__all__ = ["masked_attention_mix", "relu_linear", "scalar_output", "shared_input_products"]
+
+_relu_backward_ = th.ops.aten.threshold_backward.grad_input
+
+
+def _mask_by_relu_(grad: th.Tensor, relu_output: th.Tensor) -> th.Tensor:
+    """ReLU's backward in place: zero ``grad`` where the ReLU's output is 0 (one pass, no new tensor)."""
+    return _relu_backward_(grad, relu_output, 0, grad_input=grad)
+
+
+def _input_gradient(grad: th.Tensor, weight: th.Tensor) -> th.Tensor:
+    """``grad_k W_k^T``, a fresh tensor; for one output the broadcast product (see :func:`scalar_output`)."""
+    if weight.shape[2] == 1:
+        return grad * weight.transpose(1, 2)
+    return th.bmm(grad, weight.transpose(1, 2))
 
 
 class _ScalarOutput(th.autograd.Function):
@@ -25,7 +39,7 @@ class _ScalarOutput(th.autograd.Function):
     @staticmethod
     def backward(ctx: Any, grad: th.Tensor) -> tuple[th.Tensor | None, ...]:
         x, weight = ctx.saved_tensors
-        grad_x = grad * weight.transpose(1, 2) if ctx.needs_input_grad[0] else None
+        grad_x = _input_gradient(grad, weight) if ctx.needs_input_grad[0] else None
         grad_weight = th.bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
         grad_bias = grad.sum(dim=1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
         return grad_x, grad_weight, grad_bias
@@ -46,16 +60,73 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     return _ScalarOutput.apply(x, weight, bias)
 
 
-class _SharedInputProducts(th.autograd.Function):
+class _ReluLinear(th.autograd.Function):
     @staticmethod
-    def forward(ctx: Any, hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    def forward(
+        ctx: Any, pre_activation: th.Tensor, weight: th.Tensor, bias: th.Tensor | None
+    ) -> tuple[th.Tensor, th.Tensor]:
         ctx.set_materialize_grads(False)
-        ctx.save_for_backward(hidden, weight, side_weight)
-        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
-        return th.bmm(hidden, weight), th.bmm(stacked, side_weight)
+        x = pre_activation.relu_()
+        ctx.mark_dirty(pre_activation)
+        ctx.save_for_backward(x, weight)
+        ctx.has_bias = bias is not None
+        return (th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)), x
 
     @staticmethod
-    def backward(ctx: Any, grad: th.Tensor | None, side_grad: th.Tensor | None) -> tuple[th.Tensor | None, ...]:
+    def backward(ctx: Any, grad: th.Tensor | None, grad_relu: th.Tensor | None) -> tuple[th.Tensor | None, ...]:
+        x, weight = ctx.saved_tensors
+        grad_pre = grad_weight = grad_bias = None
+        if ctx.needs_input_grad[0] and (grad is not None or grad_relu is not None):
+            if grad is None:
+                grad_pre = grad_relu.clone()  # type: ignore[union-attr]
+            else:
+                grad_pre = _input_gradient(grad, weight)
+                if grad_relu is not None:
+                    grad_pre.add_(grad_relu)
+            _mask_by_relu_(grad_pre, x)
+        if grad is not None:
+            if ctx.needs_input_grad[1]:
+                grad_weight = th.bmm(x.transpose(1, 2), grad)
+            if ctx.has_bias and ctx.needs_input_grad[2]:
+                grad_bias = grad.sum(dim=1, keepdim=True)
+        return grad_pre, grad_weight, grad_bias
+
+
+def relu_linear(pre_activation: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+    """
+    ``relu(pre_k) W_k + b_k``, the ReLU applied in place to ``pre_activation``.
+
+    Autograd would write ReLU's input gradient as a new tensor after the product's; here the ReLU
+    mask is applied in place to the product's input gradient, one pass and one 4 MB tensor fewer per
+    layer at the paper's sizes.
+
+    :param pre_activation: Pre-activations, shape ``(K, B, H)``; overwritten by their ReLU.
+    :param weight: Weights, shape ``(K, H, F)``.
+    :param bias: Biases, shape ``(K, 1, F)``, or ``None``.
+    :return: Outputs, shape ``(K, B, F)``.
+    """
+    return _ReluLinear.apply(pre_activation, weight, bias)[0]
+
+
+class _SharedInputProducts(th.autograd.Function):
+    @staticmethod
+    def forward(
+        ctx: Any, hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor, relu_input: bool
+    ) -> tuple[th.Tensor, ...]:
+        ctx.set_materialize_grads(False)
+        if relu_input:
+            hidden.relu_()
+            ctx.mark_dirty(hidden)
+        ctx.relu_input = relu_input
+        ctx.save_for_backward(hidden, weight, side_weight)
+        stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
+        product, side_product = th.bmm(hidden, weight), th.bmm(stacked, side_weight)
+        return (product, side_product, hidden) if relu_input else (product, side_product)
+
+    @staticmethod
+    def backward(
+        ctx: Any, grad: th.Tensor | None, side_grad: th.Tensor | None, grad_relu: th.Tensor | None = None
+    ) -> tuple[th.Tensor | None, ...]:
         hidden, weight, side_weight = ctx.saved_tensors
         stacked = hidden.reshape(side_weight.shape[0], -1, hidden.shape[2])
         grad_hidden = grad_weight = grad_side = None
@@ -63,26 +134,35 @@ class _SharedInputProducts(th.autograd.Function):
             grad_hidden = th.bmm(grad, weight.transpose(1, 2)) if grad is not None else th.zeros_like(hidden)
             if side_grad is not None:
                 grad_hidden.view_as(stacked).baddbmm_(side_grad, side_weight.transpose(1, 2))
+            if ctx.relu_input:
+                if grad_relu is not None:
+                    grad_hidden.add_(grad_relu)
+                _mask_by_relu_(grad_hidden, hidden)
         if ctx.needs_input_grad[1] and grad is not None:
             grad_weight = th.bmm(hidden.transpose(1, 2), grad)
         if ctx.needs_input_grad[2] and side_grad is not None:
             grad_side = th.bmm(stacked.transpose(1, 2), side_grad)
-        return grad_hidden, grad_weight, grad_side
+        return grad_hidden, grad_weight, grad_side, None
 
 
-def shared_input_products(hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+def shared_input_products(
+    hidden: th.Tensor, weight: th.Tensor, side_weight: th.Tensor, relu_input: bool = False
+) -> tuple[th.Tensor, th.Tensor]:
     """
     ``hidden_k W_k`` per member and ``hidden S_c`` per group of members, from one input.
 
     Autograd would form the input gradient of each product separately and add them; here the narrow
-    second one is accumulated in place into the first.
+    second one is accumulated in place into the first (and, with ``relu_input``, the ReLU mask is
+    applied to that gradient in place as in :func:`relu_linear`).
 
     :param hidden: Inputs, shape ``(K, B, H)``; ``K = C * M`` members in ``C`` groups of ``M``.
     :param weight: Per-member weights, shape ``(K, H, F)``.
     :param side_weight: Per-group weights, shape ``(C, H, D)``.
+    :param relu_input: Apply ReLU to ``hidden`` first, in place (``hidden`` holds pre-activations).
     :return: ``(K, B, F)`` and ``(C, M * B, D)`` (group ``c``'s members stacked along the rows).
     """
-    return _SharedInputProducts.apply(hidden, weight, side_weight)
+    outputs = _SharedInputProducts.apply(hidden, weight, side_weight, relu_input)
+    return outputs[0], outputs[1]
 
 
 class _MaskedAttentionMix(th.autograd.Function):

@@ -20,7 +20,13 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_hmcd.common.autograd_ops import masked_attention_mix, shared_input_products
-from sb3_hmcd.common.torch_layers import BatchedLinear, apply_to_concat, create_batched_mlp, make_activation
+from sb3_hmcd.common.torch_layers import (
+    BatchedLinear,
+    BatchedSequential,
+    create_batched_mlp,
+    is_fusable_relu,
+    make_activation,
+)
 
 __all__ = ["AttentionCritic", "CentralisedCritic", "LocalCritic", "MultiAgentCritic"]
 
@@ -121,7 +127,7 @@ class CentralisedCritic(MultiAgentCritic):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         action_dim = self.n_agents * self.agent_action_dim
-        self.q_net = nn.Sequential(
+        self.q_net = BatchedSequential(
             *create_batched_mlp(self.n_members, self.features_dim + action_dim, 1, self.net_arch, self.activation_fn)
         )
 
@@ -136,7 +142,7 @@ class CentralisedCritic(MultiAgentCritic):
             mixed = th.where(self.own_mask, self._agent_blocks(own_actions), self._agent_blocks(actions))
             joint = mixed.reshape(self.n_members, batch, -1)
         states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
-        return self._split_members(apply_to_concat(self.q_net, [states, joint]))
+        return self._split_members(self.q_net.forward_concat([states, joint]))
 
 
 class LocalCritic(MultiAgentCritic):
@@ -154,7 +160,7 @@ class LocalCritic(MultiAgentCritic):
             raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
         self.local_obs_indices: th.Tensor
         self.register_buffer("local_obs_indices", indices, persistent=False)
-        self.q_net = nn.Sequential(
+        self.q_net = BatchedSequential(
             *create_batched_mlp(
                 self.n_members, indices.shape[1] + self.agent_action_dim, 1, self.net_arch, self.activation_fn
             )
@@ -168,7 +174,7 @@ class LocalCritic(MultiAgentCritic):
         local = features[:, self.local_obs_indices.reshape(-1)].reshape(batch, self.n_agents, -1)
         local = local.transpose(0, 1).repeat(self.n_critics, 1, 1)
         own = self._own_per_member(actions if own_actions is None else own_actions)
-        return self._split_members(apply_to_concat(self.q_net, [local, own]))
+        return self._split_members(self.q_net.forward_concat([local, own]))
 
 
 class AttentionCritic(MultiAgentCritic):
@@ -203,7 +209,7 @@ class AttentionCritic(MultiAgentCritic):
             raise ValueError(f"`attention_dim` must be >= 1, got {attention_dim}.")
         g_dim, f_arch = self.net_arch[0], self.net_arch[1:] or self.net_arch[:1]
         self.attention_dim = attention_dim
-        self.g = nn.Sequential(
+        self.g = BatchedSequential(
             BatchedLinear(self.n_members, self.features_dim + self.agent_action_dim, g_dim),
             make_activation(self.activation_fn),
         )
@@ -213,7 +219,7 @@ class AttentionCritic(MultiAgentCritic):
         # First layer of f acts on the concatenation [h_m, x_m], kept as two weight blocks.
         self.f_in = BatchedLinear(self.n_members, g_dim, f_arch[0])
         self.f_in_attention = BatchedLinear(self.n_members, attention_dim, f_arch[0], bias=False)
-        self.f_out = nn.Sequential(
+        self.f_out = BatchedSequential(
             make_activation(self.activation_fn),
             *create_batched_mlp(self.n_members, f_arch[0], 1, f_arch[1:], self.activation_fn),
         )
@@ -278,12 +284,15 @@ class AttentionCritic(MultiAgentCritic):
         batch = features.shape[0]
         own = self._own_per_member(actions if own_actions is None else own_actions)
         states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
-        g_layer = self.g[0]
+        g_layer, g_activation = self.g
         assert isinstance(g_layer, BatchedLinear)
-        hidden = self.g[1](g_layer.forward_concat([states, own]))
+        g_pre_activation = g_layer.forward_concat([states, own])
         if self.n_agents == 1:
             self.latest_attention = None
-            return self._split_members(self.f_out(self.f_in(hidden)))
+            return self._split_members(self.f_out(BatchedSequential(g_activation, self.f_in)(g_pre_activation)))
+        # g's ReLU runs inside shared_input_products (its backward pass in place), other activations here.
+        fused_relu = is_fusable_relu(g_activation)
+        hidden = g_pre_activation if fused_relu else g_activation(g_pre_activation)
         # [h_m, x_m] W_f + b_f = h_m W_f,h + [abar_m, 1] [W_v W_f,x; b_f] for the mixed actions abar_m
         # (x_m = abar_m W_v): the attention enters through a (d + 1, f) product per member instead
         # of x_m itself. Accumulated in place into the first product (a fresh tensor that f_in's
@@ -291,7 +300,9 @@ class AttentionCritic(MultiAgentCritic):
         value_weight = self.value.weight.repeat_interleave(self.n_agents, dim=0)  # (K, d, d_k)
         assert self.f_in.bias is not None
         mixed_weight = th.cat([th.bmm(value_weight, self.f_in_attention.weight), self.f_in.bias], dim=1)
-        pre_activation, projected = shared_input_products(hidden, self.f_in.weight, self.score_map())
+        pre_activation, projected = shared_input_products(
+            hidden, self.f_in.weight, self.score_map(), relu_input=fused_relu
+        )
         ones = hidden.new_ones(1, 1, 1).expand(self.n_members, batch, 1)
         mixed = th.cat([self._mix(projected, actions), ones], dim=2)
         pre_activation = pre_activation.baddbmm_(mixed, mixed_weight)

@@ -21,9 +21,17 @@ from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACP
 from stable_baselines3.td3.policies import Actor as TD3Actor
 from torch import nn
 
+from sb3_hmcd.common.autograd_ops import relu_linear
 from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic, LocalCritic, MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout
-from sb3_hmcd.common.torch_layers import AgentInputs, BatchedLinear, MembersToBatch, create_batched_mlp
+from sb3_hmcd.common.torch_layers import (
+    AgentInputs,
+    BatchedLinear,
+    BatchedSequential,
+    MembersToBatch,
+    create_batched_mlp,
+    is_fusable_relu,
+)
 
 __all__ = ["MultiAgentActor", "MultiAgentDeterministicActor", "MultiAgentPolicy"]
 
@@ -112,7 +120,8 @@ class MultiAgentActor(_PerAgentActor, Actor):
         inputs, input_dim = self._set_agents(action_space, n_agents, features_dim, local_obs_indices)
         last_dim = net_arch[-1] if len(net_arch) > 0 else input_dim
         # Replace SB3's joint layers by per-agent ones (evaluated by get_action_dist_params below).
-        self.latent_pi = nn.Sequential(inputs, *create_batched_mlp(n_agents, input_dim, -1, net_arch, activation_fn))
+        latent_layers = create_batched_mlp(n_agents, input_dim, -1, net_arch, activation_fn)
+        self.latent_pi = BatchedSequential(inputs, *latent_layers)
         self.mu = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         self.log_std = nn.Sequential(BatchedLinear(n_agents, last_dim, self.agent_action_dim), MembersToBatch())  # type: ignore[assignment]
         # One row per (sample, agent): log-probabilities come out per agent.
@@ -126,13 +135,17 @@ class MultiAgentActor(_PerAgentActor, Actor):
         The mean and log-std heads are evaluated in one product: one pass over the latent instead
         of two, and one input gradient instead of two summed ones.
         """
-        latent_pi = self.latent_pi(self.extract_features(obs, self.features_extractor))  # (N, B, H)
+        features = self.extract_features(obs, self.features_extractor)
         mean_head, log_std_head = cast(nn.Sequential, self.mu)[0], cast(nn.Sequential, self.log_std)[0]
         assert isinstance(mean_head, BatchedLinear) and isinstance(log_std_head, BatchedLinear)
         assert mean_head.bias is not None and log_std_head.bias is not None
         weight = th.cat([mean_head.weight, log_std_head.weight], dim=2)
         bias = th.cat([mean_head.bias, log_std_head.bias], dim=2)
-        heads = MembersToBatch()(th.baddbmm(bias, latent_pi, weight))  # (B * N, 2 d)
+        if is_fusable_relu(self.latent_pi[-1]):  # the last ReLU runs with the heads (see relu_linear)
+            heads = relu_linear(self.latent_pi[:-1](features), weight, bias)
+        else:
+            heads = th.baddbmm(bias, self.latent_pi(features), weight)
+        heads = MembersToBatch()(heads)  # (B * N, 2 d)
         mean_actions, log_std = heads.split(self.agent_action_dim, dim=1)
         return mean_actions, th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX), {}
 
@@ -184,7 +197,7 @@ class MultiAgentDeterministicActor(_PerAgentActor, TD3Actor):
         layers = create_batched_mlp(
             n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
         )
-        self.mu = nn.Sequential(inputs, *layers, MembersToBatch())
+        self.mu = BatchedSequential(inputs, *layers, MembersToBatch())
 
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
         """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""

@@ -21,9 +21,17 @@ import math
 import torch as th
 from torch import nn
 
-from sb3_hmcd.common.autograd_ops import scalar_output
+from sb3_hmcd.common.autograd_ops import relu_linear, scalar_output
 
-__all__ = ["AgentInputs", "BatchedLinear", "MembersToBatch", "apply_to_concat", "create_batched_mlp", "make_activation"]
+__all__ = [
+    "AgentInputs",
+    "BatchedLinear",
+    "BatchedSequential",
+    "MembersToBatch",
+    "create_batched_mlp",
+    "is_fusable_relu",
+    "make_activation",
+]
 
 
 class BatchedLinear(nn.Module):
@@ -96,18 +104,46 @@ class BatchedLinear(nn.Module):
         )
 
 
-def apply_to_concat(network: nn.Sequential, parts: list[th.Tensor]) -> th.Tensor:
+def is_fusable_relu(module: nn.Module) -> bool:
+    """Whether ``module`` is a ReLU that may overwrite its input (see :func:`make_activation`)."""
+    return isinstance(module, nn.ReLU) and module.inplace
+
+
+class BatchedSequential(nn.Sequential):
     """
-    ``network(th.cat(parts, dim=2))`` for a network that starts with a :class:`BatchedLinear`, with
-    the concatenation done by that layer (see :meth:`BatchedLinear.forward_concat`).
+    :class:`torch.nn.Sequential` for stacks of :class:`BatchedLinear` layers, with two shortcuts that
+    compute the same function:
+
+    - an in-place ReLU followed by a layer runs as one :func:`~sb3_hmcd.common.autograd_ops.relu_linear`
+      (the ReLU's backward pass is done in place on the layer's input gradient);
+    - :meth:`forward_concat` lets the first layer take the concatenation of its inputs.
+
+    The modules and their state-dict keys are those of the plain ``nn.Sequential``.
     """
-    first, *rest = list(network)
-    if not isinstance(first, BatchedLinear):
-        return network(th.cat(parts, dim=2))
-    out = first.forward_concat(parts)
-    for layer in rest:
-        out = layer(out)
-    return out
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return self._run(list(self), x)
+
+    def forward_concat(self, parts: list[th.Tensor]) -> th.Tensor:
+        """``self(th.cat(parts, dim=2))``, the concatenation done by the first layer if it can."""
+        first, *rest = list(self)
+        if not isinstance(first, BatchedLinear):
+            return self(th.cat(parts, dim=2))
+        return self._run(rest, first.forward_concat(parts))
+
+    @staticmethod
+    def _run(layers: list[nn.Module], x: th.Tensor) -> th.Tensor:
+        index = 0
+        while index < len(layers):
+            layer = layers[index]
+            following = layers[index + 1] if index + 1 < len(layers) else None
+            if is_fusable_relu(layer) and isinstance(following, BatchedLinear):
+                x = relu_linear(x, following.weight, following.bias)
+                index += 2
+            else:
+                x = layer(x)
+                index += 1
+        return x
 
 
 def create_batched_mlp(
@@ -127,7 +163,7 @@ def create_batched_mlp(
     :param net_arch: Hidden layer sizes.
     :param activation_fn: Activation after each hidden layer.
     :param squash_output: Whether to end with a ``Tanh``.
-    :return: The layers, to be wrapped in ``nn.Sequential``; they map ``(K, B, input_dim)`` to
+    :return: The layers, to be wrapped in :class:`BatchedSequential`; they map ``(K, B, input_dim)`` to
         ``(K, B, output_dim)``.
     """
     modules: list[nn.Module] = []
