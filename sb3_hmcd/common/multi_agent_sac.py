@@ -297,9 +297,14 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
     def _create_aliases(self) -> None:
         super()._create_aliases()
         self.actor_target = self.policy.actor_target
+        # Listed once: walking the module trees for every soft update and critic freeze costs more
+        # than the small updates themselves (loading a model keeps these tensors, in place).
+        self._soft_update_pairs = [(list(self.critic.parameters()), list(self.critic_target.parameters()))]
+        if self.actor_target is not None:
+            self._soft_update_pairs.append((list(self.actor.parameters()), list(self.actor_target.parameters())))
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor_target", "layout", "_velocity_guidance"]
+        return [*super()._excluded_save_params(), "actor_target", "layout", "_velocity_guidance", "_soft_update_pairs"]
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set a new environment (same spaces and, where it says so, the same number of agents)."""
@@ -401,11 +406,12 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
             # eq. 25: agent m's fresh action, the others' from the buffer; the critics are frozen so
             # that no gradient is computed for their weights.
-            self.critic.requires_grad_(False)
+            critic_parameters = self._soft_update_pairs[0][0]
+            _set_requires_grad(critic_parameters, False)
             q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(
                 dim=0
             )
-            self.critic.requires_grad_(True)
+            _set_requires_grad(critic_parameters, True)
             actor_loss = -q_pi.mean(dim=0)
             if log_prob is not None:
                 actor_loss = actor_loss + (ent_coef * log_prob).mean(dim=0)
@@ -415,10 +421,9 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             self.actor.optimizer.step()
 
             if gradient_step % self.target_update_interval == 0:  # eq. 26
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                for online, target in self._soft_update_pairs:
+                    polyak_update(online, target, self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-                if self.actor_target is not None:
-                    polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
@@ -433,6 +438,11 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         if mean.ndim == 1:
             for agent, value in enumerate(mean):
                 self.logger.record(f"train/{name}_uav_{agent}", float(value))
+
+
+def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:
+    for parameter in parameters:
+        parameter.requires_grad_(requires_grad)
 
 
 def _is_positive_float(text: str) -> bool:
