@@ -195,3 +195,30 @@ def test_learn_ramps_zeta_and_the_buffer_matches_the_flown_speeds() -> None:
     early, late = np.abs(speeds[:20] - V_ME).mean(), np.abs(speeds[-20:] - V_ME).mean()
     assert early < 0.1 * late  # guided at first, the (random) policy's own speeds at the end
     assert model.velocity_zeta() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(("cls", "reload"), [(HMCD, False), (HMCD, True), (MASAC, False), (MADDPG, False)])
+def test_targets_follow_the_soft_update_of_eq_26(cls: type[MultiAgentSAC], reload: bool, tmp_path) -> None:
+    """After one gradient step every target parameter is (1 - tau) old target + tau new online one."""
+    model = make(cls, tau=0.3)
+    fill_terminal(model, np.array([1.0, 0.0]))
+    model.train(gradient_steps=2, batch_size=32)  # targets and online networks differ from here on
+    if reload:
+        model.save(tmp_path / "model")
+        buffer = model.replay_buffer
+        model = cls.load(tmp_path / "model", env=ToyUavEnv(n_uavs=2))
+        model.replay_buffer = buffer
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    pairs = [(model.critic, model.critic_target)]
+    if model.actor_target is not None:
+        pairs.append((model.actor, model.actor_target))
+    old_targets = [[p.detach().clone() for p in target.parameters()] for _, target in pairs]
+    model.train(gradient_steps=1, batch_size=32)
+    for (online, target), old in zip(pairs, old_targets):
+        moved = 0
+        for new_target, old_target, new_online in zip(target.parameters(), old, online.parameters()):
+            th.testing.assert_close(new_target, 0.7 * old_target + 0.3 * new_online)
+            moved += not th.equal(new_target, old_target)
+        # With 2 agents each attends to the only other one (weight 1): W_q and W_k get no gradient
+        # and stay equal to their targets; every other parameter moves.
+        assert moved >= len(old) - 2
