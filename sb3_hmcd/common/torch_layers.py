@@ -9,8 +9,9 @@ element-wise).
 On a CPU these layers are bound by passes over their ``(K, batch, width)`` activations more than by
 FLOPs, so narrow layers avoid some: a narrow input takes the bias as an extra weight row (no
 broadcast of the bias into the wide output) and a one-wide output (the Q heads) gets its input
-gradient as a broadcast product rather than a matrix product with inner dimension 1
-(:mod:`sb3_hmcd.common.autograd_ops`). tests/test_algo_fused_ops.py checks every path against the
+gradient as a broadcast product rather than a matrix product with inner dimension 1, and in a
+:class:`BatchedSequential` a ReLU followed by a layer applies its mask in place to the layer's input
+gradient (:mod:`sb3_hmcd.common.autograd_ops`). tests/test_algo_fused_ops.py checks every path against the
 plain definition.
 """
 
