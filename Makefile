@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-dev
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install install-dev train episode test test-slow lint typecheck bench clean
+.PHONY: install install-dev train episode test test-slow lint typecheck bench device-wheels clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +55,12 @@ typecheck: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run_all
+
+# Wheels for benchmarks/device/check.sh on a machine with torch but no network (Python 3.12 there).
+DEVICE_WHEELS ?= stable-baselines3==2.9.2 gymnasium==1.4.0 farama-notifications==0.0.6
+device-wheels: $(VENV)/bin/python
+	$(PIP) download --quiet --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
+		--platform manylinux_2_28_x86_64 --platform manylinux2014_x86_64 -d .whl $(DEVICE_WHEELS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache logs runs wandb outputs

@@ -29,6 +29,7 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
 
@@ -67,13 +68,19 @@ def build(name: str, n_agents: int, hidden: int, batch: int, device: str, fill: 
         device=device,
         seed=0,
     )
-    classes: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "HMCD": HMCD, "MASAC": MASAC, "MADDPG": MADDPG, "SAL": SAL}
+    classes: dict[str, type[OffPolicyAlgorithm]] = {
+        "SAC": SAC,
+        "HMCD": HMCD,
+        "MASAC": MASAC,
+        "MADDPG": MADDPG,
+        "SAL": SAL,
+    }
     model = classes[name]("MlpPolicy", env, **common)
     model.set_logger(Logger(folder=None, output_formats=[]))
     buffer = model.replay_buffer
     assert buffer is not None
     rng = np.random.default_rng(0)
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    obs_dim, act_dim = 3 * n_agents + 4, 4 * n_agents
     for _ in range(fill):
         rewards = rng.standard_normal(n_agents)
         buffer.add(
@@ -140,12 +147,14 @@ def main() -> None:
         f"{args.rounds} rounds x {args.steps} steps, {args.clock} clock, "
         f"load average {load_start:.2f} -> {load_end:.2f} on {os.cpu_count()} CPUs"
     )
-    print(f"{'learner':<8} {'ms/step median':>15} {'ms/step min':>12} {'x SAC median':>13} {'x SAC min':>10}")
+    header = f"{'learner':<8} {'ms/step median':>15} {'ms/step min':>12} {'updates/s':>10}"
+    print(f"{header} {'x SAC median':>13} {'x SAC min':>10}")
     ratios = {name: statistics.median(t / s for t, s in zip(times[name], times["SAC"])) for name in names}
     for name in names:
         best = min(times[name]) / min(times["SAC"])
+        median = statistics.median(times[name])
         print(
-            f"{name:<8} {statistics.median(times[name]):>15.2f} {min(times[name]):>12.2f} "
+            f"{name:<8} {median:>15.2f} {min(times[name]):>12.2f} {1e3 / median:>10.1f} "
             f"{ratios[name]:>13.2f} {best:>10.2f}"
         )
     if "HMCD" in ratios:

@@ -112,3 +112,19 @@ def test_training_throughput_script_runs() -> None:
     command = [sys.executable, str(script), "--threads", "1", "--slots", "3", "--warmup", "6"]
     out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300).stdout
     assert "1 torch thread(s):" in out and float(out.split()[-2]) > 0
+
+
+def test_learner_benchmark_prints_every_learner_with_consistent_rates() -> None:
+    """benchmarks/bench_learner.py end to end at tiny sizes: one row per learner, updates/s = 1000 / ms."""
+    script = Path(run_all.__file__).with_name("bench_learner.py")
+    command = [sys.executable, str(script), "--n-agents", "2", "--hidden", "16", "--batch", "16", "--rounds", "2"]
+    command += ["--steps", "2", "--warmup", "1", "--threads", "1"]
+    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300).stdout
+    learners = {"SAC", "HMCD", "MASAC", "MADDPG", "SAL"}
+    table = [line.split() for line in out.splitlines()]
+    rows = {fields[0]: fields[1:] for fields in table if len(fields) == 6 and fields[0] in learners}
+    assert set(rows) == learners
+    for median_ms, _min_ms, updates_per_s, _ratio, _ratio_min in rows.values():
+        assert float(updates_per_s) == pytest.approx(1e3 / float(median_ms), rel=0.01)
+    assert float(rows["SAC"][3]) == 1.0
+    assert "HMCD / SAC =" in out
