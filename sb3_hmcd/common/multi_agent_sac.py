@@ -299,12 +299,20 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self.actor_target = self.policy.actor_target
         # Listed once: walking the module trees for every soft update and critic freeze costs more
         # than the small updates themselves (loading a model keeps these tensors, in place).
-        self._soft_update_pairs = [(list(self.critic.parameters()), list(self.critic_target.parameters()))]
+        self._critic_parameters = list(self.critic.parameters())
+        self._soft_update_pairs = [(self._critic_parameters, list(self.critic_target.parameters()))]
         if self.actor_target is not None:
             self._soft_update_pairs.append((list(self.actor.parameters()), list(self.actor_target.parameters())))
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor_target", "layout", "_velocity_guidance", "_soft_update_pairs"]
+        return [
+            *super()._excluded_save_params(),
+            "actor_target",
+            "layout",
+            "_velocity_guidance",
+            "_critic_parameters",
+            "_soft_update_pairs",
+        ]
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set a new environment (same spaces and, where it says so, the same number of agents)."""
@@ -406,12 +414,11 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
             # eq. 25: agent m's fresh action, the others' from the buffer; the critics are frozen so
             # that no gradient is computed for their weights.
-            critic_parameters = self._soft_update_pairs[0][0]
-            _set_requires_grad(critic_parameters, False)
+            _set_requires_grad(self._critic_parameters, False)
             q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(
                 dim=0
             )
-            _set_requires_grad(critic_parameters, True)
+            _set_requires_grad(self._critic_parameters, True)
             actor_loss = -q_pi.mean(dim=0)
             if log_prob is not None:
                 actor_loss = actor_loss + (ent_coef * log_prob).mean(dim=0)
