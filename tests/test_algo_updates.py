@@ -222,3 +222,27 @@ def test_targets_follow_the_soft_update_of_eq_26(cls: type[MultiAgentSAC], reloa
         # With 2 agents each attends to the only other one (weight 1): W_q and W_k get no gradient
         # and stay equal to their targets; every other parameter moves.
         assert moved >= len(old) - 2
+
+
+@pytest.mark.parametrize("reload", [False, True])
+def test_critics_are_frozen_for_the_actor_loss_only(reload: bool, tmp_path) -> None:
+    """Eq. 25 evaluates the critics without gradients for their weights; afterwards they train again."""
+    model = make(HMCD)
+    fill_terminal(model, np.array([1.0, 0.0]))
+    if reload:
+        model.save(tmp_path / "model")
+        buffer = model.replay_buffer
+        model = HMCD.load(tmp_path / "model", env=ToyUavEnv(n_uavs=2))
+        model.replay_buffer = buffer
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    seen: list[tuple[bool, set[bool]]] = []
+    forward = model.critic.forward
+
+    def recording_forward(obs, actions, own_actions=None):  # type: ignore[no-untyped-def]
+        seen.append((own_actions is not None, {p.requires_grad for p in model.critic.parameters()}))
+        return forward(obs, actions, own_actions)
+
+    model.critic.forward = recording_forward  # type: ignore[method-assign]
+    model.train(gradient_steps=2, batch_size=32)
+    assert seen == [(False, {True}), (True, {False})] * 2
+    assert all(p.requires_grad for p in model.critic.parameters())
