@@ -197,6 +197,15 @@ def test_learn_ramps_zeta_and_the_buffer_matches_the_flown_speeds() -> None:
     assert model.velocity_zeta() == pytest.approx(1.0)
 
 
+def reloaded(model: MultiAgentSAC, folder) -> MultiAgentSAC:  # type: ignore[no-untyped-def]
+    """The model saved and loaded again, with the same replay buffer and a silent logger."""
+    model.save(folder / "model")
+    loaded = type(model).load(folder / "model", env=ToyUavEnv(n_uavs=2))
+    loaded.replay_buffer = model.replay_buffer
+    loaded.set_logger(Logger(folder=None, output_formats=[]))
+    return loaded
+
+
 @pytest.mark.parametrize(("cls", "reload"), [(HMCD, False), (HMCD, True), (MASAC, False), (MADDPG, False)])
 def test_targets_follow_the_soft_update_of_eq_26(cls: type[MultiAgentSAC], reload: bool, tmp_path) -> None:
     """After one gradient step every target parameter is (1 - tau) old target + tau new online one."""
@@ -204,11 +213,7 @@ def test_targets_follow_the_soft_update_of_eq_26(cls: type[MultiAgentSAC], reloa
     fill_terminal(model, np.array([1.0, 0.0]))
     model.train(gradient_steps=2, batch_size=32)  # targets and online networks differ from here on
     if reload:
-        model.save(tmp_path / "model")
-        buffer = model.replay_buffer
-        model = cls.load(tmp_path / "model", env=ToyUavEnv(n_uavs=2))
-        model.replay_buffer = buffer
-        model.set_logger(Logger(folder=None, output_formats=[]))
+        model = reloaded(model, tmp_path)
     pairs = [(model.critic, model.critic_target)]
     if model.actor_target is not None:
         pairs.append((model.actor, model.actor_target))
@@ -230,11 +235,7 @@ def test_critics_are_frozen_for_the_actor_loss_only(reload: bool, tmp_path) -> N
     model = make(HMCD)
     fill_terminal(model, np.array([1.0, 0.0]))
     if reload:
-        model.save(tmp_path / "model")
-        buffer = model.replay_buffer
-        model = HMCD.load(tmp_path / "model", env=ToyUavEnv(n_uavs=2))
-        model.replay_buffer = buffer
-        model.set_logger(Logger(folder=None, output_formats=[]))
+        model = reloaded(model, tmp_path)
     seen: list[tuple[bool, set[bool]]] = []
     forward = model.critic.forward
 
