@@ -228,45 +228,13 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     physical = env.unwrapped.to_physical(action)  # type: ignore[attr-defined]
     rng = np.random.default_rng(1)
     normals = rng.standard_normal(fast.n_normals)
-    before_args = (
-        physical,
-        sim.positions,
-        sim.previous_speed,
-        sim._users_vector(sim.users),
-        normals,
-        fast.regions,
-        fast.params,
-        fast.obs_mid,
-        fast.obs_half,
-        fast.rows,
-        fast.cols,
-        fast.steer,
-        0.5,
-    )
+    before_args = sim._before_ris_arguments(physical, normals, 0.5, fast)
     before = fast_slot.slot_before_ris(*before_args)
     problem = RisProblem(before[5], before[6], before[8], sim.config.bandwidth_hz)
     controller = sim.controller
     ris = fast_configure(controller, problem, rng)
     state = controller._state
-    sweep_args = (
-        problem.cascade[0],
-        problem.cascade[1],
-        complex(problem.direct[0]),
-        complex(problem.direct[1]),
-        float(problem.snr_scale),
-        float(problem.bandwidth_hz),
-        state[0],
-        state[1],
-        state[2],
-        rng.random(problem.n_elements),
-        controller.t_init,
-        controller.cooling,
-        controller.t_min,
-        controller.selection_scale,
-        controller.split_offsets,
-        controller.phase_offsets,
-        False,
-    )
+    sweep_args = controller.sweep_arguments(problem, *state, rng.random(problem.n_elements))
     after_args = (
         before[5],
         before[6],

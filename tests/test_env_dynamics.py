@@ -380,16 +380,21 @@ def test_zero_excitation_radiates_nothing(fast_path: bool) -> None:
     assert np.all(info["reward_terms"]["rate"] == 0.0) and all(np.isfinite(list(rewards.values())))
 
 
+def _packed_swarm_env(n_uavs: int, side_m: float) -> star_ris_uvaa.StarRisUvaaEnv:
+    """``n_uavs`` UAVs in a cube of ``side_m`` metres, a 2 x 3 STAR-RIS."""
+    return star_ris_uvaa.StarRisUvaaEnv(
+        n_uavs=n_uavs,
+        uav_area_x_m=(1450.0, 1450.0 + side_m),
+        uav_area_y_m=(1440.0, 1440.0 + side_m),
+        uav_altitude_m=(60.0, 60.0 + side_m),
+        ris_rows=2,
+        ris_cols=3,
+    )
+
+
 def test_initial_state_respects_the_area_and_the_separation() -> None:
     for seed in range(5):
-        env = star_ris_uvaa.StarRisUvaaEnv(
-            n_uavs=40,
-            uav_area_x_m=(1450.0, 1452.0),
-            uav_area_y_m=(1440.0, 1442.0),
-            uav_altitude_m=(60.0, 62.0),
-            ris_rows=2,
-            ris_cols=3,
-        )
+        env = _packed_swarm_env(40, 2.0)
         _, info = env.reset(seed=seed)
         positions = info["uav_positions"]
         low, high = area(env.config)
@@ -399,13 +404,6 @@ def test_initial_state_respects_the_area_and_the_separation() -> None:
         users = info["user_positions"]
         assert env.config.user_k_area_x_m[0] <= users[0, 0] <= env.config.user_k_area_x_m[1]
         assert env.config.user_j_area_y_m[0] <= users[1, 1] <= env.config.user_j_area_y_m[1]
-    crowded = star_ris_uvaa.StarRisUvaaEnv(
-        n_uavs=50,
-        uav_area_x_m=(1450.0, 1450.5),
-        uav_area_y_m=(1440.0, 1440.5),
-        uav_altitude_m=(60.0, 60.5),
-        ris_rows=2,
-        ris_cols=3,
-    )
+    crowded = _packed_swarm_env(50, 0.5)
     with pytest.raises(ValueError, match="could not place the UAVs with min_separation_m"):
         crowded.reset(seed=0)

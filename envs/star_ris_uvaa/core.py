@@ -223,6 +223,27 @@ class UvaaSimulator:
         parts = (users.positions.reshape(-1), users.speeds, users.directions, users.mean_directions)
         return np.concatenate(parts).astype(float)
 
+    def _before_ris_arguments(
+        self, actions: np.ndarray, normals: np.ndarray, penalty: float, fast: fast_slot.FastSlot
+    ) -> tuple[Any, ...]:
+        """The arguments of :func:`.fast_slot.slot_before_ris` for this slot's state (also timed by the benchmarks)."""
+        assert self.users is not None
+        return (
+            actions,
+            np.ascontiguousarray(self.positions, dtype=float),
+            np.ascontiguousarray(self.previous_speed, dtype=float),
+            self._users_vector(self.users),
+            normals,
+            fast.regions,
+            fast.params,
+            fast.obs_mid,
+            fast.obs_half,
+            fast.rows,
+            fast.cols,
+            fast.steer,
+            penalty,
+        )
+
     def _step_fast(self, actions: np.ndarray, fast: fast_slot.FastSlot) -> SlotResult:
         """:meth:`step` on the compiled path: same draws, same outputs (to rounding) as the reference."""
         config = self.config
@@ -241,21 +262,7 @@ class UvaaSimulator:
             snr_scale,
             integral,
             flags,
-        ) = fast_slot.slot_before_ris(
-            actions,
-            np.ascontiguousarray(self.positions, dtype=float),
-            np.ascontiguousarray(self.previous_speed, dtype=float),
-            self._users_vector(self.users),
-            normals,
-            fast.regions,
-            fast.params,
-            fast.obs_mid,
-            fast.obs_half,
-            fast.rows,
-            fast.cols,
-            fast.steer,
-            penalty,
-        )
+        ) = fast_slot.slot_before_ris(*self._before_ris_arguments(actions, normals, penalty, fast))
         problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
         ris = fast_controllers.fast_configure(self.controller, problem, self.rng)
         rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(

@@ -22,6 +22,8 @@ the same algorithm; on the same uniforms they agree to floating-point rounding.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 
@@ -295,6 +297,34 @@ class AtsoController:
         self._state = (np.full(n_elements, 0.5), phases[0], phases[1])
         self._direct_phase = None
 
+    def sweep_arguments(
+        self, problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray, uniforms: np.ndarray
+    ) -> tuple[Any, ...]:
+        """
+        The arguments of the compiled sweep for one slot (it updates ``split``, ``phase_r``, ``phase_t`` in place).
+
+        :param uniforms: One uniform draw in [0, 1) per element, shape ``(N_S,)`` (the acceptance tests).
+        """
+        return (
+            problem.cascade[0],
+            problem.cascade[1],
+            complex(problem.direct[0]),
+            complex(problem.direct[1]),
+            float(problem.snr_scale),
+            float(problem.bandwidth_hz),
+            split,
+            phase_r,
+            phase_t,
+            uniforms,
+            self.t_init,
+            self.cooling,
+            self.t_min,
+            self.selection_scale,
+            self.split_offsets,
+            self.phase_offsets,
+            self.objective == PAPER_POWER,
+        )
+
     def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
         if self._state is None or self._state[0].size != problem.n_elements:
             self.reset(problem.n_elements, rng)
@@ -308,24 +338,6 @@ class AtsoController:
             phase_r = np.mod(phase_r + rotation[0], TWO_PI)
             phase_t = np.mod(phase_t + rotation[1], TWO_PI)
         self._direct_phase = direct_phase
-        best, _ = self._sweep(
-            problem.cascade[0],
-            problem.cascade[1],
-            complex(problem.direct[0]),
-            complex(problem.direct[1]),
-            float(problem.snr_scale),
-            float(problem.bandwidth_hz),
-            split,
-            phase_r,
-            phase_t,
-            rng.random(problem.n_elements),
-            self.t_init,
-            self.cooling,
-            self.t_min,
-            self.selection_scale,
-            self.split_offsets,
-            self.phase_offsets,
-            self.objective == PAPER_POWER,
-        )
+        best, _ = self._sweep(*self.sweep_arguments(problem, split, phase_r, phase_t, rng.random(problem.n_elements)))
         self._state = (split, phase_r, phase_t)
         return RisConfiguration(split.copy(), phase_r.copy(), phase_t.copy(), float(best))
