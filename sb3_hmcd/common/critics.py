@@ -26,6 +26,7 @@ from sb3_hmcd.common.torch_layers import (
     create_batched_mlp,
     is_fusable_relu,
     make_activation,
+    run_layers,
 )
 
 __all__ = ["AttentionCritic", "CentralisedCritic", "LocalCritic", "MultiAgentCritic"]
@@ -289,7 +290,7 @@ class AttentionCritic(MultiAgentCritic):
         g_pre_activation = g_layer.forward_concat([states, own])
         if self.n_agents == 1:
             self.latest_attention = None
-            return self._split_members(self.f_out(BatchedSequential(g_activation, self.f_in)(g_pre_activation)))
+            return self._split_members(self.f_out(run_layers([g_activation, self.f_in], g_pre_activation)))
         # g's ReLU runs inside shared_input_products (its backward pass in place), other activations here.
         fused_relu = is_fusable_relu(g_activation)
         hidden = g_pre_activation if fused_relu else g_activation(g_pre_activation)

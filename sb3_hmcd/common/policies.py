@@ -31,6 +31,7 @@ from sb3_hmcd.common.torch_layers import (
     MembersToBatch,
     create_batched_mlp,
     is_fusable_relu,
+    run_layers,
 )
 
 __all__ = ["MultiAgentActor", "MultiAgentDeterministicActor", "MultiAgentPolicy"]
@@ -142,7 +143,7 @@ class MultiAgentActor(_PerAgentActor, Actor):
         weight = th.cat([mean_head.weight, log_std_head.weight], dim=2)
         bias = th.cat([mean_head.bias, log_std_head.bias], dim=2)
         if is_fusable_relu(self.latent_pi[-1]):  # the last ReLU runs with the heads (see relu_linear)
-            heads = relu_linear(self.latent_pi[:-1](features), weight, bias)
+            heads = relu_linear(run_layers(list(self.latent_pi)[:-1], features), weight, bias)
         else:
             heads = th.baddbmm(bias, self.latent_pi(features), weight)
         heads = MembersToBatch()(heads)  # (B * N, 2 d)

@@ -32,6 +32,7 @@ __all__ = [
     "create_batched_mlp",
     "is_fusable_relu",
     "make_activation",
+    "run_layers",
 ]
 
 
@@ -123,28 +124,32 @@ class BatchedSequential(nn.Sequential):
     """
 
     def forward(self, x: th.Tensor) -> th.Tensor:
-        return self._run(list(self), x)
+        return run_layers(list(self), x)
 
     def forward_concat(self, parts: list[th.Tensor]) -> th.Tensor:
         """``self(th.cat(parts, dim=2))``, the concatenation done by the first layer if it can."""
         first, *rest = list(self)
         if not isinstance(first, BatchedLinear):
             return self(th.cat(parts, dim=2))
-        return self._run(rest, first.forward_concat(parts))
+        return run_layers(rest, first.forward_concat(parts))
 
-    @staticmethod
-    def _run(layers: list[nn.Module], x: th.Tensor) -> th.Tensor:
-        index = 0
-        while index < len(layers):
-            layer = layers[index]
-            following = layers[index + 1] if index + 1 < len(layers) else None
-            if is_fusable_relu(layer) and isinstance(following, BatchedLinear):
-                x = relu_linear(x, following.weight, following.bias)
-                index += 2
-            else:
-                x = layer(x)
-                index += 1
-        return x
+
+def run_layers(layers: list[nn.Module], x: th.Tensor) -> th.Tensor:
+    """
+    Apply ``layers`` in order, an in-place ReLU and the :class:`BatchedLinear` after it as one
+    :func:`~sb3_hmcd.common.autograd_ops.relu_linear` (what :class:`BatchedSequential` runs).
+    """
+    index = 0
+    while index < len(layers):
+        layer = layers[index]
+        following = layers[index + 1] if index + 1 < len(layers) else None
+        if is_fusable_relu(layer) and isinstance(following, BatchedLinear):
+            x = relu_linear(x, following.weight, following.bias)
+            index += 2
+        else:
+            x = layer(x)
+            index += 1
+    return x
 
 
 def create_batched_mlp(
