@@ -6,7 +6,7 @@
 #   bash benchmarks/device/check.sh    # there, from the repository root, .whl/ carried along
 #
 # Writes its reports to $OUT (default /tmp/device-check): environment.txt, cuda_tests.txt,
-# learner_cuda.txt, learner_cpu.txt. About 3 minutes on one H100; DEVICE=cpu runs it without a GPU.
+# learner_cuda.txt, learner_cpu.txt. Not yet run on a GPU; the CPU dry run (DEVICE=cpu) took 35 s here.
 set -uo pipefail
 OUT=${OUT:-/tmp/device-check}
 DEVICE=${DEVICE:-cuda}
