@@ -33,6 +33,12 @@ CONFIGS: dict[str, dict[str, Any]] = {
     "one_uav_odd_ris": {"n_uavs": 1, "ris_rows": 3, "ris_cols": 5},
     "odd_ris_blocked": {"n_uavs": 5, "ris_rows": 7, "ris_cols": 1, "direct_blockage_db": 10.0},
     "crowded": {"n_uavs": 12, "min_separation_m": 15.0, "uav_area_x_m": (1480.0, 1520.0)},
+    "crowded_penalties_add": {
+        "n_uavs": 12,
+        "min_separation_m": 15.0,
+        "uav_area_x_m": (1480.0, 1520.0),
+        "infeasible_reward": "add",
+    },
 }
 
 
@@ -91,7 +97,7 @@ def test_fast_path_matches_reference_over_seeded_episodes(name: str) -> None:
         assert list(info_f) == list(info_r), "info key order"
         for key in flat_r:
             _assert_same_value(f"{key} (step {step})", flat_f[key], flat_r[key])
-    if name == "crowded":  # the penalty branches of eq. 21 were exercised, not only the feasible one
+    if name.startswith("crowded"):  # the penalty branches of eq. 21 were exercised, not only the feasible one
         infos = [info for _, _, info in reference if "collisions" in info]
         assert sum(int(info["collisions"].sum()) for info in infos) > 0
         assert sum(int(info["out_of_bounds"].sum()) for info in infos) > 0
@@ -237,3 +243,25 @@ def test_fast_configure_keeps_subclassed_and_wrapped_controllers() -> None:
 
     problem = RisProblem(np.ones((2, 3), dtype=complex), np.ones(2, dtype=complex), 1.0, 1.0)
     assert fast_configure(Marked(), problem, np.random.default_rng(0)).objective == -1.0
+
+
+def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
+    """With ``infeasible_reward="add"`` an out-of-bounds UAV earns the rate and energy terms plus the penalty."""
+    rewards = {}
+    for mode in ("replace", "add"):
+        env = StarRisUvaaEnv(n_uavs=2, infeasible_reward=mode, horizon=4)
+        env.reset(seed=3)
+        action = np.zeros(env.action_space.shape)
+        action[0::4] = 1.0  # full excitation
+        action[1::4] = 1.0  # full speed: 20 m/s ...
+        action[2::4] = 0.5  # ... heading +y, through the y wall within a few slots
+        infos = [env.step(action)[-1] for _ in range(4)]
+        oob = [info for info in infos if info["out_of_bounds"].any()]
+        assert oob, "the test needs an out-of-bounds slot"
+        rewards[mode] = oob[-1]
+    replace, add = rewards["replace"], rewards["add"]
+    flagged = replace["out_of_bounds"]
+    np.testing.assert_array_equal(replace["reward_terms"]["rate"][flagged], 0.0)
+    expected_rate = add["rate_bps"] / 1e6
+    np.testing.assert_allclose(add["reward_terms"]["rate"], expected_rate, rtol=1e-12)
+    assert np.all(add["reward_terms"]["out_of_bounds_penalty"][add["out_of_bounds"]] < 0.0)

@@ -23,6 +23,7 @@ Interval = tuple[float, float]
 RIS_CONTROLLERS = ("atso", "cophase", "random", "fixed")
 ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
+INFEASIBLE_REWARDS = ("replace", "add")
 
 
 def _f(default: Any, unit: str, low: float | None = None, high: float | None = None, **extra: Any) -> Any:
@@ -108,6 +109,9 @@ class ScenarioConfig:
     reference_point_m: tuple[float, float, float] | None = _f(None, "m", vector=True, optional=True)  # * xi
     penalty_epsilon: float = _f(0.5, "-", 0.0, 1.0)  # * epsilon
     penalty_ramp_slots: int = _f(0, "slots", 0, None, integer=True)  # * t_max; 0 = the horizon
+    # "replace": an infeasible UAV gets only the penalties (eq. 21 as written); "add": it keeps eta and the
+    # guidance terms and the penalties are added (docs/modelling.md, "Infeasible slots")
+    infeasible_reward: str = _f("replace", "-", choices=INFEASIBLE_REWARDS)
     # --- adaptive velocity transition (eq. 29), published for the learner ---
     guidance_speed_std_mps: float = _f(1.0, "m/s", 0.0, 100.0)  # * sigma_b
     # --- simulation ---

@@ -26,6 +26,34 @@ from .scenario import Scenario
 TWO_PI = 2.0 * np.pi
 
 
+def observation_scaling(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and half-width of the normalised observation of eq. 18, each shape ``(3 N + 4,)`` (m).
+
+    ``observation = clip((raw - mid) / half, -1, 1)`` with ``raw = [uav_0 x, y, z, ..., user_K x, y, user_J x, y]``:
+    UAV coordinates scaled to the flight box, each user's to its own region.
+    """
+    n = scenario.n_uavs
+    mid = np.concatenate(
+        [np.tile((scenario.area_low + scenario.area_high) / 2, n), scenario.user_regions.mean(axis=1).reshape(-1)]
+    )
+    half = np.concatenate(
+        [
+            np.tile((scenario.area_high - scenario.area_low) / 2, n),
+            (np.diff(scenario.user_regions, axis=1) / 2).reshape(-1),
+        ]
+    )
+    return mid, half
+
+
+def physical_action_bounds(config: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Per-UAV physical action bounds of eq. 19, each shape ``(N, 4)``: (``I_m``, horizontal speed (m/s),
+    heading (rad), vertical speed (m/s))."""
+    n = config.n_uavs
+    low = np.tile([0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], (n, 1))
+    high = np.tile([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], (n, 1))
+    return low, high
+
+
 @dataclass(frozen=True)
 class SlotResult:
     """Outcome of one slot: normalised observation ``(3 N + 4,)`` float32, per-UAV rewards ``(N,)``,
@@ -55,18 +83,10 @@ class UvaaSimulator:
             config.user_memory, config.user_mean_speed_mps, config.user_speed_std_mps, config.user_direction_std_rad
         )
         n = config.n_uavs
-        self.action_low = np.tile(
-            [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], (n, 1)
-        )
-        self.action_high = np.tile([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], (n, 1))
+        self.action_low, self.action_high = physical_action_bounds(config)
         self.observation_size = 3 * n + 4
         scn = self.scenario
-        self._obs_mid = np.concatenate(
-            [np.tile((scn.area_low + scn.area_high) / 2, n), scn.user_regions.mean(axis=1).reshape(-1)]
-        )
-        self._obs_half = np.concatenate(
-            [np.tile((scn.area_high - scn.area_low) / 2, n), (np.diff(scn.user_regions, axis=1) / 2).reshape(-1)]
-        )
+        self._obs_mid, self._obs_half = observation_scaling(scn)
         self.rng = np.random.default_rng()
         self.slot = 0
         self.positions = np.zeros((n, 3))
@@ -178,6 +198,7 @@ class UvaaSimulator:
             boundary_weight=config.boundary_weight,
             penalty_epsilon=config.penalty_epsilon,
             penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
+            penalties_add=config.infeasible_reward == "add",
         )
         rewards = terms.pop("total")
         self.positions, self.previous_speed, self.users = positions, speed_3d, users

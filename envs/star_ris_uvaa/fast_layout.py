@@ -22,14 +22,15 @@ P_RATE_W, P_RATE_SCALE, P_ENERGY_W, P_ENERGY_SCALE, P_PROX_W, P_BOUND_W, P_HALF_
 P_GAIN_NUM, P_PT, P_NOISE, P_BANDWIDTH, P_QOS_K, P_QOS_J = range(32, 38)
 P_AREA_LO, P_AREA_HI, P_RIS_C, P_REF, P_ROW_AX, P_COL_AX = 38, 41, 44, 47, 50, 53  # 3 entries each
 P_ACT_LO, P_ACT_HI = 56, 60  # 4 entries each
-N_PARAMS = 64
+P_PENALTY_ADDS = 64  # 1.0: eq. 21's penalties are added to the first case (infeasible_reward='add')
+N_PARAMS = 65
 
 # --- rows of the per-UAV float block returned by slot_before_ris, shape (N_ROWS, N) ---
 ROW_TERMS = 0  # rows 0-5: the reward terms in reward.TERM_NAMES order
 ROW_TOTAL = 6  # eq. 21 per-UAV reward
 ROW_ENERGY = 7  # E_m of the slot (J)
 ROW_SPEED = 8  # 3D speed of the slot (m/s), the next slot's previous speed
-ROW_FEASIBLE = 9  # 1.0 where constraints 17c-17f hold for the UAV
+ROW_EARNS = 9  # 1.0 where the UAV earns eq. 21's first case (feasible, or infeasible_reward='add')
 N_ROWS = 10
 
 # --- layout of the users' float block, shape (10,) ---
@@ -100,6 +101,7 @@ class FastSlot:
             P_BANDWIDTH: config.bandwidth_hz,
             P_QOS_K: config.qos_min_rate_k_bps,
             P_QOS_J: config.qos_min_rate_j_bps,
+            P_PENALTY_ADDS: 1.0 if config.infeasible_reward == "add" else 0.0,
         }
         for index, value in scalars.items():
             params[index] = value

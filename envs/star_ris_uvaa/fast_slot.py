@@ -56,6 +56,7 @@ from .fast_layout import (
     P_NLOS_W,
     P_NOISE,
     P_PARASITE,
+    P_PENALTY_ADDS,
     P_PROX_W,
     P_PT,
     P_RATE_SCALE,
@@ -70,7 +71,7 @@ from .fast_layout import (
     P_V0_2,
     P_V0_4,
     ROW_ENERGY,
-    ROW_FEASIBLE,
+    ROW_EARNS,
     ROW_SPEED,
     ROW_TERMS,
     ROW_TOTAL,
@@ -85,7 +86,7 @@ from .fast_layout import (
 __all__ = [
     "N_ROWS",
     "ROW_ENERGY",
-    "ROW_FEASIBLE",
+    "ROW_EARNS",
     "ROW_SPEED",
     "ROW_TERMS",
     "ROW_TOTAL",
@@ -219,7 +220,8 @@ def _reward_terms_before_ris(
     to_reference = np.empty(3)  # q^xi_m, UAV -> reference point
     for m in range(positions.shape[0]):
         feasible = (not out_of_bounds[m]) and counts[m] == 0  # constraints 17c-17f
-        block[ROW_FEASIBLE, m] = 1.0 if feasible else 0.0
+        earns = feasible or params[P_PENALTY_ADDS] > 0.0
+        block[ROW_EARNS, m] = 1.0 if earns else 0.0
         for i in range(3):
             to_ris[i] = params[P_RIS_C + i] - positions[m, i]
             to_reference[i] = params[P_REF + i] - positions[m, i]
@@ -230,9 +232,9 @@ def _reward_terms_before_ris(
         cosine = dot / norm if norm > 0.0 else 0.0
         distance = math.sqrt(to_reference[0] ** 2 + to_reference[1] ** 2 + to_reference[2] ** 2)
         energy_term = -params[P_ENERGY_W] * block[ROW_ENERGY, m] / params[P_ENERGY_SCALE]
-        block[ROW_TERMS + 1, m] = energy_term if feasible else 0.0
-        block[ROW_TERMS + 2, m] = params[P_PROX_W] * cosine if feasible else 0.0
-        block[ROW_TERMS + 3, m] = -params[P_BOUND_W] * distance / params[P_HALF_DIAG] if feasible else 0.0
+        block[ROW_TERMS + 1, m] = energy_term if earns else 0.0
+        block[ROW_TERMS + 2, m] = params[P_PROX_W] * cosine if earns else 0.0
+        block[ROW_TERMS + 3, m] = -params[P_BOUND_W] * distance / params[P_HALF_DIAG] if earns else 0.0
         block[ROW_TERMS + 4, m] = -penalty * (1.0 if out_of_bounds[m] else 0.0)
         block[ROW_TERMS + 5, m] = -penalty * float(counts[m])
 
@@ -460,7 +462,7 @@ def slot_after_ris(
         rates[u] = params[P_BANDWIDTH] * math.log2(1.0 + params[P_PT] * gain / params[P_NOISE])  # eq. 13
     rate_term = params[P_RATE_W] * (rates[0] + rates[1]) / params[P_RATE_SCALE]
     for m in range(block.shape[1]):
-        block[ROW_TERMS, m] = rate_term if block[ROW_FEASIBLE, m] > 0.0 else 0.0
+        block[ROW_TERMS, m] = rate_term if block[ROW_EARNS, m] > 0.0 else 0.0
         total = block[ROW_TERMS, m] + block[ROW_TERMS + 1, m]
         for row in range(2, 6):
             total += block[ROW_TERMS + row, m]

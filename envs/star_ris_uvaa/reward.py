@@ -4,7 +4,8 @@ For a feasible UAV (inside the area, no UAV closer than ``D_min``; constraints 1
 
     r_m = eta_m + zeta_1 cos(q_R, z) - zeta_2 ||q_xi|| / h,   eta_m = lambda_1 R / R_0 - lambda_2 E_m / E_0   (eq. 16)
 
-and otherwise ``r_m = -(eps_1 O_m + eps_2 sum_m' C_mm')`` with the growing weights
+and otherwise ``r_m = -(eps_1 O_m + eps_2 sum_m' C_mm')`` (with ``penalties_add`` the penalties are
+added to the first case instead) with the growing weights
 ``eps_i = eps + (1 - eps) min(t / t_max, 1)``. Normalisation (documented choices): ``R_0 =
 rate_scale_bps`` (1 Mbit/s), ``E_0 = energy_scale_j`` (the hover energy of one slot, ``P(0) dt``, by
 default) and ``h`` the half-diagonal of the flight area, so that every term is of order one.
@@ -45,6 +46,7 @@ def reward_terms(
     boundary_weight: float,
     penalty_epsilon: float,
     penalty_ramp_slots: int,
+    penalties_add: bool = False,
 ) -> dict[str, np.ndarray]:
     """Named reward terms of eq. 21, each of shape ``(N,)``.
 
@@ -58,9 +60,12 @@ def reward_terms(
     :param reference_point: ``xi``, shape ``(3,)`` (m).
     :param area_half_diagonal: ``h`` (m).
     :param slot: ``t``, the index of this slot in the episode, 1 .. L (so ``eps_i`` reaches 1 at ``t = t_max``).
+    :param penalties_add: ``False`` (eq. 21 as written): an infeasible UAV gets only the penalties;
+        ``True`` (``infeasible_reward="add"``): it keeps eta and the guidance terms, and the penalties are added.
     :return: dict with :data:`TERM_NAMES` keys and ``"total"``.
     """
     feasible = ~out_of_bounds & (collision_counts == 0)
+    earns = np.ones_like(feasible) if penalties_add else feasible  # who gets eq. 21's first case
     rate_term = np.full(energy_j.shape, rate_weight * sum_rate_bps / rate_scale_bps)
     energy_term = -energy_weight * energy_j / energy_scale_j
     to_ris = ris_center - positions
@@ -70,10 +75,10 @@ def reward_terms(
     weight = penalty_weight(penalty_epsilon, slot, penalty_ramp_slots)
     zero = np.zeros(energy_j.shape)
     terms = {
-        "rate": np.where(feasible, rate_term, zero),
-        "energy": np.where(feasible, energy_term, zero),
-        "ris_proximity": np.where(feasible, proximity, zero),
-        "boundary": np.where(feasible, boundary, zero),
+        "rate": np.where(earns, rate_term, zero),
+        "energy": np.where(earns, energy_term, zero),
+        "ris_proximity": np.where(earns, proximity, zero),
+        "boundary": np.where(earns, boundary, zero),
         "out_of_bounds_penalty": -weight * out_of_bounds.astype(float),
         "collision_penalty": -weight * collision_counts.astype(float),
     }

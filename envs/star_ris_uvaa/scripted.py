@@ -1,0 +1,164 @@
+"""Scripted reference policies: the yardsticks a learner must beat to have learned anything.
+
+They know the scenario's geometry (flight box, STAR-RIS position, speed bounds) and act on the
+centralised env's normalised observation with the ``predict`` interface of Stable-Baselines3 models,
+so every evaluation loop that runs a trained model or ``RandomAgent`` runs them unchanged:
+
+- :class:`HoverPolicy` (``"hover"``): every UAV at full excitation ``I_m = 1``, no motion.
+- :class:`TowardRisPolicy` (``"toward_ris"``): full excitation; each UAV flies straight to its slot of a
+  line formation on the face of the flight box nearest the STAR-RIS, at the lowest altitude, at the
+  maximum-range speed ``v_mr`` (least propulsion energy per metre, eq. 14) and climbing or descending
+  at most ``max_vertical_speed_mps``; it lands on its slot exactly (no overshoot, so it never leaves
+  the box) and hovers there. Slots are assigned by the UAVs' order along the formation axis, so that
+  straight paths do not cross.
+
+``SCRIPTED_POLICIES`` maps the names to the classes; :func:`make_scripted_policy` builds one for an env.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .config import ScenarioConfig
+from .core import observation_scaling, physical_action_bounds
+from .scenario import Scenario
+
+__all__ = ["SCRIPTED_POLICIES", "HoverPolicy", "ScriptedPolicy", "TowardRisPolicy", "make_scripted_policy"]
+
+
+class ScriptedPolicy:
+    """Base class: a fixed rule from UAV positions (m) to physical actions, behind ``predict``.
+
+    :param config: the scenario the policy acts in (the env's ``config`` attribute).
+    """
+
+    #: Name used in comparison tables and by :func:`make_scripted_policy`.
+    name = "scripted"
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        self.config = config
+        self.scenario = Scenario(config)
+        self.n_uavs = config.n_uavs
+        self._obs_mid, self._obs_half = observation_scaling(self.scenario)
+        self._action_low, self._action_high = physical_action_bounds(config)
+
+    def uav_positions(self, observation: np.ndarray) -> np.ndarray:
+        """UAV positions ``(..., N, 3)`` (m) from normalised observations ``(..., 3 N + 4)``."""
+        n = 3 * self.n_uavs
+        raw = self._obs_mid[:n] + np.asarray(observation, dtype=float)[..., :n] * self._obs_half[:n]
+        return raw.reshape(*raw.shape[:-1], self.n_uavs, 3)
+
+    def physical_actions(self, positions: np.ndarray) -> np.ndarray:
+        """Per-UAV physical actions ``(I_m, v_m, phi_m, omega_m)``, shape ``(N, 4)``, for positions ``(N, 3)`` (m)."""
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Joint normalised actions in ``[-1, 1]`` (shape ``(4 N,)``, or ``(n_envs, 4 N)`` for a batch).
+
+        :param observation: the centralised env's observation, shape ``(3 N + 4,)`` or ``(n_envs, 3 N + 4)``.
+        :param state: unused (no recurrent state); kept for the Stable-Baselines3 signature.
+        :param episode_start: unused.
+        :param deterministic: unused (the policy is deterministic).
+        :return: ``(action, None)``.
+        """
+        observation = np.asarray(observation, dtype=float)
+        batch = observation.reshape(-1, observation.shape[-1])
+        actions = np.stack([self.physical_actions(p) for p in self.uav_positions(batch)])
+        scaled = 2.0 * (actions - self._action_low) / (self._action_high - self._action_low) - 1.0
+        joint = np.clip(scaled, -1.0, 1.0).reshape(batch.shape[0], -1).astype(np.float32)
+        return (joint[0] if observation.ndim == 1 else joint), None
+
+
+class HoverPolicy(ScriptedPolicy):
+    """Every UAV at full excitation, hovering where it started."""
+
+    name = "hover"
+
+    def physical_actions(self, positions: np.ndarray) -> np.ndarray:
+        actions = np.zeros((self.n_uavs, 4))
+        actions[:, 0] = 1.0
+        actions[:, 1] = self.config.min_horizontal_speed_mps
+        return actions
+
+
+class TowardRisPolicy(ScriptedPolicy):
+    """Full excitation; fly to a line formation on the box face nearest the STAR-RIS, then hover.
+
+    :param config: the scenario.
+    :param spacing_m: distance between neighbouring formation slots (m); clipped so that the formation
+        fits the box. Several wavelengths, so that the array's normalising integral is that of
+        independent elements.
+    :param margin_m: distance kept from the box's faces (m), so that rounding never flags a UAV outside.
+    :param cruise_speed_mps: horizontal cruise speed (m/s); ``None`` is the maximum-endurance speed ``v_me``
+        (on the default scenario it spends less energy per episode than the maximum-range speed ``v_mr``,
+        whose lower energy per metre does not pay on paths of a few tens of metres).
+    """
+
+    name = "toward_ris"
+
+    def __init__(
+        self,
+        config: ScenarioConfig,
+        spacing_m: float = 2.0,
+        margin_m: float = 1.0,
+        cruise_speed_mps: float | None = None,
+    ) -> None:
+        super().__init__(config)
+        if not spacing_m > 0.0 or not margin_m >= 0.0:
+            raise ValueError(f"spacing_m must be > 0 and margin_m >= 0, got {spacing_m} and {margin_m}")
+        scn = self.scenario
+        low, high = scn.area_low + margin_m, scn.area_high - margin_m
+        if np.any(low > high):
+            raise ValueError(f"margin_m={margin_m} leaves no room inside the flight box")
+        cruise = scn.max_endurance_speed if cruise_speed_mps is None else float(cruise_speed_mps)
+        self.cruise_speed = float(
+            np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps)
+        )
+        anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
+        anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
+        # Formation along x (the STAR-RIS's column axis), centred on the anchor as far as the box allows.
+        width = min(spacing_m * (self.n_uavs - 1), high[0] - low[0])
+        offsets = np.linspace(-width / 2, width / 2, self.n_uavs) if self.n_uavs > 1 else np.zeros(1)
+        centre_x = np.clip(anchor[0], low[0] + width / 2, high[0] - width / 2)
+        self.slots = np.tile(anchor, (self.n_uavs, 1))
+        self.slots[:, 0] = centre_x + offsets
+
+    def physical_actions(self, positions: np.ndarray) -> np.ndarray:
+        config = self.config
+        targets = np.empty_like(self.slots)
+        targets[np.argsort(positions[:, 0], kind="stable")] = self.slots
+        to_target = targets - positions
+        dt = config.slot_s
+        horizontal = np.hypot(to_target[:, 0], to_target[:, 1])
+        actions = np.empty((self.n_uavs, 4))
+        actions[:, 0] = 1.0
+        actions[:, 1] = np.maximum(np.minimum(self.cruise_speed, horizontal / dt), config.min_horizontal_speed_mps)
+        actions[:, 2] = np.arctan2(to_target[:, 1], to_target[:, 0])
+        actions[:, 3] = np.clip(to_target[:, 2] / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
+        return actions
+
+
+SCRIPTED_POLICIES: dict[str, type[ScriptedPolicy]] = {cls.name: cls for cls in (HoverPolicy, TowardRisPolicy)}
+
+
+def make_scripted_policy(name: str, env: Any, **kwargs: Any) -> ScriptedPolicy:
+    """A scripted policy by name for an env of this package (or a wrapper of one), or a :class:`ScenarioConfig`.
+
+    :param name: one of :data:`SCRIPTED_POLICIES`.
+    :param env: the env (its ``config`` attribute is read through ``unwrapped``) or the config itself.
+    :param kwargs: further keywords of the policy's class.
+    """
+    if name not in SCRIPTED_POLICIES:
+        raise ValueError(f"unknown scripted policy {name!r}; choose one of {sorted(SCRIPTED_POLICIES)}")
+    config = env if isinstance(env, ScenarioConfig) else getattr(getattr(env, "unwrapped", env), "config", None)
+    if not isinstance(config, ScenarioConfig):
+        raise ValueError(f"make_scripted_policy needs an env of star_ris_uvaa or a ScenarioConfig, got {env!r}")
+    return SCRIPTED_POLICIES[name](config, **kwargs)
