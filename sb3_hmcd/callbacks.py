@@ -21,6 +21,9 @@ key                type, unit                  episode metric (``rollout/<name>`
 ``collisions``     ``(N,)`` close neighbours   ``collisions``: colliding pairs summed over slots
 ``out_of_bounds``  ``(N,)`` bool               ``out_of_bounds``: UAV-slots outside the area
 ``ris_objective``  float                       ``ris_objective``: mean over the slots
+``reward_terms``   dict of ``(N,)`` arrays     ``term_<name>``: each term of eq. 21 summed over the
+                                               episode (mean over the UAVs)
+``agent_rewards``  ``(N,)``                    ``return_uav_<m>``: each UAV's episode return
 =================  ==========================  ================================================
 
 When the model exposes a mean attention entropy (``attention_entropy``, an attribute, property or method
@@ -76,6 +79,7 @@ class EpisodeMetrics:
         """Forget the current episode."""
         self._sums = {}
         self._counts = {}
+        self._episode_totals: set[str] = set()
         self.slots = 0
 
     def _add(self, name: str, value: float) -> None:
@@ -104,6 +108,15 @@ class EpisodeMetrics:
             self._add("out_of_bounds", float(np.count_nonzero(info["out_of_bounds"])))
         if "ris_objective" in info:
             self._add("ris_objective", float(info["ris_objective"]))
+        for term, values in info.get("reward_terms", {}).items():
+            self._add_total(f"term_{term}", float(np.mean(values)))
+        if "agent_rewards" in info:
+            for agent, value in enumerate(np.asarray(info["agent_rewards"], dtype=float).reshape(-1)):
+                self._add_total(f"return_uav_{agent}", float(value))
+
+    def _add_total(self, name: str, value: float) -> None:
+        self._add(name, value)
+        self._episode_totals.add(name)
 
     #: Metrics summed over the episode; all others are means over the slots.
     TOTALS = frozenset({"energy_kj", "collisions", "out_of_bounds"})
@@ -111,7 +124,8 @@ class EpisodeMetrics:
     def summary(self) -> dict[str, float]:
         """The episode metrics so far (name -> value in the unit of :data:`METRIC_UNITS`)."""
         result = {
-            name: total if name in self.TOTALS else total / self._counts[name] for name, total in self._sums.items()
+            name: total if name in self.TOTALS or name in self._episode_totals else total / self._counts[name]
+            for name, total in self._sums.items()
         }
         result["slots"] = float(self.slots)
         return result
@@ -185,8 +199,12 @@ class DomainMetricsCallback(BaseCallback):
         if self._csv_file is None:
             path = os.path.join(self.log_dir, "episodes.csv")
             exists = os.path.isfile(path) and os.path.getsize(path) > 0
-            self._csv_file = open(path, "a", newline="")  # noqa: SIM115 - kept open across steps
             fields = ["timesteps", "episode_reward", "episode_length", *METRIC_UNITS]
+            fields += [name for name in row if name not in fields]  # reward terms and per-UAV returns
+            if exists:  # a resumed run keeps the columns of the file it continues
+                with open(path, newline="") as existing:
+                    fields = next(csv.reader(existing), fields)
+            self._csv_file = open(path, "a", newline="")  # noqa: SIM115 - kept open across steps
             self._csv_writer = csv.DictWriter(self._csv_file, fieldnames=fields, extrasaction="ignore")
             if not exists:
                 self._csv_writer.writeheader()

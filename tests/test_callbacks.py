@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch as th
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common.logger import KVWriter, configure
 
 import star_ris_uvaa
 from sb3_hmcd import HMCD, RandomAgent
@@ -131,3 +131,52 @@ def test_optional_wandb_callback_is_a_noop_without_a_run() -> None:
     assert not callback.active
     env = gym.make(star_ris_uvaa.ENV_ID, **SMALL)
     RandomAgent("MlpPolicy", env, seed=0).learn(10, callback=callback)
+
+
+def test_reward_terms_and_per_uav_returns_add_up_to_the_episode_reward() -> None:
+    """``term_*`` (eq. 21's terms, summed over the episode, mean over UAVs) add up to the team return, which
+    is the mean of the per-UAV returns ``return_uav_*`` (the scalar reward is the mean of the agent rewards)."""
+    env = gym.make(star_ris_uvaa.ENV_ID, **SMALL)
+    env.reset(seed=4)
+    env.action_space.seed(4)
+    metrics, team_return, done = EpisodeMetrics(), 0.0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        metrics.add(info)
+        team_return += float(reward)
+        done = terminated or truncated
+    summary = metrics.summary()
+    terms = {name: value for name, value in summary.items() if name.startswith("term_")}
+    assert set(terms) == {f"term_{name}" for name in info["reward_terms"]}
+    assert sum(terms.values()) == pytest.approx(team_return, rel=1e-9)
+    returns = [summary[f"return_uav_{m}"] for m in range(SMALL["n_uavs"])]
+    assert np.mean(returns) == pytest.approx(team_return, rel=1e-9)
+    assert summary["term_out_of_bounds_penalty"] <= 0.0 and summary["term_rate"] >= 0.0
+
+
+def test_learner_diagnostics_reach_the_logger() -> None:
+    """Q and target scales, log-probabilities and saturation per UAV; zeta and the flown and policy speeds."""
+    env = make_vec_env(star_ris_uvaa.ENV_ID, n_envs=1, env_kwargs=SMALL, seed=0)
+    model = HMCD("MlpPolicy", env, learning_starts=20, batch_size=16, seed=0, policy_kwargs={"net_arch": [16]})
+    values: dict[str, Any] = {}
+
+    class Capture(KVWriter):
+        def write(self, key_values: dict[str, Any], *_: Any) -> None:
+            values.update(key_values)
+
+        def close(self) -> None:
+            pass
+
+    logger = configure(None, [])
+    logger.output_formats.append(Capture())
+    model.set_logger(logger)
+    model.learn(40, callback=DomainMetricsCallback(), log_interval=1)
+    for name in ("q_value", "target_q", "log_prob", "actor_saturated_fraction"):
+        assert math.isfinite(values[f"train/{name}"])
+        assert all(f"train/{name}_uav_{m}" in values for m in range(SMALL["n_uavs"]))
+    assert 0.0 <= values["train/actor_saturated_fraction"] <= 1.0
+    assert 0.0 < values["rollout/zeta"] <= 1.0  # the progress at the logged steps
+    assert 0.0 <= values["rollout/flown_speed_mps"] <= 20.0
+    assert 0.0 <= values["rollout/policy_speed_mps"] <= 20.0
+    assert 0.0 <= values["rollout/saturated_fraction"] <= 1.0
+    assert any(key.startswith("rollout/term_") for key in values)

@@ -70,8 +70,8 @@ from .fast_layout import (
     P_TIP_SQ,
     P_V0_2,
     P_V0_4,
-    ROW_ENERGY,
     ROW_EARNS,
+    ROW_ENERGY,
     ROW_SPEED,
     ROW_TERMS,
     ROW_TOTAL,
@@ -85,8 +85,8 @@ from .fast_layout import (
 
 __all__ = [
     "N_ROWS",
-    "ROW_ENERGY",
     "ROW_EARNS",
+    "ROW_ENERGY",
     "ROW_SPEED",
     "ROW_TERMS",
     "ROW_TOTAL",

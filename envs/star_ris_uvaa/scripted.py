@@ -25,6 +25,9 @@ from .config import ScenarioConfig
 from .core import observation_scaling, physical_action_bounds
 from .scenario import Scenario
 
+#: Distance (m) from its formation slot under which a UAV counts as arrived and hovers.
+ARRIVED_M = 0.01
+
 __all__ = ["SCRIPTED_POLICIES", "HoverPolicy", "ScriptedPolicy", "TowardRisPolicy", "make_scripted_policy"]
 
 
@@ -119,9 +122,7 @@ class TowardRisPolicy(ScriptedPolicy):
         if np.any(low > high):
             raise ValueError(f"margin_m={margin_m} leaves no room inside the flight box")
         cruise = scn.max_endurance_speed if cruise_speed_mps is None else float(cruise_speed_mps)
-        self.cruise_speed = float(
-            np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps)
-        )
+        self.cruise_speed = float(np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps))
         anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
         anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
         # Formation along x (the STAR-RIS's column axis), centred on the anchor as far as the box allows.
@@ -140,9 +141,12 @@ class TowardRisPolicy(ScriptedPolicy):
         horizontal = np.hypot(to_target[:, 0], to_target[:, 1])
         actions = np.empty((self.n_uavs, 4))
         actions[:, 0] = 1.0
+        # Within ARRIVED_M of its slot a UAV hovers: the float32 observation only locates it to a few micrometres.
+        horizontal = np.where(horizontal < ARRIVED_M, 0.0, horizontal)
+        vertical = np.where(np.abs(to_target[:, 2]) < ARRIVED_M, 0.0, to_target[:, 2])
         actions[:, 1] = np.maximum(np.minimum(self.cruise_speed, horizontal / dt), config.min_horizontal_speed_mps)
         actions[:, 2] = np.arctan2(to_target[:, 1], to_target[:, 0])
-        actions[:, 3] = np.clip(to_target[:, 2] / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
+        actions[:, 3] = np.clip(vertical / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
         return actions
 
 

@@ -25,6 +25,10 @@ __all__ = ["MultiAgentSAC"]
 
 _allocator_warmed = False
 
+#: An action component with ``|a| > SATURATED`` (normalised) counts as saturated in the logs: the tanh
+#: squashing sits on its flat tail there, so the gradient through it is small.
+SATURATED = 0.99
+
 
 def _keep_freed_cpu_memory() -> None:
     """
@@ -328,6 +332,12 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         schedule = LinearSchedule(0.0, 1.0, self.velocity_transition_fraction)
         return float(np.clip(schedule(self._current_progress_remaining), 0.0, 1.0))
 
+    def _agent_speeds(self, scaled_actions: np.ndarray) -> np.ndarray:
+        """Horizontal speeds (m/s) of normalised joint actions ``(n_envs, N * action_dim)``, shape ``(n_envs, N)``."""
+        assert self._velocity_guidance is not None
+        blocks = scaled_actions.reshape(scaled_actions.shape[0], self.layout.n_agents, self.layout.agent_action_dim)
+        return self._velocity_guidance.speed_from_action(blocks[..., self._velocity_guidance.action_index])
+
     def _sample_action(
         self,
         learning_starts: int,
@@ -335,16 +345,21 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        guidance = self._velocity_guidance
         if self.velocity_transition:
-            assert self._velocity_guidance is not None
-            buffer_action, _ = blend_velocity(
-                buffer_action,
-                self.velocity_zeta(),
-                self._velocity_guidance,
-                self.layout.n_agents,
-                self.layout.agent_action_dim,
+            assert guidance is not None
+            zeta = self.velocity_zeta()
+            policy_speed = self._agent_speeds(buffer_action)
+            buffer_action, flown_speed = blend_velocity(
+                buffer_action, zeta, guidance, self.layout.n_agents, self.layout.agent_action_dim
             )
             action = self.policy.unscale_action(buffer_action)
+            self.logger.record_mean("rollout/zeta", zeta)
+            self.logger.record_mean("rollout/policy_speed_mps", float(policy_speed.mean()))
+            self.logger.record_mean("rollout/flown_speed_mps", float(flown_speed.mean()))
+        elif guidance is not None:
+            self.logger.record_mean("rollout/flown_speed_mps", float(self._agent_speeds(buffer_action).mean()))
+        self.logger.record_mean("rollout/saturated_fraction", float(np.mean(np.abs(buffer_action) > SATURATED)))
         if not np.all(np.isfinite(buffer_action)):
             raise ValueError(
                 f"The policy produced non-finite actions {buffer_action}; they were not stored. "
@@ -401,6 +416,12 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
                 target_q = rewards + (1 - replay_data.dones) * discounts * next_q
 
             current_q = self.critic(replay_data.observations, replay_data.actions)
+            stats["q_value"].append(current_q[0].detach().mean(dim=0))
+            stats["target_q"].append(target_q.mean(dim=0))
+            if log_prob is not None:
+                stats["log_prob"].append(log_prob.detach().mean(dim=0))
+            own = actions_pi.detach().reshape(-1, self.layout.n_agents, self.layout.agent_action_dim)
+            stats["actor_saturated_fraction"].append((own.abs() > SATURATED).float().mean(dim=(0, 2)))
             if isinstance(self.critic, AttentionCritic):
                 entropy = self.critic.attention_entropy()
                 if entropy is not None:
