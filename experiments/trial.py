@@ -137,33 +137,40 @@ def write_json_atomically(path: Path, data: Any) -> None:
         raise
 
 
-def build_policy(spec: TrialSpec) -> Any:
-    """The model (or scripted policy) of a trial, untrained, on a monitored env."""
+def build_policy(spec: TrialSpec, tensorboard: Path | None = None) -> Any:
+    """The model (or scripted policy) of a trial, untrained, on a monitored env; TensorBoard logs in ``tensorboard``."""
     env = make_env(spec.env_kwargs)
     if spec.algo in SCRIPTED_POLICIES:
         return make_scripted_policy(spec.algo, env)
     policy, kwargs, _ = zoo_hyperparams(spec.algo, spec.hyperparams)
-    return available_algorithms()[spec.algo](policy, env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
+    cls = available_algorithms()[spec.algo]
+    log = None if tensorboard is None else str(tensorboard)
+    return cls(policy, env, seed=spec.seed, device="cpu", verbose=0, tensorboard_log=log, **kwargs)
 
 
-def run_trial(spec: TrialSpec, out: Path | None = None, threads: int = 1) -> dict[str, Any]:
+def run_trial(
+    spec: TrialSpec, out: Path | None = None, threads: int = 1, tensorboard: Path | None = None
+) -> dict[str, Any]:
     """Train (where the policy learns) and evaluate one trial; write ``out / "result.json"`` when ``out`` is given.
 
     :param spec: the trial.
     :param out: result folder (created); ``None`` writes nothing.
     :param threads: torch threads of this process.
+    :param tensorboard: TensorBoard folder; the run is named ``<label>_seed<seed>`` (``None``: no logs).
     :return: the result: ``spec``, ``episodes`` (final evaluation, one row per seed), ``curve`` (learning-curve
         evaluations), ``history`` (training episodes), ``train_seconds``, ``commit``.
     """
     th.set_num_threads(threads)
     start = time.perf_counter()
-    model = build_policy(spec)
+    model = build_policy(spec, tensorboard)
     seeds = eval_seeds(spec.eval_episodes)
     env_kwargs = dict(spec.env_kwargs)
     curve = EvaluationCurveCallback(lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every)
     metrics = DomainMetricsCallback(keep_history=True)
     if spec.trained and spec.timesteps > 0:
-        model.learn(spec.timesteps, callback=CallbackList([metrics, curve]))
+        model.learn(
+            spec.timesteps, callback=CallbackList([metrics, curve]), tb_log_name=f"{spec.label}_seed{spec.seed}"
+        )
     train_seconds = time.perf_counter() - start
     episodes = episode_rows(evaluate(model, env_kwargs, seeds))
     result = {
@@ -195,10 +202,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--label", default="")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
     args = parser.parse_args(argv)
     spec = TrialSpec(args.algo, args.seed, args.timesteps, parse_overrides(args.env), parse_overrides(args.param),
                      args.eval_episodes, args.eval_every, args.label)  # fmt: skip
-    result = run_trial(spec, args.out, args.threads)
+    result = run_trial(spec, args.out, args.threads, args.tensorboard)
     summary = "  ".join(f"{key} {value:.3f}" for key, value in result["summary"].items())
     print(f"{spec.label} seed {spec.seed}: {summary}  ({result['total_seconds']:.0f} s)")
     return result
