@@ -4,9 +4,11 @@
    the rl-zoo path, ``python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml`` with the
    paper's hyperparameters and a CPU-sized budget (``--timesteps``; the paper's is 300,000), a
    progress bar, periodic ``EvalCallback`` evaluations and TensorBoard logs.
-2. Evaluates the trained policy (deterministic) and RandomAgent on the same env seeds.
-3. Prints a table (sum rate, energy, reward), writes ``results.json``, a learning-curve PNG and a
-   top-view trajectory PNG, and prints where everything went.
+2. Evaluates the trained policy (deterministic), RandomAgent and the scripted references ``hover`` and
+   ``toward_ris`` (:mod:`star_ris_uvaa.scripted`) on the same env seeds.
+3. Prints a table (sum rate, energy, reward), the difference of HMCD's episode reward to each other policy
+   with a 95% bootstrap CI (paired by evaluation seed), writes ``results.json``, a learning-curve PNG and
+   a top-view trajectory PNG, and prints where everything went.
 
 Usage: ``python -m experiments.main_job [--timesteps 6000] [--eval-episodes 5] [--seed 0]
 [--out outputs/main_job] [--track] [key=value ...]`` where each ``key=value`` overrides a
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,6 +36,7 @@ from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd import train as zoo_train
 from sb3_hmcd.callbacks import EpisodeMetrics
+from star_ris_uvaa.scripted import make_scripted_policy
 
 #: Training budget of ``make train`` (slots); sized for under 10 minutes on 2 CPU cores (see docs/training.md).
 DEFAULT_TIMESTEPS = 6000
@@ -107,6 +111,27 @@ def format_table(summaries: dict[str, dict[str, dict[str, float]]], n_episodes: 
     return "\n".join(lines)
 
 
+def paired_difference(
+    first: Sequence[dict[str, Any]], second: Sequence[dict[str, Any]], key: str = "episode_reward"
+) -> dict[str, float]:
+    """Mean of ``first - second`` over episodes paired by env seed, with a 95% percentile bootstrap CI.
+
+    :param first: evaluation episodes of one policy (:func:`evaluate`).
+    :param second: the other policy's episodes on the same seeds.
+    :param key: the compared column.
+    :return: ``mean``, ``low``, ``high``.
+    """
+    from scipy.stats import bootstrap
+
+    by_seed = {episode["seed"]: episode[key] for episode in second}
+    differences = np.array([episode[key] - by_seed[episode["seed"]] for episode in first], dtype=float)
+    if differences.size < 2:
+        return {"mean": float(differences.mean()), "low": math.nan, "high": math.nan}
+    interval = bootstrap((differences,), np.mean, n_resamples=10_000, method="percentile", random_state=0)
+    low, high = interval.confidence_interval
+    return {"mean": float(differences.mean()), "low": float(low), "high": float(high)}
+
+
 def read_episodes(path: Path) -> dict[str, list[float]]:
     """Columns of a run's ``episodes.csv`` (written by :class:`~sb3_hmcd.callbacks.DomainMetricsCallback`)."""
     with open(path, newline="") as handle:
@@ -134,10 +159,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     seeds = [EVAL_SEED_BASE + i for i in range(args.eval_episodes)]
     hmcd = HMCD.load(run / f"{star_ris_uvaa.ENV_ID}.zip", device="cpu")
-    random_agent = RandomAgent("MlpPolicy", gym.make(star_ris_uvaa.ENV_ID, **env_kwargs), seed=args.seed)
-    results = {"HMCD": evaluate(hmcd, env_kwargs, seeds), "RandomAgent": evaluate(random_agent, env_kwargs, seeds)}
+    reference_env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
+    policies: dict[str, Any] = {
+        "HMCD": hmcd,
+        "RandomAgent": RandomAgent("MlpPolicy", reference_env, seed=args.seed),
+        "hover": make_scripted_policy("hover", reference_env),
+        "toward_ris": make_scripted_policy("toward_ris", reference_env),
+    }
+    results = {name: evaluate(policy, env_kwargs, seeds) for name, policy in policies.items()}
     summaries = {name: summarise(episodes) for name, episodes in results.items()}
     print(format_table(summaries, len(seeds)))
+    differences = {name: paired_difference(results["HMCD"], episodes) for name, episodes in results.items()}
+    del differences["HMCD"]
+    for name, difference in differences.items():
+        print(f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
+              f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by seed)")  # fmt: skip
 
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
     config = env.config  # type: ignore[attr-defined]
@@ -146,8 +182,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     plot_learning_curve(
         read_episodes(run / "episodes.csv"), curve_path,
         evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
-        baselines={"RandomAgent (evaluation)": {k: summaries["RandomAgent"][k]["mean"]
-                                                for k in ("episode_reward", "rate_mbps")}},
+        baselines={f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
+                   for name in ("RandomAgent", "hover", "toward_ris")},
         title=f"HMCD, {args.timesteps} training slots (seed {args.seed})",
     )  # fmt: skip
     trajectory_path = plot_trajectories(
@@ -157,7 +193,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         title=f"Top view, evaluation episode seed {seeds[0]}",
     )  # fmt: skip
     report = {"timesteps": args.timesteps, "seed": args.seed, "train_seconds": train_seconds, "run": str(run),
-              "eval_seeds": seeds, "env_kwargs": env_kwargs, "summary": summaries}  # fmt: skip
+              "eval_seeds": seeds, "env_kwargs": env_kwargs, "summary": summaries,
+              "hmcd_minus": differences}  # fmt: skip
     (out / "results.json").write_text(json.dumps(report, indent=2, default=str))
     print(f"learning curve:  {curve_path}\ntrajectories:    {trajectory_path}\nresults:         {out / 'results.json'}")
     print(f"model and logs:  {run}\ntensorboard:     tensorboard --logdir {out / 'tensorboard'}")

@@ -33,6 +33,15 @@ def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytes
         assert str(out / name) in printed
     results = json.loads((out / "results.json").read_text())
     assert results["eval_seeds"] == [main_job.EVAL_SEED_BASE, main_job.EVAL_SEED_BASE + 1]
-    assert set(results["summary"]) == {"HMCD", "RandomAgent"}
+    assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}
     assert report["summary"]["RandomAgent"]["rate_mbps"]["mean"] > 0
+    # HMCD minus each reference, paired by seed: the mean is the difference of the two means.
+    for name in ("RandomAgent", "hover", "toward_ris"):
+        difference = results["hmcd_minus"][name]
+        expected = (
+            results["summary"]["HMCD"]["episode_reward"]["mean"] - results["summary"][name]["episode_reward"]["mean"]
+        )
+        assert difference["mean"] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        assert difference["low"] <= difference["mean"] <= difference["high"]
+        assert f"HMCD - {name}" in printed
     assert (Path(report["run"]) / "StarRisUvaa-v0.zip").is_file()
