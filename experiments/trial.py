@@ -131,6 +131,9 @@ def write_json_atomically(path: Path, data: Any) -> None:
             json.dump(data, stream, indent=1, default=str)
             stream.flush()
             os.fsync(stream.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp's 0600 would make result files private
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
@@ -149,7 +152,11 @@ def build_policy(spec: TrialSpec, tensorboard: Path | None = None) -> Any:
 
 
 def run_trial(
-    spec: TrialSpec, out: Path | None = None, threads: int = 1, tensorboard: Path | None = None
+    spec: TrialSpec,
+    out: Path | None = None,
+    threads: int = 1,
+    tensorboard: Path | None = None,
+    save_model: bool = False,
 ) -> dict[str, Any]:
     """Train (where the policy learns) and evaluate one trial; write ``out / "result.json"`` when ``out`` is given.
 
@@ -157,6 +164,7 @@ def run_trial(
     :param out: result folder (created); ``None`` writes nothing.
     :param threads: torch threads of this process.
     :param tensorboard: TensorBoard folder; the run is named ``<label>_seed<seed>`` (``None``: no logs).
+    :param save_model: also save the trained model as ``out / "model.zip"`` (never committed).
     :return: the result: ``spec``, ``episodes`` (final evaluation, one row per seed), ``curve`` (learning-curve
         evaluations), ``history`` (training episodes), ``train_seconds``, ``commit``.
     """
@@ -172,13 +180,21 @@ def run_trial(
             spec.timesteps, callback=CallbackList([metrics, curve]), tb_log_name=f"{spec.label}_seed{spec.seed}"
         )
     train_seconds = time.perf_counter() - start
-    episodes = episode_rows(evaluate(model, env_kwargs, seeds))
+    evaluated = evaluate(model, env_kwargs, seeds)
+    episodes = episode_rows(evaluated)
+    first = evaluated[0]
     result = {
         "spec": asdict(spec),
         "label": spec.label,
         "episodes": episodes,
         "summary": {key: float(np.mean([row[key] for row in episodes])) for key in EPISODE_KEYS},
         "curve": curve.points,
+        # The first evaluation episode's tracks (m, to the centimetre), for trajectory figures without retraining.
+        "tracks": {
+            "seed": int(first["seed"]),
+            "uav_positions": np.round(first["uav_positions"], 2).tolist(),
+            "user_positions": np.round(first["user_positions"], 2).tolist(),
+        },
         "history": metrics.history,
         "train_seconds": train_seconds,
         "total_seconds": time.perf_counter() - start,
@@ -187,6 +203,8 @@ def run_trial(
     }
     if out is not None:
         write_json_atomically(out / "result.json", result)
+        if save_model and spec.trained:
+            model.save(out / "model.zip")
     return result
 
 
@@ -203,10 +221,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
+    parser.add_argument("--save-model", action="store_true", help="save the trained model as OUT/model.zip")
     args = parser.parse_args(argv)
     spec = TrialSpec(args.algo, args.seed, args.timesteps, parse_overrides(args.env), parse_overrides(args.param),
                      args.eval_episodes, args.eval_every, args.label)  # fmt: skip
-    result = run_trial(spec, args.out, args.threads, args.tensorboard)
+    result = run_trial(spec, args.out, args.threads, args.tensorboard, args.save_model)
     summary = "  ".join(f"{key} {value:.3f}" for key, value in result["summary"].items())
     print(f"{spec.label} seed {spec.seed}: {summary}  ({result['total_seconds']:.0f} s)")
     return result
