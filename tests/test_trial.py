@@ -1,0 +1,72 @@
+"""One experiment trial: trains through the zoo config, evaluates on the shared seeds, writes one result file."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from experiments.trial import TrialSpec, main, run_trial, write_json_atomically
+
+TINY_ENV = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
+TINY_PARAMS = {"learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_arch": [16]}}
+
+
+def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> None:
+    spec = TrialSpec("hmcd", seed=3, timesteps=80, env_kwargs=TINY_ENV, hyperparams=TINY_PARAMS,
+                     eval_episodes=3, eval_every=40)  # fmt: skip
+    result = run_trial(spec, tmp_path, tensorboard=tmp_path / "tb", save_model=True)
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["summary"] == pytest.approx(result["summary"])
+    assert [row["seed"] for row in saved["episodes"]] == [100_000, 100_001, 100_002]
+    assert [point["timesteps"] for point in saved["curve"]] == [40.0, 80.0]
+    assert len(saved["history"]) == 80 // TINY_ENV["horizon"]  # one row per training episode
+    tracks = np.array(saved["tracks"]["uav_positions"])
+    assert tracks.shape == (TINY_ENV["horizon"] + 1, TINY_ENV["n_uavs"], 3)
+    assert saved["summary"]["episode_reward"] == pytest.approx(
+        np.mean([e["episode_reward"] for e in saved["episodes"]])
+    )
+    assert saved["commit"] and saved["spec"]["seed"] == 3 and saved["train_seconds"] > 0
+    assert (tmp_path / "model.zip").is_file()
+    assert any((tmp_path / "tb").glob("hmcd*_seed3_1/events.*"))
+    assert not list(tmp_path.glob(".result.json.*"))  # no temporary file left behind
+
+
+def test_untrained_trials_are_deterministic_and_need_no_training(tmp_path: Path) -> None:
+    first = run_trial(TrialSpec("toward_ris", eval_episodes=2, env_kwargs=TINY_ENV))
+    again = run_trial(TrialSpec("toward_ris", seed=7, eval_episodes=2, env_kwargs=TINY_ENV))
+    assert first["episodes"] == again["episodes"]  # the evaluation seeds, not the trial seed, drive the env
+    assert first["history"] == [] and first["curve"] == []
+    assert first["summary"]["out_of_bounds"] == 0.0
+
+
+def test_the_command_line_parses_overrides_literally(tmp_path: Path) -> None:
+    result = main(["--algo", "hover", "--eval-episodes", "1", "--env", "n_uavs=3", "horizon=5",
+                   "--label", "hover-3", "--out", str(tmp_path)])  # fmt: skip
+    assert result["spec"]["env_kwargs"] == {"n_uavs": 3, "horizon": 5}
+    assert result["label"] == "hover-3"
+
+
+def test_bad_specs_are_clear_errors() -> None:
+    with pytest.raises(ValueError, match=r"TrialSpec\.algo must be one of"):
+        TrialSpec("ppo")
+    with pytest.raises(ValueError, match="eval_episodes >= 1"):
+        TrialSpec("hmcd", eval_episodes=0)
+    assert TrialSpec("hmcd", hyperparams={"gamma": 0.99}).label == "hmcd[gamma=0.99]"
+
+
+def test_atomic_json_write_keeps_the_old_file_when_serialisation_fails(tmp_path: Path) -> None:
+    path = tmp_path / "result.json"
+    write_json_atomically(path, {"ok": 1})
+    with pytest.raises(ValueError):
+        write_json_atomically(path, {"bad": float("nan")} | {"circular": None} | _circular())
+    assert json.loads(path.read_text()) == {"ok": 1}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+
+
+def _circular() -> dict:
+    loop: dict = {}
+    loop["self"] = loop
+    return {"loop": loop}
