@@ -3,7 +3,9 @@
 ## Action Space
 ``Box(-1, 1, (4 N,), float32)``, agent-major: UAV ``m`` owns ``[4m : 4m + 4]`` = (``I_m``, horizontal
 speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the per-UAV bounds of
-:class:`~star_ris_uvaa.parallel_env.StarRisUvaaParallelEnv` (e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``).
+:class:`~star_ris_uvaa.parallel_env.StarRisUvaaParallelEnv` (e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``);
+with ``horizontal_action="cartesian"`` the middle two are ``(v_x, v_y) / v_max`` instead
+(:mod:`star_ris_uvaa.actions`).
 
 ## Observation Space
 The normalised global state of eq. 18, ``Box(-1, 1, (3 N + 4,), float32)``:
@@ -35,6 +37,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from .actions import normalised_to_physical
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
 
@@ -57,11 +60,9 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.observation_layout = {"per_agent": 3, "shared": 4}
         self.observation_space = self.parallel_env.observation_space("uav_0")
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
-        self._low = self._simulator.action_low
-        self._span = self._simulator.action_high - self._simulator.action_low
 
     @property
-    def velocity_guidance(self) -> dict[str, float | int]:
+    def velocity_guidance(self) -> dict[str, float | int | str]:
         """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
         return self._simulator.velocity_guidance
 
@@ -70,9 +71,10 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         return None
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
-        """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first)."""
-        scaled = np.clip(np.asarray(action, dtype=float).reshape(self.n_agents, self.agent_action_dim), -1.0, 1.0)
-        return self._low + (scaled + 1.0) * 0.5 * self._span
+        """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first; the frame of
+        ``horizontal_action``, see :mod:`star_ris_uvaa.actions`)."""
+        per_uav = np.asarray(action, dtype=float).reshape(self.n_agents, self.agent_action_dim)
+        return normalised_to_physical(per_uav, self.config)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

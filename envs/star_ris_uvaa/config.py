@@ -24,6 +24,7 @@ RIS_CONTROLLERS = ("atso", "cophase", "random", "fixed")
 ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
 INFEASIBLE_REWARDS = ("replace", "add")
+HORIZONTAL_ACTIONS = ("polar", "cartesian")
 
 
 def _f(default: Any, unit: str, low: float | None = None, high: float | None = None, **extra: Any) -> Any:
@@ -44,6 +45,8 @@ class ScenarioConfig:
     max_horizontal_speed_mps: float = _f(20.0, "m/s", 0.0, 100.0)  # * above v_mr = 18.3 m/s
     min_horizontal_speed_mps: float = _f(0.0, "m/s", 0.0, 100.0)
     max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
+    # frame of the centralised view's normalised horizontal action: (speed, heading) as eq. 19, or (v_x, v_y)
+    horizontal_action: str = _f("polar", "-", choices=HORIZONTAL_ACTIONS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * REFERENCE.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements

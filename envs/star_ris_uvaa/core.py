@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import fast_controllers, fast_slot
+from .actions import physical_action_bounds
 from .config import ScenarioConfig
 from .physics.energy import slot_energy
 from .physics.geometry import close_pairs, outside_box
@@ -43,15 +44,6 @@ def observation_scaling(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
         ]
     )
     return mid, half
-
-
-def physical_action_bounds(config: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Per-UAV physical action bounds of eq. 19, each shape ``(N, 4)``: (``I_m``, horizontal speed (m/s),
-    heading (rad), vertical speed (m/s))."""
-    n = config.n_uavs
-    low = np.tile([0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], (n, 1))
-    high = np.tile([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], (n, 1))
-    return low, high
 
 
 @dataclass(frozen=True)
@@ -101,11 +93,13 @@ class UvaaSimulator:
         return self.action_low[0].copy(), self.action_high[0].copy()
 
     @property
-    def velocity_guidance(self) -> dict[str, float | int]:
+    def velocity_guidance(self) -> dict[str, float | int | str]:
         """What the adaptive velocity transition (eq. 29) needs: index of the horizontal speed in a UAV's
-        action, its bounds and ``v_me`` (m/s), and the guidance spread ``sigma_b`` (m/s)."""
+        normalised action (in the ``"cartesian"`` frame, of ``v_x``, followed by ``v_y``), the frame, the speed
+        bounds and ``v_me`` (m/s), and the guidance spread ``sigma_b`` (m/s)."""
         return {
             "action_index": 1,
+            "frame": self.config.horizontal_action,
             "v_min": float(self.config.min_horizontal_speed_mps),
             "v_max": float(self.config.max_horizontal_speed_mps),
             "v_me": float(self.scenario.max_endurance_speed),

@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from .actions import physical_to_normalised
 from .config import ScenarioConfig
-from .core import observation_scaling, physical_action_bounds
+from .core import observation_scaling
 from .scenario import Scenario
 
 #: Distance (m) from its formation slot under which a UAV counts as arrived and hovers.
@@ -45,7 +46,6 @@ class ScriptedPolicy:
         self.scenario = Scenario(config)
         self.n_uavs = config.n_uavs
         self._obs_mid, self._obs_half = observation_scaling(self.scenario)
-        self._action_low, self._action_high = physical_action_bounds(config)
 
     def uav_positions(self, observation: np.ndarray) -> np.ndarray:
         """UAV positions ``(..., N, 3)`` (m) from normalised observations ``(..., 3 N + 4)``."""
@@ -75,8 +75,7 @@ class ScriptedPolicy:
         observation = np.asarray(observation, dtype=float)
         batch = observation.reshape(-1, observation.shape[-1])
         actions = np.stack([self.physical_actions(p) for p in self.uav_positions(batch)])
-        scaled = 2.0 * (actions - self._action_low) / (self._action_high - self._action_low) - 1.0
-        joint = np.clip(scaled, -1.0, 1.0).reshape(batch.shape[0], -1).astype(np.float32)
+        joint = physical_to_normalised(actions, self.config).reshape(batch.shape[0], -1).astype(np.float32)
         return (joint[0] if observation.ndim == 1 else joint), None
 
 

@@ -336,7 +336,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         """Horizontal speeds (m/s) of normalised joint actions ``(n_envs, N * action_dim)``, shape ``(n_envs, N)``."""
         assert self._velocity_guidance is not None
         blocks = scaled_actions.reshape(scaled_actions.shape[0], self.layout.n_agents, self.layout.agent_action_dim)
-        return self._velocity_guidance.speed_from_action(blocks[..., self._velocity_guidance.action_index])
+        return self._velocity_guidance.speeds(blocks)
 
     def _sample_action(
         self,

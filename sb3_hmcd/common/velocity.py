@@ -7,6 +7,10 @@ During training rollouts the speed each UAV flies is
 where ``v_m`` is the policy's speed, ``v_me`` the maximum-endurance speed of the propulsion model and
 ``zeta`` the training progress in [0, 1]. The blended action is what the UAV executes and what the
 replay buffer stores (Algorithm 2, lines 6 and 10).
+
+Two action frames are supported: ``"polar"`` (the speed is one normalised component, mapped affinely onto
+``[v_min, v_max]``) and ``"cartesian"`` (two components ``(v_x, v_y) / v_max``; the blend changes the length
+of that vector and keeps its direction).
 """
 
 from __future__ import annotations
@@ -18,7 +22,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["VelocityGuidance", "blend_velocity"]
+__all__ = ["FRAMES", "VelocityGuidance", "blend_velocity"]
+
+#: Action frames of the horizontal velocity.
+FRAMES = ("polar", "cartesian")
 
 
 @dataclass(frozen=True)
@@ -26,14 +33,16 @@ class VelocityGuidance:
     """
     Energy-optimal speed guidance for the adaptive velocity transition (paper eq. 29).
 
-    Component ``action_index`` of every agent's action block is the horizontal speed; the environment
-    maps the normalised action ``u`` in [-1, 1] affinely to ``v = v_min + (u + 1) / 2 (v_max - v_min)``.
+    In the ``"polar"`` frame component ``action_index`` of every agent's action block is the horizontal
+    speed, mapped from ``u`` in [-1, 1] affinely to ``v = v_min + (u + 1) / 2 (v_max - v_min)``; in the
+    ``"cartesian"`` frame components ``action_index`` and ``action_index + 1`` are ``(v_x, v_y) / v_max``.
 
-    :param action_index: Index of the speed inside one agent's action block.
+    :param action_index: Index of the speed (polar) or of ``v_x`` (Cartesian) inside one agent's action block.
     :param v_min: Lowest speed (m/s), reached at ``u = -1``.
     :param v_max: Highest speed (m/s), reached at ``u = +1``.
     :param v_me: Maximum-endurance speed of the energy model (m/s), the mean of the guidance speed.
     :param sigma: Standard deviation ``sigma_b`` of the guidance speed (m/s).
+    :param frame: ``"polar"`` or ``"cartesian"``.
     """
 
     action_index: int
@@ -41,6 +50,7 @@ class VelocityGuidance:
     v_max: float
     v_me: float
     sigma: float
+    frame: str = "polar"
 
     @classmethod
     def from_dict(cls, guidance: Mapping[str, Any], agent_action_dim: int) -> VelocityGuidance:
@@ -69,15 +79,29 @@ class VelocityGuidance:
             )
         if values["sigma"] < 0:
             raise ValueError(f"`velocity_guidance['sigma']` must be >= 0, got {values['sigma']}.")
-        return cls(action_index=int(index), **values)
+        frame = guidance.get("frame", "polar")
+        if frame not in FRAMES:
+            raise ValueError(f"`velocity_guidance['frame']` must be one of {list(FRAMES)}, got {frame!r}.")
+        if frame == "cartesian" and not index + 1 < agent_action_dim:
+            raise ValueError(
+                f"`velocity_guidance['action_index']`={index} leaves no room for v_y in a block of {agent_action_dim}."
+            )
+        return cls(action_index=int(index), frame=str(frame), **values)
 
     def to_dict(self) -> dict[str, Any]:
         """The guidance as a plain dictionary (the form saved with a model)."""
         return asdict(self)
 
     def speed_from_action(self, normalised: np.ndarray) -> np.ndarray:
-        """Map normalised speed actions in [-1, 1] to m/s."""
+        """Map normalised speed actions in [-1, 1] to m/s (polar frame)."""
         return self.v_min + (normalised + 1.0) * 0.5 * (self.v_max - self.v_min)
+
+    def speeds(self, blocks: np.ndarray) -> np.ndarray:
+        """Horizontal speeds (m/s) of normalised per-agent blocks ``(..., agent_action_dim)``, shape ``(...)``."""
+        i = self.action_index
+        if self.frame == "cartesian":
+            return np.clip(self.v_max * np.hypot(blocks[..., i], blocks[..., i + 1]), self.v_min, self.v_max)
+        return self.speed_from_action(blocks[..., i])
 
     def action_from_speed(self, speed: np.ndarray) -> np.ndarray:
         """Map speeds in m/s to normalised actions (the inverse of :meth:`speed_from_action`)."""
@@ -111,10 +135,18 @@ def blend_velocity(
         raise ValueError(f"`zeta` must lie in [0, 1], got {zeta}.")
     actions = np.array(scaled_actions, copy=True)
     blocks = actions.reshape(actions.shape[0], n_agents, agent_action_dim)
-    v_policy = guidance.speed_from_action(blocks[..., guidance.action_index].astype(np.float64))
+    v_policy = guidance.speeds(blocks.astype(np.float64))
     size = v_policy.shape
     noise = rng.standard_normal(size) if rng is not None else np.random.standard_normal(size)  # noqa: NPY002
     v_guide = guidance.v_me + guidance.sigma * noise
     speed = np.clip(zeta * v_policy + (1.0 - zeta) * v_guide, guidance.v_min, guidance.v_max)
-    blocks[..., guidance.action_index] = np.clip(guidance.action_from_speed(speed), -1.0, 1.0)
+    i = guidance.action_index
+    if guidance.frame == "cartesian":
+        # Same heading, new length; a zero vector has no heading, so it keeps the guidance speed along +x.
+        horizontal = blocks[..., i : i + 2].astype(np.float64)
+        length = np.hypot(horizontal[..., 0], horizontal[..., 1])
+        unit = np.where(length[..., None] > 0, horizontal / np.where(length > 0, length, 1.0)[..., None], [1.0, 0.0])
+        blocks[..., i : i + 2] = np.clip(unit * (speed / guidance.v_max)[..., None], -1.0, 1.0)
+    else:
+        blocks[..., i] = np.clip(guidance.action_from_speed(speed), -1.0, 1.0)
     return actions, speed
