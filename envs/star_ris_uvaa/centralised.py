@@ -37,6 +37,7 @@ import numpy as np
 
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
+from .validation import checked_seed, real_array
 
 
 class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
@@ -77,13 +78,14 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        seed = checked_seed(seed)  # numpy integers too, which Gymnasium's own seeding refuses
         super().reset(seed=seed)
         observation = self._simulator.reset(seed)
         self.parallel_env.agents = list(self.parallel_env.possible_agents)
         return observation, self._simulator.reset_info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        action = np.asarray(action, dtype=float)
+        action = real_array(action, "action")
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         if not np.all(np.isfinite(action)):

@@ -2,7 +2,9 @@
 
 Defaults follow the paper (Sec. VI-A) and, where it is silent, ``REFERENCE.md`` (marked *).
 ``ScenarioConfig.from_kwargs(**kwargs)`` rejects unknown keys; every field is range-checked on
-construction, and errors name the field and its allowed range.
+construction, and errors name the field and its allowed range. Every range is bounded (coordinates
+within :data:`MAX_COORDINATE_M`, weights within :data:`MAX_WEIGHT`, ...), so that no accepted config
+can overflow to ``inf`` or ``NaN`` in a slot.
 """
 
 from __future__ import annotations
@@ -25,6 +27,17 @@ ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
 INFEASIBLE_REWARDS = ("replace", "add")
 
+#: Largest |coordinate| of an area, the STAR-RIS or the reference point (m): 1000 km.
+MAX_COORDINATE_M = 1e6
+#: Highest UAV altitude (m).
+MAX_ALTITUDE_M = 1e4
+#: Narrowest area interval (m): a region must be at least 1 mm wide (observations divide by its half-width).
+MIN_INTERVAL_WIDTH_M = 1e-3
+#: Largest reward weight (lambda_1, lambda_2, zeta_1, zeta_2).
+MAX_WEIGHT = 1e6
+#: Largest rate in the config (QoS thresholds, the rate scale) (bit/s).
+MAX_RATE_BPS = 1e15
+
 
 def _f(default: Any, unit: str, low: float | None = None, high: float | None = None, **extra: Any) -> Any:
     """A dataclass field with a unit and an allowed closed range ``[low, high]`` (None = unbounded)."""
@@ -37,10 +50,11 @@ class ScenarioConfig:
 
     # --- UAV swarm (UVAA) ---
     n_uavs: int = _f(8, "UAVs", 1, 256, integer=True)
-    uav_area_x_m: Interval = _f((1450.0, 1550.0), "m", interval=True)
-    uav_area_y_m: Interval = _f((1350.0, 1450.0), "m", interval=True)  # * RIS side, same as the K users
-    uav_altitude_m: Interval = _f((60.0, 90.0), "m", 0.0, None, interval=True)
-    min_separation_m: float = _f(0.5, "m", 0.0, None)
+    uav_area_x_m: Interval = _f((1450.0, 1550.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
+    # * RIS side, same as the K users
+    uav_area_y_m: Interval = _f((1350.0, 1450.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
+    uav_altitude_m: Interval = _f((60.0, 90.0), "m", 0.0, MAX_ALTITUDE_M, interval=True)
+    min_separation_m: float = _f(0.5, "m", 0.0, 1e4)
     max_horizontal_speed_mps: float = _f(20.0, "m/s", 0.0, 100.0)  # * above v_mr = 18.3 m/s
     min_horizontal_speed_mps: float = _f(0.0, "m/s", 0.0, 100.0)
     max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
@@ -48,14 +62,16 @@ class ScenarioConfig:
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)
-    ris_center_m: tuple[float, float, float] = _f((1500.0, 1500.0, 20.0), "m", vector=True)
+    ris_center_m: tuple[float, float, float] = _f(
+        (1500.0, 1500.0, 20.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, vector=True
+    )
     ris_spacing_wavelengths: float = _f(0.5, "lambda", 0.01, 10.0)  # *
     ris_controller: str = _f("atso", "-", choices=RIS_CONTROLLERS)
     # --- users (one per side*) ---
-    user_k_area_x_m: Interval = _f((1480.0, 1530.0), "m", interval=True)
-    user_k_area_y_m: Interval = _f((1400.0, 1490.0), "m", interval=True)
-    user_j_area_x_m: Interval = _f((1480.0, 1530.0), "m", interval=True)
-    user_j_area_y_m: Interval = _f((1510.0, 1600.0), "m", interval=True)
+    user_k_area_x_m: Interval = _f((1480.0, 1530.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
+    user_k_area_y_m: Interval = _f((1400.0, 1490.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
+    user_j_area_x_m: Interval = _f((1480.0, 1530.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
+    user_j_area_y_m: Interval = _f((1510.0, 1600.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
     user_memory: float = _f(0.8, "-", 0.0, 1.0)  # * Gauss-Markov a
     user_mean_speed_mps: float = _f(1.0, "m/s", 0.0, 50.0)  # *
     user_speed_std_mps: float = _f(0.5, "m/s", 0.0, 50.0)  # *
@@ -71,8 +87,8 @@ class ScenarioConfig:
     rician_factor: float = _f(3.0, "linear", 0.0, 1e6)  # *
     direct_blockage_db: float = _f(0.0, "dB", 0.0, 200.0)  # * extra loss on the direct links
     array_efficiency: float = _f(1.0, "-", 0.0, 1.0)  # *
-    qos_min_rate_k_bps: float = _f(1e5, "bit/s", 0.0, None)  # * constraint 17g
-    qos_min_rate_j_bps: float = _f(1e5, "bit/s", 0.0, None)  # * constraint 17h
+    qos_min_rate_k_bps: float = _f(1e5, "bit/s", 0.0, MAX_RATE_BPS)  # * constraint 17g
+    qos_min_rate_j_bps: float = _f(1e5, "bit/s", 0.0, MAX_RATE_BPS)  # * constraint 17h
     # --- UAV energy (eqs. 14-15) ---
     uav_mass_kg: float = _f(2.0, "kg", 0.01, 1e3)
     aircraft_weight_n: float = _f(20.0, "N", 0.01, 1e4)
@@ -100,15 +116,18 @@ class ScenarioConfig:
     atso_selection_scale: float = _f(0.05, "-", 1e-6, 1e3)  # * kappa of the candidate draw
     atso_objective: str = _f("sum_rate", "-", choices=ATSO_OBJECTIVES)
     # --- reward (eqs. 16, 21) ---
-    rate_weight: float = _f(1.0, "-", 0.0, None)  # lambda_1
-    energy_weight: float = _f(1.0, "-", 0.0, None)  # lambda_2
-    rate_scale_bps: float = _f(1e6, "bit/s", 1e-9, None)  # * R enters eta as R / rate_scale
-    energy_scale_j: float = _f(0.0, "J", 0.0, None)  # * E enters eta as E / scale; 0 = hover energy P(0) dt
-    proximity_weight: float = _f(0.2, "-", 0.0, None)  # * zeta_1
-    boundary_weight: float = _f(0.2, "-", 0.0, None)  # * zeta_2
-    reference_point_m: tuple[float, float, float] | None = _f(None, "m", vector=True, optional=True)  # * xi
+    rate_weight: float = _f(1.0, "-", 0.0, MAX_WEIGHT)  # lambda_1
+    energy_weight: float = _f(1.0, "-", 0.0, MAX_WEIGHT)  # lambda_2
+    rate_scale_bps: float = _f(1e6, "bit/s", 1e-9, MAX_RATE_BPS)  # * R enters eta as R / rate_scale
+    # * E enters eta as E / scale; 0 = hover energy P(0) dt
+    energy_scale_j: float = _f(0.0, "J", 1e-6, 1e12, zero_allowed=True)
+    proximity_weight: float = _f(0.2, "-", 0.0, MAX_WEIGHT)  # * zeta_1
+    boundary_weight: float = _f(0.2, "-", 0.0, MAX_WEIGHT)  # * zeta_2
+    reference_point_m: tuple[float, float, float] | None = _f(
+        None, "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, vector=True, optional=True
+    )  # * xi
     penalty_epsilon: float = _f(0.5, "-", 0.0, 1.0)  # * epsilon
-    penalty_ramp_slots: int = _f(0, "slots", 0, None, integer=True)  # * t_max; 0 = the horizon
+    penalty_ramp_slots: int = _f(0, "slots", 0, 1_000_000, integer=True)  # * t_max; 0 = the horizon
     # "replace": an infeasible UAV gets only the penalties (eq. 21 as written); "add": it keeps eta and the
     # guidance terms and the penalties are added (docs/modelling.md, "Infeasible slots")
     infeasible_reward: str = _f("replace", "-", choices=INFEASIBLE_REWARDS)
@@ -215,29 +234,44 @@ class ScenarioConfig:
         return ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2, (z[0] + z[1]) / 2)
 
 
-def _range_text(low: float | None, high: float | None) -> str:
-    return f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+def _range_text(low: float | None, high: float | None, zero_allowed: bool = False) -> str:
+    text = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+    return f"0 or {text}" if zero_allowed else text
 
 
 def _check_number(name: str, value: Any, meta: Any) -> None:
     integer = meta.get("integer", False)
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or (integer and not float(value).is_integer()):
-        kind = "an integer" if integer else "a number"
-        raise ValueError(f"{name} must be {kind} in {_range_text(meta['low'], meta['high'])}, got {value!r}")
-    low, high = meta["low"], meta["high"]
-    if not math.isfinite(value) or (low is not None and value < low) or (high is not None and value > high):
-        raise ValueError(f"{name} must be in {_range_text(low, high)} ({meta['unit']}), got {value!r}")
-    if meta.get("odd") and int(float(value)) % 2 == 0:
+    low, high, zero_allowed = meta["low"], meta["high"], meta.get("zero_allowed", False)
+    allowed = _range_text(low, high, zero_allowed)
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(
+            f"{name} must be {kind} in {allowed} ({meta['unit']}), got {value!r} of type {type(value).__name__}"
+        )
+    try:
+        number = float(value)
+    except OverflowError:
+        shown = f"an integer of {len(str(value))} digits" if isinstance(value, numbers.Integral) else repr(value)
+        raise ValueError(f"{name} must be in {allowed} ({meta['unit']}), got {shown}: too large for a float") from None
+    if integer and not number.is_integer():
+        raise ValueError(f"{name} must be {kind} in {allowed}, got {value!r}")
+    if zero_allowed and number == 0.0:
+        return
+    if not math.isfinite(number) or (low is not None and number < low) or (high is not None and number > high):
+        raise ValueError(f"{name} must be in {allowed} ({meta['unit']}), got {value!r}")
+    if meta.get("odd") and int(number) % 2 == 0:
         raise ValueError(f"{name} must be odd (so the current value is a candidate), got {value!r}")
 
 
 def _normalised(spec: dataclasses.Field, value: Any) -> Any:
-    """A validated value as a plain Python ``int``, ``float`` or tuple of floats (strings and None as given)."""
+    """A validated value as a plain Python ``int``, ``float``, ``str``, ``bool`` or tuple of floats (or None)."""
     meta = spec.metadata
     if meta.get("boolean"):
         return bool(value)
-    if value is None or "choices" in meta:
+    if value is None:
         return value
+    if "choices" in meta:
+        return str(value)
     if meta.get("interval") or meta.get("vector"):
         return tuple(float(item) for item in value)
     return int(value) if meta.get("integer", False) else float(value)
@@ -252,8 +286,9 @@ def _validate_field(spec: dataclasses.Field, value: Any) -> None:
             raise ValueError(f"{name} must be a bool (True or False), got {value!r}")
         return
     if "choices" in meta:
-        if value not in meta["choices"]:
-            raise ValueError(f"{name} must be one of {list(meta['choices'])}, got {value!r}")
+        # A str (numpy's str_ is one); anything else, a numpy array included, is refused before comparing.
+        if not isinstance(value, str) or value not in meta["choices"]:
+            raise ValueError(f"{name} must be one of the strings {list(meta['choices'])}, got {value!r}")
         return
     if meta.get("interval") or meta.get("vector"):
         size = 2 if meta.get("interval") else 3
@@ -261,8 +296,11 @@ def _validate_field(spec: dataclasses.Field, value: Any) -> None:
             raise ValueError(f"{name} must be a sequence of {size} numbers ({meta['unit']}), got {value!r}")
         for item in value:
             _check_number(name, item, {**meta, "integer": False})
-        if meta.get("interval") and not value[0] < value[1]:
-            raise ValueError(f"{name} must be an interval (low, high) with low < high, got {value!r}")
+        if meta.get("interval") and not float(value[1]) - float(value[0]) >= MIN_INTERVAL_WIDTH_M:
+            raise ValueError(
+                f"{name} must be an interval (low, high) with low < high, at least {MIN_INTERVAL_WIDTH_M} wide "
+                f"({meta['unit']}), got {value!r}"
+            )
         return
     _check_number(name, value, meta)
 
@@ -277,11 +315,12 @@ def config_table_markdown() -> str:
         elif "choices" in meta:
             allowed = ", ".join(f"`{c}`" for c in meta["choices"])
         elif meta.get("interval"):
-            allowed = "(low, high), low < high"
+            allowed = f"(low, high) in {_range_text(meta.get('low'), meta.get('high'))}, low < high, >= 1e-3 wide"
         elif meta.get("vector"):
-            allowed = "(x, y, z)" + (" or None" if meta.get("optional") else "")
+            allowed = f"(x, y, z) in {_range_text(meta.get('low'), meta.get('high'))}"
+            allowed += " or None" if meta.get("optional") else ""
         else:
-            allowed = _range_text(meta.get("low"), meta.get("high"))
+            allowed = _range_text(meta.get("low"), meta.get("high"), meta.get("zero_allowed", False))
             allowed += " integer" if meta.get("integer") else ""
             allowed += ", odd" if meta.get("odd") else ""
         lines.append(f"| `{spec.name}` | `{spec.default!r}` | {meta['unit']} | {allowed} |")

@@ -22,6 +22,7 @@ from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_mark
 from .reward import TERM_NAMES, penalty_weight, reward_terms
 from .ris_control import RisProblem, make_controller
 from .scenario import Scenario
+from .validation import checked_seed, real_array
 
 TWO_PI = 2.0 * np.pi
 
@@ -113,7 +114,8 @@ class UvaaSimulator:
         }
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        """Start an episode; ``seed`` re-seeds the generator that drives the whole episode."""
+        """Start an episode; ``seed`` (None or an integer >= 0) re-seeds the generator that drives the episode."""
+        seed = checked_seed(seed)
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         scn = self.scenario
@@ -150,12 +152,18 @@ class UvaaSimulator:
         """Advance one slot.
 
         :param actions: physical actions ``(I_m, v_m, phi_m, omega_m)`` per UAV, shape ``(N, 4)``.
-        :raises ValueError: on a wrong shape or a non-finite value (state is left untouched).
+        :raises ValueError: on a wrong shape, a non-real or a non-finite value (state is left untouched).
+        :raises RuntimeError: before ``reset()`` or once the episode has reached ``horizon`` slots.
         """
         config, scn = self.config, self.scenario
         if self.users is None:
             raise RuntimeError("step() called before reset()")
-        actions = np.asarray(actions, dtype=float)
+        if self.slot >= config.horizon:
+            raise RuntimeError(
+                f"step() called after the episode ended (slot {self.slot} of horizon={config.horizon}); "
+                "call reset() first"
+            )
+        actions = real_array(actions, "actions")
         if actions.shape != self.action_low.shape:
             raise ValueError(f"actions must have shape {self.action_low.shape} (UAV, 4), got {actions.shape}")
         if not np.isfinite(actions).all():

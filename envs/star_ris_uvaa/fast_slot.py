@@ -70,8 +70,8 @@ from .fast_layout import (
     P_TIP_SQ,
     P_V0_2,
     P_V0_4,
-    ROW_ENERGY,
     ROW_EARNS,
+    ROW_ENERGY,
     ROW_SPEED,
     ROW_TERMS,
     ROW_TOTAL,
@@ -82,11 +82,12 @@ from .fast_layout import (
     FastSlot,
     normals_per_slot,
 )
+from .physics.constants import MIN_LINK_DISTANCE_M
 
 __all__ = [
     "N_ROWS",
-    "ROW_ENERGY",
     "ROW_EARNS",
+    "ROW_ENERGY",
     "ROW_SPEED",
     "ROW_TERMS",
     "ROW_TOTAL",
@@ -329,16 +330,16 @@ def _channels(
     n_s = rows * cols
     response = np.empty(n_s, dtype=np.complex128)
     _upa(ris_dirs[0], rows, cols, params, response)
-    uvaa_ris_scale = af[0] * math.sqrt(rho * math.pow(uvaa_dist[0], -params[P_EXP_MS]))
+    uvaa_ris_scale = af[0] * math.sqrt(rho * math.pow(max(uvaa_dist[0], MIN_LINK_DISTANCE_M), -params[P_EXP_MS]))
     uvaa_ris = np.empty(n_s, dtype=np.complex128)
     for s in range(n_s):
         uvaa_ris[s] = uvaa_ris_scale * response[s]
     for u in range(2):
         fading = complex(normals[4 + 2 * u] * math.sqrt(0.5), normals[5 + 2 * u] * math.sqrt(0.5))
-        amplitude = math.sqrt(rho * math.pow(uvaa_dist[1 + u], -params[P_EXP_D]))
+        amplitude = math.sqrt(rho * math.pow(max(uvaa_dist[1 + u], MIN_LINK_DISTANCE_M), -params[P_EXP_D]))
         direct[u] = af[1 + u] * amplitude * fading * params[P_BLOCKAGE]
         _upa(ris_dirs[1 + u], rows, cols, params, response)
-        amplitude = math.sqrt(rho * math.pow(ris_dist[1 + u], -params[P_EXP_SU]))
+        amplitude = math.sqrt(rho * math.pow(max(ris_dist[1 + u], MIN_LINK_DISTANCE_M), -params[P_EXP_SU]))
         offset = 8 + 2 * n_s * u
         for s in range(n_s):
             nlos = complex(normals[offset + 2 * s] * math.sqrt(0.5), normals[offset + 2 * s + 1] * math.sqrt(0.5))

@@ -46,6 +46,7 @@ from pettingzoo import ParallelEnv
 
 from .config import ScenarioConfig
 from .core import SlotResult, UvaaSimulator
+from .validation import real_array
 
 
 class StarRisUvaaParallelEnv(ParallelEnv):
@@ -89,7 +90,7 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for agents {missing}")
-        joint = np.stack([np.asarray(actions[a], dtype=float).reshape(-1) for a in self.possible_agents])
+        joint = np.stack([real_array(actions[a], f"action of {a}").reshape(-1) for a in self.possible_agents])
         result: SlotResult = self.simulator.step(joint)
         agents = self.agents
         rewards = {a: float(r) for a, r in zip(agents, result.agent_rewards)}

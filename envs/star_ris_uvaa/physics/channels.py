@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .constants import MIN_LINK_DISTANCE_M
+
 
 def sample_complex_gaussian(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
     """Circularly symmetric ``CN(0, 1)`` samples: ``E|h|^2 = 1``.
@@ -24,14 +26,14 @@ def sample_complex_gaussian(rng: np.random.Generator, shape: tuple[int, ...]) ->
 
 
 def path_amplitude(reference_gain: float, distance: np.ndarray | float, exponent: float) -> np.ndarray | float:
-    """Large-scale amplitude ``sqrt(rho d^-alpha)``.
+    """Large-scale amplitude ``sqrt(rho d^-alpha)``, with ``d`` floored at :data:`MIN_LINK_DISTANCE_M`.
 
     :param reference_gain: ``rho`` at 1 m (linear).
-    :param distance: link distance(s) ``d`` (m), ``> 0``.
+    :param distance: link distance(s) ``d`` (m), ``>= 0`` (below 1 m the 1 m gain applies).
     :param exponent: path-loss exponent ``alpha``.
     :return: amplitude(s) (linear), same shape as ``distance``.
     """
-    return np.sqrt(reference_gain * np.power(distance, -exponent))
+    return np.sqrt(reference_gain * np.power(np.maximum(distance, MIN_LINK_DISTANCE_M), -exponent))
 
 
 def uvaa_ris_channel(

@@ -10,6 +10,11 @@ SPEED_OF_LIGHT_MPS = 299_792_458.0
 GRAVITY_MPS2 = 9.81
 """Gravitational acceleration g (m/s^2), used in the potential-energy term of eq. 15."""
 
+MIN_LINK_DISTANCE_M = 1.0
+"""Shortest link distance the path-loss model is applied at (m): its 1 m reference distance. The far-field
+law ``rho d^-alpha`` diverges as ``d -> 0`` (a user right below a ground-level STAR-RIS, a UVAA centre on
+the RIS), so closer links get the reference gain ``rho`` (the close-in reference-distance convention)."""
+
 
 def db_to_linear(value_db: float | np.ndarray) -> float | np.ndarray:
     """Power ratio in dB to linear: ``10 ** (value_db / 10)``."""
