@@ -119,7 +119,9 @@ class TowardRisPolicy(ScriptedPolicy):
         if np.any(low > high):
             raise ValueError(f"margin_m={margin_m} leaves no room inside the flight box")
         cruise = scn.max_endurance_speed if cruise_speed_mps is None else float(cruise_speed_mps)
-        self.cruise_speed = float(np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps))
+        self.cruise_speed = float(
+            np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps)
+        )
         anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
         anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
         # Formation along x (the STAR-RIS's column axis), centred on the anchor as far as the box allows.
