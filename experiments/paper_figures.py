@@ -15,7 +15,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
 import star_ris_uvaa
 from experiments.main_job import evaluate, format_table, summarise
@@ -30,6 +29,7 @@ from experiments.paper_runs import (
     train_run,
 )
 from experiments.plotting import plot_convergence, plot_sweep, plot_trajectories_3d
+from sb3_hmcd.run_folders import load_args_yaml
 from sb3_hmcd.zoo import available_algorithms
 
 #: Subcommand -> what it reproduces.
@@ -121,9 +121,8 @@ def saved_env_kwargs(model: Path) -> dict[str, Any]:
         return dict(json.loads(beside.read_text()))
     args = model.parent / star_ris_uvaa.ENV_ID / "args.yml"
     if args.is_file():
-        with open(args) as handle:  # rl_zoo3 writes an OrderedDict; its own enjoy reads it the same way
-            loaded = yaml.load(handle, Loader=yaml.UnsafeLoader)
-        return dict(loaded.get("env_kwargs") or {})
+        # rl_zoo3 writes an OrderedDict and reads it back with yaml.UnsafeLoader; this reads it safely
+        return dict(load_args_yaml(args).get("env_kwargs") or {})
     return {}
 
 

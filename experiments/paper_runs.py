@@ -4,7 +4,8 @@
   hyperparameters, the file ``python -m sb3_hmcd.train`` trains with) and converts it as
   ``rl_zoo3.exp_manager.ExperimentManager`` does: schedules through rl_zoo3's own
   ``_preprocess_schedules``, ``train_freq`` lists to tuples, ``policy_kwargs`` / ``replay_buffer_*``
-  strings evaluated in ``rl_zoo3.exp_manager``'s namespace, a dotted ``policy`` resolved with
+  strings read in ``rl_zoo3.exp_manager``'s namespace (without ``eval``: :func:`safe_value` accepts
+  literals, ``dict(...)`` and class names such as ``nn.Tanh``, nothing that runs), a dotted ``policy`` resolved with
   ``rl_zoo3.utils.get_class_by_name``; ``n_timesteps``, ``callback`` and ``policy`` are not
   constructor keywords and are dropped (the policy becomes the first argument).
 - :func:`train_run` builds the algorithm on a monitored ``StarRisUvaa-v0`` and runs
@@ -15,8 +16,10 @@
 
 from __future__ import annotations
 
+import ast
 import copy
 import time
+import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +51,59 @@ UNSUPPORTED_KEYS = frozenset({"n_envs", "normalize", "env_wrapper", "vec_env_wra
 LABELS: dict[str, str] = {"hmcd": "HMCD", "masac": "MASAC", "maddpg": "MADDPG", "sal": "SAL", "random": "Random"}
 #: The learners of the paper (Random is evaluated, not trained).
 LEARNERS: tuple[str, ...] = ("hmcd", "masac", "maddpg", "sal")
+
+
+def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
+    """The value of an rl_zoo3 hyperparameter string such as ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``
+    without ``eval``: Python literals, ``dict(key=value, ...)`` and dotted names of classes in ``namespace``
+    (``nn.Tanh``, ``th.nn.ReLU``); calls, operators and private names are refused.
+
+    :param what: the key, named in the error.
+    :raises ValueError: for anything else (the expression is never run).
+    """
+
+    def refuse(node: ast.AST) -> ValueError:
+        return ValueError(
+            f"{what}={text!r}: {ast.unparse(node)!r} is not allowed; use literals, dict(...) and class names "
+            "(e.g. nn.ReLU)"
+        )
+
+    def resolve(node: ast.expr) -> Any:
+        if isinstance(node, ast.Name) and not node.id.startswith("_") and node.id in namespace:
+            return namespace[node.id]
+        if isinstance(node, ast.Attribute) and not node.attr.startswith("_"):
+            owner = resolve(node.value)
+            if isinstance(owner, (types.ModuleType, type)) and hasattr(owner, node.attr):
+                return getattr(owner, node.attr)
+        raise refuse(node)
+
+    def value(node: ast.expr) -> Any:
+        if isinstance(node, (ast.Constant, ast.List, ast.Tuple, ast.Set, ast.Dict, ast.UnaryOp)):
+            try:
+                return ast.literal_eval(node)
+            except ValueError:
+                if isinstance(node, ast.List):
+                    return [value(item) for item in node.elts]
+                if isinstance(node, ast.Tuple):
+                    return tuple(value(item) for item in node.elts)
+                if isinstance(node, ast.Dict) and all(key is not None for key in node.keys):
+                    return {value(key): value(item) for key, item in zip(node.keys, node.values)}  # type: ignore[arg-type]
+                raise refuse(node) from None
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+            if any(keyword.arg is None for keyword in node.keywords):
+                raise refuse(node)
+            return {keyword.arg: value(keyword.value) for keyword in node.keywords}
+        if isinstance(node, (ast.Name, ast.Attribute)):
+            resolved = resolve(node)
+            if isinstance(resolved, type):
+                return resolved
+        raise refuse(node)
+
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as error:
+        raise ValueError(f"{what}={text!r}: not a Python expression ({error.msg})") from error
+    return value(tree.body)
 
 
 def read_zoo_config(algo: str, config_dir: Path = CONFIG_DIR) -> dict[str, Any]:
@@ -87,10 +143,10 @@ def zoo_hyperparams(
     kwargs = rl_zoo3.exp_manager.ExperimentManager._preprocess_schedules(kwargs)
     if isinstance(kwargs.get("train_freq"), list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
-    namespace = vars(rl_zoo3.exp_manager)  # rl_zoo3 evaluates these strings in its own module
+    namespace = vars(rl_zoo3.exp_manager)  # rl_zoo3 evaluates these strings in its own module; we only read
     for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
         if isinstance(kwargs.get(key), str):
-            kwargs[key] = eval(kwargs[key], namespace)
+            kwargs[key] = safe_value(kwargs[key], namespace, key)
     return policy, kwargs, raw
 
 

@@ -6,7 +6,12 @@ Every rl_zoo3 flag works as in ``python -m rl_zoo3.train`` (``--algo``, ``--env`
 of rl_zoo3 this launcher
 
 - registers ``hmcd``, ``masac``, ``maddpg``, ``sal``, ``random`` (:func:`sb3_hmcd.zoo.register`) and uses
-  :class:`sb3_hmcd.zoo.ExperimentManager` (``-i`` keeps the counters and the buffer);
+  :class:`sb3_hmcd.zoo.ExperimentManager` (a run folder of its own per run; checkpoints written as
+  consistent pairs; ``-i`` keeps the counters and the checked replay buffer);
+- ``-i <run folder>`` resumes from that folder's newest complete checkpoint (model and replay buffer,
+  :func:`sb3_hmcd.checkpoints.newest_complete_pair`) and prints which it took and what it skipped;
+- ``--resume-without-buffer`` (this launcher's own flag) lets ``-i`` continue with an empty replay
+  buffer when the model has no matching one; without it that is an error;
 - defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file zoo_configs/<algo>.yml`` (when the
   repository's ``zoo_configs/`` folder has one), and always adds ``star_ris_uvaa`` to ``--gym-packages``
   (a module name, imported by rl_zoo3; this package never imports the simulator);
@@ -27,15 +32,17 @@ import sys
 from collections.abc import Iterator, MutableMapping, Sequence
 from pathlib import Path
 
-from . import zoo
+from . import checkpoints, zoo
 
 __all__ = [
     "CONFIG_DIR",
     "DEFAULT_ALGO",
     "DEFAULT_ENV",
     "ENV_PACKAGE",
+    "RESUME_WITHOUT_BUFFER",
     "main",
     "prepare_argv",
+    "resolve_trained_agent",
     "wandb_offline_by_default",
 ]
 
@@ -45,6 +52,8 @@ DEFAULT_ENV = "StarRisUvaa-v0"
 DEFAULT_ALGO = "hmcd"
 #: The repository's rl-zoo configs (present in a clone or an editable install).
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: This launcher's flag (not rl_zoo3's): ``-i`` may continue without a (matching) replay buffer.
+RESUME_WITHOUT_BUFFER = "--resume-without-buffer"
 
 
 def read_options(argv: Sequence[str], *specs: tuple[tuple[str, ...], dict]) -> argparse.Namespace:
@@ -92,6 +101,23 @@ def prepare_argv(argv: Sequence[str]) -> list[str]:
     return with_env_package(defaults + args, known.gym_packages)
 
 
+def resolve_trained_agent(argv: list[str], need_replay_buffer: bool = True) -> list[str]:
+    """``argv`` with a run folder given to ``-i`` replaced by its newest complete checkpoint.
+
+    :raises sb3_hmcd.checkpoints.CheckpointError: when the folder has no complete checkpoint.
+    """
+    trained = read_options(argv, (("-i", "--trained-agent"), {"default": ""})).trained_agent
+    if not trained or not os.path.isdir(trained):
+        return argv
+    pair, skipped = checkpoints.newest_complete_pair(trained, need_replay_buffer=need_replay_buffer)
+    for reason in skipped:
+        print(f"Skipping {reason}")
+    print(
+        f"Resuming from the newest complete checkpoint of {trained}: {pair.model} (replay buffer {pair.replay_buffer})"
+    )
+    return [*argv, "--trained-agent", str(pair.model)]  # the last occurrence wins in argparse
+
+
 def _wandb_settings_mode() -> bool:
     """Whether a wandb settings file (global or in ``./wandb``) sets a ``mode``."""
     config_dir = Path(os.environ.get("WANDB_CONFIG_DIR", Path.home() / ".config" / "wandb"))
@@ -127,12 +153,15 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     :param argv: command-line arguments without the program name; default ``sys.argv[1:]``.
     """
-    args = prepare_argv(sys.argv[1:] if argv is None else argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    without_buffer = RESUME_WITHOUT_BUFFER in args
+    args = prepare_argv([arg for arg in args if arg != RESUME_WITHOUT_BUFFER])
+    args = resolve_trained_agent(args, need_replay_buffer=not without_buffer)
     track = read_options(args, (("--track",), {"action": "store_true"})).track
     if track and wandb_offline_by_default():
         print("wandb: offline mode (WANDB_MODE=offline); `wandb sync wandb/offline-run-*` uploads later")
     zoo.register()
-    zoo.install_experiment_manager()
+    zoo.install_experiment_manager(resume_without_buffer=without_buffer)
     import rl_zoo3.train
 
     try:

@@ -6,12 +6,18 @@ module's reference is updated in place), and one Optuna sampler and converter pe
 ``rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER`` / ``HYPERPARAMS_CONVERTER`` for ``-optimize``.
 
 :func:`install_experiment_manager` swaps in :class:`ExperimentManager`, a subclass of rl_zoo3's with
-three small additions (the training loop stays rl_zoo3's own):
+a few additions (the training loop stays rl_zoo3's own):
 
+- every run gets a folder of its own, even when started in the same second as another
+  (:func:`~sb3_hmcd.run_folders.reserve_run_folder`); a run that fails while being set up removes it;
 - ``-i`` (continue training) keeps the timestep and episode counters (``reset_num_timesteps=False``;
-  ``-n`` then counts the *additional* steps), and also finds the replay buffer of a checkpoint
-  (``rl_model_replay_buffer_<N>_steps.pkl`` beside ``rl_model_<N>_steps.zip``);
-- ``--save-freq`` checkpoints include the replay buffer when ``--save-replay-buffer`` is given;
+  ``-n`` then counts the *additional* steps) and loads the replay buffer saved with that model (a
+  checkpoint's own ``rl_model_replay_buffer_<N>_steps.pkl``, the final model's ``replay_buffer.pkl``),
+  checked against the model before training (:func:`~sb3_hmcd.checkpoints.attach_replay_buffer`); a
+  missing or mismatched buffer is an error unless ``resume_without_buffer`` is set;
+- ``--save-freq`` checkpoints and the final model are written as consistent pairs (buffer, model,
+  manifest; each atomically, :mod:`sb3_hmcd.checkpoints`), with the buffer when ``--save-replay-buffer``
+  is given;
 - the evaluation env is seeded with ``seed + EVAL_SEED_OFFSET`` so that it is separate from the training
   env, and :class:`~sb3_hmcd.callbacks.DomainMetricsCallback` writes its CSV files into the run folder.
 
@@ -23,7 +29,7 @@ from __future__ import annotations
 import functools
 import importlib
 import os
-import re
+import shutil
 from collections.abc import Mapping
 from typing import Any
 
@@ -35,7 +41,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.vec_env import VecEnv
 
+from . import checkpoints
 from .callbacks import DomainMetricsCallback
+from .run_folders import reserve_run_folder
 
 __all__ = [
     "ALGORITHM_NAMES",
@@ -177,9 +185,6 @@ def register(algorithms: Mapping[str, type[BaseAlgorithm]] | None = None) -> dic
 
 
 # --------------------------------------------------------------------------- experiment manager
-_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
-
-
 @functools.cache
 def _continuing(cls: type[BaseAlgorithm]) -> type[BaseAlgorithm]:
     """A subclass of ``cls`` whose ``learn`` keeps the counters (``reset_num_timesteps=False``)."""
@@ -192,24 +197,50 @@ def _continuing(cls: type[BaseAlgorithm]) -> type[BaseAlgorithm]:
 
 
 def checkpoint_replay_buffer(model_path: str) -> str | None:
-    """The replay buffer saved with a model: for a checkpoint ``<prefix>_<N>_steps.zip`` the
-    ``CheckpointCallback`` file ``<prefix>_replay_buffer_<N>_steps.pkl`` when it exists, otherwise
-    ``replay_buffer.pkl`` in the model's folder; None when there is neither."""
-    folder, name = os.path.split(model_path)
-    final = os.path.join(folder, "replay_buffer.pkl")
-    match = _CHECKPOINT.match(name)
-    if match:
-        buffer = os.path.join(folder, f"{match['prefix']}_replay_buffer_{match['steps']}_steps.pkl")
-        if os.path.isfile(buffer):
-            return buffer
-    return final if os.path.isfile(final) else None
+    """The replay buffer saved with a model, when that file exists: for a checkpoint
+    ``<prefix>_<N>_steps.zip`` only its own ``<prefix>_replay_buffer_<N>_steps.pkl`` (never a later
+    ``replay_buffer.pkl``), for another model ``replay_buffer.pkl`` in its folder; else None."""
+    buffer = checkpoints.replay_buffer_path(model_path)
+    return str(buffer) if buffer.is_file() else None
 
 
 class ExperimentManager(rl_zoo3.exp_manager.ExperimentManager):
-    """rl_zoo3's ``ExperimentManager`` plus resume counters, checkpointed buffers and a separate eval seed.
+    """rl_zoo3's ``ExperimentManager`` plus own run folders, checked resumes, paired checkpoints and a
+    separate eval seed.
 
     See the module docstring; every other behaviour (and every command-line flag) is rl_zoo3's.
     """
+
+    #: Continue with an empty replay buffer when the resumed model has no (matching) buffer.
+    resume_without_buffer: bool = False
+    _reserved_folder: str | None = None
+
+    def create_log_folder(self) -> None:
+        """Reserve a run folder no other run shares (rl_zoo3 picked ``<env>_<N>`` without creating it)."""
+        uuid_suffix = os.path.basename(self.save_path)[len(f"{self.env_name}_") :].lstrip("0123456789")
+        self.save_path = reserve_run_folder(self.log_path, str(self.env_name), uuid_suffix)
+        self._reserved_folder = self.save_path
+        self.params_path = f"{self.save_path}/{self.env_name}"
+        super().create_log_folder()
+
+    def setup_experiment(self) -> tuple[BaseAlgorithm, dict[str, Any]] | None:
+        """rl_zoo3's set-up; when it fails (a damaged model to resume, ...) the new run folder is removed."""
+        try:
+            return super().setup_experiment()
+        except BaseException:
+            if self._reserved_folder is not None:
+                shutil.rmtree(self._reserved_folder, ignore_errors=True)
+            raise
+
+    def save_trained_model(self, model: BaseAlgorithm) -> None:
+        """The final model and (with ``--save-replay-buffer``) its buffer as one pair, then rl_zoo3's
+        ``VecNormalize`` statistics."""
+        print(f"Saving to {self.save_path}")
+        checkpoints.save_pair(model, f"{self.save_path}/{self.env_name}.zip", self.save_replay_buffer)
+        if self.normalize:
+            vec_normalize = model.get_vec_normalize_env()
+            assert vec_normalize is not None
+            vec_normalize.save(os.path.join(self.params_path, "vecnormalize.pkl"))
 
     def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> VecEnv:
         """rl_zoo3's env factory; the evaluation env gets ``seed + EVAL_SEED_OFFSET``."""
@@ -225,26 +256,53 @@ class ExperimentManager(rl_zoo3.exp_manager.ExperimentManager):
     def create_callbacks(self) -> None:
         """rl_zoo3's callbacks, with replay-buffer checkpoints and CSV folders filled in."""
         super().create_callbacks()
-        for callback in self.callbacks:
-            if isinstance(callback, CheckpointCallback) and self.save_replay_buffer:
-                callback.save_replay_buffer = True
+        for index, callback in enumerate(self.callbacks):
+            if type(callback) is CheckpointCallback:  # rl_zoo3's --save-freq checkpoints: written as pairs
+                self.callbacks[index] = checkpoints.PairedCheckpointCallback(
+                    save_freq=callback.save_freq,
+                    save_path=callback.save_path,
+                    name_prefix=callback.name_prefix,
+                    save_replay_buffer=self.save_replay_buffer,
+                    save_vecnormalize=callback.save_vecnormalize,
+                    verbose=callback.verbose,
+                )
             if isinstance(callback, DomainMetricsCallback) and callback.log_dir is None:
                 callback.log_dir = self.save_path
 
     def _load_pretrained_agent(self, hyperparams: dict[str, Any], env: VecEnv) -> BaseAlgorithm:
-        model = super()._load_pretrained_agent(hyperparams, env)
-        final = os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")
-        buffer = checkpoint_replay_buffer(self.trained_agent)
-        if buffer is not None and buffer != final and hasattr(model, "load_replay_buffer"):
-            print(f"Loading replay buffer {buffer}")
-            model.load_replay_buffer(buffer, truncate_last_traj=self.truncate_last_trajectory)
+        """Load the model of ``-i`` and the replay buffer saved with it, both checked before training."""
+        print("Loading pretrained agent")
+        pair = checkpoints.read_pair(self.trained_agent)
+        kwargs = {key: value for key, value in hyperparams.items() if key not in ("policy", "policy_kwargs")}
+        model = rl_zoo3.exp_manager.ALGOS[self.algo].load(
+            self.trained_agent,
+            env=env,
+            seed=self.seed,
+            tensorboard_log=self.tensorboard_log,
+            verbose=self.verbose,
+            device=self.device,
+            **kwargs,
+        )
+        if hasattr(model, "load_replay_buffer"):
+            checkpoints.attach_replay_buffer(
+                model, pair, allow_missing=self.resume_without_buffer, truncate_last_traj=self.truncate_last_trajectory
+            )
         # rl_zoo3's learn() calls model.learn(n) with the default reset_num_timesteps=True; a thin
         # subclass (not saved: SB3 stores no class in the zip) turns that default off.
         model.__class__ = _continuing(type(model))
         return model
 
 
-def install_experiment_manager() -> None:
-    """Make ``rl_zoo3.train.train()`` build :class:`ExperimentManager` (safe to repeat)."""
+class _ResumingWithoutBuffer(ExperimentManager):
+    resume_without_buffer = True
+
+
+def install_experiment_manager(resume_without_buffer: bool = False) -> None:
+    """Make ``rl_zoo3.train.train()`` build :class:`ExperimentManager` (safe to repeat).
+
+    :param resume_without_buffer: let ``-i`` continue with an empty replay buffer when the model has no
+        (matching) one, instead of stopping with an error.
+    """
+    manager = _ResumingWithoutBuffer if resume_without_buffer else ExperimentManager
     train_module = importlib.import_module("rl_zoo3.train")
-    train_module.ExperimentManager = ExperimentManager  # type: ignore[attr-defined]
+    train_module.ExperimentManager = manager  # type: ignore[attr-defined]

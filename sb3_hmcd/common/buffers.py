@@ -37,7 +37,9 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     of per-agent rewards in ``info[agent_rewards_key]``. :meth:`add` reads it from the infos and
     :meth:`sample` returns it, sampled with the same indices as the rest of the transition, as
     ``agent_rewards`` of shape ``(batch_size, n_agents)``. The buffer pickles with everything else, so
-    ``save_replay_buffer`` / ``load_replay_buffer`` keep the per-agent rewards.
+    ``save_replay_buffer`` / ``load_replay_buffer`` keep the per-agent rewards. A buffer that is not full
+    pickles only its filled rows (a checkpoint after 100 steps is small whatever ``buffer_size``) and is
+    unpickled at its full capacity again; :meth:`with_capacity` moves it into a buffer of another size.
 
     :param buffer_size: Max number of transitions in the buffer.
     :param observation_space: Observation space.
@@ -88,6 +90,59 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         self.agent_rewards_key = agent_rewards_key
         self.broadcast_missing_rewards = broadcast_missing_rewards
         self.agent_rewards = np.zeros((self.buffer_size, self.n_envs, self.n_agents), dtype=np.float32)
+
+    def _ring_arrays(self) -> list[str]:
+        """Names of the arrays with one row per slot of the ring (observations, actions, rewards, ...)."""
+        return [
+            name
+            for name, value in vars(self).items()
+            if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == self.buffer_size
+        ]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        if self.full:
+            return state
+        rows = {name: self.pos for name in self._ring_arrays()}
+        if self.optimize_memory_usage and "observations" in rows:  # next observation of the last transition
+            rows["observations"] = min(self.pos + 1, self.buffer_size)
+        for name, count in rows.items():
+            state[name] = state[name][:count]
+        state["_rows_at_fill"] = sorted(rows)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        capacity = int(state["buffer_size"])
+        for name in state.pop("_rows_at_fill", []):
+            rows = state[name]
+            full = np.zeros((capacity, *rows.shape[1:]), dtype=rows.dtype)
+            full[: len(rows)] = rows
+            state[name] = full
+        self.__dict__.update(state)
+
+    def with_capacity(self, capacity: int) -> MultiAgentReplayBuffer:
+        """This buffer's transitions (oldest first) in a buffer of ``capacity`` transitions; ``self`` when
+        the capacity is already ``capacity``.
+
+        :raises ValueError: when the transitions do not fit, or with ``optimize_memory_usage``.
+        """
+        if capacity == self.buffer_size:
+            return self
+        count = self.size()
+        if count > capacity:
+            raise ValueError(f"the replay buffer holds {count} transitions, more than buffer_size={capacity}")
+        if self.optimize_memory_usage:
+            raise ValueError("a replay buffer with optimize_memory_usage=True cannot change its buffer_size")
+        order = np.r_[self.pos : self.buffer_size, 0 : self.pos] if self.full else np.arange(count)
+        state = self.__dict__.copy()
+        names = self._ring_arrays()
+        for name in names:
+            state[name] = state[name][order]
+        state.update(buffer_size=capacity, pos=count % capacity, full=count == capacity, _rows_at_fill=names)
+        resized = object.__new__(type(self))
+        resized.__setstate__(state)
+        return resized
 
     def _agent_rewards_from_infos(self, reward: np.ndarray, infos: list[dict[str, Any]]) -> np.ndarray:
         rewards = np.empty((self.n_envs, self.n_agents), dtype=np.float32)

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 from typing import TypeVar
 
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.type_aliases import MaybeCallback
+
+from sb3_hmcd.common.model_files import CheckedFiles
 
 __all__ = ["RunNamedAfterClass"]
 
 SelfRunNamedAfterClass = TypeVar("SelfRunNamedAfterClass", bound="RunNamedAfterClass")
 
 
-class RunNamedAfterClass(BaseAlgorithm):
+class RunNamedAfterClass(CheckedFiles):
     """
     Mixin for a Stable-Baselines3 algorithm (listed before it among the bases): ``learn``'s
     ``tb_log_name`` defaults to the class name, so HMCD logs to ``HMCD_1``, MASAC to ``MASAC_1`` and so
-    on, as SB3's ``SAC`` logs to ``SAC_1``.
+    on, as SB3's ``SAC`` logs to ``SAC_1``. Files are saved and loaded through
+    :class:`~sb3_hmcd.common.model_files.CheckedFiles` (atomic writes, errors naming the file).
     """
 
     def learn(
