@@ -28,9 +28,10 @@ import json
 import os
 import pathlib
 import pickle
+import secrets
 import signal
-import tempfile
 import zipfile
+import zlib
 from collections.abc import Iterable, Iterator
 from typing import Any, TypeVar, cast
 
@@ -86,7 +87,13 @@ def atomic_file(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
     """
     target = pathlib.Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    while True:  # like tempfile.mkstemp, but with the permissions the umask gives (not always 0600)
+        temporary = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
+        try:
+            descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+            break
+        except FileExistsError:
+            continue
     try:
         with cast(io.BufferedWriter, os.fdopen(descriptor, "wb")) as handle:
             yield handle
@@ -137,7 +144,7 @@ def check_model_file(path: str | os.PathLike[str], cls: type[BaseAlgorithm] | No
             names = archive.namelist()
             damaged = archive.testzip()
             raw = archive.read("data") if "data" in names else None
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as error:
+    except (zipfile.BadZipFile, zlib.error, OSError, EOFError, ValueError) as error:
         raise ModelFileError(f"{target}: damaged zip archive ({error})") from error
     if damaged is not None:
         raise ModelFileError(f"{target}: member {damaged!r} of the archive is damaged (CRC mismatch)")
