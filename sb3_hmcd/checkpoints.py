@@ -19,6 +19,7 @@ import hashlib
 import json
 import os
 import re
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -167,8 +168,6 @@ def read_pair(model_path: str | os.PathLike[str], verify_digest: bool = True) ->
 
 def _model_steps(path: Path) -> int:
     """The ``num_timesteps`` stored in a model archive (for ordering the checkpoints of a folder)."""
-    import zipfile
-
     with zipfile.ZipFile(path) as archive:
         return int(json.loads(archive.read("data"))["num_timesteps"])
 
