@@ -218,7 +218,9 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     from star_ris_uvaa.fast_controllers import fast_configure
     from star_ris_uvaa.ris_control import RisProblem
 
-    env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**base, "ris_controller": "atso"})
+    # Every timed part steps the same episode (round robin, calls x repeats each): a horizon it cannot
+    # reach, since the envs refuse to step past it.
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**base, "ris_controller": "atso", "horizon": 1_000_000})
     env.reset(seed=0)
     action = np.random.default_rng(0).uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
     for _ in range(5):
