@@ -43,8 +43,9 @@ def test_gymnasium_env_checker(small_scenario: dict[str, Any], fast_path: bool) 
     env = gymnasium.make(star_ris_uvaa.ENV_ID, fast_path=fast_path, **small_scenario)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        gymnasium_check_env(env.unwrapped)
-    assert not [w for w in caught if issubclass(w.category, UserWarning)], [str(w.message) for w in caught]
+        gymnasium_check_env(env.unwrapped)  # also renders a "human" env: it warns that there is no display
+    unexpected = [w for w in caught if issubclass(w.category, UserWarning) and "interactive" not in str(w.message)]
+    assert not unexpected, [str(w.message) for w in unexpected]
 
 
 @pytest.mark.parametrize("fast_path", PATHS, ids=PATH_IDS)

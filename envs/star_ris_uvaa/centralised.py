@@ -24,6 +24,11 @@ Every step: ``rate_bps``, ``rate_k_bps``, ``rate_j_bps`` (bit/s), ``energy_j`` (
 ``n_agents``, ``agent_action_dim`` (4), ``observation_layout`` (``{"per_agent": 3, "shared": 4}``),
 ``velocity_guidance`` (horizontal speed index, bounds, ``v_me`` and ``sigma_b`` for eq. 29).
 
+## Rendering
+``render_mode="rgb_array"``: ``render()`` returns a frame of the scene (:mod:`star_ris_uvaa.render`), so
+Gymnasium's ``RecordVideo`` and rl_zoo3's ``record_video`` work; ``"human"``: a window updated by ``reset``
+and ``step``.
+
 Everything else (physics, starting state, episode end, arguments) is as in
 :mod:`star_ris_uvaa.parallel_env`; any :class:`~star_ris_uvaa.config.ScenarioConfig` field is a keyword.
 """
@@ -37,18 +42,17 @@ import numpy as np
 
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
+from .render import RENDER_FPS, RENDER_MODES, SceneView, check_render_mode
 
 
 class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     """Centralised Gymnasium env over :class:`StarRisUvaaParallelEnv` (registered as ``StarRisUvaa-v0``)."""
 
-    metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium declares it as an instance attribute)
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}  # noqa: RUF012 (an instance attribute in gymnasium)
     agent_action_dim = 4
 
     def __init__(self, config: ScenarioConfig | None = None, render_mode: str | None = None, **overrides: Any) -> None:
-        # There is no frame renderer (plot info["uav_positions"] instead); a requested mode is kept so that
-        # wrappers that ask for one (SB3's make_vec_env asks for "rgb_array") still work, and render() is None.
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode)
         self.parallel_env = StarRisUvaaParallelEnv(config, **overrides)
         self.config = self.parallel_env.config
         self._simulator = self.parallel_env.simulator
@@ -59,15 +63,23 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
         self._low = self._simulator.action_low
         self._span = self._simulator.action_high - self._simulator.action_low
+        self._scene = SceneView(self.config, self._simulator, render_mode) if render_mode else None
 
     @property
     def velocity_guidance(self) -> dict[str, float | int]:
         """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
         return self._simulator.velocity_guidance
 
-    def render(self) -> None:
-        """No frame renderer: plot ``info["uav_positions"]`` instead (see ``experiments/plotting.py``)."""
-        return None
+    def render(self) -> np.ndarray | None:
+        """``"rgb_array"``: the frame of the current slot ``(512, 640, 3)`` uint8; ``"human"``: draw the window."""
+        if self._scene is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        return self._scene.render()
+
+    def close(self) -> None:
+        if self._scene is not None:
+            self._scene.close()
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
         """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first)."""
@@ -80,6 +92,8 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         observation = self._simulator.reset(seed)
         self.parallel_env.agents = list(self.parallel_env.possible_agents)
+        if self._scene is not None:
+            self._scene.after_reset()
         return observation, self._simulator.reset_info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -89,5 +103,8 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         if not np.all(np.isfinite(action)):
             bad = sorted({int(i) // self.agent_action_dim for i in np.flatnonzero(~np.isfinite(action))})
             raise ValueError(f"action entries of UAV(s) {bad} are NaN or infinite; actions must be finite")
-        result = self._simulator.step(self.to_physical(action))
+        physical = self.to_physical(action)
+        result = self._simulator.step(physical)
+        if self._scene is not None:
+            self._scene.after_step(result.info, physical)
         return result.observation, float(result.agent_rewards.mean()), False, result.truncated, result.info

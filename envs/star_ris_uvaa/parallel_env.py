@@ -30,7 +30,13 @@ Truncation after ``horizon`` slots; there is no termination (UAVs leaving the ar
 and penalised).
 
 ## Arguments
-Any field of :class:`star_ris_uvaa.config.ScenarioConfig` as a keyword, or ``config=``.
+Any field of :class:`star_ris_uvaa.config.ScenarioConfig` as a keyword, or ``config=``; and
+``render_mode``: None (default), ``"rgb_array"`` (``render()`` returns a frame of the scene, see
+:mod:`star_ris_uvaa.render`) or ``"human"`` (a window, updated by ``reset`` and ``step``).
+
+## State
+``state()`` is the global state of eq. 18 (every UAV observes it), in ``state_space``
+(``Box(-1, 1, (3 N + 4,))``). ``star_ris_uvaa.env()`` / ``raw_env()`` give the AEC view.
 
 ## Version History
 - v0: initial release.
@@ -46,14 +52,21 @@ from pettingzoo import ParallelEnv
 
 from .config import ScenarioConfig
 from .core import SlotResult, UvaaSimulator
+from .render import RENDER_FPS, RENDER_MODES, SceneView, check_render_mode
 
 
 class StarRisUvaaParallelEnv(ParallelEnv):
     """PettingZoo parallel env; agents ``uav_0 .. uav_{N-1}``."""
 
-    metadata: ClassVar[dict[str, Any]] = {"name": "star_ris_uvaa_v0", "render_modes": [], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "star_ris_uvaa_v0",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": RENDER_FPS,
+        "is_parallelizable": True,
+    }
 
-    def __init__(self, config: ScenarioConfig | None = None, **overrides: Any) -> None:
+    def __init__(self, config: ScenarioConfig | None = None, render_mode: str | None = None, **overrides: Any) -> None:
+        self.render_mode = check_render_mode(render_mode)
         base = config or ScenarioConfig()
         self.config = base.replace(**overrides) if overrides else base
         self.simulator = UvaaSimulator(self.config)
@@ -66,6 +79,8 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         self._observation_space = gymnasium.spaces.Box(-1.0, 1.0, (size,), dtype=np.float32)
         self.observation_spaces = {a: self._observation_space for a in self.possible_agents}
         self.action_spaces = {a: self._action_space for a in self.possible_agents}
+        self.state_space = self._observation_space
+        self._scene = SceneView(self.config, self.simulator, render_mode) if render_mode else None
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
         return self.observation_spaces[agent]
@@ -79,6 +94,8 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         observation = self.simulator.reset(seed)
         self.agents = list(self.possible_agents)
         info = self.simulator.reset_info()
+        if self._scene is not None:
+            self._scene.after_reset()
         return {a: observation for a in self.agents}, {a: info for a in self.agents}
 
     def step(
@@ -91,6 +108,8 @@ class StarRisUvaaParallelEnv(ParallelEnv):
             raise ValueError(f"actions missing for agents {missing}")
         joint = np.stack([np.asarray(actions[a], dtype=float).reshape(-1) for a in self.possible_agents])
         result: SlotResult = self.simulator.step(joint)
+        if self._scene is not None:
+            self._scene.after_step(result.info, joint)
         agents = self.agents
         rewards = {a: float(r) for a, r in zip(agents, result.agent_rewards)}
         truncations = {a: result.truncated for a in agents}
@@ -105,9 +124,13 @@ class StarRisUvaaParallelEnv(ParallelEnv):
         """The global state of eq. 18 (normalised), shape ``(3 N + 4,)``."""
         return self.simulator.observation()
 
-    def render(self) -> None:
-        """No renderer: plot ``info["uav_positions"]`` (see ``experiments/plotting.py``)."""
-        return None
+    def render(self) -> np.ndarray | None:
+        """``"rgb_array"``: the frame of the current slot ``(512, 640, 3)`` uint8; ``"human"``: draw the window."""
+        if self._scene is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        return self._scene.render()
 
     def close(self) -> None:
-        return None
+        if self._scene is not None:
+            self._scene.close()
