@@ -17,6 +17,7 @@ import numpy as np
 
 from .physics.constants import free_space_reference_gain, noise_power_w, wavelength_m
 from .physics.energy import RotorcraftParameters
+from .ris_control.registry import CONTROLLER_NAMES
 
 Interval = tuple[float, float]
 
@@ -50,7 +51,7 @@ class ScenarioConfig:
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)
     ris_center_m: tuple[float, float, float] = _f((1500.0, 1500.0, 20.0), "m", vector=True)
     ris_spacing_wavelengths: float = _f(0.5, "lambda", 0.01, 10.0)  # *
-    ris_controller: str = _f("atso", "-", choices=RIS_CONTROLLERS)
+    ris_controller: str = _f("atso", "-", choices=CONTROLLER_NAMES)  # RIS_CONTROLLERS + register_controller()
     # --- users (one per side*) ---
     user_k_area_x_m: Interval = _f((1480.0, 1530.0), "m", interval=True)
     user_k_area_y_m: Interval = _f((1400.0, 1490.0), "m", interval=True)

@@ -1,4 +1,8 @@
-"""STAR-RIS controllers (the STAR-RIS agent of the heterogeneous MDP) behind one small interface."""
+"""STAR-RIS controllers (the STAR-RIS agent of the heterogeneous MDP) behind one small interface.
+
+``ScenarioConfig.ris_controller`` names one of :data:`CONTROLLER_NAMES`: the built-ins below or a
+controller added with :func:`register_controller` (see :mod:`.registry`).
+"""
 
 from __future__ import annotations
 
@@ -7,11 +11,21 @@ from typing import Any
 from .atso import AtsoController, atso_sweep, atso_sweep_reference
 from .base import PAPER_POWER, SUM_RATE, RisConfiguration, RisController, RisProblem, objective_value
 from .baselines import CophaseController, FixedController, RandomController, cophase_configuration
+from .registry import (
+    CONTROLLER_NAMES,
+    ControllerFactory,
+    _register_built_in,
+    controller_factory,
+    register_controller,
+    unregister_controller,
+)
 
 __all__ = [
+    "CONTROLLER_NAMES",
     "PAPER_POWER",
     "SUM_RATE",
     "AtsoController",
+    "ControllerFactory",
     "CophaseController",
     "FixedController",
     "RandomController",
@@ -20,32 +34,36 @@ __all__ = [
     "RisProblem",
     "atso_sweep",
     "atso_sweep_reference",
+    "controller_factory",
     "cophase_configuration",
     "make_controller",
     "objective_value",
+    "register_controller",
+    "unregister_controller",
 ]
 
 
+def _atso(config: Any) -> RisController:
+    return AtsoController(
+        t_init=config.atso_t_init,
+        cooling=config.atso_cooling,
+        t_min=config.atso_t_min,
+        amplitude_candidates=config.atso_amplitude_candidates,
+        phase_candidates=config.atso_phase_candidates,
+        amplitude_spread=config.atso_amplitude_spread,
+        phase_spread=config.atso_phase_spread_rad,
+        selection_scale=config.atso_selection_scale,
+        objective=config.atso_objective,
+    )
+
+
+_register_built_in("atso", _atso)
+_register_built_in("cophase", lambda config: CophaseController(objective=config.atso_objective))
+_register_built_in("random", lambda config: RandomController(objective=config.atso_objective))
+_register_built_in("fixed", lambda config: FixedController(objective=config.atso_objective))
+
+
 def make_controller(config: Any) -> RisController:
-    """The controller named by ``config.ris_controller`` with the config's ATSO settings."""
-    objective = config.atso_objective
-    if config.ris_controller == "atso":
-        return AtsoController(
-            t_init=config.atso_t_init,
-            cooling=config.atso_cooling,
-            t_min=config.atso_t_min,
-            amplitude_candidates=config.atso_amplitude_candidates,
-            phase_candidates=config.atso_phase_candidates,
-            amplitude_spread=config.atso_amplitude_spread,
-            phase_spread=config.atso_phase_spread_rad,
-            selection_scale=config.atso_selection_scale,
-            objective=objective,
-        )
-    factories: dict[str, type[CophaseController] | type[RandomController] | type[FixedController]] = {
-        "cophase": CophaseController,
-        "random": RandomController,
-        "fixed": FixedController,
-    }
-    if config.ris_controller not in factories:
-        raise ValueError(f"ris_controller must be one of {['atso', *factories]}, got {config.ris_controller!r}")
-    return factories[config.ris_controller](objective=objective)
+    """The controller named by ``config.ris_controller``, built by its registered factory (the built-ins
+    with the config's ATSO settings and objective)."""
+    return controller_factory(config.ris_controller)(config)
