@@ -33,6 +33,7 @@ from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd import train as zoo_train
 from sb3_hmcd.callbacks import EpisodeMetrics
+from star_ris_uvaa.episode import EpisodeRecorder
 
 #: Training budget of ``make train`` (slots); sized for under 10 minutes on 2 CPU cores (see docs/training.md).
 DEFAULT_TIMESTEPS = 6000
@@ -61,13 +62,24 @@ def train_hmcd(
 
 
 def evaluate(
-    model: BaseAlgorithm, env_kwargs: dict[str, Any], seeds: Sequence[int], deterministic: bool = True
+    model: BaseAlgorithm,
+    env_kwargs: dict[str, Any],
+    seeds: Sequence[int],
+    deterministic: bool = True,
+    record_folder: Path | None = None,
 ) -> list[dict[str, Any]]:
-    """Run one episode per seed; per episode: reward, the domain metrics, and the UAV / user tracks."""
+    """Run one episode per seed; per episode: reward, the domain metrics, and the UAV / user tracks.
+
+    :param record_folder: if given, every episode is also saved there as ``episode_seed<seed>.npz``
+        (:mod:`star_ris_uvaa.episode`; ``python -m star_ris_uvaa.view`` draws it) and its path is the
+        episode's ``episode_file``.
+    """
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
+    recorder = EpisodeRecorder(env.unwrapped.config, policy=type(model).__name__, deterministic=deterministic)  # type: ignore[attr-defined]
     episodes = []
     for seed in seeds:
         observation, info = env.reset(seed=seed)
+        recorder.reset(info)
         metrics, reward_sum = EpisodeMetrics(), 0.0
         uavs, users = [info["uav_positions"]], [info["user_positions"]]
         done = False
@@ -77,10 +89,14 @@ def evaluate(
             done = terminated or truncated
             reward_sum += float(reward)
             metrics.add(info)
+            recorder.step(info, env.unwrapped.to_physical(action)[:, 0])  # type: ignore[attr-defined]
             uavs.append(info["uav_positions"])
             users.append(info["user_positions"])
-        episodes.append({"seed": seed, "episode_reward": reward_sum, **metrics.summary(),
-                         "uav_positions": np.stack(uavs), "user_positions": np.stack(users)})  # fmt: skip
+        episode = {"seed": seed, "episode_reward": reward_sum, **metrics.summary(),
+                   "uav_positions": np.stack(uavs), "user_positions": np.stack(users)}  # fmt: skip
+        if record_folder is not None:
+            episode["episode_file"] = str(recorder.save(Path(record_folder) / f"episode_seed{seed}.npz", seed=seed))
+        episodes.append(episode)
     env.close()
     return episodes
 

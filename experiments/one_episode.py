@@ -1,19 +1,23 @@
 """Run one episode of the default scenario with random UAV actions and the ATSO STAR-RIS agent.
 
-Usage: ``python -m experiments.one_episode [--seed 0] [--ris-controller atso] [key=value ...]``
-where each ``key=value`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field.
+Usage: ``python -m experiments.one_episode [--seed 0] [--save EPISODE.npz] [--html EPISODE.html] [key=value ...]``
+where each ``key=value`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field (e.g.
+``ris_controller=cophase``). ``--save`` writes the episode (:mod:`star_ris_uvaa.episode`), ``--html`` its
+interactive viewer (:mod:`star_ris_uvaa.view`; the episode file goes beside it).
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
+from star_ris_uvaa.episode import EpisodeRecorder
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -30,16 +34,21 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return overrides
 
 
-def run_episode(seed: int = 0, **config: Any) -> dict[str, Any]:
-    """One episode with uniform random joint actions; returns per-episode means."""
+def run_episode(seed: int = 0, *, save: str | Path | None = None, **config: Any) -> dict[str, Any]:
+    """One episode with uniform random joint actions; returns per-episode means (and, with ``save``, the
+    path of the saved episode as ``episode_file``)."""
     env = gym.make(star_ris_uvaa.ENV_ID, **config)
+    recorder = EpisodeRecorder(env.unwrapped.config, label="random UAV actions", seed=seed)  # type: ignore[attr-defined]
     env.action_space.seed(seed)
-    env.reset(seed=seed)
+    _, info = env.reset(seed=seed)
+    recorder.reset(info)
     totals: dict[str, list[float]] = {"rate": [], "rate_k": [], "rate_j": [], "energy": [], "reward": []}
     terms: dict[str, list[float]] = {}
     truncated = False
     while not truncated:
-        _, reward, _, truncated, info = env.step(env.action_space.sample())
+        action = env.action_space.sample()
+        _, reward, _, truncated, info = env.step(action)
+        recorder.step(info, env.unwrapped.to_physical(action)[:, 0])  # type: ignore[attr-defined]
         totals["rate"].append(info["rate_bps"])
         totals["rate_k"].append(info["rate_k_bps"])
         totals["rate_j"].append(info["rate_j_bps"])
@@ -51,15 +60,20 @@ def run_episode(seed: int = 0, **config: Any) -> dict[str, Any]:
     summary: dict[str, Any] = {name: float(np.mean(values)) for name, values in totals.items()}
     summary["slots"] = len(totals["rate"])
     summary["terms"] = {name: float(np.mean(values)) for name, values in terms.items()}
+    if save is not None:
+        summary["episode_file"] = recorder.save(save)
     return summary
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--save", type=Path, help="write the episode to this .npz file")
+    parser.add_argument("--html", type=Path, help="write the episode's interactive 3D viewer to this .html file")
     parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
     args = parser.parse_args(argv)
-    summary = run_episode(args.seed, **parse_overrides(args.overrides))
+    save = args.save or (args.html.with_suffix(".npz") if args.html else None)
+    summary = run_episode(args.seed, save=save, **parse_overrides(args.overrides))
     print(f"one episode of {summary['slots']} slots, random UAV actions, seed {args.seed}")
     print(
         f"  mean sum rate      {summary['rate'] / 1e6:8.3f} Mbit/s "
@@ -69,6 +83,13 @@ def main(argv: list[str] | None = None) -> None:
     print(f"  mean team reward   {summary['reward']:8.3f}")
     for name, value in summary["terms"].items():
         print(f"    {name:<22} {value:8.3f}")
+    if save is not None:
+        print(f"episode: {summary['episode_file']}")
+    if args.html is not None:
+        from star_ris_uvaa.view import write_episode_html
+
+        page = write_episode_html(summary["episode_file"], args.html, title=f"random UAV actions, seed {args.seed}")
+        print(f"viewer:  {page}")
 
 
 if __name__ == "__main__":

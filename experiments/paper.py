@@ -11,7 +11,8 @@ command            figure       what it runs and plots
                                 (4, 8, 12, 16), all five algorithms, deterministic evaluation
 ``ris_size``       Fig. 5       average sum rate against N_S (60 .. 100 = 6 x 10 .. 10 x 10), all five
 ``trajectory``     Fig. 6       3D and top view of one evaluation episode (``--model PATH``, or HMCD
-                                trained briefly)
+                                trained briefly), and the episode's interactive viewer
+                                ``trajectory.html`` (its data: ``episode_seed<seed>.npz``)
 =================  ===========  ==========================================================================
 
 Usage: ``python -m experiments.paper FIGURE [key=value ...] [--timesteps N | --paper-budget] [--seeds 0 1]

@@ -31,6 +31,7 @@ from experiments.paper_runs import (
 )
 from experiments.plotting import plot_convergence, plot_sweep, plot_trajectories_3d
 from sb3_hmcd.zoo import available_algorithms
+from star_ris_uvaa.view import write_episode_html
 
 #: Subcommand -> what it reproduces.
 FIGURES: dict[str, str] = {
@@ -39,7 +40,7 @@ FIGURES: dict[str, str] = {
     "gamma": "Fig. 2(b): HMCD convergence for several discount factors",
     "uav_count": "Figs. 3-4: average sum rate and total UAV energy per episode against the number of UAVs N_M",
     "ris_size": "Fig. 5: average sum rate against the number of STAR-RIS elements N_S",
-    "trajectory": "Fig. 6: 3D and top-view UAV trajectories of one evaluation episode",
+    "trajectory": "Fig. 6: 3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
 }
 #: One colour per algorithm in every figure.
 COLOURS: dict[str, str] = dict(zip(LABELS.values(), ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:gray"]))
@@ -294,7 +295,10 @@ def trajectory(settings: Settings) -> dict[str, Any]:
         raise SystemExit(f"model {source} expects observations {model.observation_space.shape}, the scenario "
                          f"{env_kwargs} gives {env.observation_space.shape}: pass its n_uavs=... override")  # fmt: skip
     seed = eval_seeds(1)[0] if settings.eval_seed is None else settings.eval_seed
-    episode = evaluate(model, env_kwargs, [seed])[0]
+    episode = evaluate(model, env_kwargs, [seed], record_folder=settings.out)[0]
+    episode_file = episode.pop("episode_file")
+    html = write_episode_html(episode_file, settings.out / f"{settings.figure}.html",
+                              title=f"{LABELS[algo]}, evaluation episode seed {seed} ({source})")  # fmt: skip
     uavs, users = episode.pop("uav_positions"), episode.pop("user_positions")
     distance = np.linalg.norm(uavs[..., :2] - np.asarray(config.ris_center_m[:2]), axis=-1).mean(axis=1)
     png = plot_trajectories_3d(
@@ -309,7 +313,8 @@ def trajectory(settings: Settings) -> dict[str, Any]:
             "train_seconds": train_seconds, "episode": episode, "uav_positions": uavs.tolist(),
             "user_positions": users.tolist(), "mean_distance_to_ris_m": distance.tolist(),
             "flight_box": {"x": config.uav_area_x_m, "y": config.uav_area_y_m, "z": config.uav_altitude_m},
-            "ris_center_m": list(config.ris_center_m), "png": str(png), "table": table}  # fmt: skip
+            "ris_center_m": list(config.ris_center_m), "png": str(png), "episode_file": episode_file,
+            "html": str(html), "table": table}  # fmt: skip
 
 
 RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {

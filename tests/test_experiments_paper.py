@@ -14,12 +14,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import torch as th
 import yaml
 
 from experiments import paper
 from experiments.paper_runs import CONFIG_DIR, zoo_hyperparams
+from star_ris_uvaa.episode import Episode
 
 LABELS = ["HMCD", "MASAC", "MADDPG", "SAL"]
 QUICK_EPISODES = paper.QUICK_TIMESTEPS // paper.QUICK_SCENARIO["horizon"]
@@ -168,6 +170,11 @@ def test_trajectory_of_a_saved_model_restores_its_scenario(
     assert all(box["z"][0] - 1e-6 <= uav[2] <= box["z"][1] + 1e-6 for slot in uavs for uav in slot)
     assert_finite(results["episode"])
     assert (tmp_path / "trajectory" / "trajectory.png").stat().st_size > 1000
+    html = Path(results["html"])
+    assert html == tmp_path / "trajectory" / "trajectory.html" and "Plotly.newPlot" in html.read_text()
+    episode = Episode.load(results["episode_file"])  # the viewer's data: the same episode
+    np.testing.assert_allclose(episode.uav_positions, uavs)
+    assert episode.metadata["seed"] == results["eval_seed"]
 
 
 def test_trajectory_trains_briefly_without_a_model(tmp_path: Path) -> None:
