@@ -1,7 +1,7 @@
 """The project's main job (``make train``): train HMCD, compare it with RandomAgent, draw two figures.
 
 1. Trains HMCD on the default scenario (8 UAVs, 60-element STAR-RIS, ATSO, 100-slot episodes) through
-   the rl-zoo path, ``python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml`` with the
+   the rl-zoo path, ``python -m sb3_hmcd.train --algo hmcd --conf-file sb3_hmcd/zoo_configs/hmcd.yml`` with the
    paper's hyperparameters and a CPU-sized budget (``--timesteps``; the paper's is 300,000), a
    progress bar, periodic ``EvalCallback`` evaluations and TensorBoard logs.
 2. Evaluates the trained policy (deterministic) and RandomAgent on the same env seeds.
@@ -39,7 +39,7 @@ from star_ris_uvaa.episode import EpisodeRecorder
 DEFAULT_TIMESTEPS = 6000
 #: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
 EVAL_SEED_BASE = 100_000
-CONFIG = Path(__file__).resolve().parent.parent / "zoo_configs" / "hmcd.yml"
+CONFIG = zoo_train.CONFIG_DIR / "hmcd.yml"
 
 
 def train_hmcd(

@@ -22,7 +22,7 @@ Usage: ``python -m experiments.paper FIGURE [key=value ...] [--timesteps N | --p
 after ``FIGURE`` or after ``--``: the list flags (``--seeds``, ``--values``, ``--algos``) take every
 following word.
 
-Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
+Hyperparameters are read from ``sb3_hmcd/zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
 ``--param`` overrides them like rl_zoo3's ``-params``. The default budgets are CPU-sized (see
 ``DEFAULTS`` and docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
 ``n_timesteps``), so the figures show the start of learning, not the paper's converged policies.

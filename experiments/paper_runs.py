@@ -1,6 +1,6 @@
 """Building blocks of :mod:`experiments.paper`: zoo hyperparameters, one training run, seed aggregation.
 
-- :func:`zoo_hyperparams` reads ``zoo_configs/<algo>.yml`` (the single source of the paper's
+- :func:`zoo_hyperparams` reads ``sb3_hmcd/zoo_configs/<algo>.yml`` (the single source of the paper's
   hyperparameters, the file ``python -m sb3_hmcd.train`` trains with) and converts it as
   ``rl_zoo3.exp_manager.ExperimentManager`` does: schedules through rl_zoo3's own
   ``_preprocess_schedules``, ``train_freq`` lists to tuples, ``policy_kwargs`` / ``replay_buffer_*``
@@ -34,10 +34,11 @@ import star_ris_uvaa
 from experiments.main_job import EVAL_SEED_BASE, evaluate, summarise
 from experiments.plotting import moving_average
 from sb3_hmcd.callbacks import DomainMetricsCallback
+from sb3_hmcd.train import CONFIG_DIR as TRAIN_CONFIG_DIR
 from sb3_hmcd.zoo import ALGORITHM_NAMES, available_algorithms
 
-#: The repository's rl-zoo configs, one per algorithm.
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: The rl-zoo configs, one per algorithm (``sb3_hmcd/zoo_configs/``, the launcher's defaults).
+CONFIG_DIR = TRAIN_CONFIG_DIR
 #: Config keys that are not constructor keywords (rl_zoo3 consumes them itself).
 DROPPED_KEYS = frozenset({"n_timesteps", "callback", "policy"})
 #: rl_zoo3 keys that change the env or its wrappers; the paper's configs use none, so they are refused

@@ -7,8 +7,9 @@ of rl_zoo3 this launcher
 
 - registers ``hmcd``, ``masac``, ``maddpg``, ``sal``, ``random`` (:func:`sb3_hmcd.zoo.register`) and uses
   :class:`sb3_hmcd.zoo.ExperimentManager` (``-i`` keeps the counters and the buffer);
-- defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file zoo_configs/<algo>.yml`` (when the
-  repository's ``zoo_configs/`` folder has one), and always adds ``star_ris_uvaa`` to ``--gym-packages``
+- defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file <CONFIG_DIR>/<algo>.yml`` (the
+  paper's hyperparameters in ``sb3_hmcd/zoo_configs/``, shipped in the wheel; when the folder has one),
+  and always adds ``star_ris_uvaa`` to ``--gym-packages``
   (a module name, imported by rl_zoo3; this package never imports the simulator);
 - with ``--track``, runs Weights & Biases offline (``WANDB_MODE=offline``) unless the user configured
   wandb (``WANDB_MODE`` or ``WANDB_API_KEY`` set, a ``wandb login`` entry in ``~/.netrc``, or a ``mode``
@@ -43,8 +44,8 @@ __all__ = [
 ENV_PACKAGE = "star_ris_uvaa"
 DEFAULT_ENV = "StarRisUvaa-v0"
 DEFAULT_ALGO = "hmcd"
-#: The repository's rl-zoo configs (present in a clone or an editable install).
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: The rl-zoo configs with the paper's hyperparameters (package data: in a clone, an editable or a wheel install).
+CONFIG_DIR = Path(__file__).resolve().parent / "zoo_configs"
 
 
 def read_options(argv: Sequence[str], *specs: tuple[tuple[str, ...], dict]) -> argparse.Namespace:

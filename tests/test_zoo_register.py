@@ -23,7 +23,7 @@ import star_ris_uvaa
 from sb3_hmcd import enjoy, train, zoo
 from sb3_hmcd.callbacks import DomainMetricsCallback, OptionalWandbCallback
 
-CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"
+CONFIGS = Path(__file__).resolve().parent.parent / "sb3_hmcd" / "zoo_configs"
 SMALL = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "horizon": 10}
 PAPER = {"learning_rate": 7e-4, "gamma": 0.90, "tau": 0.005, "batch_size": 256}
 

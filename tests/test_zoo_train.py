@@ -1,6 +1,6 @@
 """End to end through rl_zoo3: train with the repository's configs, record, resume, optimise, track, enjoy.
 
-Every run uses the real ``zoo_configs/*.yml`` (the launcher's default ``--conf-file``) on a small
+Every run uses the real ``sb3_hmcd/zoo_configs/*.yml`` (the launcher's default ``--conf-file``) on a small
 scenario with a tiny budget, in a temporary folder, with wandb offline.
 """
 

@@ -1,21 +1,21 @@
-# SAL baseline (one independent SAC per UAV on its local observation; ATSO in the env) on the
+# MADDPG baseline (deterministic per-UAV actors, centralised critics; ATSO in the env) on the
 # STAR-RIS-assisted UVAA scenario, in rl-zoo format. Keys are the env id; every value names its source:
 #   paper = Sec. VI-A of paper/star-ris-hmcd.tex; REF = /work/shared/REFERENCE.md; choice = not in the
 #   paper, chosen here (documented in docs/training.md).
 #
 # Full run (the paper's budget, 3000 episodes of 100 slots):
-#   python -m sb3_hmcd.train --algo sal --conf-file zoo_configs/sal.yml -P
+#   python -m sb3_hmcd.train --algo maddpg --conf-file sb3_hmcd/zoo_configs/maddpg.yml -P
 # Short CPU smoke variant (small scenario, a few hundred steps), the same file with overrides:
-#   python -m sb3_hmcd.train --algo sal --conf-file zoo_configs/sal.yml -n 400 --eval-freq 200 \
+#   python -m sb3_hmcd.train --algo maddpg --conf-file sb3_hmcd/zoo_configs/maddpg.yml -n 400 --eval-freq 200 \
 #     --env-kwargs n_uavs:2 ris_rows:2 ris_cols:3 horizon:20 -params learning_starts:100 batch_size:64
 StarRisUvaa-v0:
   n_timesteps: 300000          # paper: N_E = 3000 episodes x 100 slots (REF sec. 1: 1 s slots, horizon 100)
-  policy: MlpPolicy            # sb3_hmcd policy alias (per-UAV actors and local critics)
+  policy: MlpPolicy            # sb3_hmcd policy alias (deterministic per-UAV actors, one critic each)
   learning_rate: !!float 7e-4  # paper: "learning rate 0.0007"
   gamma: 0.90                  # paper: discount factor gamma = 0.90 (Fig. 2b)
   tau: 0.005                   # paper: target network update coefficient tau = 0.005 (eq. 26)
   batch_size: 256              # paper: batch size N_B = 256
-  ent_coef: 0.01               # paper: temperature parameter alpha = 0.01 (fixed, eq. 22)
+  exploration_std: 0.01        # paper: Gaussian exploration noise of std 0.01 (normalised actions)
   buffer_size: 300000          # choice: holds every transition of the 3000-episode run
   learning_starts: 1000        # choice: 10 episodes of random actions before the first update
   train_freq: 1                # paper Algorithm 2: updates after every slot

@@ -4,9 +4,9 @@
 #   paper, chosen here (documented in docs/training.md).
 #
 # Full run (the paper's budget, 3000 episodes of 100 slots):
-#   python -m sb3_hmcd.train --algo masac --conf-file zoo_configs/masac.yml -P
+#   python -m sb3_hmcd.train --algo masac --conf-file sb3_hmcd/zoo_configs/masac.yml -P
 # Short CPU smoke variant (small scenario, a few hundred steps), the same file with overrides:
-#   python -m sb3_hmcd.train --algo masac --conf-file zoo_configs/masac.yml -n 400 --eval-freq 200 \
+#   python -m sb3_hmcd.train --algo masac --conf-file sb3_hmcd/zoo_configs/masac.yml -n 400 --eval-freq 200 \
 #     --env-kwargs n_uavs:2 ris_rows:2 ris_cols:3 horizon:20 -params learning_starts:100 batch_size:64
 StarRisUvaa-v0:
   n_timesteps: 300000          # paper: N_E = 3000 episodes x 100 slots (REF sec. 1: 1 s slots, horizon 100)

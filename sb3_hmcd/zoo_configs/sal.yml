@@ -1,16 +1,16 @@
-# HMCD (attention critic + adaptive velocity transition, ATSO STAR-RIS agent in the env) on the
+# SAL baseline (one independent SAC per UAV on its local observation; ATSO in the env) on the
 # STAR-RIS-assisted UVAA scenario, in rl-zoo format. Keys are the env id; every value names its source:
 #   paper = Sec. VI-A of paper/star-ris-hmcd.tex; REF = /work/shared/REFERENCE.md; choice = not in the
 #   paper, chosen here (documented in docs/training.md).
 #
 # Full run (the paper's budget, 3000 episodes of 100 slots):
-#   python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml -P
+#   python -m sb3_hmcd.train --algo sal --conf-file sb3_hmcd/zoo_configs/sal.yml -P
 # Short CPU smoke variant (small scenario, a few hundred steps), the same file with overrides:
-#   python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml -n 400 --eval-freq 200 \
+#   python -m sb3_hmcd.train --algo sal --conf-file sb3_hmcd/zoo_configs/sal.yml -n 400 --eval-freq 200 \
 #     --env-kwargs n_uavs:2 ris_rows:2 ris_cols:3 horizon:20 -params learning_starts:100 batch_size:64
 StarRisUvaa-v0:
   n_timesteps: 300000          # paper: N_E = 3000 episodes x 100 slots (REF sec. 1: 1 s slots, horizon 100)
-  policy: MlpPolicy            # sb3_hmcd policy alias (per-UAV actors, attention critic)
+  policy: MlpPolicy            # sb3_hmcd policy alias (per-UAV actors and local critics)
   learning_rate: !!float 7e-4  # paper: "learning rate 0.0007"
   gamma: 0.90                  # paper: discount factor gamma = 0.90 (Fig. 2b)
   tau: 0.005                   # paper: target network update coefficient tau = 0.005 (eq. 26)
