@@ -4,7 +4,8 @@ Every rl_zoo3 ``enjoy`` flag works (``--algo``, ``--env``, ``-f``, ``--exp-id``,
 ``--load-checkpoint``, ``-n``, ``--env-kwargs``, ``--deterministic``, ...). Defaults differ from rl_zoo3's
 where its own would not fit this project: ``--algo hmcd``, ``--env StarRisUvaa-v0``, ``-f logs`` (the
 train launcher's log folder; rl_zoo3's default folder would try to download from the Hugging Face hub),
-``--no-render`` (the env has no renderer), and ``star_ris_uvaa`` is added to ``--gym-packages``.
+``--no-render`` (rl_zoo3's on-screen ``"human"`` rendering would pace every step; record an mp4 with
+``python -m sb3_hmcd.record_video`` instead), and ``star_ris_uvaa`` is added to ``--gym-packages``.
 
 Example: ``python -m sb3_hmcd.enjoy --algo hmcd -f logs --exp-id 1 -n 200``.
 """
