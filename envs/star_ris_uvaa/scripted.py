@@ -21,9 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from .actions import physical_to_normalised
 from .config import ScenarioConfig
-from .core import observation_scaling, physical_action_bounds
+from .core import observation_scaling
 from .scenario import Scenario
+
+#: Distance (m) from its formation slot under which a UAV counts as arrived and hovers.
+ARRIVED_M = 0.01
 
 __all__ = ["SCRIPTED_POLICIES", "HoverPolicy", "ScriptedPolicy", "TowardRisPolicy", "make_scripted_policy"]
 
@@ -42,7 +46,6 @@ class ScriptedPolicy:
         self.scenario = Scenario(config)
         self.n_uavs = config.n_uavs
         self._obs_mid, self._obs_half = observation_scaling(self.scenario)
-        self._action_low, self._action_high = physical_action_bounds(config)
 
     def uav_positions(self, observation: np.ndarray) -> np.ndarray:
         """UAV positions ``(..., N, 3)`` (m) from normalised observations ``(..., 3 N + 4)``."""
@@ -72,8 +75,7 @@ class ScriptedPolicy:
         observation = np.asarray(observation, dtype=float)
         batch = observation.reshape(-1, observation.shape[-1])
         actions = np.stack([self.physical_actions(p) for p in self.uav_positions(batch)])
-        scaled = 2.0 * (actions - self._action_low) / (self._action_high - self._action_low) - 1.0
-        joint = np.clip(scaled, -1.0, 1.0).reshape(batch.shape[0], -1).astype(np.float32)
+        joint = physical_to_normalised(actions, self.config).reshape(batch.shape[0], -1).astype(np.float32)
         return (joint[0] if observation.ndim == 1 else joint), None
 
 
@@ -119,9 +121,7 @@ class TowardRisPolicy(ScriptedPolicy):
         if np.any(low > high):
             raise ValueError(f"margin_m={margin_m} leaves no room inside the flight box")
         cruise = scn.max_endurance_speed if cruise_speed_mps is None else float(cruise_speed_mps)
-        self.cruise_speed = float(
-            np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps)
-        )
+        self.cruise_speed = float(np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps))
         anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
         anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
         # Formation along x (the STAR-RIS's column axis), centred on the anchor as far as the box allows.
@@ -140,9 +140,12 @@ class TowardRisPolicy(ScriptedPolicy):
         horizontal = np.hypot(to_target[:, 0], to_target[:, 1])
         actions = np.empty((self.n_uavs, 4))
         actions[:, 0] = 1.0
+        # Within ARRIVED_M of its slot a UAV hovers: the float32 observation only locates it to a few micrometres.
+        horizontal = np.where(horizontal < ARRIVED_M, 0.0, horizontal)
+        vertical = np.where(np.abs(to_target[:, 2]) < ARRIVED_M, 0.0, to_target[:, 2])
         actions[:, 1] = np.maximum(np.minimum(self.cruise_speed, horizontal / dt), config.min_horizontal_speed_mps)
         actions[:, 2] = np.arctan2(to_target[:, 1], to_target[:, 0])
-        actions[:, 3] = np.clip(to_target[:, 2] / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
+        actions[:, 3] = np.clip(vertical / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
         return actions
 
 
