@@ -12,8 +12,9 @@ of rl_zoo3 this launcher
   :func:`sb3_hmcd.checkpoints.newest_complete_pair`) and prints which it took and what it skipped;
 - ``--resume-without-buffer`` (this launcher's own flag) lets ``-i`` continue with an empty replay
   buffer when the model has no matching one; without it that is an error;
-- defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file zoo_configs/<algo>.yml`` (when the
-  repository's ``zoo_configs/`` folder has one), and always adds ``star_ris_uvaa`` to ``--gym-packages``
+- defaults ``--algo hmcd``, ``--env StarRisUvaa-v0`` and ``--conf-file <CONFIG_DIR>/<algo>.yml`` (the
+  paper's hyperparameters in ``zoo_configs/``, shipped in the wheel as ``sb3_hmcd/zoo_configs``; when the
+  folder has one), and always adds ``star_ris_uvaa`` to ``--gym-packages``
   (a module name, imported by rl_zoo3; this package never imports the simulator);
 - with ``--track``, runs Weights & Biases offline (``WANDB_MODE=offline``) unless the user configured
   wandb (``WANDB_MODE`` or ``WANDB_API_KEY`` set, a ``wandb login`` entry in ``~/.netrc``, or a ``mode``
@@ -50,8 +51,9 @@ __all__ = [
 ENV_PACKAGE = "star_ris_uvaa"
 DEFAULT_ENV = "StarRisUvaa-v0"
 DEFAULT_ALGO = "hmcd"
-#: The repository's rl-zoo configs (present in a clone or an editable install).
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: The rl-zoo configs with the paper's hyperparameters: the repository's ``zoo_configs/``, reached through the
+#: package's ``zoo_configs`` link (in a clone or an editable install) or its copy in a wheel.
+CONFIG_DIR = Path(__file__).resolve().parent / "zoo_configs"
 #: This launcher's flag (not rl_zoo3's): ``-i`` may continue without a (matching) replay buffer.
 RESUME_WITHOUT_BUFFER = "--resume-without-buffer"
 

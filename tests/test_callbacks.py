@@ -123,10 +123,10 @@ def test_callback_without_attention_entropy(tmp_path: Any) -> None:
     assert "rollout/rate_mbps" in columns and "rollout/attention_entropy" not in columns
 
 
-def test_optional_wandb_callback_is_a_noop_without_a_run() -> None:
+def test_optional_wandb_callback_is_a_noop_without_a_run(monkeypatch: pytest.MonkeyPatch) -> None:
     import wandb
 
-    assert wandb.run is None
+    monkeypatch.setattr(wandb, "run", None)  # a disabled run of another test may linger in this process
     callback = OptionalWandbCallback(gradient_save_freq=0)
     assert not callback.active
     env = gym.make(star_ris_uvaa.ENV_ID, **SMALL)

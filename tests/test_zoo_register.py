@@ -102,11 +102,11 @@ def test_every_config_value_has_a_source_comment() -> None:
 def test_prepare_argv_defaults_and_user_flags_win() -> None:
     args = train.prepare_argv([])
     assert args[:4] == ["--algo", "hmcd", "--env", star_ris_uvaa.ENV_ID]
-    assert args[args.index("--conf-file") + 1] == str(CONFIGS / "hmcd.yml")
+    assert Path(args[args.index("--conf-file") + 1]).resolve() == (CONFIGS / "hmcd.yml").resolve()
     assert args[-2:] == ["--gym-packages", "star_ris_uvaa"]
 
     args = train.prepare_argv(["--algo", "masac", "--gym-packages", "foo"])
-    assert args[args.index("--conf-file") + 1] == str(CONFIGS / "masac.yml")
+    assert Path(args[args.index("--conf-file") + 1]).resolve() == (CONFIGS / "masac.yml").resolve()
     assert args[-3:] == ["--gym-packages", "star_ris_uvaa", "foo"]  # the last list wins in argparse
 
     args = train.prepare_argv(["--conf", "mine.yml", "--gym-packages", "star_ris_uvaa"])
