@@ -1,7 +1,7 @@
 """A naive reference slot, written from the paper's formulas as they stand, to measure the speed-up.
 
 This is what a direct transcription of Sec. III-IV and Algorithm 1 costs, with the conventions of
-``REFERENCE.md`` (steering toward the STAR-RIS, UPA phase convention, Gauss-Markov users, eq. 21
+docs/modelling.md (steering toward the STAR-RIS, UPA phase convention, Gauss-Markov users, eq. 21
 normalisation) so that it computes the same slot as the env:
 
 - the denominator of eqs. 11-12, ``int_0^2pi int_0^pi |AF|^2 sin th dth dph``, by quadrature
@@ -237,7 +237,7 @@ def naive_slot(
     collisions = [
         sum(1 for q in range(n) if q != m and math.dist(pos[m], pos[q]) < cfg.min_separation_m) for m in range(n)
     ]
-    # Gauss-Markov users (REFERENCE.md sec. 5).
+    # Gauss-Markov users (docs/modelling.md sec. 5).
     g = rng.standard_normal((2, 2)) * math.sqrt(1 - cfg.user_memory**2)
     regions = [(cfg.user_k_area_x_m, cfg.user_k_area_y_m), (cfg.user_j_area_x_m, cfg.user_j_area_y_m)]
     users = []

@@ -1,4 +1,4 @@
-"""ScenarioConfig: defaults against REFERENCE.md, and every bad field against its documented error."""
+"""ScenarioConfig: defaults against docs/modelling.md, and every bad field against its documented error."""
 
 from __future__ import annotations
 

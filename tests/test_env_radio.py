@@ -1,5 +1,5 @@
 """One slot's radio physics (Scenario.radio_slot, eqs. 3-13) against an independent computation,
-its fading statistics, and the scale of the rates against REFERENCE.md sec. 7."""
+its fading statistics, and the scale of the rates against docs/modelling.md sec. 7."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ class GivenController:
 
 
 class HalfSplitRandomPhases(GivenController):
-    """Equal split, fresh uniform phases every slot (REFERENCE.md sec. 7's 'random RIS phases')."""
+    """Equal split, fresh uniform phases every slot (docs/modelling.md sec. 7's 'random RIS phases')."""
 
     def __init__(self) -> None:
         pass
@@ -55,7 +55,7 @@ def independent_slot(
     phase_t: np.ndarray,
     seed: int,
 ) -> dict[str, Any]:
-    """Eqs. 3-13 for one slot written out element by element, from the paper and REFERENCE.md only.
+    """Eqs. 3-13 for one slot written out element by element, from the paper and docs/modelling.md only.
 
     Conventions taken from the docs: the UVAA phase centre is the swarm's centroid; the STAR-RIS is a UPA
     in the x-z plane, rows along +z and columns along +x, element s = r * cols + q; its steering vector has
@@ -284,7 +284,7 @@ def test_radio_slot_fading_statistics_over_many_slots() -> None:
 
 
 def _mean_rates(config: ScenarioConfig, controllers: dict[str, object], slots: int, seed: int) -> dict[str, float]:
-    """REFERENCE.md sec. 7's set-up: UAVs steered, near the RIS-side edge (y in [1440, 1450]), x and z uniform,
+    """docs/modelling.md sec. 7's set-up: UAVs steered, near the RIS-side edge (y in [1440, 1450]), x and z uniform,
     users at the centres of their regions, all currents 1."""
     scenario = Scenario(config)
     rng = np.random.default_rng(seed)
@@ -316,7 +316,7 @@ def test_rate_scale_at_the_defaults_matches_reference_section_7() -> None:
 
 
 def test_rate_grows_with_the_swarm_when_the_direct_path_is_blocked() -> None:
-    """direct_blockage_db = 10: about 1.2 / 1.5 / 1.9 Mbit/s for 4 / 8 / 16 UAVs (co-phased), REFERENCE.md sec. 7."""
+    """direct_blockage_db = 10: about 1.2, 1.5, 1.9 Mbit/s for 4, 8, 16 UAVs, co-phased (docs/modelling.md sec. 7)."""
     base = ScenarioConfig(direct_blockage_db=10.0)
     rates = [
         _mean_rates(base.replace(n_uavs=n), {"cophase": CophaseController()}, 200, 1)["cophase"] for n in (4, 8, 16)

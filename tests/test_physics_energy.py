@@ -16,7 +16,7 @@ from star_ris_uvaa.physics.energy import (
     slot_energy,
 )
 
-# Zeng, Xu and Zhang (2019), Table I (REFERENCE.md sec. 2).
+# Zeng, Xu and Zhang (2019), Table I (docs/modelling.md sec. 2).
 DELTA, RHO_AIR, SOLIDITY, AREA, OMEGA, RADIUS = 0.012, 1.225, 0.05, 0.503, 300.0, 0.4
 K_INDUCED, WEIGHT, U_TIP, V0, D0 = 0.1, 20.0, 120.0, 4.03, 0.6
 P_B = DELTA / 8 * RHO_AIR * SOLIDITY * AREA * OMEGA**3 * RADIUS**3
@@ -68,7 +68,7 @@ def test_max_endurance_and_max_range_speeds_are_the_argmins() -> None:
     per_metre = dense[1:] / grid[1:]
     v_mr = max_range_speed(params)
     assert v_mr == pytest.approx(grid[1:][np.argmin(per_metre)], abs=2e-4)
-    assert v_mr == pytest.approx(18.29, abs=1e-2)  # 18.295: REFERENCE.md truncates to 18.29
+    assert v_mr == pytest.approx(18.29, abs=1e-2)  # 18.295: docs/modelling.md truncates to 18.29
     # P is decreasing below v_me and increasing above it (a single minimum on [0, 60]).
     assert np.all(np.diff(dense[grid < v_me - 1e-3]) < 0) and np.all(np.diff(dense[grid > v_me + 1e-3]) > 0)
 

@@ -1,4 +1,4 @@
-"""Gauss-Markov user mobility (REFERENCE.md sec. 5): regions, speed statistics, wall reflections."""
+"""Gauss-Markov user mobility (docs/modelling.md sec. 5): regions, speed statistics, wall reflections."""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 # MADDPG baseline (deterministic per-UAV actors, centralised critics; ATSO in the env) on the
 # STAR-RIS-assisted UVAA scenario, in rl-zoo format. Keys are the env id; every value names its source:
-#   paper = Sec. VI-A of paper/star-ris-hmcd.tex; REF = /work/shared/REFERENCE.md; choice = not in the
+#   paper = Sec. VI-A of Liang et al., "STAR-RIS-assisted Collaborative Beamforming for Low-altitude
+#   Wireless Networks"; REF = docs/modelling.md; choice = not in the
 #   paper, chosen here (documented in docs/training.md).
 #
 # Full run (the paper's budget, 3000 episodes of 100 slots):

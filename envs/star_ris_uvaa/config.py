@@ -1,6 +1,6 @@
 """Scenario configuration: one frozen, validated dataclass with a unit on every field.
 
-Defaults follow the paper (Sec. VI-A) and, where it is silent, ``REFERENCE.md`` (marked *).
+Defaults follow the paper (Sec. VI-A) and, where it is silent, docs/modelling.md (marked *).
 ``ScenarioConfig.from_kwargs(**kwargs)`` rejects unknown keys; every field is range-checked on
 construction, and errors name the field and its allowed range. Every range is bounded (coordinates
 within :data:`MAX_COORDINATE_M`, weights within :data:`MAX_WEIGHT`, ...), so that no accepted config
@@ -62,7 +62,7 @@ class ScenarioConfig:
     max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
     # frame of the centralised view's normalised horizontal action: (speed, heading) as eq. 19, or (v_x, v_y)
     horizontal_action: str = _f("polar", "-", choices=HORIZONTAL_ACTIONS)
-    steering: str = _f("ris", "-", choices=STEERING_MODES)  # * REFERENCE.md sec. 3
+    steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)

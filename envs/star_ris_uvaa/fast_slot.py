@@ -295,7 +295,7 @@ def _channels(
     targets[0, :] = centre
     for d in range(3):
         ris_dist[d] = _direction(ris_centre, targets[d], ris_dirs[d])
-    # Excitations c_m = I_m exp(j Psi_m), Psi_m = -k u_RIS . p_m (REFERENCE.md sec. 3), and AF of eq. 3.
+    # Excitations c_m = I_m exp(j Psi_m), Psi_m = -k u_RIS . p_m (docs/modelling.md sec. 3), and AF of eq. 3.
     excitations = np.empty(n, dtype=np.complex128)
     for m in range(n):
         psi = 0.0
@@ -311,7 +311,7 @@ def _channels(
                 uvaa_dirs[d, 0] * relative[m, 0] + uvaa_dirs[d, 1] * relative[m, 1] + uvaa_dirs[d, 2] * relative[m, 2]
             )
             af[d] += _unit(phase) * excitations[m]
-    # Closed form of int int |AF|^2 sin th (REFERENCE.md sec. 3): 4 pi sum_mn Re(conj c_m c_n) sinc(k d_mn),
+    # Closed form of int int |AF|^2 sin th (docs/modelling.md sec. 3): 4 pi sum_mn Re(conj c_m c_n) sinc(k d_mn),
     # with numpy's sinc, sin(pi x) / (pi x) at x = k d / pi.
     total = 0.0
     for m in range(n):

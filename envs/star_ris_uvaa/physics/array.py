@@ -4,7 +4,7 @@ Implements eq. 3 of the paper,
 
     AF(theta, phi) = sum_m I_m exp(j (Psi_m + k (x_m sin th cos ph + y_m sin th sin ph + z_m cos th))),
 
-with the steering phase ``Psi_m`` of REFERENCE.md sec. 3 (the paper assumes UAVs synchronised in
+with the steering phase ``Psi_m`` of docs/modelling.md sec. 3 (the paper assumes UAVs synchronised in
 carrier, time and initial phase; ``Psi_m = 0`` is its literal formula), and the denominator of
 eqs. 11-12, ``int_0^2pi int_0^pi |AF|^2 w^2 sin th dth dph``.
 

@@ -1,4 +1,4 @@
-"""Gauss-Markov random mobility of the ground users (REFERENCE.md sec. 5).
+"""Gauss-Markov random mobility of the ground users (docs/modelling.md sec. 5).
 
 Per slot, for each user:
 

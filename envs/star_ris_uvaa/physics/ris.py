@@ -5,7 +5,7 @@
 - Eqs. 5, 9: the UPA response is the Kronecker product of a row factor and a column factor; for a
   far-field direction ``u`` (from the RIS toward the other end of the link) element ``(r, q)`` at
   offset ``d = r d_r e_row + q d_c e_col`` from the first element has phase ``-k d . u``
-  (REFERENCE.md sec. 4). Element ``s = r * cols + q`` (row-major, as ``np.kron(row, col)``).
+  (docs/modelling.md sec. 4). Element ``s = r * cols + q`` (row-major, as ``np.kron(row, col)``).
 """
 
 from __future__ import annotations
