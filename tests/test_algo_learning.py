@@ -1,4 +1,4 @@
-"""Learning checks (slow): after a small budget HMCD beats its initial policy and the random baseline."""
+"""Learning checks (slow): after a small budget HMCD beats the scripted hover reference and the random baseline."""
 
 from __future__ import annotations
 
@@ -40,11 +40,30 @@ def check_learning(make_env: Callable[[], gym.Env], budget: int) -> None:
         assert trained > initial and trained > random, f"seed {seed}: {results}"
 
 
+REDUCED = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
+
+
 @pytest.mark.slow
-def test_hmcd_learns_on_a_reduced_star_ris_scenario() -> None:
-    pytest.importorskip("star_ris_uvaa")
-    # About 35 s per seed on 2 cores; at 2000 steps HMCD is still level with the random baseline.
-    check_learning(lambda: gym.make("StarRisUvaa-v0", n_uavs=2, ris_rows=2, ris_cols=3, horizon=20), budget=4_000)
+def test_hmcd_beats_the_scripted_hover_and_random_on_a_reduced_star_ris_scenario() -> None:
+    """After 4,000 slots HMCD's deterministic policy earns more than hovering at full excitation (mean over
+    three seeds) and more than Random on every seed, on the same evaluation episodes. (Measured when this
+    test was written: hover 32.8, Random 17.2 and toward_ris 68.0 per episode; HMCD seed 0 45.5.)"""
+    star_ris_uvaa = pytest.importorskip("star_ris_uvaa")
+    from star_ris_uvaa.scripted import make_scripted_policy
+
+    def make_env() -> gym.Env:
+        return gym.make(star_ris_uvaa.ENV_ID, **REDUCED)
+
+    trained, random = [], []
+    for seed in SEEDS:
+        model = HMCD("MlpPolicy", make_env(), seed=seed, learning_starts=200, batch_size=64,
+                     policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
+        model.learn(4_000)
+        trained.append(evaluate(model, make_env, 0))
+        random.append(evaluate(RandomAgent("MlpPolicy", make_env(), seed=seed), make_env, 0))
+    hover = evaluate(make_scripted_policy("hover", make_env()), make_env, 0)  # type: ignore[arg-type]
+    assert sum(trained) / len(trained) > hover, f"HMCD {trained} vs hover {hover:.1f}"
+    assert all(t > r for t, r in zip(trained, random)), f"HMCD {trained} vs Random {random}"
 
 
 @pytest.mark.slow

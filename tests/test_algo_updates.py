@@ -77,6 +77,20 @@ def test_logged_critic_loss_is_against_each_agents_reward() -> None:
     assert logged["train/critic_loss"] == pytest.approx(float(expected.mean()), rel=1e-5)
 
 
+@pytest.mark.parametrize("scale", [1.0, 0.1])
+def test_reward_scale_multiplies_the_rewards_of_the_soft_targets(scale: float) -> None:
+    """On terminal transitions ``y_m = c r^m``: the logged targets and the critics' fixed point are scaled."""
+    model = make(HMCD, n_uavs=3, learning_rate=0.0, reward_scale=scale)
+    rewards = np.array([1.0, -2.0, 0.5])
+    fill_terminal(model, rewards, n=1)
+    model.train(gradient_steps=1, batch_size=8)
+    logged = model.logger.name_to_value
+    for m in range(3):
+        assert logged[f"train/target_q_uav_{m}"] == pytest.approx(scale * rewards[m], rel=1e-6)
+    with pytest.raises(ValueError, match="reward_scale"):
+        make(HMCD, reward_scale=0.0)
+
+
 @pytest.mark.parametrize("cls", [MASAC, MADDPG, SAL])
 def test_changing_one_agents_reward_leaves_the_other_actors_alone(cls: type[MultiAgentSAC]) -> None:
     """

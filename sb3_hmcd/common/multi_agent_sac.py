@@ -107,6 +107,10 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         ``None`` reads the env's ``velocity_guidance`` attribute.
     :param velocity_transition_fraction: Fraction of the training after which ``zeta`` reaches 1
         (``zeta`` grows linearly with the progress ``n / N_E``; the paper uses the whole run, 1.0).
+    :param reward_scale: Factor applied to the rewards in the soft targets of eq. 23 (SAC's reward scale,
+        Haarnoja et al. 2018): with a fixed entropy coefficient it sets how much the entropy term weighs
+        against the reward, since multiplying the rewards by ``c`` acts like dividing ``alpha`` by ``c``. 1.0
+        leaves the rewards as the environment gives them; Q values are then in scaled units.
     :param _init_setup_model: Whether to build the networks at construction.
     """
 
@@ -157,6 +161,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         velocity_transition: bool = False,
         velocity_guidance: dict[str, Any] | None = None,
         velocity_transition_fraction: float = 1.0,
+        reward_scale: float = 1.0,
         _init_setup_model: bool = True,
     ):
         super().__init__(
@@ -193,6 +198,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self.velocity_transition = velocity_transition
         self.velocity_guidance = velocity_guidance
         self.velocity_transition_fraction = velocity_transition_fraction
+        self.reward_scale = reward_scale
         self.actor_target = None
         if _init_setup_model:
             self._setup_model()
@@ -217,6 +223,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             raise ValueError(f"`batch_size` must be >= 1, got {self.batch_size}.")
         if self.target_update_interval < 1:
             raise ValueError(f"`target_update_interval` must be >= 1, got {self.target_update_interval}.")
+        if not (np.isfinite(self.reward_scale) and self.reward_scale > 0.0):
+            raise ValueError(f"`reward_scale` must be a finite number > 0, got {self.reward_scale}.")
         if not 0.0 < self.velocity_transition_fraction <= 1.0:
             raise ValueError(
                 f"`velocity_transition_fraction` must lie in (0, 1], got {self.velocity_transition_fraction}."
@@ -401,7 +409,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         stats: dict[str, list[th.Tensor]] = defaultdict(list)
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            rewards = self._agent_rewards(replay_data)  # (B, N)
+            rewards = self.reward_scale * self._agent_rewards(replay_data)  # (B, N)
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
 
             actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
