@@ -6,10 +6,17 @@ project's normal path (the algorithm's ``zoo_configs/<algo>.yml`` with rl_zoo3's
 every ``eval_every`` slots and at the end on the shared evaluation seeds, and writes ``result.json``
 atomically. Scripted references (``hover``, ``toward_ris``) and ``random`` are trials without training.
 
+With ``checkpoint_every = K`` (a multiple of the episode length) the training runs as consecutive SB3
+``learn`` calls of K slots (``reset_num_timesteps=False``; the schedules and eq. 29's progress still count
+against the whole budget) and a checkpoint (:mod:`experiments.trial_state`) is written after each; a
+trial started again on a folder holding one continues from it, with the same numbers as an
+uninterrupted run. :mod:`experiments.sweep` runs trials as Ray Tune trials this way.
+
 Usage (one trial)::
 
     python -m experiments.trial --algo hmcd --seed 0 --timesteps 6000 --out results/ab/hmcd_s0 \\
-        [--param velocity_transition=False ...] [--env n_uavs=4 ...]
+        [--param velocity_transition=False ...] [--env n_uavs=4 ...] \\
+        [--checkpoint-every 2000 --checkpoint-dir runs/ab/hmcd_s0] [--tensorboard runs/tb]
 """
 
 from __future__ import annotations
@@ -25,7 +32,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
@@ -34,6 +40,7 @@ import star_ris_uvaa
 from experiments.main_job import COLUMNS, evaluate
 from experiments.one_episode import parse_overrides
 from experiments.paper_runs import eval_seeds, make_env, zoo_hyperparams
+from experiments.trial_state import is_checkpoint, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from sb3_hmcd.zoo import available_algorithms
 from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
@@ -85,6 +92,17 @@ class TrialSpec:
         """Whether the trial trains a learner."""
         return self.algo not in UNTRAINED
 
+    @property
+    def run_name(self) -> str:
+        """TensorBoard / wandb run name: the label (algorithm and swept value) and the seed, file-name safe."""
+        safe = "".join(c if c.isalnum() or c in "._=-" else "_" for c in self.label).strip("_")
+        return f"{safe}_seed{self.seed}"
+
+    @property
+    def horizon(self) -> int:
+        """Slots per episode of the trial's scenario."""
+        return int(star_ris_uvaa.ScenarioConfig.from_kwargs(**self.env_kwargs).horizon)
+
 
 def episode_rows(episodes: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
     """The per-episode numbers kept in a result file (seed and :data:`EPISODE_KEYS`, without the tracks)."""
@@ -98,10 +116,16 @@ class EvaluationCurveCallback(BaseCallback):
     :param every: slots between evaluations.
     """
 
-    def __init__(self, evaluate_now: Callable[[Any], list[dict[str, Any]]], every: int) -> None:
+    def __init__(
+        self,
+        evaluate_now: Callable[[Any], list[dict[str, Any]]],
+        every: int,
+        on_point: Callable[[dict[str, float]], None] | None = None,
+    ) -> None:
         super().__init__()
         self.evaluate_now = evaluate_now
         self.every = every
+        self.on_point = on_point
         self.points: list[dict[str, float]] = []
 
     def _on_step(self) -> bool:
@@ -109,6 +133,27 @@ class EvaluationCurveCallback(BaseCallback):
             rows = episode_rows(self.evaluate_now(self.model))
             means = {key: float(np.mean([row[key] for row in rows])) for key in EPISODE_KEYS}
             self.points.append({"timesteps": float(self.num_timesteps), **means})
+            if self.on_point is not None:
+                self.on_point(self.points[-1])
+        return True
+
+
+class WholeBudgetProgress(BaseCallback):
+    """Make one of several consecutive ``learn`` calls count its progress against the whole budget.
+
+    SB3's ``learn(n, reset_num_timesteps=False)`` sets ``_total_timesteps`` to the end of that call, which
+    would change the progress that schedules and eq. 29's ``zeta`` read; at the start of each call this
+    puts back the trial's budget, so a run in pieces computes what one ``learn(budget)`` computes.
+    """
+
+    def __init__(self, total_timesteps: int) -> None:
+        super().__init__()
+        self.total_timesteps = total_timesteps
+
+    def _on_training_start(self) -> None:
+        self.model._total_timesteps = self.total_timesteps
+
+    def _on_step(self) -> bool:
         return True
 
 
@@ -147,25 +192,93 @@ def build_policy(spec: TrialSpec) -> Any:
     return available_algorithms()[spec.algo](policy, env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
 
 
-def run_trial(spec: TrialSpec, out: Path | None = None, threads: int = 1) -> dict[str, Any]:
+#: ``report(metrics, checkpoint)``: called with progress metrics after each learning-curve point
+#: (checkpoint ``None``) and after each checkpoint (its folder, valid until the call returns).
+Report = Callable[[dict[str, Any], "Path | None"], None]
+
+
+def progress_metrics(
+    spec: TrialSpec, timesteps: int, history: Sequence[Mapping[str, float]], curve: Sequence[Mapping[str, float]]
+) -> dict[str, Any]:
+    """What a trial reports while it runs: slots done, the last training episode, the last curve point."""
+    metrics: dict[str, Any] = {"timesteps": int(timesteps), "progress": timesteps / max(spec.timesteps, 1),
+                               "episodes": len(history)}  # fmt: skip
+    if history:
+        metrics.update({f"train_{key}": float(history[-1][key]) for key in ("episode_reward", "rate_mbps", "energy_kj")
+                        if key in history[-1]})  # fmt: skip
+    if curve:
+        metrics.update({f"eval_{key}": float(value) for key, value in curve[-1].items() if key != "timesteps"})
+    return metrics
+
+
+def run_trial(
+    spec: TrialSpec,
+    out: Path | None = None,
+    threads: int = 1,
+    *,
+    checkpoint_every: int = 0,
+    checkpoint_dir: Path | None = None,
+    report: Report | None = None,
+    tensorboard_log: Path | None = None,
+) -> dict[str, Any]:
     """Train (where the policy learns) and evaluate one trial; write ``out / "result.json"`` when ``out`` is given.
 
     :param spec: the trial.
     :param out: result folder (created); ``None`` writes nothing.
     :param threads: torch threads of this process.
+    :param checkpoint_every: slots between checkpoints (a multiple of the episode length); 0: one ``learn``
+        call, no checkpoint.
+    :param checkpoint_dir: where the checkpoint is kept (default: a temporary folder); when it already holds
+        one of this trial, the training continues from it.
+    :param report: called with :func:`progress_metrics` after each curve point and each checkpoint.
+    :param tensorboard_log: TensorBoard folder; the run is named :attr:`TrialSpec.run_name`.
     :return: the result: ``spec``, ``episodes`` (final evaluation, one row per seed), ``curve`` (learning-curve
-        evaluations), ``history`` (training episodes), ``train_seconds``, ``commit``.
+        evaluations), ``history`` (training episodes), ``train_seconds``, ``commit``, ``resumed_at``
+        (the slot counts this trial was resumed from, empty when it ran in one go).
     """
     th.set_num_threads(threads)
     start = time.perf_counter()
-    model = build_policy(spec)
+    horizon = spec.horizon
+    if checkpoint_every < 0 or checkpoint_every % horizon:
+        raise ValueError(f"checkpoint_every={checkpoint_every} must be a multiple of the episode length {horizon}")
     seeds = eval_seeds(spec.eval_episodes)
     env_kwargs = dict(spec.env_kwargs)
-    curve = EvaluationCurveCallback(lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every)
     metrics = DomainMetricsCallback(keep_history=True)
+
+    def on_point(point: dict[str, float]) -> None:
+        if report is not None:
+            report(progress_metrics(spec, int(point["timesteps"]), metrics.history, curve.points), None)
+
+    curve = EvaluationCurveCallback(lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every,
+                                    on_point)  # fmt: skip
+    earlier_seconds, resumed_at = 0.0, []
+    if checkpoint_every and spec.trained and checkpoint_dir is not None and is_checkpoint(checkpoint_dir):
+        model, extra = load_checkpoint(checkpoint_dir, available_algorithms()[spec.algo])
+        if extra["spec"] != asdict(spec):
+            raise ValueError(f"{checkpoint_dir} holds a checkpoint of {extra['spec']}, not of {asdict(spec)}")
+        metrics.history, curve.points = extra["history"], extra["curve"]
+        earlier_seconds, resumed_at = extra["train_seconds"], [*extra["resumed_at"], model.num_timesteps]
+    else:
+        model = build_policy(spec)
+    if tensorboard_log is not None:
+        model.tensorboard_log = str(tensorboard_log)
     if spec.trained and spec.timesteps > 0:
-        model.learn(spec.timesteps, callback=CallbackList([metrics, curve]))
-    train_seconds = time.perf_counter() - start
+        every = checkpoint_every or spec.timesteps
+        callbacks = CallbackList([metrics, curve, WholeBudgetProgress(spec.timesteps)])
+        with tempfile.TemporaryDirectory(prefix="trial-checkpoint-") as scratch:
+            folder = checkpoint_dir or Path(scratch) / "checkpoint"
+            while model.num_timesteps < spec.timesteps:
+                stop = min((model.num_timesteps // every + 1) * every, spec.timesteps)
+                model.learn(stop - model.num_timesteps, callback=callbacks, tb_log_name=spec.run_name,
+                            reset_num_timesteps=model.num_timesteps == 0)  # fmt: skip
+                if checkpoint_every and model.num_timesteps < spec.timesteps:
+                    seconds = earlier_seconds + time.perf_counter() - start
+                    extra = {"spec": asdict(spec), "history": metrics.history, "curve": curve.points,
+                             "train_seconds": seconds, "resumed_at": resumed_at}  # fmt: skip
+                    save_checkpoint(folder, model, extra)
+                    if report is not None:
+                        report(progress_metrics(spec, model.num_timesteps, metrics.history, curve.points), folder)
+    train_seconds = earlier_seconds + time.perf_counter() - start
     episodes = episode_rows(evaluate(model, env_kwargs, seeds))
     result = {
         "spec": asdict(spec),
@@ -175,9 +288,11 @@ def run_trial(spec: TrialSpec, out: Path | None = None, threads: int = 1) -> dic
         "curve": curve.points,
         "history": metrics.history,
         "train_seconds": train_seconds,
-        "total_seconds": time.perf_counter() - start,
+        "total_seconds": earlier_seconds + time.perf_counter() - start,
         "commit": git_commit(),
         "env_id": star_ris_uvaa.ENV_ID,
+        "checkpoint_every": checkpoint_every,
+        "resumed_at": resumed_at,
     }
     if out is not None:
         write_json_atomically(out / "result.json", result)
@@ -195,11 +310,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--env", nargs="*", default=[], help="ScenarioConfig overrides key=value")
     parser.add_argument("--label", default="")
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--checkpoint-every", type=int, default=0, help="slots between checkpoints (0: none)")
+    parser.add_argument("--checkpoint-dir", type=Path, help="checkpoint folder; a trial restarted on it continues")
+    parser.add_argument("--tensorboard", type=Path, help="TensorBoard folder (run named after algo, value, seed)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
     spec = TrialSpec(args.algo, args.seed, args.timesteps, parse_overrides(args.env), parse_overrides(args.param),
                      args.eval_episodes, args.eval_every, args.label)  # fmt: skip
-    result = run_trial(spec, args.out, args.threads)
+    result = run_trial(spec, args.out, args.threads, checkpoint_every=args.checkpoint_every,
+                       checkpoint_dir=args.checkpoint_dir, tensorboard_log=args.tensorboard)  # fmt: skip
     summary = "  ".join(f"{key} {value:.3f}" for key, value in result["summary"].items())
     print(f"{spec.label} seed {spec.seed}: {summary}  ({result['total_seconds']:.0f} s)")
     return result

@@ -1,0 +1,157 @@
+"""Checkpoints of a training trial: everything a resumed run needs to continue bit-identically.
+
+A checkpoint is a folder with three files:
+
+- ``model.zip``: SB3's own ``save`` (network and optimizer states, the counters ``num_timesteps``,
+  ``_episode_num``, ``_n_updates``, ``_current_progress_remaining``, ``_last_obs``,
+  ``_last_episode_starts``, ``ep_info_buffer``);
+- ``replay_buffer.pkl``: SB3's ``save_replay_buffer`` of the buffer, its arrays cut to the filled rows
+  (:func:`compact_buffer`; :func:`expand_buffer` gives them back their full length on load);
+- ``state.pkl`` (written last, so a folder without it is incomplete): the training env as a pickled
+  ``DummyVecEnv`` (the simulator with its ``rng`` bit generator, UAV / user state and STAR-RIS agent,
+  SB3's ``Monitor`` counters), every random generator the training draws from (Python's ``random``,
+  NumPy's global generator, torch's CPU generator, the algorithm's action-space generator that draws
+  the warm-up actions), and the caller's ``extra`` values (curve points, training history, wall time).
+
+:func:`load_checkpoint` rebuilds the model with SB3's ``load(..., force_reset=False)`` and then puts every
+generator back, since SB3's ``_setup_model`` re-seeds them. Checkpoints are taken between two ``learn``
+calls at episode boundaries (:func:`experiments.trial.run_trial`), where nothing else is in flight.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+import random
+import shutil
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.save_util import load_from_pkl, save_to_pkl
+
+#: Bumped when the checkpoint layout changes; older checkpoints are refused rather than misread.
+CHECKPOINT_VERSION = 1
+MODEL, BUFFER, STATE = "model.zip", "replay_buffer.pkl", "state.pkl"
+
+
+def rng_state(model: BaseAlgorithm) -> dict[str, Any]:
+    """Every generator a training step can draw from, as plain picklable states."""
+    return {
+        "python": random.getstate(),
+        "numpy": np.random.get_state(),  # noqa: NPY002 - SB3's buffers and eq. 29 draw from the global generator
+        "torch": th.random.get_rng_state(),
+        "action_space": copy.deepcopy(model.action_space.np_random.bit_generator.state),
+    }
+
+
+def set_rng_state(model: BaseAlgorithm, state: Mapping[str, Any]) -> None:
+    """Put back the generators of :func:`rng_state`."""
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])  # noqa: NPY002
+    th.random.set_rng_state(state["torch"])
+    model.action_space.np_random.bit_generator.state = state["action_space"]
+
+
+def _row_arrays(buffer: ReplayBuffer) -> list[str]:
+    """Names of the buffer's arrays with one row per stored slot (first axis = ``buffer_size``)."""
+    return [
+        name
+        for name, value in vars(buffer).items()
+        if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == buffer.buffer_size
+    ]
+
+
+def compact_buffer(buffer: ReplayBuffer) -> ReplayBuffer:
+    """A shallow copy of ``buffer`` whose per-slot arrays keep only the filled rows (all rows once full)."""
+    compact = copy.copy(buffer)
+    names = [] if buffer.full else _row_arrays(buffer)
+    for name in names:
+        setattr(compact, name, getattr(buffer, name)[: buffer.pos].copy())
+    compact._compacted_rows = names  # type: ignore[attr-defined]
+    return compact
+
+
+def expand_buffer(buffer: ReplayBuffer) -> ReplayBuffer:
+    """Undo :func:`compact_buffer` in place: per-slot arrays back to ``buffer_size`` rows (zeros after ``pos``)."""
+    for name in vars(buffer).pop("_compacted_rows", []):
+        value = getattr(buffer, name)
+        full = np.zeros((buffer.buffer_size, *value.shape[1:]), dtype=value.dtype)
+        full[: buffer.pos] = value
+        setattr(buffer, name, full)
+    return buffer
+
+
+def is_checkpoint(path: Path) -> bool:
+    """Whether ``path`` holds a complete checkpoint (its ``state.pkl`` is written last)."""
+    return (path / STATE).is_file() and (path / MODEL).is_file()
+
+
+def save_checkpoint(path: Path, model: BaseAlgorithm, extra: Mapping[str, Any]) -> Path:
+    """Write a checkpoint of ``model`` (and ``extra``) into the folder ``path``, replacing what was there.
+
+    :param path: the folder (created; an older checkpoint in it is removed first).
+    :param model: an off-policy SB3 algorithm between two ``learn`` calls.
+    :param extra: picklable values of the caller, given back by :func:`load_checkpoint`.
+    :return: ``path``.
+    """
+    if path.exists():
+        shutil.rmtree(path)
+    path.mkdir(parents=True)
+    model.save(path / MODEL)
+    buffer = getattr(model, "replay_buffer", None)
+    if isinstance(buffer, ReplayBuffer):
+        save_to_pkl(path / BUFFER, compact_buffer(buffer))
+    env = model.get_env()
+    state = {
+        "version": CHECKPOINT_VERSION,
+        "algorithm": type(model).__name__,
+        "num_timesteps": int(model.num_timesteps),
+        "env": pickle.dumps(env),
+        "rng": rng_state(model),
+        "extra": dict(extra),
+    }
+    temporary = path / f".{STATE}.tmp"
+    with open(temporary, "wb") as stream:
+        pickle.dump(state, stream)
+        stream.flush()
+        os.fsync(stream.fileno())
+    os.replace(temporary, path / STATE)
+    return path
+
+
+def read_state(path: Path) -> dict[str, Any]:
+    """The ``state.pkl`` of a checkpoint (checked for its version)."""
+    with open(path / STATE, "rb") as stream:
+        state: dict[str, Any] = pickle.load(stream)  # our own file, written by save_checkpoint
+    if state.get("version") != CHECKPOINT_VERSION:
+        raise ValueError(f"{path}: checkpoint version {state.get('version')}, this code reads {CHECKPOINT_VERSION}")
+    return state
+
+
+def load_checkpoint(path: Path, cls: type[BaseAlgorithm]) -> tuple[BaseAlgorithm, dict[str, Any]]:
+    """Rebuild the model of :func:`save_checkpoint`, with its env, buffer and generators.
+
+    :param path: the checkpoint folder.
+    :param cls: the algorithm class.
+    :return: the model, ready for ``learn(..., reset_num_timesteps=False)``, and the saved ``extra``.
+    """
+    state = read_state(path)
+    if state["algorithm"] != cls.__name__:
+        raise ValueError(f"{path} holds a {state['algorithm']} checkpoint, not {cls.__name__}")
+    model = cls.load(path / MODEL, env=pickle.loads(state["env"]), device="cpu", force_reset=False)
+    # SB3's _setup_model re-seeded the env's pending reset seeds: use an untouched copy of the env.
+    model.env = pickle.loads(state["env"])
+    if (path / BUFFER).is_file():
+        buffer = load_from_pkl(path / BUFFER)
+        assert isinstance(buffer, ReplayBuffer)
+        model.replay_buffer = expand_buffer(buffer)  # type: ignore[attr-defined]
+    if model.num_timesteps != state["num_timesteps"]:
+        raise ValueError(f"{path}: model at {model.num_timesteps} slots, state at {state['num_timesteps']}")
+    set_rng_state(model, state["rng"])
+    return model, dict(state["extra"])
