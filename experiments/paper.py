@@ -12,7 +12,14 @@ command            figure       what it runs and plots
 ``ris_size``       Fig. 5       average sum rate against N_S (60 .. 100 = 6 x 10 .. 10 x 10), all five
 ``trajectory``     Fig. 6       3D and top view of one evaluation episode (``--model PATH``, or HMCD
                                 trained briefly)
+``report``         all          no training: rebuilds ``docs/results.md`` (the Sec. VI-C claims beside
+                                the measured values) and its figures from the sweep's result files
+                                (:mod:`experiments.report`, ``--results results --docs docs``)
 =================  ===========  ==========================================================================
+
+The figures draw 95 % confidence intervals over seeds (rliable's stratified bootstrap,
+:mod:`experiments.stats`): bands around the mean training curves, error bars on the bars. Many seeds run
+in parallel (and on a cluster) through :mod:`experiments.sweep`, whose result files ``report`` reads.
 
 Usage: ``python -m experiments.paper FIGURE [key=value ...] [--timesteps N | --paper-budget] [--seeds 0 1]
 [--eval-episodes 5] [--algos hmcd masac ...] [--values ...] [--param key=value ...] [--out outputs/paper]
@@ -103,6 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m experiments.paper", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     commands = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
+    report = commands.add_parser("report", help="rebuild docs/results.md and its figures from result files")
+    report.add_argument("--results", type=Path, help="root of the result files (default: results/)")
+    report.add_argument("--docs", type=Path, help="where results.md and figures/ go (default: docs/)")
     for name, help_text in FIGURES.items():
         sub = commands.add_parser(name, parents=[common], help=help_text, description=help_text)
         if name == "trajectory":
@@ -139,7 +149,13 @@ def settings_from_args(args: argparse.Namespace, argv: Sequence[str]) -> Setting
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run one figure; print its table and paths; return the report written to ``results.json``."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    settings = settings_from_args(build_parser().parse_args(argv), argv)
+    args = build_parser().parse_args(argv)
+    if args.figure == "report":
+        from experiments.report import main as build_report
+
+        return build_report([*(["--results", str(args.results)] if args.results else []),
+                       *(["--docs", str(args.docs)] if args.docs else [])])  # fmt: skip
+    settings = settings_from_args(args, argv)
     th.set_num_threads(settings.threads)
     print(f"== {settings.figure}: {FIGURES[settings.figure]} ==")
     budgets = {algo: settings.budget(algo) for algo in settings.algos if algo != "random"}

@@ -30,6 +30,7 @@ from experiments.paper_runs import (
     train_run,
 )
 from experiments.plotting import plot_convergence, plot_sweep, plot_trajectories_3d
+from experiments.stats import curve_band, interval
 from sb3_hmcd.zoo import available_algorithms
 
 #: Subcommand -> what it reproduces.
@@ -127,6 +128,11 @@ def saved_env_kwargs(model: Path) -> dict[str, Any]:
     return {}
 
 
+def seed_interval(episodes_per_seed: Sequence[list[dict[str, Any]]], key: str) -> dict[str, float]:
+    """:func:`experiments.stats.interval` of ``key`` over the (seeds x evaluation episodes) of one configuration."""
+    return interval(np.array([[float(e[key]) for e in episodes] for episodes in episodes_per_seed]))
+
+
 def _progress(label: str, run: Run) -> None:
     """One line per finished run (long sweeps print as they go)."""
     if run.timesteps:
@@ -157,17 +163,22 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
             seconds[label].append(run.train_seconds)
             hyperparams[label] = run.hyperparams
         curves[label] = reward_curves(histories, settings.window)
+        band = curve_band(np.asarray(curves[label]["smoothed_per_seed"]), reps=1000)
+        curves[label]["reward_low"], curves[label]["reward_high"] = band["low"], band["high"]
         evaluation[label] = pooled_summary(episodes)
     baselines = {}
     if "random" in settings.algos:
         randoms = [train_run("random", settings.env_kwargs, 0, seed) for seed in settings.seeds]
-        evaluation["Random"] = pooled_summary([evaluate_run(run, settings.env_kwargs, seeds) for run in randoms])
-        baselines["Random (evaluation)"] = evaluation["Random"]["episode_reward"]
+        random_episodes = [evaluate_run(run, settings.env_kwargs, seeds) for run in randoms]
+        evaluation["Random"] = pooled_summary(random_episodes)
+        ci = seed_interval(random_episodes, "episode_reward")
+        baselines["Random (evaluation)"] = {"mean": ci["mean"], "low": ci["mean_low"], "high": ci["mean_high"]}
     horizon = star_ris_uvaa.ScenarioConfig.from_kwargs(**settings.env_kwargs).horizon
     starts = sorted({int(params.get("learning_starts", 0)) for params in hyperparams.values()})
     vlines = {f"learning starts ({value} slots)": value / horizon + 0.5 for value in starts if value > 0}
     png = plot_convergence(
-        {label: {"x": c["episodes"], "mean": c["reward_mean"], "std": c["reward_std"]} for label, c in curves.items()},
+        {label: {"x": c["episodes"], "mean": c["reward_mean"], "low": c["reward_low"], "high": c["reward_high"]}
+         for label, c in curves.items()},
         settings.out / f"{settings.figure}.png", baselines=baselines, vlines=vlines, colours=COLOURS,
         ylabel=f"episode reward (team, eq. 21; mean of {settings.window})", title=title,
     )  # fmt: skip
@@ -186,7 +197,7 @@ def convergence(settings: Settings) -> dict[str, Any]:
     variants: list[tuple[str, str, dict[str, Any]]] = [
         (algo, LABELS[algo], {}) for algo in settings.algos if algo != "random"
     ]
-    return _convergence(settings, variants, "Fig. 2(c): convergence (mean +- std over seeds)")
+    return _convergence(settings, variants, "Fig. 2(c): convergence (mean, 95% CI over seeds)")
 
 
 def _hyperparameter_sweep(settings: Settings, key: str, symbol: str, panel: str) -> dict[str, Any]:
@@ -218,7 +229,7 @@ def _scenario_sweep(
     seeds = eval_seeds(settings.eval_episodes)
     labels = [LABELS[algo] for algo in settings.algos]
     series: dict[str, dict[str, dict[str, list[float]]]] = {
-        label: {key: {"mean": [], "std": []} for key, _ in panels} for label in labels
+        label: {key: {"mean": [], "std": [], "low": [], "high": []} for key, _ in panels} for label in labels
     }
     points: list[dict[str, Any]] = []
     for value in settings.values:
@@ -235,8 +246,11 @@ def _scenario_sweep(
                     save_model(settings, run, env_kwargs, f"_{xlabel.split()[0]}{value:g}")
             summary = pooled_summary(episodes)
             for key, _ in panels:
+                ci = seed_interval(episodes, key)  # the bars' error bars: 95% CI over seeds
                 series[label][key]["mean"].append(summary[key]["mean"])
                 series[label][key]["std"].append(summary[key]["std"])
+                series[label][key]["low"].append(ci["mean_low"])
+                series[label][key]["high"].append(ci["mean_high"])
             points.append({
                 "value": value, "algo": algo, "label": label, "env_kwargs": env_kwargs, "train_seconds": seconds,
                 "env_n_uavs": config.n_uavs, "env_ris_rows": config.ris_rows, "env_ris_cols": config.ris_cols,

@@ -1,8 +1,9 @@
 """Figures of the main job and of the paper's experiments (matplotlib imported inside the functions).
 
 Main job: :func:`plot_learning_curve`, :func:`plot_trajectories` (top view). Paper figures
-(:mod:`experiments.paper`): :func:`plot_convergence` (mean +- std bands over seeds, Fig. 2),
-:func:`plot_sweep` (grouped bars against N_M or N_S, Figs. 3-5), :func:`plot_trajectories_3d` (3D and top
+(:mod:`experiments.paper`, :mod:`experiments.report`): :func:`plot_convergence` (curves with 95 % CI
+bands over seeds, Fig. 2), :func:`plot_sweep` (grouped bars with CI error bars against N_M or N_S, Figs.
+3-5), :func:`plot_profiles` (rliable performance profiles), :func:`plot_trajectories_3d` (3D and top
 view, Fig. 6). Every function takes plain arrays and dicts, writes a PNG and returns its path; they work
 headless (the Agg backend is selected when no display is set).
 """
@@ -159,6 +160,14 @@ def _draw_top_view(
     axis.grid(alpha=0.3)
 
 
+def _band(values: Mapping[str, Any], mean: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``low`` / ``high`` when given (a CI), else ``mean -+ std`` (``std`` 0 when absent)."""
+    if "low" in values and "high" in values:
+        return np.asarray(values["low"], dtype=float), np.asarray(values["high"], dtype=float)
+    std = np.asarray(values.get("std", 0.0), dtype=float)
+    return mean - std, mean + std
+
+
 COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
 
 
@@ -172,9 +181,10 @@ def plot_convergence(
     ylabel: str = "episode reward (team, eq. 21)",
     title: str = "Convergence",
 ) -> Path:
-    """Curves with a mean +- std band (over seeds), e.g. episode reward against training episodes.
+    """Curves with a band over seeds, e.g. episode reward against training episodes.
 
-    :param curves: label -> ``{"x": ..., "mean": ..., "std": ...}`` (equal lengths per label).
+    :param curves: label -> ``{"x": ..., "mean": ..., "low": ..., "high": ...}`` (a CI band, as
+        :func:`experiments.stats.curve_band` gives) or ``{"x", "mean", "std"}`` (mean +- std), equal lengths.
     :param path: PNG to write.
     :param baselines: label -> ``{"mean": ..., "std": ...}`` drawn as a dashed line with a band
         (e.g. the Random policy's evaluation reward).
@@ -189,13 +199,14 @@ def plot_convergence(
     fig, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for (label, curve), default in zip(curves.items(), COLOURS):
         colour = (colours or {}).get(label, default)
-        x, mean, std = (np.asarray(curve[key], dtype=float) for key in ("x", "mean", "std"))
+        x, mean = (np.asarray(curve[key], dtype=float) for key in ("x", "mean"))
+        low, high = _band(curve, mean)
         axis.plot(x, mean, color=colour, lw=2, label=label)
-        axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2, lw=0)
+        axis.fill_between(x, low, high, color=colour, alpha=0.2, lw=0)
     for (label, line), colour in zip((baselines or {}).items(), COLOURS[::-1]):
         axis.axhline(line["mean"], color=colour, ls="--", label=label)
-        axis.axhspan(line["mean"] - line.get("std", 0.0), line["mean"] + line.get("std", 0.0), color=colour,
-                     alpha=0.1, lw=0)  # fmt: skip
+        low, high = _band(line, np.asarray(line["mean"], dtype=float))
+        axis.axhspan(float(low), float(high), color=colour, alpha=0.1, lw=0)
     for label, x_line in (vlines or {}).items():
         axis.axvline(x_line, color="black", ls=":", lw=1, label=label)
     axis.xaxis.get_major_locator().set_params(integer=True)  # episodes
@@ -215,16 +226,19 @@ def plot_sweep(
     xlabel: str,
     title: str,
     colours: Mapping[str, str] | None = None,
+    ticks: Sequence[str] | None = None,
 ) -> Path:
-    """Grouped bars (mean, std as error bar) of evaluation metrics against a swept scenario value.
+    """Grouped bars of evaluation metrics against a swept scenario value, with error bars.
 
     :param x: the swept values (one group of bars each).
-    :param series: label -> metric -> ``{"mean": [...], "std": [...]}`` (one entry per ``x``).
+    :param series: label -> metric -> ``{"mean": [...], "low": [...], "high": [...]}`` (CI error bars; NaN
+        where a configuration has no data) or ``{"mean", "std"}`` (one entry per ``x``).
     :param path: PNG to write.
     :param panels: ``(metric, y label)`` per panel, side by side.
     :param xlabel: x-axis label.
     :param title: figure title.
     :param colours: label -> matplotlib colour (default: :data:`COLOURS` in order).
+    :param ticks: group labels (default: the values of ``x``).
     :return: the written path.
     """
     plt = _pyplot()
@@ -236,15 +250,46 @@ def plot_sweep(
         for index, ((label, metrics), default) in enumerate(zip(series.items(), COLOURS)):
             colour = (colours or {}).get(label, default)
             offsets = groups - 0.4 + width * (index + 0.5)
-            axis.bar(offsets, metrics[metric]["mean"], width, yerr=metrics[metric]["std"], color=colour,
-                     capsize=2, label=label)  # fmt: skip
-        axis.set_xticks(groups, [f"{value:g}" for value in x])
+            mean = np.asarray(metrics[metric]["mean"], dtype=float)
+            low, high = _band(metrics[metric], mean)
+            axis.bar(offsets, mean, width, yerr=np.stack([mean - low, high - mean]), color=colour, capsize=2,
+                     label=label)  # fmt: skip
+        axis.set_xticks(groups, list(ticks) if ticks is not None else [f"{value:g}" for value in x])
         axis.set_xlabel(xlabel)
         axis.set_ylabel(ylabel)
         axis.grid(alpha=0.3, axis="y")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(title)
+    return _save(plt, fig, path)
+
+
+def plot_profiles(
+    profiles: Mapping[str, Any],
+    path: str | Path,
+    xlabel: str = "final evaluation episode reward tau",
+    title: str = "Performance profiles",
+    colours: Mapping[str, str] | None = None,
+) -> Path:
+    """rliable performance profiles: fraction of runs x episodes with a score above tau, with CI bands.
+
+    :param profiles: :func:`experiments.stats.performance_profiles`'s dict (``tau``, ``profiles``).
+    :param path: PNG to write.
+    :return: the written path.
+    """
+    plt = _pyplot()
+    fig, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    tau = np.asarray(profiles["tau"], dtype=float)
+    for (label, curve), default in zip(profiles["profiles"].items(), COLOURS):
+        colour = (colours or {}).get(label, default)
+        axis.plot(tau, curve["profile"], color=colour, lw=2, label=label)
+        axis.fill_between(tau, curve["low"], curve["high"], color=colour, alpha=0.2, lw=0)
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel("fraction of runs with score > tau")
+    axis.set_ylim(-0.02, 1.02)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8, loc="best")
+    axis.set_title(title)
     return _save(plt, fig, path)
 
 

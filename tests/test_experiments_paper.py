@@ -82,6 +82,8 @@ def test_convergence_curves_have_one_row_per_seed(convergence: tuple[dict[str, A
             assert len(curve[key]) == QUICK_EPISODES
         assert curve["timesteps"][-1] == paper.QUICK_TIMESTEPS
         assert min(curve["reward_std"]) >= 0
+        # the band drawn is a 95% bootstrap CI over the two seeds (experiments.stats), around the mean
+        assert all(lo <= m <= hi for lo, m, hi in zip(curve["reward_low"], curve["reward_mean"], curve["reward_high"]))
         assert_finite(curve)
     assert list(results["evaluation"]) == [*LABELS, "Random"]
     assert_finite(results["evaluation"])
@@ -116,7 +118,9 @@ def test_uav_count_sweeps_all_five_algorithms(tmp_path: Path) -> None:
     assert list(results["series"]) == [*LABELS, "Random"]
     for series in results["series"].values():
         assert set(series) == {"rate_mbps", "energy_kj"}
-        assert all(len(series[key][stat]) == 2 for key in series for stat in ("mean", "std"))
+        assert all(len(series[key][stat]) == 2 for key in series for stat in ("mean", "std", "low", "high"))
+        # one seed: the CI over seeds (the error bars) collapses to the mean
+        assert series["rate_mbps"]["low"] == pytest.approx(series["rate_mbps"]["mean"])
     assert [point["env_n_uavs"] for point in results["points"]] == [2] * 5 + [3] * 5
     assert_finite(results["series"])
 

@@ -1,0 +1,243 @@
+"""``docs/results.md`` and its figures, rebuilt from the result files alone (no training).
+
+``python -m experiments.paper report [--results results] [--docs docs]`` (or ``python -m
+experiments.report``) reads every ``<results>/<experiment>/<label>/seed_<s>/result.json`` that
+:mod:`experiments.sweep` wrote, for the experiments of :data:`experiments.sweep_specs.EXPERIMENTS`, and
+writes:
+
+- ``<docs>/results.md``: the claims of the paper's Sec. VI-C beside the measured values with 95 % CIs,
+  budgets and verdicts (:mod:`experiments.claims`), then one table per experiment (per configuration:
+  seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
+  version), with "not run" where there are no result files;
+- ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``, ``lr``,
+  ``gamma``), grouped bars with CI error bars (``uav_count*``, ``ris_size*``, ``ablation``), and rliable
+  performance profiles of the final evaluation reward (``<experiment>_profiles.png``).
+
+The bootstrap is seeded, so the same result files give the same document.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments import claims, stats
+from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
+from experiments.sweep_specs import EXPERIMENTS
+
+ROOT = Path(__file__).resolve().parent.parent
+#: Episodes of the trailing moving average of the training curves.
+WINDOW = 5
+PANELS = {
+    "uav": [("rate_mbps", "average sum rate (Mbit/s)"), ("energy_kj", "total UAV energy per episode (kJ)")],
+    "ris": [("rate_mbps", "average sum rate (Mbit/s)")],
+    "ablation": [
+        ("episode_reward", "evaluation episode reward"),
+        ("rate_mbps", "average sum rate (Mbit/s)"),
+        ("energy_kj", "total UAV energy per episode (kJ)"),
+    ],
+}
+
+
+def load_results(root: Path) -> dict[str, list[dict[str, Any]]]:
+    """Experiment name -> its result files (parsed), for every experiment folder under ``root``."""
+    found: dict[str, list[dict[str, Any]]] = {}
+    for name in EXPERIMENTS:
+        files = sorted((root / name).glob("*/seed_*/result.json"))
+        if files:
+            found[name] = [json.loads(path.read_text()) for path in files]
+    return found
+
+
+def _curves(configs: Sequence[claims.Config]) -> dict[str, dict[str, Any]]:
+    """Smoothed training-reward curves per configuration, mean and 95 % CI band over seeds."""
+    curves = {}
+    for config in configs:
+        histories = [[row["episode_reward"] for row in r["history"]] for r in config.results]
+        length = min(len(h) for h in histories)
+        if length == 0:
+            continue
+        smoothed = moving_average(np.array([h[:length] for h in histories], dtype=float), WINDOW)
+        curves[config.label] = {"x": list(range(1, length + 1)), **stats.curve_band(smoothed, reps=1000)}
+    return curves
+
+
+def _interval_or_nan(config: claims.Config | None, metric: str) -> dict[str, float]:
+    if config is None:
+        return {"mean": np.nan, "mean_low": np.nan, "mean_high": np.nan}
+    return config.interval(metric)
+
+
+def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[Path]:
+    """The figures of one experiment (see the module docstring)."""
+    experiment = EXPERIMENTS[name]
+    paths = []
+    title = f"{name} ({experiment.figure})"
+    if name in ("convergence", "lr", "gamma"):
+        learners = [c for c in configs if c.algo != "random"]
+        curves = _curves(learners)
+        baselines = {}
+        for config in configs:
+            if config.algo == "random":
+                value = config.interval("episode_reward")
+                baselines[f"{config.label} (evaluation)"] = {
+                    "mean": value["mean"],
+                    "low": value["mean_low"],
+                    "high": value["mean_high"],
+                }
+        if curves:
+            paths.append(
+                plot_convergence(
+                    curves,
+                    folder / f"{name}.png",
+                    baselines=baselines,
+                    ylabel=f"training episode reward (mean of {WINDOW}; 95% CI over seeds)",
+                    title=title,
+                )
+            )
+    else:
+        kind = "uav" if experiment.key == "n_uavs" else "ris" if experiment.key else "ablation"
+        rows: dict[str, dict[float | None, claims.Config]] = {}
+        if kind == "ablation":
+            x: list[float] = [0.0]
+            rows = {c.label: {None: c} for c in configs}
+        else:
+            x = sorted({c.value for c in configs if c.value is not None})
+            for c in configs:
+                rows.setdefault(c.algo, {})[c.value] = c
+        series: dict[str, dict[str, dict[str, list[float]]]] = {}
+        for label, by_value in rows.items():
+            series[label] = {}
+            for metric, _ in PANELS[kind]:
+                values = [_interval_or_nan(by_value.get(None if kind == "ablation" else v), metric) for v in x]
+                series[label][metric] = {
+                    "mean": [v["mean"] for v in values],
+                    "low": [v["mean_low"] for v in values],
+                    "high": [v["mean_high"] for v in values],
+                }
+        xlabel = {"uav": "N_M (UAVs)", "ris": "N_S (STAR-RIS elements)", "ablation": "variant"}[kind]
+        paths.append(
+            plot_sweep(
+                x,
+                series,
+                folder / f"{name}.png",
+                PANELS[kind],
+                xlabel,
+                f"{title}: mean and 95% CI over seeds",
+                ticks=["variants"] if kind == "ablation" else None,
+            )
+        )
+    scores = {c.label: c.scores("episode_reward") for c in configs if experiment.key is None}
+    if len(scores) >= 2 and len({s.shape[1] for s in scores.values()}) == 1:
+        profiles = stats.performance_profiles(scores, reps=1000)
+        paths.append(plot_profiles(profiles, folder / f"{name}_profiles.png", title=f"{title}: performance profiles"))
+    return paths
+
+
+def _cell(value: Mapping[str, float], key: str = "mean") -> str:
+    return f"{value[key]:.2f} [{value[f'{key}_low']:.2f}, {value[f'{key}_high']:.2f}]"
+
+
+def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
+    """Markdown rows: one per configuration."""
+    lines = [
+        "| configuration | value | seeds | slots | reward IQM [95% CI] | reward mean [95% CI] | sum rate Mbit/s "
+        "| energy kJ | train s/run | commit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in configs:
+        reward, rate, energy = (c.interval(metric) for metric in ("episode_reward", "rate_mbps", "energy_kj"))
+        seconds = np.mean([float(r.get("train_seconds", 0.0)) for r in c.results])
+        commits = ", ".join(sorted({str(r.get("commit", "unknown"))[:10] for r in c.results}))
+        value = "-" if c.value is None else f"{c.value:g}"
+        lines.append(
+            f"| {c.label} | {value} | {len(c.results)} | {int(c.results[0]['spec']['timesteps']):,} | "
+            f"{_cell(reward, 'iqm')} | {_cell(reward)} | {_cell(rate)} | {_cell(energy)} | {seconds:.0f} | "
+            f"{commits} |"
+        )
+    return lines
+
+
+def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
+    """Write ``docs/results.md`` and ``docs/figures/*.png`` from the result files; return what was written."""
+    results = load_results(results_root)
+    configs_of = {name: claims.configurations(name, items) for name, items in results.items()}
+    rows = claims.all_claims(configs_of)
+    written: dict[str, Any] = {"markdown": str(docs / "results.md"), "figures": {}, "claims": [vars(r) for r in rows]}
+    total = sum(len(v) for v in results.values())
+    try:
+        shown = results_root.resolve().relative_to(ROOT)
+    except ValueError:
+        shown = results_root
+    lines = [
+        "# Results",
+        "",
+        "Generated by `python -m experiments.paper report` from the result files under "
+        f"`{shown}/` ({total} trials; one `result.json` per trial, written by `python -m experiments.sweep`). "
+        "Do not edit by hand: rerun the command.",
+        "",
+        "Statistics: per configuration, the scores form a (seeds x evaluation episodes) matrix, the episodes "
+        "being the env seeds 100000.. that every policy is evaluated on; IQM is the interquartile mean of all "
+        "entries, and the 95% CIs are rliable's stratified percentile bootstrap over seeds (2,000 resamples, "
+        "seeded). Differences and relative gains resample the two configurations' seeds independently. With "
+        "one seed a CI collapses to its point estimate. Rewards are the final deterministic evaluation's team "
+        "episode rewards (eq. 21).",
+        "",
+        "## Claims of Sec. VI-C",
+        "",
+        "Verdicts: *reproduced* (the effect holds with CIs excluding zero, or the claimed percentage lies in "
+        "the CI), *contradicted* (the opposite holds with a CI excluding zero), *not reproduced at this "
+        "budget* (neither), *not run* (no result files). Budgets: seeds x training slots per run; the paper "
+        f"trains {claims.PAPER_BUDGET:,} slots.",
+        "",
+        "| claim (paper) | scenario | measured (95% CI) | budget | verdict |",
+        "|---|---|---|---|---|",
+        *(f"| {r.claim} | {r.scenario} | {r.measured} | {r.budget} | **{r.verdict}** |" for r in rows),
+    ]
+    figures_dir = docs / "figures"
+    for name, experiment in EXPERIMENTS.items():
+        lines += ["", f"## {name} ({experiment.figure})", ""]
+        if name not in results:
+            lines.append(f"not run (no result files under `{shown}/{name}/`)")
+            continue
+        configs = configs_of[name]
+        commits = sorted({str(r.get("commit", "unknown")) for r in results[name]})
+        hours = sum(float(r.get("total_seconds", 0.0)) for r in results[name]) / 3600
+        lines += [
+            f"{len(results[name])} trials, code {', '.join(commits)}, {hours:.2f} CPU hours in all.",
+            "",
+            *experiment_table(configs),
+        ]
+        paths = figures(name, configs, figures_dir)
+        written["figures"][name] = [str(p) for p in paths]
+        lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in paths)]
+    docs.mkdir(parents=True, exist_ok=True)
+    (docs / "results.md").write_text("\n".join(lines) + "\n")
+    return written
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.report", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--results", type=Path, default=ROOT / "results", help="root of the result files")
+    parser.add_argument("--docs", type=Path, default=ROOT / "docs", help="where results.md and figures/ go")
+    args = parser.parse_args(argv)
+    written = build_report(args.results, args.docs)
+    counts: dict[str, int] = {}
+    for row in written["claims"]:
+        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
+    print(
+        f"wrote {written['markdown']} ({', '.join(f'{n} {v}' for v, n in counts.items())}) and "
+        f"{sum(len(v) for v in written['figures'].values())} figures"
+    )
+    return written
+
+
+if __name__ == "__main__":
+    main()

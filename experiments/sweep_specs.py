@@ -1,0 +1,173 @@
+"""The experiments of the sweep runner, each a list of :class:`~experiments.trial.TrialSpec` (one registry).
+
+Every experiment crosses its configurations (algorithm x swept value, or the ablation's variants) with the
+seeds. Labels are file-name safe (``hmcd``, ``hmcd_lr=0.003``, ``maddpg_N_M=8``, ``hmcd_no_attention``):
+a trial's result lands in ``<results>/<experiment>/<label>/seed_<s>/result.json``.
+:meth:`Experiment.value_of` reads the swept value back from a spec, which is how
+:mod:`experiments.report` groups result files without any other index.
+
+=====================  ============  ===================================================================
+experiment             paper         configurations
+=====================  ============  ===================================================================
+``convergence``        Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random evaluated
+``lr``                 Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
+``gamma``              Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
+``uav_count``          Figs. 3-4     all five at N_M = 4, 8, 12, 16
+``ris_size``           Fig. 5        all five at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
+``uav_count_blocked``  Figs. 3-4     ``uav_count`` with ``direct_blockage_db=10`` (weak direct links)
+``ris_size_blocked``   Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
+``ablation``           Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
+                                     toward_ris and Random references
+=====================  ============  ===================================================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import star_ris_uvaa
+from experiments.paper_runs import LEARNERS
+from experiments.trial import UNTRAINED, TrialSpec
+
+ALL_ALGOS: tuple[str, ...] = (*LEARNERS, "random")
+#: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
+QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
+QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}
+QUICK_TIMESTEPS = 100
+BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
+#: Ablation variants: label -> (algorithm, hyperparameter overrides).
+ABLATION: dict[str, tuple[str, dict[str, Any]]] = {
+    "hmcd": ("hmcd", {}),
+    "hmcd_no_attention": ("hmcd", {"attention": False}),
+    "hmcd_no_velocity": ("hmcd", {"velocity_transition": False}),
+    "hmcd_no_attention_no_velocity": ("hmcd", {"attention": False, "velocity_transition": False}),
+    "hover": ("hover", {}),
+    "toward_ris": ("toward_ris", {}),
+    "random": ("random", {}),
+}
+
+
+def _ris_scenario(value: float, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    cols = int(env_kwargs.get("ris_cols", star_ris_uvaa.ScenarioConfig().ris_cols))
+    if value != int(value) or int(value) % cols:
+        raise ValueError(f"N_S = {value:g} is not a multiple of ris_cols = {cols}")
+    return {"ris_rows": int(value) // cols, "ris_cols": cols}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment: its configurations, defaults and how to read the swept value back.
+
+    :param name: registry key and results folder.
+    :param figure: the paper's figure.
+    :param key: swept quantity (``learning_rate``, ``gamma``, ``n_uavs``, ``ris_elements``) or None.
+    :param symbol: short name of the swept quantity in labels (``lr``, ``N_M``, ...).
+    :param values: default swept values; ``quick_values`` those of ``--quick``.
+    :param algos: default algorithms (the ablation: variant labels of :data:`ABLATION`).
+    :param env_kwargs: scenario fields fixed by the experiment (the ``*_blocked`` variants).
+    """
+
+    name: str
+    figure: str
+    key: str | None = None
+    symbol: str = ""
+    values: tuple[float, ...] = ()
+    quick_values: tuple[float, ...] = ()
+    algos: tuple[str, ...] = ALL_ALGOS
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def configurations(
+        self, values: Sequence[float], algos: Sequence[str], env_kwargs: Mapping[str, Any]
+    ) -> list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]]:
+        """``(label, algo, env overrides, hyperparameter overrides, value)`` of every configuration."""
+        env = {**env_kwargs, **self.env_kwargs}
+        if self.name == "ablation":
+            unknown = sorted(set(algos) - ABLATION.keys())
+            if unknown:
+                raise ValueError(f"ablation variants are {list(ABLATION)}, not {unknown}")
+            return [(label, ABLATION[label][0], env, dict(ABLATION[label][1]), None) for label in algos]
+        if self.key is None:
+            return [(algo, algo, env, {}, None) for algo in algos]
+        rows: list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]] = []
+        for algo in algos:
+            for value in values:
+                params: dict[str, Any] = {}
+                scenario = dict(env)
+                if self.key in ("learning_rate", "gamma"):
+                    if algo in UNTRAINED:
+                        raise ValueError(f"{self.name} sweeps a learner hyperparameter; {algo} has none")
+                    params[self.key] = float(value)
+                elif self.key == "n_uavs":
+                    if value != int(value) or value < 1:
+                        raise ValueError(f"N_M = {value:g} must be a positive integer")
+                    scenario["n_uavs"] = int(value)
+                else:
+                    scenario.update(_ris_scenario(value, env))
+                rows.append((f"{algo}_{self.symbol}={value:g}", algo, scenario, params, float(value)))
+        return rows
+
+    def specs(
+        self,
+        seeds: Sequence[int],
+        timesteps: int,
+        *,
+        values: Sequence[float] | None = None,
+        algos: Sequence[str] | None = None,
+        env_kwargs: Mapping[str, Any] | None = None,
+        params: Mapping[str, Any] | None = None,
+        eval_episodes: int = 10,
+        eval_every: int | None = None,
+    ) -> list[TrialSpec]:
+        """The trials: every configuration x every seed (untrained policies get ``timesteps = 0``).
+
+        :param eval_every: slots between learning-curve evaluations; None: a tenth of the budget (a
+            multiple of the episode length), 0: none.
+        """
+        rows = self.configurations(list(values or self.values), list(algos or self.algos), env_kwargs or {})
+        specs = []
+        for label, algo, scenario, extra, _ in rows:
+            trained = algo not in UNTRAINED
+            horizon = int(star_ris_uvaa.ScenarioConfig.from_kwargs(**scenario).horizon)
+            every = eval_every if eval_every is not None else (timesteps // 10) // horizon * horizon
+            for seed in seeds:
+                specs.append(
+                    TrialSpec(
+                        algo,
+                        int(seed),
+                        timesteps if trained else 0,
+                        dict(scenario),
+                        {**(params or {}), **extra} if trained else {},
+                        eval_episodes,
+                        every if trained else 0,
+                        label,
+                    )
+                )
+        return specs
+
+    def value_of(self, spec: TrialSpec | Mapping[str, Any]) -> float | None:
+        """The swept value of a spec (or of a result file's ``spec``), read from its overrides."""
+        data = spec if isinstance(spec, Mapping) else vars(spec)
+        if self.key in ("learning_rate", "gamma"):
+            return float(data["hyperparams"][self.key]) if self.key in data["hyperparams"] else None
+        if self.key is None:
+            return None
+        config = star_ris_uvaa.ScenarioConfig.from_kwargs(**data["env_kwargs"])
+        return float(config.n_uavs if self.key == "n_uavs" else config.ris_rows * config.ris_cols)
+
+
+EXPERIMENTS: dict[str, Experiment] = {
+    "convergence": Experiment("convergence", "Fig. 2(c)"),
+    "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
+    "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
+    "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),
+    "ris_size": Experiment("ris_size", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9)),
+    "uav_count_blocked": Experiment(
+        "uav_count_blocked", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3), env_kwargs=BLOCKED
+    ),
+    "ris_size_blocked": Experiment(
+        "ris_size_blocked", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9), env_kwargs=BLOCKED
+    ),
+    "ablation": Experiment("ablation", "Sec. VI", algos=tuple(ABLATION)),
+}

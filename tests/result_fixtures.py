@@ -1,0 +1,69 @@
+"""Synthetic result files in the exact layout and format the sweep writes, for the report tests.
+
+:func:`write_experiment` takes the trial specs of a registry experiment (so labels, paths and specs are
+those of ``python -m experiments.sweep``) and writes one ``result.json`` per trial in
+:func:`experiments.trial.run_trial`'s format, with metric values from a ``truth`` function of
+``(algo, swept value)`` plus seeded noise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.sweep import result_path
+from experiments.sweep_specs import EXPERIMENTS
+from experiments.trial import EPISODE_KEYS, write_json_atomically
+
+#: ``truth(algo, value) -> {"episode_reward": ..., "rate_mbps": ..., "energy_kj": ...}`` (means).
+Truth = Callable[[str, "float | None"], Mapping[str, float]]
+
+
+def result_file(
+    spec: Any, truth: Mapping[str, float], rng: np.random.Generator, noise: float | Mapping[str, float]
+) -> dict[str, Any]:
+    """One synthetic result: ``episodes`` around ``truth`` (relative noise, per metric where a mapping; 0
+    gives exact values), a training history rising linearly to the final reward."""
+    spread = noise if isinstance(noise, Mapping) else dict.fromkeys(truth, noise)
+    episodes = []
+    for index in range(spec.eval_episodes):
+        row = {"seed": 100_000 + index, "qos_rate": 0.8, "rate_k_mbps": 1.0, "rate_j_mbps": 0.5, "out_of_bounds": 0.0,
+               "collisions": 0.0}  # fmt: skip
+        for key, value in truth.items():
+            row[key] = float(value * (1.0 + spread.get(key, 0.0) * rng.standard_normal()))
+        episodes.append({key: row[key] for key in ("seed", *EPISODE_KEYS) if key in row})
+    n_history = max(spec.timesteps // spec.horizon, 1)
+    final = truth["episode_reward"]
+    history = [{"timesteps": float((i + 1) * spec.horizon), "episode_reward": float(final * (i + 1) / n_history
+                + 0.02 * abs(final) * rng.standard_normal()), "rate_mbps": 1.0, "energy_kj": 1.0}
+               for i in range(n_history)]  # fmt: skip
+    return {"spec": asdict(spec), "label": spec.label, "episodes": episodes,
+            "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
+            "curve": [], "history": history, "train_seconds": 12.5, "total_seconds": 13.0,
+            "commit": "0123456789abcdef", "env_id": "StarRisUvaa-v0", "checkpoint_every": 0,
+            "resumed_at": []}  # fmt: skip
+
+
+def write_experiment(
+    root: Path,
+    name: str,
+    truth: Truth,
+    seeds: Sequence[int] = (0, 1, 2),
+    timesteps: int = 1000,
+    eval_episodes: int = 4,
+    noise: float | Mapping[str, float] = 0.02,
+    **spec_kwargs: Any,
+) -> list[Path]:
+    """Write the result files of experiment ``name`` under ``root``; return their paths."""
+    experiment = EXPERIMENTS[name]
+    rng = np.random.default_rng(len(name))
+    paths = []
+    for spec in experiment.specs(seeds, timesteps, eval_episodes=eval_episodes, **spec_kwargs):
+        path = result_path(root, name, spec)
+        write_json_atomically(path, result_file(spec, truth(spec.algo, experiment.value_of(spec)), rng, noise))
+        paths.append(path)
+    return paths

@@ -1,0 +1,142 @@
+"""docs/results.md and its figures rebuilt from fixture result files (experiments.report, experiments.claims).
+
+The fixtures (tests/result_fixtures.py) are synthetic result files in the sweep's layout whose true means
+are chosen so that each verdict occurs: the paper's convergence ranking and reward gains hold exactly,
+the default-scenario N_M trends hold, the weak-direct-path N_M data contradict the rate claims, Random's
+N_S gain is 20 % instead of the claimed 66.7 %, and several experiments are absent ("not run").
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from result_fixtures import write_experiment
+
+from experiments import claims, paper, report, stats
+
+REWARDS = {"hmcd": 225.0, "masac": 100.0, "maddpg": 75.0, "sal": 50.0, "random": 20.0, "hover": 30.0}
+BASE_RATE = {"hmcd": 3.0, "masac": 2.8, "maddpg": 2.6, "sal": 2.4, "random": 2.0, "hover": 2.2}
+ENERGY = {"hmcd": 10.0, "masac": 11.0, "maddpg": 12.0, "sal": 13.0, "random": 14.0, "hover": 9.0}
+RIS_GAINS = {**claims.RIS_GAINS, "random": 0.20}
+
+
+def convergence(algo: str, value: float | None) -> dict[str, float]:
+    return {"episode_reward": REWARDS[algo], "rate_mbps": BASE_RATE[algo], "energy_kj": ENERGY[algo]}
+
+
+def uav_count(algo: str, value: float | None) -> dict[str, float]:
+    assert value is not None
+    return {"episode_reward": REWARDS[algo], "rate_mbps": BASE_RATE[algo] * (1 + 0.1 * value),
+            "energy_kj": ENERGY[algo] * value}  # fmt: skip
+
+
+def uav_count_blocked(algo: str, value: float | None) -> dict[str, float]:
+    """Rates fall with N_M and HMCD's is the lowest; energy grows, HMCD's exactly MASAC's (noise-free)."""
+    assert value is not None
+    rate = (5.0 - BASE_RATE[algo]) * (1 - 0.02 * value)
+    energy = (ENERGY["masac"] if algo == "hmcd" else ENERGY[algo]) * value
+    return {"episode_reward": REWARDS[algo], "rate_mbps": rate, "energy_kj": energy}
+
+
+def ris_size(algo: str, value: float | None) -> dict[str, float]:
+    assert value is not None
+    rate = BASE_RATE[algo] * (1 + RIS_GAINS[algo] * (value - 60) / 40)
+    return {"episode_reward": REWARDS[algo], "rate_mbps": rate, "energy_kj": ENERGY[algo]}
+
+
+@pytest.fixture(scope="module")
+def rebuilt(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Path]:
+    """The report of the fixture result files (written once for the module)."""
+    root = tmp_path_factory.mktemp("report")
+    results, docs = root / "results", root / "docs"
+    # exact rewards and N_S rates, so that the claimed percentages are met exactly; noisy N_M data
+    write_experiment(results, "convergence", convergence, noise={"rate_mbps": 0.02, "energy_kj": 0.02})
+    write_experiment(results, "uav_count", uav_count)
+    write_experiment(results, "uav_count_blocked", uav_count_blocked, noise={"rate_mbps": 0.02})
+    write_experiment(results, "ris_size", ris_size, noise=0.0)
+    write_experiment(results, "ablation", convergence, algos=["hmcd", "hmcd_no_attention", "hover", "random"])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("MPLBACKEND", "Agg")
+        patch.setattr(stats, "REPS", 200)
+        written = paper.main(["report", "--results", str(results), "--docs", str(docs)])
+    return written, docs
+
+
+def verdicts(written: dict[str, Any]) -> dict[tuple[str, str], str]:
+    return {(row["claim"], row["scenario"]): row["verdict"] for row in written["claims"]}
+
+
+def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any], Path]) -> None:
+    found = verdicts(rebuilt[0])
+    default, blocked = "default", "direct_blockage_db=10"
+    expected = {
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", default): claims.REPRODUCED,
+        ("HMCD converges fastest (area under the training curve)", default): claims.REPRODUCED,
+        ("HMCD reward +125% vs MASAC", default): claims.REPRODUCED,
+        ("HMCD reward +200% vs MADDPG", default): claims.REPRODUCED,
+        ("Sum rate grows with N_M (every algorithm)", default): claims.REPRODUCED,
+        ("Total UAV energy grows with N_M (every algorithm)", default): claims.REPRODUCED,
+        ("HMCD has the highest sum rate at every N_M", default): claims.REPRODUCED,
+        ("HMCD has the lowest energy at every N_M", default): claims.REPRODUCED,
+        ("Sum rate grows with N_M (every algorithm)", blocked): claims.CONTRADICTED,
+        ("Total UAV energy grows with N_M (every algorithm)", blocked): claims.REPRODUCED,
+        ("HMCD has the highest sum rate at every N_M", blocked): claims.CONTRADICTED,
+        ("HMCD has the lowest energy at every N_M", blocked): claims.NOT_AT_BUDGET,
+        ("HMCD sum rate +39.3% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
+        ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
+        ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
+        ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
+    }
+    assert {key: found.get(key) for key in expected} == expected
+    assert len(found) == 4 + 2 * 4 + 2 * 5
+
+
+def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:
+    written, docs = rebuilt
+    text = (docs / "results.md").read_text()
+    assert "| claim (paper) | scenario | measured (95% CI) | budget | verdict |" in text
+    assert "3 seeds x 1,000 slots, 4 eval. episodes (paper: 300,000 slots)" in text
+    assert "measured order HMCD > MASAC > MADDPG > SAL > Random" in text
+    assert "HMCD reward +125% vs MASAC | default | +125.0% [+125.0, +125.0]" in text
+    assert "N_S 60 -> 100: +39.3% [+39.3, +39.3]" in text and "N_M 4 -> 16: HMCD +" in text
+    assert "N_M 4: MASAC - HMCD 0.00 [0.00, 0.00]" in text  # lower is better: the rival's excess
+    assert "3 seeds, untrained, 4 eval. episodes" in text
+    for absent in ("lr", "gamma", "ris_size_blocked"):
+        assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
+    assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
+    for name in ("convergence", "convergence_profiles", "uav_count", "uav_count_blocked", "ris_size", "ablation"):
+        assert (docs / "figures" / f"{name}.png").stat().st_size > 5000
+        assert f"(figures/{name}.png)" in text
+    assert set(written["figures"]) == {"convergence", "uav_count", "uav_count_blocked", "ris_size", "ablation"}
+
+
+def test_the_report_is_reproducible(rebuilt: tuple[dict[str, Any], Path], tmp_path: Path) -> None:
+    written, docs = rebuilt
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(stats, "REPS", 200)
+        again = report.build_report(docs.parent / "results", tmp_path)
+    assert again["claims"] == written["claims"]
+    assert (tmp_path / "results.md").read_text() == (docs / "results.md").read_text()
+
+
+def test_without_result_files_every_claim_is_not_run(tmp_path: Path) -> None:
+    written = report.build_report(tmp_path / "results", tmp_path / "docs")
+    assert {row["verdict"] for row in written["claims"]} == {claims.NOT_RUN}
+    text = (tmp_path / "docs" / "results.md").read_text()
+    assert text.count("not run (no result files") == len(report.EXPERIMENTS)
+    assert not (tmp_path / "docs" / "figures").exists()
+
+
+def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
+    paths = write_experiment(tmp_path, "uav_count", uav_count, seeds=(0, 1), algos=["hmcd", "random"], values=[4, 8])
+    results = [json.loads(path.read_text()) for path in paths]
+    summary = stats.summarise_results("uav_count", results, reps=100)
+    assert list(summary) == ["hmcd_N_M=4", "hmcd_N_M=8", "random_N_M=4", "random_N_M=8"]
+    entry = summary["hmcd_N_M=8"]
+    assert entry["algo"] == "hmcd" and entry["value"] == 8.0 and entry["seeds"] == [0, 1]
+    assert entry["rate_mbps"]["mean"] == pytest.approx(3.0 * 1.8, rel=0.05)
+    assert entry["rate_mbps"]["mean_low"] <= entry["rate_mbps"]["mean"] <= entry["rate_mbps"]["mean_high"]
+    assert summary["random_N_M=4"]["timesteps"] == 0
