@@ -1,0 +1,471 @@
+"""The sweep runner: every trial of an experiment as one Ray Tune trial, checkpointed, resumable.
+
+Usage::
+
+    python -m experiments.sweep EXPERIMENT --seeds 0 1 2 --timesteps N [--values ...] [--algos ...]
+        [--env key=value ...] [--param key=value ...] [--eval-episodes 10] [--eval-every N]
+        [--workers K] [--address ADDRESS] [--storage PATH_OR_URI] [--checkpoint-every K]
+        [--max-failures 3] [--results results] [--wandb-project NAME] [--quick]
+
+``EXPERIMENT`` is one of :data:`experiments.sweep_specs.EXPERIMENTS`. Each trial runs
+:func:`experiments.trial.run_trial` (the zoo config, SB3's ``learn``, the shared evaluation seeds) on one
+CPU with one torch thread, reports its progress to Tune (``tune.report``: slots, the last training
+episode, each learning-curve point) and checkpoints every ``--checkpoint-every`` slots (model, replay
+buffer, counters, every random generator; :mod:`experiments.trial_state`).
+
+- **Local** (no ``--address`` and no ``RAY_ADDRESS``): Ray starts on this machine with ``--workers`` CPUs
+  (default: all cores), so that many trials run at once.
+- **Cluster**: ``--address auto`` (or ``ray://host:10001``, or ``RAY_ADDRESS``) joins a running Ray
+  cluster; ``--storage`` must then be shared by every node (an NFS path or an ``s3://`` / ``gs://`` URI).
+- **Faults**: a trial whose worker dies restarts from its last checkpoint (``--max-failures`` times);
+  running the same command again after the driver died resumes the sweep (``Tuner.restore``) without
+  repeating finished trials. The Tune experiment is named ``<experiment>-<hash of the trial list>``.
+- **Output**: one line per trial state change and a progress bar; each finished trial's
+  ``result.json`` is copied to ``<results>/<experiment>/<label>/seed_<s>/result.json``, and
+  ``<results>/<experiment>/summary.json`` holds the settings, code version, wall time, trial states and
+  the per-configuration statistics (:mod:`experiments.stats`). TensorBoard runs (and wandb runs with
+  ``--wandb-project``) are named ``<label>_seed<s>`` under each Tune trial folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import logging
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from experiments.one_episode import parse_overrides
+from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
+from experiments.trial import TrialSpec, git_commit, progress_metrics, run_trial, write_json_atomically
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULT = "result.json"
+#: Tune settings (environment defaults): its own console output off (this module prints one line per trial
+#: state change instead); the experiment state saved at least every 5 s, besides the snapshot that each
+#: trial checkpoint forces (``num_to_keep=1``), so that a restarted driver knows every checkpoint; no
+#: warning about those frequent snapshots.
+TUNE_ENV = {
+    "RAY_AIR_NEW_OUTPUT": "0",
+    "TUNE_GLOBAL_CHECKPOINT_S": "5",
+    "TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S": "0",
+}
+#: Default number of checkpoints per trial when ``--checkpoint-every`` is not given.
+CHECKPOINTS_PER_TRIAL = 10
+
+
+def spec_from_json(data: Mapping[str, Any]) -> TrialSpec:
+    """A :class:`TrialSpec` from its ``asdict`` form (a Tune config or a result file's ``spec``)."""
+    fields: dict[str, Any] = {
+        key: (dict(value) if isinstance(value, Mapping) else value) for key, value in data.items()
+    }
+    return TrialSpec(**fields)
+
+
+def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
+    """Where the sweep writes a trial's result file."""
+    return results / experiment / spec.label / f"seed_{spec.seed}" / RESULT
+
+
+def fingerprint(specs: Sequence[TrialSpec]) -> str:
+    """A short hash of the trial list: the same command finds its own Tune experiment again."""
+    text = json.dumps([asdict(spec) for spec in specs], sort_keys=True, default=str)
+    return hashlib.sha1(text.encode()).hexdigest()[:8]
+
+
+def default_checkpoint_every(spec: TrialSpec) -> int:
+    """About :data:`CHECKPOINTS_PER_TRIAL` checkpoints per trial, on episode boundaries (0 for short runs)."""
+    horizon = spec.horizon
+    return max(spec.timesteps // CHECKPOINTS_PER_TRIAL // horizon, 1) * horizon if spec.timesteps > horizon else 0
+
+
+# --------------------------------------------------------------------------- the Tune trainable
+def _start_wandb(spec: TrialSpec, config: Mapping[str, Any], folder: Path) -> Any:
+    """A wandb run named after the trial (resumed under the same id after a restart), mirroring TensorBoard."""
+    import wandb
+
+    run_id = hashlib.sha1(f"{config['experiment']}/{spec.run_name}".encode()).hexdigest()[:16]
+    return wandb.init(
+        project=config["wandb_project"],
+        group=config["experiment"],
+        name=spec.run_name,
+        id=run_id,
+        resume="allow",
+        config=asdict(spec),
+        dir=str(folder),
+        sync_tensorboard=True,
+        reinit="finish_previous",
+    )
+
+
+def trainable(config: dict[str, Any]) -> None:
+    """One Tune trial: :func:`run_trial` from the last checkpoint, if any; the result goes in the final checkpoint."""
+    from ray import tune
+
+    logging.getLogger("ray.train").setLevel(logging.WARNING)  # no line per persisted checkpoint
+    spec = spec_from_json(config["spec"])
+    folder = Path(tune.get_context().get_trial_dir())
+    every = int(config.get("checkpoint_every") or 0) or default_checkpoint_every(spec)
+
+    def report(metrics: dict[str, Any], checkpoint: Path | None) -> None:
+        tune.report(metrics, checkpoint=None if checkpoint is None else tune.Checkpoint.from_directory(checkpoint))
+
+    with tempfile.TemporaryDirectory(prefix="sweep-trial-") as scratch:
+        restored = Path(scratch) / "checkpoint"
+        checkpoint = tune.get_checkpoint()
+        if checkpoint is not None:
+            checkpoint.to_directory(str(restored))
+            if (restored / RESULT).is_file():  # finished before the driver went down: report it again
+                result = json.loads((restored / RESULT).read_text())
+                tune.report({**final_metrics(spec, result), "restored_final": 1}, checkpoint=checkpoint)
+                return
+        run = _start_wandb(spec, config, folder) if config.get("wandb_project") else None
+        try:
+            result = run_trial(
+                spec,
+                None,
+                1,
+                checkpoint_every=every if spec.trained else 0,
+                checkpoint_dir=restored,
+                report=report,
+                tensorboard_log=folder / "tensorboard",
+            )
+            final = Path(scratch) / "final"
+            write_json_atomically(final / RESULT, result)
+            tune.report(final_metrics(spec, result), checkpoint=tune.Checkpoint.from_directory(final))
+        finally:
+            if run is not None:
+                run.finish()
+
+
+def final_metrics(spec: TrialSpec, result: Mapping[str, Any]) -> dict[str, Any]:
+    """The last report of a trial: its progress metrics and the final evaluation means."""
+    metrics = progress_metrics(spec, spec.timesteps, result["history"], result["curve"])
+    return {**metrics, **{f"final_{key}": value for key, value in result["summary"].items()}, "finished": 1}
+
+
+# --------------------------------------------------------------------------- driver-side progress
+class SweepProgress:
+    """Tune callback: one line per trial state change, a progress bar, result files copied as trials finish.
+
+    Built by :func:`progress_callback` (it subclasses ``ray.tune.Callback`` there, so that importing this
+    module does not import Ray). Counts come from Tune's trial list, so a restored sweep counts right.
+    """
+
+    def __init__(self, results: Path, experiment: str, stream: Any = None) -> None:
+        self.results = results
+        self.experiment = experiment
+        self.stream = stream
+        self._bar: Any = None
+        self.copied: set[str] = set()
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_bar": None, "stream": None}  # Tune pickles its callbacks with the experiment
+
+    def _line(self, trials: Sequence[Any], trial: Any, text: str) -> None:
+        from tqdm import tqdm
+
+        done = sum(t.status in ("TERMINATED", "ERROR") for t in trials)
+        if self._bar is None:
+            self._bar = tqdm(
+                disable=None,  # drawn on a terminal only; the lines below are always written
+                total=len(trials),
+                desc=self.experiment,
+                unit="trial",
+                file=self.stream or sys.stderr,
+                dynamic_ncols=True,
+                leave=True,
+            )
+        self._bar.total = len(trials)
+        self._bar.n = done
+        self._bar.refresh()
+        name = spec_from_json(trial.config["spec"]).run_name
+        stamp = time.strftime("%H:%M:%S")
+        self._bar.write(f"{stamp} [{done}/{len(trials)}] {name}: {text}", file=self.stream or sys.stdout)
+
+    def on_trial_start(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
+        self._line(trials, trial, "running")
+
+    def on_trial_restore(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
+        self._line(trials, trial, "restored from its checkpoint")
+
+    def on_trial_recover(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
+        self._line(trials, trial, f"failed ({trial.run_metadata.num_failures} so far), restarting from its checkpoint")
+
+    def on_trial_error(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
+        self._line(trials, trial, f"ERROR, gave up (see {trial.path})")
+
+    def on_trial_complete(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
+        metrics = trial.last_result or {}
+        reward = metrics.get("final_episode_reward")
+        self._line(trials, trial, "finished" + (f", evaluation reward {reward:.2f}" if reward is not None else ""))
+
+    def on_checkpoint(self, iteration: int, trials: Sequence[Any], trial: Any, checkpoint: Any, **info: Any) -> None:
+        copy_result(checkpoint, self.results, self.experiment)
+
+    def on_experiment_end(self, trials: Sequence[Any], **info: Any) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def progress_callback(results: Path, experiment: str) -> Any:
+    """A ``ray.tune.Callback`` instance of :class:`SweepProgress`."""
+    from ray import tune
+
+    cls = type("SweepProgressCallback", (SweepProgress, tune.Callback), {})
+    return cls(results, experiment)
+
+
+def copy_result(checkpoint: Any, results: Path, experiment: str) -> Path | None:
+    """Copy a final checkpoint's ``result.json`` (local folder or URI) to the results tree; None if not final."""
+    path = f"{checkpoint.path.rstrip('/')}/{RESULT}"
+    info = checkpoint.filesystem.get_file_info(path)
+    if info.type.name != "File":
+        return None
+    with checkpoint.filesystem.open_input_stream(path) as stream:
+        result = json.loads(stream.read().decode())
+    target = result_path(results, experiment, spec_from_json(result["spec"]))
+    write_json_atomically(target, result)
+    return target
+
+
+# --------------------------------------------------------------------------- the driver
+def init_ray(address: str | None, workers: int | None) -> bool:
+    """Join the cluster at ``address`` (or ``RAY_ADDRESS``), or start Ray here with ``workers`` CPUs.
+
+    :return: whether a local Ray instance was started (to be shut down afterwards).
+    """
+    import ray
+
+    paths = [str(ROOT), str(ROOT / "envs"), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
+    runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(dict.fromkeys(paths)), "OMP_NUM_THREADS": "1"}}
+    address = address or os.environ.get("RAY_ADDRESS")
+    if ray.is_initialized():
+        return False
+    if address:
+        ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING)
+        return False
+    ray.init(
+        num_cpus=workers or os.cpu_count() or 1,
+        include_dashboard=False,
+        runtime_env=runtime_env,
+        logging_level=logging.WARNING,
+    )
+    return True
+
+
+def run_sweep(
+    experiment: str,
+    specs: Sequence[TrialSpec],
+    *,
+    results: Path = Path("results"),
+    storage: str | None = None,
+    address: str | None = None,
+    workers: int | None = None,
+    checkpoint_every: int = 0,
+    max_failures: int = 3,
+    wandb_project: str | None = None,
+    settings: Mapping[str, Any] | None = None,
+    on_tuner: Callable[[Any], None] | None = None,
+) -> dict[str, Any]:
+    """Run ``specs`` as Tune trials (resuming this sweep's Tune experiment if it exists); write the summary.
+
+    :param experiment: results folder name (an :data:`EXPERIMENTS` key for :mod:`experiments.report`).
+    :param specs: the trials.
+    :param results: root of the result files.
+    :param storage: Tune storage (path or URI; default ``runs/tune`` here).
+    :param address: Ray cluster address (default ``RAY_ADDRESS``, else a local Ray instance).
+    :param workers: local CPUs (trials at once); on a cluster, a cap on concurrent trials.
+    :param checkpoint_every: slots between checkpoints (0: about ten per trial).
+    :param max_failures: restarts of a trial whose worker died.
+    :param wandb_project: also log each trial to this wandb project.
+    :param settings: the command's settings, written to the summary.
+    :return: the summary (also written to ``<results>/<experiment>/summary.json``).
+    """
+    for variable, value in TUNE_ENV.items():
+        os.environ.setdefault(variable, value)
+    from ray import tune
+
+    from experiments.stats import summarise_results
+
+    start = time.perf_counter()
+    for spec in specs:
+        if checkpoint_every % spec.horizon:
+            raise SystemExit(f"--checkpoint-every {checkpoint_every} is not a multiple of the horizon {spec.horizon}")
+    results = results.resolve()
+    storage = storage or str((ROOT / "runs" / "tune").resolve())
+    if "://" not in storage:
+        storage = str(Path(storage).resolve())
+    name = f"{experiment}-{fingerprint(specs)}"
+    started = init_ray(address, workers)
+    try:
+        resources = tune.with_resources(trainable, {"cpu": 1})
+        path = f"{storage.rstrip('/')}/{name}"
+        tuner: tune.Tuner | None = None
+        if tune.Tuner.can_restore(path):
+            print(f"resuming the sweep {path}", flush=True)
+            tuner = tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)
+        else:
+            todo = [spec for spec in specs if not _finished(results, experiment, spec)]
+            print(
+                f"{experiment}: {len(specs)} trials, {len(specs) - len(todo)} already in {results}; "
+                f"Tune experiment {path}",
+                flush=True,
+            )
+            config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
+            tuner = (
+                tune.Tuner(
+                    resources,
+                    param_space={**config, "spec": tune.grid_search([asdict(spec) for spec in todo])},
+                    tune_config=tune.TuneConfig(
+                        max_concurrent_trials=workers,
+                        trial_name_creator=_trial_name,
+                        trial_dirname_creator=_trial_dirname,
+                    ),
+                    run_config=tune.RunConfig(
+                        name=name,
+                        storage_path=storage,
+                        verbose=0,
+                        failure_config=tune.FailureConfig(max_failures=max_failures),
+                        checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+                        callbacks=[progress_callback(results, experiment)],
+                    ),
+                )
+                if todo
+                else None
+            )
+        if tuner is not None:
+            if on_tuner is not None:
+                on_tuner(tuner)
+            grid = tuner.fit()
+            for index in range(len(grid)):
+                outcome = grid[index]
+                if outcome.checkpoint is not None:
+                    copy_result(outcome.checkpoint, results, experiment)
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
+    found = {id(spec): result_path(results, experiment, spec) for spec in specs}
+    missing = [spec.run_name for spec in specs if not found[id(spec)].is_file()]
+    summary = {
+        "experiment": experiment,
+        "tune_experiment": f"{storage.rstrip('/')}/{name}",
+        "settings": dict(settings or {}),
+        "commit": git_commit(),
+        "wall_seconds": time.perf_counter() - start,
+        "trials": [
+            {
+                "run_name": spec.run_name,
+                "label": spec.label,
+                "seed": spec.seed,
+                "result": str(found[id(spec)].relative_to(results / experiment)),
+                "status": "missing" if spec.run_name in missing else "finished",
+            }
+            for spec in specs
+        ],
+        "statistics": summarise_results(experiment, [json.loads(p.read_text()) for p in found.values() if p.is_file()]),
+    }
+    write_json_atomically(results / experiment / "summary.json", summary)
+    print(
+        f"{experiment}: {len(specs) - len(missing)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
+        + (f"; missing {missing}" if missing else "")
+        + f"\nsummary: {results / experiment / 'summary.json'}"
+    )
+    return summary
+
+
+def _finished(results: Path, experiment: str, spec: TrialSpec) -> bool:
+    """Whether a result file of exactly this spec is already in the results tree."""
+    path = result_path(results, experiment, spec)
+    return path.is_file() and json.loads(path.read_text()).get("spec") == json.loads(json.dumps(asdict(spec)))
+
+
+def _trial_name(trial: Any) -> str:
+    return spec_from_json(trial.config["spec"]).run_name
+
+
+def _trial_dirname(trial: Any) -> str:
+    return f"{_trial_name(trial)}_{trial.trial_id}"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.sweep", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("experiment", choices=sorted(EXPERIMENTS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--timesteps", type=int, help="training slots per learner (default 6000; --quick 100)")
+    parser.add_argument("--values", type=float, nargs="+", help="swept values (default: the experiment's)")
+    parser.add_argument("--algos", nargs="+", help="algorithms (ablation: variant labels)")
+    parser.add_argument("--env", nargs="*", default=[], metavar="KEY=VALUE", help="ScenarioConfig overrides")
+    parser.add_argument("--param", nargs="*", default=[], metavar="KEY=VALUE", help="zoo hyperparameter overrides")
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--eval-every", type=int, help="slots between curve evaluations (default: a tenth)")
+    parser.add_argument("--workers", type=int, help="local CPUs = trials at once (default: all cores)")
+    parser.add_argument("--address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
+    parser.add_argument("--storage", help="Tune storage path or URI, shared by all nodes (default runs/tune)")
+    parser.add_argument("--checkpoint-every", type=int, default=0, help="slots between checkpoints (default: ~10)")
+    parser.add_argument("--max-failures", type=int, default=3, help="restarts of a trial whose worker died")
+    parser.add_argument("--results", type=Path, default=Path("results"), help="root of the result files")
+    parser.add_argument("--name", help="results folder (default: the experiment)")
+    parser.add_argument("--wandb-project", help="also log every trial to this wandb project")
+    parser.add_argument("--quick", action="store_true", help="tiny scenario and budget (tests)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    experiment = EXPERIMENTS[args.experiment]
+    env_kwargs = {**(QUICK_SCENARIO if args.quick else {}), **parse_overrides(args.env)}
+    params = {**(QUICK_PARAMS if args.quick else {}), **parse_overrides(args.param)}
+    timesteps = args.timesteps if args.timesteps is not None else (QUICK_TIMESTEPS if args.quick else 6000)
+    values = args.values or (experiment.quick_values if args.quick else None)
+    try:
+        specs = experiment.specs(
+            args.seeds,
+            timesteps,
+            values=values,
+            algos=args.algos,
+            env_kwargs=env_kwargs,
+            params=params,
+            eval_episodes=args.eval_episodes,
+            eval_every=args.eval_every,
+        )
+    except ValueError as error:
+        raise SystemExit(str(error)) from error
+    settings = {
+        "argv": argv,
+        "timesteps": timesteps,
+        "seeds": args.seeds,
+        "env_kwargs": env_kwargs,
+        "params": params,
+        "eval_episodes": args.eval_episodes,
+        "checkpoint_every": args.checkpoint_every,
+    }
+    return run_sweep(
+        args.name or args.experiment,
+        specs,
+        results=args.results,
+        storage=args.storage,
+        address=args.address,
+        workers=args.workers,
+        checkpoint_every=args.checkpoint_every,
+        max_failures=args.max_failures,
+        wandb_project=args.wandb_project,
+        settings=settings,
+    )
+
+
+if __name__ == "__main__":
+    main()

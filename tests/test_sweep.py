@@ -1,0 +1,221 @@
+"""The sweep runner (experiments.sweep) on a local Ray instance, with tiny scenarios (seconds per trial).
+
+- the experiment registry (no Ray);
+- a tiny sweep end to end through the Python API: result files equal to ``run_trial``'s in this process
+  (bit-identical across processes), the summary, progress lines, TensorBoard run names, Tune's reports,
+  and a second run that finds the finished Tune experiment and repeats nothing;
+- ``slow``: a trial whose worker is killed with SIGKILL restarts from its checkpoint, and a sweep whose
+  driver (with its local Ray) is killed resumes when the command is run again; both end with the result
+  files of uninterrupted runs under the same seeds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from experiments import sweep
+from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
+from experiments.trial import TrialSpec, run_trial
+
+ROOT = Path(__file__).resolve().parent.parent
+UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at")
+
+
+def stable(result: dict[str, Any]) -> str:
+    return json.dumps({k: v for k, v in result.items() if k not in UNSTABLE}, sort_keys=True)
+
+
+def read(path: Path) -> dict[str, Any]:
+    return dict(json.loads(path.read_text()))
+
+
+def quick_specs(seeds: tuple[int, ...], timesteps: int, algos: tuple[str, ...] = ("hmcd",)) -> list[TrialSpec]:
+    experiment = EXPERIMENTS["convergence"]
+    return experiment.specs(seeds, timesteps, algos=list(algos), env_kwargs=QUICK_SCENARIO, params=QUICK_PARAMS,
+                            eval_episodes=2, eval_every=timesteps // 2)  # fmt: skip
+
+
+@pytest.fixture(autouse=True)
+def _offline(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+
+# --------------------------------------------------------------------------- registry
+def test_every_experiment_builds_its_trials() -> None:
+    specs = EXPERIMENTS["convergence"].specs([0, 1], 1000, eval_episodes=3)
+    assert [s.label for s in specs[::2]] == ["hmcd", "masac", "maddpg", "sal", "random"] and len(specs) == 10
+    random = specs[-1]
+    assert (random.timesteps, random.eval_every, dict(random.hyperparams)) == (0, 0, {})
+    assert specs[0].eval_every == 100 and specs[0].run_name == "hmcd_seed0"
+    lr = EXPERIMENTS["lr"].specs([0], 500, params={"batch_size": 32})
+    assert [s.label for s in lr] == ["hmcd_lr=0.0007", "hmcd_lr=0.003", "hmcd_lr=0.0001"]
+    assert dict(lr[1].hyperparams) == {"batch_size": 32, "learning_rate": 0.003}
+    assert [EXPERIMENTS["lr"].value_of(s) for s in lr] == [7e-4, 3e-3, 1e-4]
+    uavs = EXPERIMENTS["uav_count_blocked"].specs([0], 100, algos=["maddpg"], values=[4, 8])
+    assert [dict(s.env_kwargs) for s in uavs] == [{"n_uavs": n, "direct_blockage_db": 10.0} for n in (4, 8)]
+    assert [EXPERIMENTS["uav_count"].value_of(vars(s)) for s in uavs] == [4.0, 8.0]
+    ris = EXPERIMENTS["ris_size"].specs([0], 100, algos=["sal"], values=[60, 100])
+    assert [(s.label, s.env_kwargs["ris_rows"], s.env_kwargs["ris_cols"]) for s in ris] == [
+        ("sal_N_S=60", 6, 10), ("sal_N_S=100", 10, 10)]  # fmt: skip
+    assert [EXPERIMENTS["ris_size"].value_of(s) for s in ris] == [60.0, 100.0]
+    with pytest.raises(ValueError, match="not a multiple of ris_cols"):
+        EXPERIMENTS["ris_size"].specs([0], 100, values=[65])
+    with pytest.raises(ValueError, match="has none"):
+        EXPERIMENTS["gamma"].specs([0], 100, algos=["random"])
+    ablation = EXPERIMENTS["ablation"].specs([3], 200)
+    assert {s.label: (s.algo, dict(s.hyperparams)) for s in ablation}["hmcd_no_attention"] == (
+        "hmcd",
+        {"attention": False},
+    )
+    assert {s.algo for s in ablation} == {"hmcd", "hover", "toward_ris", "random"}
+    with pytest.raises(ValueError, match="ablation variants"):
+        EXPERIMENTS["ablation"].specs([0], 100, algos=["nope"])
+
+
+def test_sweep_paths_names_and_defaults() -> None:
+    specs = quick_specs((0, 1), 400)
+    assert sweep.fingerprint(specs) == sweep.fingerprint(quick_specs((0, 1), 400)) != sweep.fingerprint(specs[:1])
+    assert sweep.result_path(Path("r"), "convergence", specs[1]) == Path("r/convergence/hmcd/seed_1/result.json")
+    assert sweep.spec_from_json(json.loads(json.dumps(vars(specs[0]) | {}))) == specs[0]
+    assert sweep.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
+    assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
+    with pytest.raises(SystemExit, match="not a multiple of the horizon 20"):
+        sweep.run_sweep("convergence", specs, checkpoint_every=30)
+
+
+# --------------------------------------------------------------------------- a local Ray sweep
+def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs = quick_specs((0, 1), 100, ("hmcd", "random"))
+    results, storage = tmp_path / "results", str(tmp_path / "tune")
+    summary = sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2,
+                              checkpoint_every=40, settings={"note": "test"})  # fmt: skip
+    printed = capsys.readouterr().out
+    for spec in specs:
+        assert f"{spec.run_name}: running" in printed and f"{spec.run_name}: finished" in printed
+    # same numbers as the trial run in this process, one learn call, no checkpoint
+    reference = run_trial(specs[0])
+    swept = read(sweep.result_path(results, "convergence", specs[0]))
+    assert stable(swept) == stable(reference) and swept["checkpoint_every"] == 40
+    assert swept["commit"] and swept["train_seconds"] > 0 and len(swept["curve"]) == 2
+    assert summary["settings"] == {"note": "test"} and summary["wall_seconds"] > 0
+    assert [t["status"] for t in summary["trials"]] == ["finished"] * 4
+    assert set(summary["statistics"]) == {"hmcd", "random"} and summary["statistics"]["hmcd"]["seeds"] == [0, 1]
+    assert read(results / "convergence" / "summary.json")["trials"][0]["result"] == "hmcd/seed_0/result.json"
+    trial_dir = next(Path(summary["tune_experiment"]).glob("hmcd_seed0_*"))
+    assert (trial_dir / "tensorboard" / "hmcd_seed0_1").is_dir()  # the run is named after algo, value, seed
+    reports = [json.loads(line) for line in (trial_dir / "result.json").read_text().splitlines()]
+    assert [r["timesteps"] for r in reports if "finished" not in r] == [40, 50, 80, 100]  # checkpoints, curve
+    assert (
+        reports[-1]["finished"] == 1 and reports[-1]["final_episode_reward"] == reference["summary"]["episode_reward"]
+    )
+    # the same command again: the Tune experiment is found finished, no trial runs again
+    digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")}
+    sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)
+    again = capsys.readouterr().out
+    assert "resuming the sweep" in again and "running" not in again
+    assert {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")} == digests
+
+
+# --------------------------------------------------------------------------- faults (slow)
+SLOW_ARGS = ["convergence", "--quick", "--algos", "hmcd", "--seeds", "0", "1", "--timesteps", "400",
+             "--checkpoint-every", "100", "--eval-every", "200", "--eval-episodes", "2"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def references() -> dict[int, dict[str, Any]]:
+    """Uninterrupted results of the two slow-test trials (in this process, one learn call each)."""
+    specs = EXPERIMENTS["convergence"].specs([0, 1], 400, algos=["hmcd"], env_kwargs=QUICK_SCENARIO,
+                                             params=QUICK_PARAMS, eval_episodes=2, eval_every=200)  # fmt: skip
+    return {spec.seed: run_trial(spec) for spec in specs}
+
+
+@pytest.fixture
+def command(tmp_path: Path) -> Iterator[Any]:
+    """Start the sweep command in its own process group; kill that group afterwards if it is still there."""
+    groups: list[int] = []
+
+    def start(*extra: str, log: str = "log") -> subprocess.Popen[bytes]:
+        args = [sys.executable, "-m", "experiments.sweep", *SLOW_ARGS, "--results", str(tmp_path / "results"),
+                "--storage", str(tmp_path / "tune"), *extra]  # fmt: skip
+        process = subprocess.Popen(args, cwd=ROOT, stdout=open(tmp_path / log, "wb"), stderr=subprocess.STDOUT,  # noqa: SIM115
+                                   start_new_session=True)  # fmt: skip
+        groups.append(process.pid)
+        return process
+
+    yield start
+    for group in groups:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(group, signal.SIGKILL)  # the local Ray the command started lives in its group
+
+
+def wait_for(condition: Any, timeout: float = 240.0) -> Any:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError("timed out")
+
+
+def tune_reports(tmp_path: Path, run_name: str) -> list[dict[str, Any]]:
+    """Tune's per-trial result.json lines (one per report, with the worker's pid) of one trial."""
+    lines = []
+    for path in (tmp_path / "tune").glob(f"*/{run_name}_*/result.json"):
+        lines += [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return lines
+
+
+def check_results(tmp_path: Path, references: dict[int, dict[str, Any]]) -> dict[int, dict[str, Any]]:
+    found = {s: read(tmp_path / "results" / "convergence" / "hmcd" / f"seed_{s}" / "result.json") for s in (0, 1)}
+    for seed, result in found.items():
+        assert stable(result) == stable(references[seed]), f"seed {seed} differs from the uninterrupted run"
+    return found
+
+
+@pytest.mark.slow
+def test_a_trial_whose_worker_is_killed_restarts_from_its_checkpoint(
+    tmp_path: Path, command: Any, references: dict[int, dict[str, Any]]
+) -> None:
+    process = command("--workers", "2", "--max-failures", "2")
+    checkpointed = wait_for(lambda: [r for r in tune_reports(tmp_path, "hmcd_seed0") if r["timesteps"] >= 100
+                                     and "finished" not in r])  # fmt: skip
+    os.kill(checkpointed[0]["pid"], signal.SIGKILL)  # the Ray worker running hmcd_seed0
+    assert process.wait(timeout=300) == 0
+    log = (tmp_path / "log").read_text()
+    assert "hmcd_seed0: failed (1 so far), restarting from its checkpoint" in log
+    found = check_results(tmp_path, references)
+    assert found[0]["resumed_at"] and found[0]["resumed_at"][0] >= 100 and found[1]["resumed_at"] == []
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_without_repeating_finished_trials(
+    tmp_path: Path, command: Any, references: dict[int, dict[str, Any]]
+) -> None:
+    first = command("--workers", "1")
+    done = tmp_path / "results" / "convergence" / "hmcd" / "seed_0" / "result.json"
+    wait_for(lambda: done.is_file() and any(r["timesteps"] >= 100 for r in tune_reports(tmp_path, "hmcd_seed1")))
+    time.sleep(1.0)  # let the driver snapshot the experiment after that checkpoint (it forces one)
+    os.killpg(first.pid, signal.SIGKILL)  # the driver and the local Ray it started, at once
+    first.wait(timeout=60)
+    before = done.read_bytes()
+    second = command("--workers", "1", log="log2")
+    assert second.wait(timeout=300) == 0
+    log = (tmp_path / "log2").read_text()
+    assert "resuming the sweep" in log and "hmcd_seed0: running" not in log and "hmcd_seed1: finished" in log
+    assert done.read_bytes() == before  # the finished trial was neither rerun nor rewritten
+    found = check_results(tmp_path, references)
+    assert found[1]["resumed_at"] and found[1]["resumed_at"][0] >= 100
