@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-dev
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install install-dev train episode test test-slow lint typecheck bench device-wheels clean
+.PHONY: install install-dev train episode report test test-slow lint typecheck bench device-wheels clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ train: $(VENV)/.installed
 # One episode of the default scenario with random UAV actions (a quick look at the physics).
 episode: $(VENV)/.installed
 	$(PY) -m experiments.one_episode
+
+# docs/results.md and docs/figures/ from the sweep's result files under results/ (no training).
+report: $(VENV)/.installed
+	$(PY) -m experiments.paper report
 
 test: $(STAMP)
 	$(PY) -m ruff check .

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from experiments import stats
-from experiments.sweep_specs import EXPERIMENTS
+from experiments.sweep_specs import ABLATION, EXPERIMENTS
 
 REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
     "reproduced",
@@ -88,12 +88,20 @@ class Config:
 
 
 def configurations(experiment: str, results: Sequence[Mapping[str, Any]]) -> list[Config]:
-    """The configurations found in an experiment's result files (swept value read back from the spec)."""
+    """The configurations found in an experiment's result files (swept value read back from the spec), in
+    the registry's order: by algorithm (the paper's order, then the ablation variants), then by value."""
     registry = EXPERIMENTS[experiment]
-    return [
+    configs = [
         Config(label, str(items[0]["spec"]["algo"]), registry.value_of(items[0]["spec"]), list(items))
         for label, items in stats.group_results(results).items()
     ]
+    order = [*RANKING, *ABLATION]
+
+    def key(c: Config) -> tuple[int, float, str]:
+        name = c.label if c.label in ABLATION else c.algo
+        return (order.index(name) if name in order else len(order), c.value or 0.0, c.label)
+
+    return sorted(configs, key=key)
 
 
 def _by_algo(configs: Sequence[Config]) -> dict[str, Config]:

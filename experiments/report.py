@@ -143,6 +143,10 @@ def _cell(value: Mapping[str, float], key: str = "mean") -> str:
     return f"{value[key]:.2f} [{value[f'{key}_low']:.2f}, {value[f'{key}_high']:.2f}]"
 
 
+def _short(commit: str) -> str:
+    return commit[:10] + ("+dirty" if commit.endswith("+dirty") else "")
+
+
 def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
     """Markdown rows: one per configuration."""
     lines = [
@@ -153,7 +157,7 @@ def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
     for c in configs:
         reward, rate, energy = (c.interval(metric) for metric in ("episode_reward", "rate_mbps", "energy_kj"))
         seconds = np.mean([float(r.get("train_seconds", 0.0)) for r in c.results])
-        commits = ", ".join(sorted({str(r.get("commit", "unknown"))[:10] for r in c.results}))
+        commits = ", ".join(sorted({_short(str(r.get("commit", "unknown"))) for r in c.results}))
         value = "-" if c.value is None else f"{c.value:g}"
         lines.append(
             f"| {c.label} | {value} | {len(c.results)} | {int(c.results[0]['spec']['timesteps']):,} | "
@@ -183,17 +187,22 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         "",
         "Statistics: per configuration, the scores form a (seeds x evaluation episodes) matrix, the episodes "
         "being the env seeds 100000.. that every policy is evaluated on; IQM is the interquartile mean of all "
-        "entries, and the 95% CIs are rliable's stratified percentile bootstrap over seeds (2,000 resamples, "
-        "seeded). Differences and relative gains resample the two configurations' seeds independently. With "
-        "one seed a CI collapses to its point estimate. Rewards are the final deterministic evaluation's team "
-        "episode rewards (eq. 21).",
+        "entries, and the 95% CIs are rliable's stratified percentile bootstrap over seeds "
+        f"({stats.REPS:,} resamples, seeded). Differences and relative gains resample the two configurations' "
+        "seeds independently. With one seed a CI collapses to its point estimate. Rewards are the final "
+        "deterministic evaluation's team episode rewards (eq. 21).",
         "",
         "## Claims of Sec. VI-C",
         "",
         "Verdicts: *reproduced* (the effect holds with CIs excluding zero, or the claimed percentage lies in "
         "the CI), *contradicted* (the opposite holds with a CI excluding zero), *not reproduced at this "
         "budget* (neither), *not run* (no result files). Budgets: seeds x training slots per run; the paper "
-        f"trains {claims.PAPER_BUDGET:,} slots.",
+        f"trains {claims.PAPER_BUDGET:,} slots. "
+        "Readings of the paper's wording: rewards are final evaluation rewards; *speed* is the area under the "
+        "training curve (the mean training-episode reward over the run); HMCD *best* in energy means the "
+        "lowest energy; the N_M and N_S claims, which depend on the direct path, are checked on the default "
+        "scenario and with `direct_blockage_db=10` (experiments `*_blocked`); an N_S gain is measured from "
+        "the smallest to the largest N_S run (60 -> 100 at the defaults).",
         "",
         "| claim (paper) | scenario | measured (95% CI) | budget | verdict |",
         "|---|---|---|---|---|",

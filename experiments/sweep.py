@@ -159,9 +159,10 @@ class SweepProgress:
     module does not import Ray). Counts come from Tune's trial list, so a restored sweep counts right.
     """
 
-    def __init__(self, results: Path, experiment: str, stream: Any = None) -> None:
+    def __init__(self, results: Path, experiment: str, total: int = 0, stream: Any = None) -> None:
         self.results = results
         self.experiment = experiment
+        self.total = total  # Tune creates the trials of a grid lazily: len(trials) grows as they start
         self.stream = stream
         self._bar: Any = None
         self.copied: set[str] = set()
@@ -173,22 +174,23 @@ class SweepProgress:
         from tqdm import tqdm
 
         done = sum(t.status in ("TERMINATED", "ERROR") for t in trials)
+        total = max(self.total, len(trials))
         if self._bar is None:
             self._bar = tqdm(
                 disable=None,  # drawn on a terminal only; the lines below are always written
-                total=len(trials),
+                total=total,
                 desc=self.experiment,
                 unit="trial",
                 file=self.stream or sys.stderr,
                 dynamic_ncols=True,
                 leave=True,
             )
-        self._bar.total = len(trials)
+        self._bar.total = total
         self._bar.n = done
         self._bar.refresh()
         name = spec_from_json(trial.config["spec"]).run_name
         stamp = time.strftime("%H:%M:%S")
-        self._bar.write(f"{stamp} [{done}/{len(trials)}] {name}: {text}", file=self.stream or sys.stdout)
+        self._bar.write(f"{stamp} [{done}/{total}] {name}: {text}", file=self.stream or sys.stdout)
 
     def on_trial_start(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
         self._line(trials, trial, "running")
@@ -216,12 +218,12 @@ class SweepProgress:
             self._bar = None
 
 
-def progress_callback(results: Path, experiment: str) -> Any:
+def progress_callback(results: Path, experiment: str, total: int) -> Any:
     """A ``ray.tune.Callback`` instance of :class:`SweepProgress`."""
     from ray import tune
 
     cls = type("SweepProgressCallback", (SweepProgress, tune.Callback), {})
-    return cls(results, experiment)
+    return cls(results, experiment, total)
 
 
 def copy_result(checkpoint: Any, results: Path, experiment: str) -> Path | None:
@@ -254,6 +256,7 @@ def init_ray(address: str | None, workers: int | None) -> bool:
         ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING)
         return False
     ray.init(
+        address="local",  # a new instance here, even when a `ray start` cluster runs on this machine
         num_cpus=workers or os.cpu_count() or 1,
         include_dashboard=False,
         runtime_env=runtime_env,
@@ -336,7 +339,7 @@ def run_sweep(
                         verbose=0,
                         failure_config=tune.FailureConfig(max_failures=max_failures),
                         checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
-                        callbacks=[progress_callback(results, experiment)],
+                        callbacks=[progress_callback(results, experiment, len(todo))],
                     ),
                 )
                 if todo

@@ -96,6 +96,20 @@ def test_sweep_paths_names_and_defaults() -> None:
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
 
 
+def test_the_wandb_run_is_named_after_algorithm_value_and_seed(tmp_path: Path) -> None:
+    spec = EXPERIMENTS["uav_count"].specs([2], 100, algos=["hmcd"], values=[8])[0]
+    config = {"experiment": "uav_count", "wandb_project": "hmcd-sweeps"}
+    run = sweep._start_wandb(spec, config, tmp_path)  # offline (WANDB_MODE): nothing leaves the machine
+    try:
+        assert (run.name, run.group, run.project) == ("hmcd_N_M=8_seed2", "uav_count", "hmcd-sweeps")
+        assert run.config["label"] == "hmcd_N_M=8" and run.config["env_kwargs"] == {"n_uavs": 8}
+    finally:
+        run.finish()
+    again = sweep._start_wandb(spec, config, tmp_path)  # a restarted trial resumes the same run id
+    again.finish()
+    assert again.id == run.id and len(list((tmp_path / "wandb").glob(f"offline-run-*-{run.id}"))) >= 1
+
+
 # --------------------------------------------------------------------------- a local Ray sweep
 def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     specs = quick_specs((0, 1), 100, ("hmcd", "random"))
