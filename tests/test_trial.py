@@ -17,7 +17,7 @@ TINY_PARAMS = {"learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_a
 def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> None:
     spec = TrialSpec("hmcd", seed=3, timesteps=80, env_kwargs=TINY_ENV, hyperparams=TINY_PARAMS,
                      eval_episodes=3, eval_every=40)  # fmt: skip
-    result = run_trial(spec, tmp_path, tensorboard=tmp_path / "tb", save_model=True)
+    result = run_trial(spec, tmp_path, tensorboard_log=tmp_path / "tb", save_model=True)
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["summary"] == pytest.approx(result["summary"])
     assert [row["seed"] for row in saved["episodes"]] == [100_000, 100_001, 100_002]
