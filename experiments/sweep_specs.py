@@ -9,11 +9,11 @@ a trial's result lands in ``<results>/<experiment>/<label>/seed_<s>/result.json`
 =====================  ============  ===================================================================
 experiment             paper         configurations
 =====================  ============  ===================================================================
-``convergence``        Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random evaluated
+``convergence``        Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
 ``lr``                 Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
 ``gamma``              Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
-``uav_count``          Figs. 3-4     all five at N_M = 4, 8, 12, 16
-``ris_size``           Fig. 5        all five at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
+``uav_count``          Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
+``ris_size``           Fig. 5        the same at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
 ``uav_count_blocked``  Figs. 3-4     ``uav_count`` with ``direct_blockage_db=10`` (weak direct links)
 ``ris_size_blocked``   Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
 ``ablation``           Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
@@ -31,7 +31,7 @@ import star_ris_uvaa
 from experiments.paper_runs import LEARNERS
 from experiments.trial import UNTRAINED, TrialSpec
 
-ALL_ALGOS: tuple[str, ...] = (*LEARNERS, "random")
+ALL_ALGOS: tuple[str, ...] = (*LEARNERS, "random", "hover", "toward_ris")
 #: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}

@@ -56,7 +56,8 @@ def _offline(monkeypatch: pytest.MonkeyPatch) -> None:
 # --------------------------------------------------------------------------- registry
 def test_every_experiment_builds_its_trials() -> None:
     specs = EXPERIMENTS["convergence"].specs([0, 1], 1000, eval_episodes=3)
-    assert [s.label for s in specs[::2]] == ["hmcd", "masac", "maddpg", "sal", "random"] and len(specs) == 10
+    assert [s.label for s in specs[::2]] == ["hmcd", "masac", "maddpg", "sal", "random", "hover", "toward_ris"]
+    assert len(specs) == 14
     random = specs[-1]
     assert (random.timesteps, random.eval_every, dict(random.hyperparams)) == (0, 0, {})
     assert specs[0].eval_every == 100 and specs[0].run_name == "hmcd_seed0"
