@@ -359,7 +359,8 @@ def check_against_env(
     import star_ris_uvaa
     from star_ris_uvaa.physics.array import normalising_integral_closed_form
 
-    env = gymnasium.make(star_ris_uvaa.ENV_ID, **overrides)
+    # The naive slot reads the joint action as eq. 19 writes it: (I, speed, heading, vertical speed).
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, **{"horizontal_action": "polar", **overrides})
     env.reset(seed=seed)
     action = np.random.default_rng(seed).uniform(-1.0, 1.0, env.action_space.shape)
     for _ in range(warm_steps):

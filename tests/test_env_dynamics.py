@@ -346,7 +346,8 @@ def test_finite_out_of_range_actions_are_clipped(fast_path: bool) -> None:
 @PATHS
 def test_hover_and_max_endurance_flight_energy(fast_path: bool) -> None:
     """Hovering from rest costs P(0) dt = 168.48 J; level flight at v_me costs P(v_me) dt = 126.0 J a slot."""
-    env = star_ris_uvaa.StarRisUvaaEnv(fast_path=fast_path, n_uavs=2, ris_rows=2, ris_cols=3)
+    # This file's physical_to_normalised is eq. 19's polar map.
+    env = star_ris_uvaa.StarRisUvaaEnv(fast_path=fast_path, n_uavs=2, ris_rows=2, ris_cols=3, horizontal_action="polar")
     config = env.config
     _, info = env.reset(seed=1)
     hover = physical_to_normalised(env, np.tile([1.0, 0.0, 0.0, 0.0], (2, 1)))

@@ -9,6 +9,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 import star_ris_uvaa
 from star_ris_uvaa import ScenarioConfig
+from star_ris_uvaa.actions import normalised_to_physical
 from star_ris_uvaa.scripted import HoverPolicy, TowardRisPolicy, make_scripted_policy
 
 
@@ -42,8 +43,9 @@ def test_hover_keeps_every_uav_in_place_at_full_excitation() -> None:
         assert not info["out_of_bounds"].any()
         np.testing.assert_allclose(info["reward_terms"]["ris_proximity"], 0.0)  # no displacement
     action, _ = policy.predict(np.zeros(env.observation_space.shape))
-    np.testing.assert_allclose(action[0::4], 1.0)  # I_m = 1
-    np.testing.assert_allclose(action[1::4], -1.0)  # the lowest speed, 0 m/s
+    physical = normalised_to_physical(action.reshape(4, 4), env.unwrapped.config)
+    np.testing.assert_allclose(physical[:, 0], 1.0)  # I_m = 1
+    np.testing.assert_allclose(physical[:, [1, 3]], 0.0, atol=1e-7)  # no motion
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -61,7 +63,7 @@ def test_toward_ris_reaches_its_formation_safely_and_holds_it(seed: int) -> None
     # Horizontal speed never above the cruise speed v_me; after arrival the UAVs hover.
     tracks = np.stack([start] + [info["uav_positions"] for info in infos])
     horizontal = np.hypot(*np.diff(tracks, axis=0)[..., :2].transpose(2, 0, 1)) / config.slot_s
-    assert horizontal.max() <= policy.cruise_speed + 1e-9
+    assert horizontal.max() <= policy.cruise_speed * (1 + 1e-6)  # float32 actions
     assert policy.cruise_speed == pytest.approx(env.unwrapped._simulator.scenario.max_endurance_speed)
     np.testing.assert_array_equal(horizontal[-10:], 0.0)
 

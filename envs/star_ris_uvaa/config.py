@@ -60,8 +60,9 @@ class ScenarioConfig:
     max_horizontal_speed_mps: float = _f(20.0, "m/s", 0.0, 100.0)  # * above v_mr = 18.3 m/s
     min_horizontal_speed_mps: float = _f(0.0, "m/s", 0.0, 100.0)
     max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
-    # frame of the centralised view's normalised horizontal action: (speed, heading) as eq. 19, or (v_x, v_y)
-    horizontal_action: str = _f("polar", "-", choices=HORIZONTAL_ACTIONS)
+    # * frame of the centralised view's normalised horizontal action: (v_x, v_y), or (speed, heading) as written
+    # in eq. 19 ("polar"); docs/modelling.md sec. 8
+    horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
