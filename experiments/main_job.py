@@ -10,7 +10,7 @@
    with a 95% bootstrap CI (paired by evaluation seed), writes ``results.json``, a learning-curve PNG and
    a top-view trajectory PNG, and prints where everything went.
 
-Usage: ``python -m experiments.main_job [--timesteps 6000] [--eval-episodes 5] [--seed 0]
+Usage: ``python -m experiments.main_job [--timesteps 20000] [--eval-episodes 5] [--seed 0]
 [--out outputs/main_job] [--track] [key=value ...]`` where each ``key=value`` overrides a
 :class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``).
 """
@@ -39,8 +39,8 @@ from sb3_hmcd.callbacks import EpisodeMetrics
 from star_ris_uvaa.episode import EpisodeRecorder
 from star_ris_uvaa.scripted import make_scripted_policy
 
-#: Training budget of ``make train`` (slots); sized for under 10 minutes on 2 CPU cores (see docs/training.md).
-DEFAULT_TIMESTEPS = 6000
+#: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
+DEFAULT_TIMESTEPS = 20_000
 #: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
 EVAL_SEED_BASE = 100_000
 CONFIG = zoo_train.CONFIG_DIR / "hmcd.yml"

@@ -21,6 +21,8 @@ StarRisUvaa-v0:
   learning_starts: 1000        # choice: 10 episodes of random actions before the first update
   train_freq: 1                # paper Algorithm 2: updates after every slot
   gradient_steps: 1            # paper Algorithm 2: N_U update(s) per slot; N_U is not given, 1 here
+  policy_kwargs: "dict(net_arch=[64, 64])"  # choice: hidden sizes not in the paper; docs/results.md (as good per
+                               # slot as [256, 256] at 6,000 slots, 3.7-5x cheaper per gradient step)
   callback:
     - sb3_hmcd.callbacks.DomainMetricsCallback   # rollout/rate_mbps, energy_kj, qos_rate, ... per episode
     - sb3_hmcd.callbacks.OptionalWandbCallback   # wandb's WandbCallback when --track is on, else nothing
