@@ -158,7 +158,7 @@ def read_episodes(path: Path) -> dict[str, list[float]]:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS, help="training budget (slots)")
-    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/main_job"))
     parser.add_argument("--threads", type=int, default=1, help="torch threads (see docs/training.md)")

@@ -29,6 +29,7 @@ import numpy as np
 from experiments import claims, stats
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
 from experiments.sweep_specs import EXPERIMENTS
+from experiments.trial import UNTRAINED
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Episodes of the trailing moving average of the training curves.
@@ -79,11 +80,11 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     paths = []
     title = f"{name} ({experiment.figure})"
     if name in ("convergence", "lr", "gamma"):
-        learners = [c for c in configs if c.algo != "random"]
+        learners = [c for c in configs if c.algo not in UNTRAINED]
         curves = _curves(learners)
         baselines = {}
         for config in configs:
-            if config.algo == "random":
+            if config.algo in UNTRAINED:
                 value = config.interval("episode_reward")
                 baselines[f"{config.label} (evaluation)"] = {
                     "mean": value["mean"],

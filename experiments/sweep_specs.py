@@ -18,6 +18,8 @@ experiment             paper         configurations
 ``ris_size_blocked``   Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
 ``ablation``           Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
                                      toward_ris and Random references
+``learning_ab``        -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
+                                     infeasible reward, reward scale, updates per slot); the references
 =====================  ============  ===================================================================
 """
 
@@ -37,15 +39,36 @@ QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "ho
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}
 QUICK_TIMESTEPS = 100
 BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
-#: Ablation variants: label -> (algorithm, hyperparameter overrides).
-ABLATION: dict[str, tuple[str, dict[str, Any]]] = {
-    "hmcd": ("hmcd", {}),
-    "hmcd_no_attention": ("hmcd", {"attention": False}),
-    "hmcd_no_velocity": ("hmcd", {"velocity_transition": False}),
-    "hmcd_no_attention_no_velocity": ("hmcd", {"attention": False, "velocity_transition": False}),
-    "hover": ("hover", {}),
-    "toward_ris": ("toward_ris", {}),
-    "random": ("random", {}),
+#: A variant: (algorithm, scenario overrides, hyperparameter overrides).
+Variant = tuple[str, dict[str, Any], dict[str, Any]]
+#: Ablation variants by label.
+ABLATION: dict[str, Variant] = {
+    "hmcd": ("hmcd", {}, {}),
+    "hmcd_no_attention": ("hmcd", {}, {"attention": False}),
+    "hmcd_no_velocity": ("hmcd", {}, {"velocity_transition": False}),
+    "hmcd_no_attention_no_velocity": ("hmcd", {}, {"attention": False, "velocity_transition": False}),
+    "hover": ("hover", {}, {}),
+    "toward_ris": ("toward_ris", {}, {}),
+    "random": ("random", {}, {}),
+}
+_POLAR, _CARTESIAN = {"horizontal_action": "polar"}, {"horizontal_action": "cartesian"}
+_NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
+#: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
+#: variant spelling out the action frame and hidden sizes so that it does not depend on the defaults.
+LEARNING_AB: dict[str, Variant] = {
+    "hmcd_paper": ("hmcd", _POLAR, _NET256),
+    "hmcd_no_vt": ("hmcd", _POLAR, {**_NET256, "velocity_transition": False}),
+    "hmcd_add": ("hmcd", {**_POLAR, "infeasible_reward": "add"}, _NET256),
+    "hmcd_net64": ("hmcd", _POLAR, _NET64),
+    "hmcd_rs01_net64": ("hmcd", _POLAR, {**_NET64, "reward_scale": 0.1}),
+    "hmcd_cart_net64": ("hmcd", _CARTESIAN, _NET64),
+    "hmcd_cart_net256": ("hmcd", _CARTESIAN, _NET256),
+    "hmcd_cart_net64_novt": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition": False}),
+    "hmcd_cart_net64_gs2": ("hmcd", _CARTESIAN, {**_NET64, "gradient_steps": 2}),
+    "hmcd_cart_rs01_net64": ("hmcd", _CARTESIAN, {**_NET64, "reward_scale": 0.1}),
+    "hover": ("hover", {}, {}),
+    "toward_ris": ("toward_ris", {}, {}),
+    "random": ("random", {}, {}),
 }
 
 
@@ -65,8 +88,10 @@ class Experiment:
     :param key: swept quantity (``learning_rate``, ``gamma``, ``n_uavs``, ``ris_elements``) or None.
     :param symbol: short name of the swept quantity in labels (``lr``, ``N_M``, ...).
     :param values: default swept values; ``quick_values`` those of ``--quick``.
-    :param algos: default algorithms (the ablation: variant labels of :data:`ABLATION`).
+    :param algos: default algorithms (or the labels of ``variants``).
     :param env_kwargs: scenario fields fixed by the experiment (the ``*_blocked`` variants).
+    :param variants: label -> (algorithm, scenario overrides, hyperparameter overrides), for experiments
+        whose configurations are named variants rather than a swept value (``ablation``, ``learning_ab``).
     """
 
     name: str
@@ -77,17 +102,22 @@ class Experiment:
     quick_values: tuple[float, ...] = ()
     algos: tuple[str, ...] = ALL_ALGOS
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    variants: Mapping[str, Variant] = field(default_factory=dict)
 
     def configurations(
         self, values: Sequence[float], algos: Sequence[str], env_kwargs: Mapping[str, Any]
     ) -> list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]]:
         """``(label, algo, env overrides, hyperparameter overrides, value)`` of every configuration."""
         env = {**env_kwargs, **self.env_kwargs}
-        if self.name == "ablation":
-            unknown = sorted(set(algos) - ABLATION.keys())
+        if self.variants:
+            unknown = sorted(set(algos) - self.variants.keys())
             if unknown:
-                raise ValueError(f"ablation variants are {list(ABLATION)}, not {unknown}")
-            return [(label, ABLATION[label][0], env, dict(ABLATION[label][1]), None) for label in algos]
+                raise ValueError(f"{self.name} variants are {list(self.variants)}, not {unknown}")
+            rows_of_variants: list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]] = []
+            for label in algos:
+                algo, variant_env, variant_params = self.variants[label]
+                rows_of_variants.append((label, algo, {**env, **variant_env}, dict(variant_params), None))
+            return rows_of_variants
         if self.key is None:
             return [(algo, algo, env, {}, None) for algo in algos]
         rows: list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]] = []
@@ -169,5 +199,6 @@ EXPERIMENTS: dict[str, Experiment] = {
     "ris_size_blocked": Experiment(
         "ris_size_blocked", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9), env_kwargs=BLOCKED
     ),
-    "ablation": Experiment("ablation", "Sec. VI", algos=tuple(ABLATION)),
+    "ablation": Experiment("ablation", "Sec. VI", algos=tuple(ABLATION), variants=ABLATION),
+    "learning_ab": Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
 }
