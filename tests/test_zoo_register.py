@@ -20,6 +20,7 @@ import yaml
 
 import sb3_hmcd
 import star_ris_uvaa
+from experiments.paper_runs import safe_value
 from sb3_hmcd import enjoy, train, zoo
 from sb3_hmcd.callbacks import DomainMetricsCallback, OptionalWandbCallback
 
@@ -77,6 +78,9 @@ def test_configs_build_their_algorithm(path: Path) -> None:
     assert callbacks == ["sb3_hmcd.callbacks.DomainMetricsCallback", "sb3_hmcd.callbacks.OptionalWandbCallback"]
     assert isinstance(rl_zoo3.utils.get_callback_list({"callback": callbacks})[0], DomainMetricsCallback)
     n_timesteps = hyperparams.pop("n_timesteps")
+    if "policy_kwargs" in hyperparams:  # a string, as rl_zoo3 reads it
+        hyperparams["policy_kwargs"] = safe_value(hyperparams["policy_kwargs"], {}, "policy_kwargs")
+        assert hyperparams["policy_kwargs"] == {"net_arch": [64, 64]}
     algorithm = zoo.available_algorithms()[path.stem]
     model = algorithm(env=gym.make(star_ris_uvaa.ENV_ID, **SMALL), **{**hyperparams, "buffer_size": 1})
     if path.stem == "random":
