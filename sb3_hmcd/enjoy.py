@@ -8,6 +8,11 @@ train launcher's log folder; rl_zoo3's default folder would try to download from
 ``python -m sb3_hmcd.record_video`` instead), and ``star_ris_uvaa`` is added to ``--gym-packages``.
 
 Example: ``python -m sb3_hmcd.enjoy --algo hmcd -f logs --exp-id 1 -n 200``.
+
+Viewer episodes on request: ``--env-kwargs record_episodes:"'episodes'"`` makes the env
+(``StarRisUvaa-v0``'s ``record_episodes`` constructor keyword) save every episode that ``enjoy`` runs as
+``episodes/episode_<index>.npz``; ``python -m star_ris_uvaa.view episodes/episode_0000.npz`` writes its
+interactive 3D viewer page. (This package does not import the simulator: the recording is the env's.)
 """
 
 from __future__ import annotations

@@ -85,6 +85,38 @@ def test_the_wrapper_saves_one_file_per_episode(tmp_path: Path) -> None:
     assert np.all((second.excitation >= 0) & (second.excitation <= 1))
 
 
+def test_the_env_records_its_episodes_on_request(tmp_path: Path) -> None:
+    """``record_episodes=FOLDER`` is a constructor keyword (not a ScenarioConfig field): every finished
+    episode goes to the next free ``episode_<index>.npz``, as the episode writer saves it."""
+    scenario = {**TINY, "horizon": 5}
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, **scenario, record_episodes=tmp_path / "rec")
+    assert not hasattr(env.unwrapped.config, "record_episodes")
+    env.action_space.seed(0)
+    _, first = env.reset(seed=7)
+    infos = []
+    for _ in range(scenario["horizon"]):
+        infos.append(env.step(env.action_space.sample())[4])
+        assert len(env.unwrapped.recorded_episodes) == (len(infos) == scenario["horizon"])
+    (path,) = env.unwrapped.recorded_episodes
+    assert path == tmp_path / "rec" / "episode_0000.npz" and sorted((tmp_path / "rec").iterdir()) == [path]
+    episode = Episode.load(path)
+    assert episode.n_slots == scenario["horizon"] and episode.n_uavs == scenario["n_uavs"]
+    assert episode.metadata["seed"] == 7 and episode.metadata["config"]["horizon"] == scenario["horizon"]
+    np.testing.assert_array_equal(episode.uav_positions[0], first["uav_positions"])
+    np.testing.assert_array_equal(episode.rate_bps, [i["rate_bps"] for i in infos])
+    assert np.all((episode.excitation >= 0) & (episode.excitation <= 1))
+    # a second env on the same folder takes the next free name
+    other = gymnasium.make(star_ris_uvaa.ENV_ID, **scenario, record_episodes=tmp_path / "rec")
+    other.reset(seed=8)
+    for _ in range(scenario["horizon"]):
+        other.step(other.action_space.sample())
+    assert [p.name for p in other.unwrapped.recorded_episodes] == ["episode_0001.npz"]
+    plain = gymnasium.make(star_ris_uvaa.ENV_ID, **scenario).unwrapped
+    assert plain.record_episodes is None and plain._recorder is None  # without the keyword nothing is recorded
+    page = write_episode_html(path, tmp_path / "rec.html")
+    assert "Plotly.newPlot" in page.read_text()
+
+
 def test_the_format_is_checked(tmp_path: Path, episode_file: Path) -> None:
     episode = Episode.load(episode_file)
     with pytest.raises(ValueError, match=r"rate_bps must have shape \(12,\)"):

@@ -102,6 +102,18 @@ def test_enjoy_loads_a_trained_agent(capsys: pytest.CaptureFixture[str]) -> None
     assert isinstance(HMCD.load(RUN / "StarRisUvaa-v0.zip"), HMCD)
 
 
+def test_enjoy_records_viewer_episodes_on_request(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--env-kwargs record_episodes:'FOLDER'`` reaches the env (not ScenarioConfig), which saves every episode."""
+    from star_ris_uvaa.episode import Episode
+
+    train.main(["-n", "40", "--seed", "0", "--eval-freq", "-1", *SMALL, *FAST])
+    enjoy.main(["--exp-id", "1", "-n", "25", "--env-kwargs", "record_episodes:'episodes'"])
+    assert capsys.readouterr().out.count("Episode Reward:") == 2
+    files = sorted(Path("episodes").glob("episode_*.npz"))
+    assert [p.name for p in files] == ["episode_0000.npz", "episode_0001.npz"]
+    assert Episode.load(files[0]).n_slots == 10 and Episode.load(files[0]).n_uavs == 3
+
+
 def test_optimize_shares_a_journal_study(tmp_path: Path) -> None:
     storage = tmp_path / "optuna" / "study.log"
     args = ["-optimize", "--storage", str(storage), "--study-name", "hmcd-small", "-n", "30",

@@ -31,12 +31,22 @@ Every step: ``rate_bps``, ``rate_k_bps``, ``rate_j_bps`` (bit/s), ``energy_j`` (
 Gymnasium's ``RecordVideo`` and rl_zoo3's ``record_video`` work; ``"human"``: a window updated by ``reset``
 and ``step``.
 
+## Recording episodes
+``record_episodes=FOLDER`` (a constructor keyword, like ``render_mode``, not a ScenarioConfig field) saves
+every finished episode with :class:`~star_ris_uvaa.episode.EpisodeRecorder` as
+``FOLDER/episode_<index>.npz`` (the first free index, reserved atomically, so that several envs or
+processes can share a folder); ``python -m star_ris_uvaa.view FILE`` turns a file into the HTML viewer.
+``gym.make("StarRisUvaa-v0", record_episodes="episodes")`` or rl_zoo3's
+``--env-kwargs record_episodes:"'episodes'"`` (``python -m sb3_hmcd.enjoy``) record what they run.
+``recorded_episodes`` lists the files written.
+
 Everything else (physics, starting state, episode end, arguments) is as in
 :mod:`star_ris_uvaa.parallel_env`; any :class:`~star_ris_uvaa.config.ScenarioConfig` field is a keyword.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -44,6 +54,7 @@ import numpy as np
 
 from .actions import normalised_to_physical
 from .config import ScenarioConfig
+from .episode import EpisodeRecorder
 from .parallel_env import StarRisUvaaParallelEnv
 from .render import RENDER_FPS, RENDER_MODES, SceneView, check_render_mode
 from .validation import checked_seed, real_array
@@ -55,7 +66,13 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}  # noqa: RUF012 (an instance attribute in gymnasium)
     agent_action_dim = 4
 
-    def __init__(self, config: ScenarioConfig | None = None, render_mode: str | None = None, **overrides: Any) -> None:
+    def __init__(
+        self,
+        config: ScenarioConfig | None = None,
+        render_mode: str | None = None,
+        record_episodes: str | Path | None = None,
+        **overrides: Any,
+    ) -> None:
         self.render_mode = check_render_mode(render_mode)
         self.parallel_env = StarRisUvaaParallelEnv(config, **overrides)
         self.config = self.parallel_env.config
@@ -66,6 +83,13 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.observation_space = self.parallel_env.observation_space("uav_0")
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
         self._scene = SceneView(self.config, self._simulator, render_mode) if render_mode else None
+        self.record_episodes = None if record_episodes is None else Path(record_episodes)
+        self.recorded_episodes: list[Path] = []
+        self._recorder: EpisodeRecorder | None = None
+        self._record_seed: int | None = None
+        self._record_index = 0
+        if self.record_episodes is not None:
+            self._recorder = EpisodeRecorder(self.config, label="recorded by StarRisUvaaEnv(record_episodes=...)")
 
     @property
     def velocity_guidance(self) -> dict[str, float | int | str]:
@@ -98,7 +122,11 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.parallel_env.agents = list(self.parallel_env.possible_agents)
         if self._scene is not None:
             self._scene.after_reset()
-        return observation, self._simulator.reset_info()
+        info = self._simulator.reset_info()
+        if self._recorder is not None:
+            self._recorder.reset(info)
+            self._record_seed = seed
+        return observation, info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         action = real_array(action, "action")
@@ -111,4 +139,21 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         result = self._simulator.step(physical)
         if self._scene is not None:
             self._scene.after_step(result.info, physical)
+        if self._recorder is not None:
+            self._recorder.step(result.info, physical[:, 0])
+            if result.truncated and self.record_episodes is not None:
+                path = self._free_episode_path(self.record_episodes)
+                self.recorded_episodes.append(self._recorder.save(path, seed=self._record_seed))
         return result.observation, float(result.agent_rewards.mean()), False, result.truncated, result.info
+
+    def _free_episode_path(self, folder: Path) -> Path:
+        """The first free ``folder/episode_<index>.npz``, reserved (another env may record to the same folder)."""
+        folder.mkdir(parents=True, exist_ok=True)
+        while True:
+            path = folder / f"episode_{self._record_index:04d}.npz"
+            self._record_index += 1
+            try:
+                path.touch(exist_ok=False)
+            except FileExistsError:
+                continue
+            return path
