@@ -70,6 +70,8 @@ def test_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("SB3_HMCD_TUTORIAL_DIR", str(tmp_path))
     monkeypatch.setenv("WANDB_MODE", "offline")
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
+    # The kernel runs in a scratch folder outside the repository: the root goes on its path.
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
     notebook = nbformat.read(TUTORIALS / f"{NAME}.ipynb", as_version=4)
     (tmp_path / "cwd").mkdir()
     client = NotebookClient(

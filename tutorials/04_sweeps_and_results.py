@@ -32,11 +32,24 @@
 # STAR-RIS, 20-slot episodes, 100 training slots): the numbers show how the pipeline works, not which
 # algorithm is better. It takes under a minute (55 s on two busy cores), most of it Ray starting workers.
 
+# %% [markdown]
+# The `experiments` package lives at the repository's root and is not installed: started from `tutorials/`
+# (Jupyter's default) or from the root, the next cell finds it; elsewhere put the root on `PYTHONPATH`.
+
+# %%
+# ruff: noqa: E402 (the imports of the next cell need the path set here)
+import sys
+from pathlib import Path
+
+for folder in (Path.cwd(), *Path.cwd().parents):
+    if (folder / "experiments" / "sweep.py").is_file():
+        sys.path.insert(0, str(folder))
+        break
+
 # %%
 import os
 import shlex
 import tempfile
-from pathlib import Path
 
 import gymnasium as gym
 import matplotlib.pyplot as plt
