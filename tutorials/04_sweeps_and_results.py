@@ -33,15 +33,17 @@
 # algorithm is better. It takes under a minute (55 s on two busy cores), most of it Ray starting workers.
 
 # %% [markdown]
-# The `experiments` package lives at the repository's root and is not installed: started from `tutorials/`
-# (Jupyter's default) or from the root, the next cell finds it; elsewhere put the root on `PYTHONPATH`.
+# The `experiments` package lives at the repository's root and is not installed: run as a script, or started
+# from `tutorials/` (Jupyter's default) or the root, the next cell finds it; elsewhere put the root on
+# `PYTHONPATH`.
 
 # %%
 # ruff: noqa: E402 (the imports of the next cell need the path set here)
 import sys
 from pathlib import Path
 
-for folder in (Path.cwd(), *Path.cwd().parents):
+script = [Path(globals()["__file__"]).resolve().parent] if "__file__" in globals() else []  # run as a script
+for folder in (*script, *(script[0].parents if script else ()), Path.cwd(), *Path.cwd().parents):
     if (folder / "experiments" / "sweep.py").is_file():
         sys.path.insert(0, str(folder))
         break
