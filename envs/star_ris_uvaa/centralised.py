@@ -56,11 +56,11 @@ from .actions import normalised_to_physical
 from .config import ScenarioConfig
 from .episode import EpisodeRecorder
 from .parallel_env import StarRisUvaaParallelEnv
-from .render import RENDER_FPS, RENDER_MODES, SceneView, check_render_mode
+from .render import RENDER_FPS, RENDER_MODES, SceneRendering, SceneView, check_render_mode
 from .validation import checked_seed, real_array
 
 
-class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
     """Centralised Gymnasium env over :class:`StarRisUvaaParallelEnv` (registered as ``StarRisUvaa-v0``)."""
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}  # noqa: RUF012 (an instance attribute in gymnasium)
@@ -95,17 +95,6 @@ class StarRisUvaaEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def velocity_guidance(self) -> dict[str, float | int | str]:
         """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
         return self._simulator.velocity_guidance
-
-    def render(self) -> np.ndarray | None:
-        """``"rgb_array"``: the frame of the current slot ``(512, 640, 3)`` uint8; ``"human"``: draw the window."""
-        if self._scene is None:
-            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
-            return None
-        return self._scene.render()
-
-    def close(self) -> None:
-        if self._scene is not None:
-            self._scene.close()
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
         """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first; the frame of

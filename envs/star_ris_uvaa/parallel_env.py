@@ -52,11 +52,11 @@ from pettingzoo import ParallelEnv
 
 from .config import ScenarioConfig
 from .core import SlotResult, UvaaSimulator
-from .render import RENDER_FPS, RENDER_MODES, SceneView, check_render_mode
+from .render import RENDER_FPS, RENDER_MODES, SceneRendering, SceneView, check_render_mode
 from .validation import real_array
 
 
-class StarRisUvaaParallelEnv(ParallelEnv):
+class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
     """PettingZoo parallel env; agents ``uav_0 .. uav_{N-1}``."""
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -124,14 +124,3 @@ class StarRisUvaaParallelEnv(ParallelEnv):
     def state(self) -> np.ndarray:
         """The global state of eq. 18 (normalised), shape ``(3 N + 4,)``."""
         return self.simulator.observation()
-
-    def render(self) -> np.ndarray | None:
-        """``"rgb_array"``: the frame of the current slot ``(512, 640, 3)`` uint8; ``"human"``: draw the window."""
-        if self._scene is None:
-            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
-            return None
-        return self._scene.render()
-
-    def close(self) -> None:
-        if self._scene is not None:
-            self._scene.close()

@@ -355,3 +355,23 @@ class SceneView:
 
             plt.close(self._window[0])
             self._window = None
+
+
+class SceneRendering:
+    """``render`` and ``close`` of both env views, over their ``_scene`` (``None`` without a render mode)."""
+
+    _scene: SceneView | None
+
+    def render(self) -> np.ndarray | None:
+        """``"rgb_array"``: the frame of the current slot ``(512, 640, 3)`` uint8; ``"human"``: draw the window."""
+        if self._scene is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        return self._scene.render()
+
+    def close(self) -> None:
+        """Close the window or figure of the scene, if any."""
+        if self._scene is not None:
+            self._scene.close()
