@@ -234,3 +234,18 @@ def test_a_killed_sweep_resumes_without_repeating_finished_trials(
     assert done.read_bytes() == before  # the finished trial was neither rerun nor rewritten
     found = check_results(tmp_path, references)
     assert found[1]["resumed_at"] and found[1]["resumed_at"][0] >= 100
+
+
+def test_the_learning_study_spells_out_what_it_compares() -> None:
+    """Every learner variant of learning_ab names its action frame and hidden sizes (they must not follow the
+    defaults, which this study changed), and the references are untrained."""
+    specs = EXPERIMENTS["learning_ab"].specs([0], 600, eval_episodes=2)
+    learners = [s for s in specs if s.algo == "hmcd"]
+    assert len(learners) == len(specs) - 3
+    for spec in learners:
+        assert spec.env_kwargs["horizontal_action"] in ("polar", "cartesian"), spec.label
+        assert spec.hyperparams["policy_kwargs"]["net_arch"] in ([64, 64], [256, 256]), spec.label
+    by_label = {s.label: s for s in specs}
+    assert by_label["hmcd_add"].env_kwargs["infeasible_reward"] == "add"
+    assert by_label["hmcd_cart_net64_vt05"].hyperparams["velocity_transition_fraction"] == 0.5
+    assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random")} == {0}
