@@ -174,7 +174,7 @@ def write_json_atomically(path: Path, data: Any) -> None:
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(handle, "w") as stream:
-            json.dump(data, stream, indent=1, default=str)
+            json.dump(data, stream, separators=(",", ":"), default=str)  # compact: result files are committed
             stream.flush()
             os.fsync(stream.fileno())
         umask = os.umask(0)
