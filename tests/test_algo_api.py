@@ -25,12 +25,16 @@ VARIANTS: list[tuple[type, dict[str, Any]]] = [
     (HMCD, {"attention": False}),
     (HMCD, {"velocity_transition": False}),
     (HMCD, {"ent_coef": "auto", "target_actor": False}),
+    (HMCD, {"actor_observation": "local"}),
     (MASAC, {}),
     (MADDPG, {}),
     (SAL, {}),
     (RandomAgent, {}),
 ]
-IDS = ["hmcd", "hmcd-no-attention", "hmcd-no-velocity", "hmcd-auto-alpha", "masac", "maddpg", "sal", "random"]
+IDS = [
+    *("hmcd", "hmcd-no-attention", "hmcd-no-velocity", "hmcd-auto-alpha", "hmcd-local-actors"),
+    *("masac", "maddpg", "sal", "random"),
+]
 LEARNERS = [HMCD, MASAC, MADDPG, SAL]
 
 
@@ -143,6 +147,19 @@ def test_policy_aliases_and_structure() -> None:
     assert build(SAL).actor_target is None and build(HMCD).actor_target is not None
 
 
+def test_local_actors_keep_the_centralised_critic() -> None:
+    model = build(HMCD, actor_observation="local")
+    assert type(model.critic).__name__ == "AttentionCritic" and model.local_observations
+    obs = ToyUavEnv(n_uavs=3).observation_space.sample()[None]
+    moved = obs.copy()
+    moved[0, 3:6] += 0.5  # UAV 1's own position
+    before, _ = model.predict(obs, deterministic=True)
+    after, _ = model.predict(moved, deterministic=True)
+    np.testing.assert_array_equal(before[0, :4], after[0, :4])  # UAV 0's actor does not see it
+    assert not np.array_equal(before[0, 4:8], after[0, 4:8])
+    assert build(HMCD).actor_observation == "global" and build(SAL).actor_observation == "local"
+
+
 def test_paper_defaults() -> None:
     model = build(HMCD, batch_size=256, policy_kwargs=None, learning_starts=100)
     assert (model.learning_rate, model.gamma, model.tau, model.batch_size) == (7e-4, 0.90, 0.005, 256)
@@ -186,6 +203,8 @@ def test_explicit_layout_without_env_attributes() -> None:
         (HMCD, {"velocity_transition_fraction": 0.0}, "velocity_transition_fraction"),
         (HMCD, {"policy_kwargs": {"attention_dim": 0}}, "attention_dim"),
         (HMCD, {"policy_kwargs": {"critic_type": "mlp"}}, "critic_type"),
+        (HMCD, {"actor_observation": "own"}, "actor_observation"),
+        (SAL, {"actor_observation": "global"}, "actor_observation"),
         (MADDPG, {"exploration_std": -1.0}, "exploration_std"),
         (MADDPG, {"ent_coef": 0.1}, "ent_coef"),
     ],

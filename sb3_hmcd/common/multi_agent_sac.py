@@ -107,6 +107,10 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         ``None`` reads the env's ``velocity_guidance`` attribute.
     :param velocity_transition_fraction: Fraction of the training after which ``zeta`` reaches 1
         (``zeta`` grows linearly with the progress ``n / N_E``; the paper uses the whole run, 1.0).
+    :param actor_observation: What each actor sees: ``"global"`` (eq. 22 as written, ``pi_m(a_m | s)``
+        with the whole state of eq. 18) or ``"local"`` (decentralised actors ``pi_m(a_m | o_m)`` on the
+        UAV's own position and the users, as in SAL, with the centralised critics kept: the usual CTDE
+        split); ``None`` takes the algorithm's default (``"global"``, SAL ``"local"``).
     :param reward_scale: Factor applied to the rewards in the soft targets of eq. 23 (SAC's reward scale,
         Haarnoja et al. 2018): with a fixed entropy coefficient it sets how much the entropy term weighs
         against the reward, since multiplying the rewards by ``c`` acts like dividing ``alpha`` by ``c``. 1.0
@@ -124,8 +128,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
     #: Critic plugged into the policy (see :attr:`MultiAgentPolicy.critic_types`).
     critic_type: ClassVar[str] = "mlp"
-    #: Whether actors (and ``"local"`` critics) see only their local observation.
-    local_observations: ClassVar[bool] = False
+    #: What the actors see by default (``"global"`` or ``"local"``); the ``actor_observation`` keyword overrides it.
+    default_actor_observation: ClassVar[str] = "global"
     #: Deterministic actors (no entropy terms) instead of squashed Gaussians.
     deterministic_actor: ClassVar[bool] = False
 
@@ -161,6 +165,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         velocity_transition: bool = False,
         velocity_guidance: dict[str, Any] | None = None,
         velocity_transition_fraction: float = 1.0,
+        actor_observation: str | None = None,
         reward_scale: float = 1.0,
         _init_setup_model: bool = True,
     ):
@@ -198,6 +203,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self.velocity_transition = velocity_transition
         self.velocity_guidance = velocity_guidance
         self.velocity_transition_fraction = velocity_transition_fraction
+        self.actor_observation = self.default_actor_observation if actor_observation is None else actor_observation
         self.reward_scale = reward_scale
         self.actor_target = None
         if _init_setup_model:
@@ -223,6 +229,10 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             raise ValueError(f"`batch_size` must be >= 1, got {self.batch_size}.")
         if self.target_update_interval < 1:
             raise ValueError(f"`target_update_interval` must be >= 1, got {self.target_update_interval}.")
+        if self.actor_observation not in ACTOR_OBSERVATIONS:
+            raise ValueError(
+                f"`actor_observation` must be one of {list(ACTOR_OBSERVATIONS)}, got {self.actor_observation!r}."
+            )
         if not (np.isfinite(self.reward_scale) and self.reward_scale > 0.0):
             raise ValueError(f"`reward_scale` must be a finite number > 0, got {self.reward_scale}.")
         if not 0.0 < self.velocity_transition_fraction <= 1.0:
@@ -261,6 +271,11 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
                 "`velocity_transition=True` needs `velocity_guidance` = {'action_index', 'v_min', 'v_max', 'v_me', "
                 "'sigma'}: pass it as a keyword or expose it as the environment's `velocity_guidance` attribute."
             )
+
+    @property
+    def local_observations(self) -> bool:
+        """Whether the actors see only their local observation (``actor_observation == "local"``)."""
+        return self.actor_observation == "local"
 
     def _policy_structure(self) -> dict[str, Any]:
         """Policy keyword arguments fixed by the algorithm (they are saved in ``policy_kwargs``)."""
@@ -474,6 +489,10 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         if mean.ndim == 1:
             for agent, value in enumerate(mean):
                 self.logger.record(f"train/{name}_uav_{agent}", float(value))
+
+
+#: Values of ``actor_observation``.
+ACTOR_OBSERVATIONS = ("global", "local")
 
 
 def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:

@@ -28,7 +28,7 @@ class SAL(MultiAgentSAC):
     """
 
     critic_type = "local"
-    local_observations = True
+    default_actor_observation = "local"
 
     def __init__(
         self,
@@ -37,4 +37,7 @@ class SAL(MultiAgentSAC):
         target_actor: bool = False,
         **kwargs: Any,
     ):
+        if kwargs.get("actor_observation", "local") != "local":
+            given = kwargs["actor_observation"]
+            raise ValueError(f"SAL's actors see local observations only, got actor_observation={given!r}.")
         super().__init__(policy, env, target_actor=target_actor, **kwargs)
