@@ -68,6 +68,7 @@ LEARNING_AB: dict[str, Variant] = {
     "hmcd_cart_rs01_net64": ("hmcd", _CARTESIAN, {**_NET64, "reward_scale": 0.1}),
     "hmcd_cart_net64_vt05": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.5}),
     "hmcd_cart_net64_local": ("hmcd", _CARTESIAN, {**_NET64, "actor_observation": "local"}),
+    "hmcd_cart_net64_team": ("hmcd", _CARTESIAN, {**_NET64, "reward_credit": "team"}),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),

@@ -204,6 +204,7 @@ def test_explicit_layout_without_env_attributes() -> None:
         (HMCD, {"policy_kwargs": {"attention_dim": 0}}, "attention_dim"),
         (HMCD, {"policy_kwargs": {"critic_type": "mlp"}}, "critic_type"),
         (HMCD, {"actor_observation": "own"}, "actor_observation"),
+        (HMCD, {"reward_credit": "shared"}, "reward_credit"),
         (SAL, {"actor_observation": "global"}, "actor_observation"),
         (MADDPG, {"exploration_std": -1.0}, "exploration_std"),
         (MADDPG, {"ent_coef": 0.1}, "ent_coef"),

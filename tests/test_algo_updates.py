@@ -59,6 +59,20 @@ def test_each_critic_learns_its_own_agents_reward(cls: type[MultiAgentSAC]) -> N
             assert abs(float(q[:, 1].mean())) < 0.1
 
 
+def test_team_credit_gives_every_critic_the_team_reward() -> None:
+    """reward_credit="team": only agent 0 is rewarded (1.0), and both Q_0 and Q_1 go to the team mean 0.5."""
+    model = make(HMCD, learning_rate=3e-3, reward_credit="team")
+    fill_terminal(model, np.array([1.0, 0.0]))
+    model.train(gradient_steps=300, batch_size=32)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
+    actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
+    with th.no_grad():
+        for q in model.critic(obs, actions):
+            np.testing.assert_allclose(q.mean(dim=0).numpy(), [0.5, 0.5], atol=0.1)
+
+
 def test_logged_critic_loss_is_against_each_agents_reward() -> None:
     """With a frozen learner (lr = 0) the logged per-agent loss is 1/2 sum_j E[(Q_mj - r^m)^2]."""
     model = make(MASAC, n_uavs=3, learning_rate=0.0)

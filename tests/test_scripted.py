@@ -68,6 +68,19 @@ def test_toward_ris_reaches_its_formation_safely_and_holds_it(seed: int) -> None
     np.testing.assert_array_equal(horizontal[-10:], 0.0)
 
 
+def test_an_anchored_formation_flies_to_its_anchor_clipped_into_the_box() -> None:
+    env = gym.make(star_ris_uvaa.ENV_ID, n_uavs=3, horizon=40)
+    config: ScenarioConfig = env.unwrapped.config
+    policy = TowardRisPolicy(config, anchor_m=(1500.0, 1400.0, 200.0))  # z above the box: clipped to 90 - 1 m
+    infos, _, _ = _episode(policy, env, seed=0)
+    final = infos[-1]["uav_positions"]
+    np.testing.assert_allclose(np.sort(final[:, 0]), [1498.0, 1500.0, 1502.0], atol=0.01)
+    np.testing.assert_allclose(final[:, 1:], np.tile([1400.0, config.uav_altitude_m[1] - 1.0], (3, 1)), atol=0.01)
+    assert not any(info["out_of_bounds"].any() for info in infos)
+    with pytest.raises(ValueError, match="anchor_m must be three finite coordinates"):
+        TowardRisPolicy(config, anchor_m=(1500.0, np.nan, 70.0))
+
+
 def test_toward_ris_beats_hover_which_beats_random_on_the_shared_seeds() -> None:
     env = gym.make(star_ris_uvaa.ENV_ID)
     rng = np.random.default_rng(0)

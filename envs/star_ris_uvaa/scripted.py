@@ -102,6 +102,9 @@ class TowardRisPolicy(ScriptedPolicy):
     :param cruise_speed_mps: horizontal cruise speed (m/s); ``None`` is the maximum-endurance speed ``v_me``
         (on the default scenario it spends less energy per episode than the maximum-range speed ``v_mr``,
         whose lower energy per metre does not pay on paths of a few tens of metres).
+    :param anchor_m: centre ``(x, y, z)`` of the formation (m); ``None`` is the point of the box nearest the
+        STAR-RIS at the lowest altitude. Any other point makes the policy a probe of the reward landscape
+        (``python -m experiments.landscape``); it is clipped into the box less ``margin_m``.
     """
 
     name = "toward_ris"
@@ -112,6 +115,7 @@ class TowardRisPolicy(ScriptedPolicy):
         spacing_m: float = 2.0,
         margin_m: float = 1.0,
         cruise_speed_mps: float | None = None,
+        anchor_m: tuple[float, float, float] | None = None,
     ) -> None:
         super().__init__(config)
         if not spacing_m > 0.0 or not margin_m >= 0.0:
@@ -122,8 +126,14 @@ class TowardRisPolicy(ScriptedPolicy):
             raise ValueError(f"margin_m={margin_m} leaves no room inside the flight box")
         cruise = scn.max_endurance_speed if cruise_speed_mps is None else float(cruise_speed_mps)
         self.cruise_speed = float(np.clip(cruise, config.min_horizontal_speed_mps, config.max_horizontal_speed_mps))
-        anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
-        anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
+        if anchor_m is None:
+            anchor = np.clip(scn.ris_center, low, high)  # the point of the box nearest the STAR-RIS
+            anchor[2] = low[2]  # lowest altitude: shortest paths to the STAR-RIS and to both users
+        else:
+            anchor = np.asarray(anchor_m, dtype=float)
+            if anchor.shape != (3,) or not np.all(np.isfinite(anchor)):
+                raise ValueError(f"anchor_m must be three finite coordinates (m), got {anchor_m!r}")
+            anchor = np.clip(anchor, low, high)
         # Formation along x (the STAR-RIS's column axis), centred on the anchor as far as the box allows.
         width = min(spacing_m * (self.n_uavs - 1), high[0] - low[0])
         offsets = np.linspace(-width / 2, width / 2, self.n_uavs) if self.n_uavs > 1 else np.zeros(1)

@@ -111,6 +111,10 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         with the whole state of eq. 18) or ``"local"`` (decentralised actors ``pi_m(a_m | o_m)`` on the
         UAV's own position and the users, as in SAL, with the centralised critics kept: the usual CTDE
         split); ``None`` takes the algorithm's default (``"global"``, SAL ``"local"``).
+    :param reward_credit: Which reward each agent's critic learns: ``"own"`` (eq. 21's ``r^m``, the paper's) or
+        ``"team"`` (every agent learns the team reward, the mean of the ``r^m`` that the env returns as its
+        scalar reward; with the shared rate term of eq. 21, an agent then sees what its move does to every
+        agent's reward, not only to its own).
     :param reward_scale: Factor applied to the rewards in the soft targets of eq. 23 (SAC's reward scale,
         Haarnoja et al. 2018): with a fixed entropy coefficient it sets how much the entropy term weighs
         against the reward, since multiplying the rewards by ``c`` acts like dividing ``alpha`` by ``c``. 1.0
@@ -166,6 +170,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         velocity_guidance: dict[str, Any] | None = None,
         velocity_transition_fraction: float = 1.0,
         actor_observation: str | None = None,
+        reward_credit: str = "own",
         reward_scale: float = 1.0,
         _init_setup_model: bool = True,
     ):
@@ -204,6 +209,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self.velocity_guidance = velocity_guidance
         self.velocity_transition_fraction = velocity_transition_fraction
         self.actor_observation = self.default_actor_observation if actor_observation is None else actor_observation
+        self.reward_credit = reward_credit
         self.reward_scale = reward_scale
         self.actor_target = None
         if _init_setup_model:
@@ -233,6 +239,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             raise ValueError(
                 f"`actor_observation` must be one of {list(ACTOR_OBSERVATIONS)}, got {self.actor_observation!r}."
             )
+        if self.reward_credit not in REWARD_CREDITS:
+            raise ValueError(f"`reward_credit` must be one of {list(REWARD_CREDITS)}, got {self.reward_credit!r}.")
         if not (np.isfinite(self.reward_scale) and self.reward_scale > 0.0):
             raise ValueError(f"`reward_scale` must be a finite number > 0, got {self.reward_scale}.")
         if not 0.0 < self.velocity_transition_fraction <= 1.0:
@@ -394,7 +402,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
     def _agent_rewards(self, replay_data: Any) -> th.Tensor:
         agent_rewards = getattr(replay_data, "agent_rewards", None)
-        if agent_rewards is None:  # plain ReplayBuffer: every agent gets the team reward
+        if agent_rewards is None or self.reward_credit == "team":  # plain ReplayBuffer: the team reward
             return replay_data.rewards.expand(-1, self.layout.n_agents)
         return agent_rewards
 
@@ -493,6 +501,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
 #: Values of ``actor_observation``.
 ACTOR_OBSERVATIONS = ("global", "local")
+#: Values of ``reward_credit``.
+REWARD_CREDITS = ("own", "team")
 
 
 def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:

@@ -1,0 +1,101 @@
+"""The reward landscape of holding a formation: where in the flight box is it worth going?
+
+A learner that has not reached the best place of the box has either not found it or found it too risky;
+this probe tells which place is best without any learning. For each anchor ``(y, z)`` on a grid (``x``
+fixed), the scripted :class:`~star_ris_uvaa.scripted.TowardRisPolicy` flies its line formation to that
+anchor (at ``v_me``, exactly, never leaving the box) and holds it; the table is the mean deterministic
+episode reward (eq. 21) and sum rate over the shared evaluation seeds ``100000 ..``.
+
+Usage: ``python -m experiments.landscape [--y 1400 1449] [--z 61 70] [--x 1500] [--episodes 10]
+[--out landscape.json] [KEY=VALUE ...]`` where each ``KEY=VALUE`` overrides a
+:class:`star_ris_uvaa.ScenarioConfig` field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import star_ris_uvaa
+from experiments.main_job import evaluate
+from experiments.one_episode import parse_overrides
+from star_ris_uvaa.scripted import TowardRisPolicy
+
+#: First evaluation seed shared by every comparison of the project.
+EVAL_SEED = 100_000
+DEFAULT_Y = (1400.0, 1415.0, 1430.0, 1440.0, 1449.0)
+DEFAULT_Z = (61.0, 65.0, 70.0, 75.0, 80.0)
+
+
+def landscape(
+    ys: Sequence[float],
+    zs: Sequence[float],
+    x: float = 1500.0,
+    episodes: int = 10,
+    env_kwargs: dict[str, Any] | None = None,
+) -> list[dict[str, float]]:
+    """One row per anchor ``(x, y, z)`` (m): mean episode reward, sum rate (Mbit/s), energy (kJ), and
+    out-of-bounds / collision counts over ``episodes`` evaluation episodes of the held formation.
+
+    :param ys: anchor ``y`` values (m). :param zs: anchor altitudes (m). :param x: anchor ``x`` (m).
+    :param episodes: evaluation episodes per anchor (env seeds ``100000 ..``).
+    :param env_kwargs: :class:`star_ris_uvaa.ScenarioConfig` overrides.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    env_kwargs = dict(env_kwargs or {})
+    config = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped.config  # type: ignore[attr-defined]
+    seeds = range(EVAL_SEED, EVAL_SEED + episodes)
+    rows = []
+    for y in ys:
+        for z in zs:
+            policy = TowardRisPolicy(config, anchor_m=(x, y, z))
+            results = evaluate(policy, env_kwargs, seeds)  # type: ignore[arg-type]
+            row = {"x_m": float(policy.slots[:, 0].mean()), "y_m": float(policy.slots[0, 1])}
+            row["z_m"] = float(policy.slots[0, 2])
+            for key in ("episode_reward", "rate_mbps", "energy_kj", "out_of_bounds", "collisions"):
+                row[key] = float(np.mean([episode[key] for episode in results]))
+            rows.append(row)
+    return rows
+
+
+def format_grid(rows: Sequence[dict[str, float]], key: str = "episode_reward") -> str:
+    """A ``y`` x ``z`` table of ``key`` (rows: ``y``; columns: ``z``)."""
+    ys = sorted({row["y_m"] for row in rows})
+    zs = sorted({row["z_m"] for row in rows})
+    cell = {(row["y_m"], row["z_m"]): row[key] for row in rows}
+    lines = [
+        f"{key} of a line formation held at (y, z); y down, z across",
+        "y \\ z m | " + " | ".join(f"{z:g}" for z in zs),
+    ]
+    lines += [f"{y:g} | " + " | ".join(f"{cell[(y, z)]:.1f}" for z in zs) for y in ys]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--y", type=float, nargs="+", default=list(DEFAULT_Y), help="anchor y values (m)")
+    parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_Z), help="anchor altitudes (m)")
+    parser.add_argument("--x", type=float, default=1500.0, help="anchor x (m)")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--out", type=Path, help="also write the rows as JSON")
+    parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="ScenarioConfig overrides")
+    args = parser.parse_args(argv)
+    rows = landscape(args.y, args.z, args.x, args.episodes, parse_overrides(args.overrides))
+    print(format_grid(rows))
+    print()
+    print(format_grid(rows, "rate_mbps"))
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"anchor_x_m": args.x, "episodes": args.episodes, "rows": rows}) + "\n")
+    return rows
+
+
+if __name__ == "__main__":
+    main()

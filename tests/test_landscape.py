@@ -1,0 +1,29 @@
+"""The reward-landscape probe: held formations, and the place the learners must find."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from experiments import landscape
+
+
+def test_the_corner_nearest_the_star_ris_beats_the_middle_of_the_box(tmp_path) -> None:
+    out = tmp_path / "landscape.json"
+    rows = landscape.main(["--y", "1400", "1449", "--z", "61", "75", "--episodes", "2", "--out", str(out)])
+    assert [(r["y_m"], r["z_m"]) for r in rows] == [(1400, 61), (1400, 75), (1449, 61), (1449, 75)]
+    best = max(rows, key=lambda r: r["episode_reward"])
+    assert (best["y_m"], best["z_m"]) == (1449, 61)  # nearest the STAR-RIS, lowest altitude
+    assert best["rate_mbps"] == max(r["rate_mbps"] for r in rows)
+    assert all(r["out_of_bounds"] == 0 and r["collisions"] == 0 for r in rows)
+    assert json.loads(out.read_text())["rows"] == rows
+
+
+def test_anchors_outside_the_box_are_clipped_and_bad_counts_refused() -> None:
+    (row,) = landscape.landscape([2000.0], [10.0], episodes=1, env_kwargs={"n_uavs": 2, "horizon": 30})
+    assert (row["y_m"], row["z_m"]) == (1449.0, 61.0)  # 1 m inside the faces
+    with pytest.raises(ValueError, match="episodes must be >= 1"):
+        landscape.landscape([1400.0], [70.0], episodes=0)
+    text = landscape.format_grid([row])
+    assert "1449 | " in text and "61" in text
