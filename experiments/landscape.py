@@ -7,8 +7,10 @@ anchor (at ``v_me``, exactly, never leaving the box) and holds it; the table is 
 episode reward (eq. 21) and sum rate over the shared evaluation seeds ``100000 ..``.
 
 Usage: ``python -m experiments.landscape [--y 1400 1449] [--z 61 70] [--x 1500] [--episodes 10]
-[--out landscape.json] [KEY=VALUE ...]`` where each ``KEY=VALUE`` overrides a
-:class:`star_ris_uvaa.ScenarioConfig` field.
+[--out landscape.json] [--results results/convergence] [--figure landscape.png] [KEY=VALUE ...]`` where each
+``KEY=VALUE`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field. ``--results`` marks on the figure
+where each configuration's swarm ended: the mean ``(y, z)`` of its UAVs over the last
+:data:`LAST_SLOTS` slots of the recorded evaluation episode, averaged over seeds.
 """
 
 from __future__ import annotations
@@ -25,12 +27,15 @@ import numpy as np
 import star_ris_uvaa
 from experiments.main_job import evaluate
 from experiments.one_episode import parse_overrides
+from experiments.plotting import plot_landscape
 from star_ris_uvaa.scripted import TowardRisPolicy
 
 #: First evaluation seed shared by every comparison of the project.
 EVAL_SEED = 100_000
 DEFAULT_Y = (1400.0, 1415.0, 1430.0, 1440.0, 1449.0)
 DEFAULT_Z = (61.0, 65.0, 70.0, 75.0, 80.0)
+#: Slots at the end of an episode over which a swarm's resting place is averaged.
+LAST_SLOTS = 20
 
 
 def landscape(
@@ -65,6 +70,18 @@ def landscape(
     return rows
 
 
+def end_positions(results: Path) -> dict[str, tuple[float, float]]:
+    """Label -> mean ``(y, z)`` (m) of the UAVs over the last :data:`LAST_SLOTS` slots of each trial's recorded
+    evaluation episode (``tracks`` of its ``result.json``), averaged over the label's seeds."""
+    found: dict[str, list[np.ndarray]] = {}
+    for path in sorted(results.glob("*/seed_*/result.json")):
+        tracks = json.loads(path.read_text()).get("tracks") or {}
+        if "uav_positions" in tracks:
+            last = np.asarray(tracks["uav_positions"], dtype=float)[-LAST_SLOTS:]
+            found.setdefault(path.parent.parent.name, []).append(last[..., 1:].reshape(-1, 2).mean(axis=0))
+    return {label: tuple(float(v) for v in np.mean(ends, axis=0)) for label, ends in found.items()}  # type: ignore[misc]
+
+
 def format_grid(rows: Sequence[dict[str, float]], key: str = "episode_reward") -> str:
     """A ``y`` x ``z`` table of ``key`` (rows: ``y``; columns: ``z``)."""
     ys = sorted({row["y_m"] for row in rows})
@@ -85,6 +102,8 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
     parser.add_argument("--x", type=float, default=1500.0, help="anchor x (m)")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--out", type=Path, help="also write the rows as JSON")
+    parser.add_argument("--results", type=Path, help="an experiment's results folder: mark where its swarms ended")
+    parser.add_argument("--figure", type=Path, help="also draw the grid (and the end positions) as a PNG")
     parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="ScenarioConfig overrides")
     args = parser.parse_args(argv)
     rows = landscape(args.y, args.z, args.x, args.episodes, parse_overrides(args.overrides))
@@ -94,6 +113,15 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({"anchor_x_m": args.x, "episodes": args.episodes, "rows": rows}) + "\n")
+    ends = end_positions(args.results) if args.results is not None else {}
+    for label, (y, z) in ends.items():
+        print(f"{label} ended at y = {y:.1f} m, z = {z:.1f} m")
+    if args.figure is not None:
+        ys, zs = sorted({r["y_m"] for r in rows}), sorted({r["z_m"] for r in rows})
+        grid = np.array(
+            [[next(r["episode_reward"] for r in rows if (r["y_m"], r["z_m"]) == (y, z)) for z in zs] for y in ys]
+        )
+        print(plot_landscape(ys, zs, grid, args.figure, ends))
     return rows
 
 

@@ -345,3 +345,30 @@ def plot_trajectories_3d(
     top.set_title("top view")
     fig.suptitle(title)
     return _save(plt, fig, path)
+
+
+def plot_landscape(
+    ys: Sequence[float],
+    zs: Sequence[float],
+    values: np.ndarray,
+    path: str | Path,
+    points: Mapping[str, tuple[float, float]] | None = None,
+    label: str = "episode reward of the held formation",
+) -> Path:
+    """Heat map of ``values`` (shape ``(len(ys), len(zs))``) over the anchors ``(y, z)`` (m), each cell
+    annotated, with optional ``points`` (label -> ``(y, z)``, e.g. where trained swarms ended) on top."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    grid = np.asarray(values, dtype=float)
+    mesh = ax.pcolormesh(zs, ys, grid, shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=label)
+    for i, y in enumerate(ys):
+        for j, z in enumerate(zs):
+            ax.text(z, y, f"{grid[i, j]:.0f}", ha="center", va="center", color="white", fontsize=8)
+    for name, (y, z) in (points or {}).items():
+        ax.plot(z, y, marker="o", color="tab:red", markeredgecolor="white")
+        ax.annotate(name, (z, y), textcoords="offset points", xytext=(6, 4), color="tab:red", fontsize=8)
+    ax.set_xlabel("formation altitude z (m)")
+    ax.set_ylabel("formation y (m); the STAR-RIS side is up")
+    ax.set_title("Where holding a formation pays (x = box centre)")
+    return _save(plt, fig, path)

@@ -69,6 +69,7 @@ LEARNING_AB: dict[str, Variant] = {
     "hmcd_cart_net64_vt05": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.5}),
     "hmcd_cart_net64_local": ("hmcd", _CARTESIAN, {**_NET64, "actor_observation": "local"}),
     "hmcd_cart_net64_team": ("hmcd", _CARTESIAN, {**_NET64, "reward_credit": "team"}),
+    "hmcd_cart_net64_autoalpha": ("hmcd", _CARTESIAN, {**_NET64, "ent_coef": "auto"}),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),

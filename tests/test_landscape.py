@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from experiments import landscape
@@ -18,6 +19,23 @@ def test_the_corner_nearest_the_star_ris_beats_the_middle_of_the_box(tmp_path) -
     assert best["rate_mbps"] == max(r["rate_mbps"] for r in rows)
     assert all(r["out_of_bounds"] == 0 and r["collisions"] == 0 for r in rows)
     assert json.loads(out.read_text())["rows"] == rows
+
+
+def test_end_positions_of_recorded_swarms_are_marked_on_the_figure(tmp_path) -> None:
+    track = np.zeros((30, 2, 3))
+    track[-landscape.LAST_SLOTS :, :, 1:] = [1440.0, 62.0]  # the last slots, both UAVs
+    track[-landscape.LAST_SLOTS :, 1, 2] = 64.0
+    for seed, shift in ((0, 0.0), (1, 2.0)):
+        folder = tmp_path / "results" / "hmcd" / f"seed_{seed}"
+        folder.mkdir(parents=True)
+        (folder / "result.json").write_text(json.dumps({"tracks": {"uav_positions": (track + shift).tolist()}}))
+    ends = landscape.end_positions(tmp_path / "results")
+    assert ends.keys() == {"hmcd"}
+    np.testing.assert_allclose(ends["hmcd"], (1441.0, 64.0))
+    figure = tmp_path / "landscape.png"
+    argv = ["--y", "1449", "--z", "61", "--episodes", "1", "--results", str(tmp_path / "results")]
+    landscape.main([*argv, "--figure", str(figure), "n_uavs=2", "horizon=20"])
+    assert figure.stat().st_size > 10_000
 
 
 def test_anchors_outside_the_box_are_clipped_and_bad_counts_refused() -> None:
