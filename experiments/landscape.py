@@ -70,6 +70,37 @@ def landscape(
     return rows
 
 
+def lone_uav(
+    lone_yz: tuple[float, float],
+    rest_yz: tuple[float, float],
+    x: float = 1500.0,
+    episodes: int = 10,
+    settle_slots: int = 50,
+    env_kwargs: dict[str, Any] | None = None,
+) -> dict[str, float]:
+    """What one UAV earns by going alone: the formation's first slot (smallest ``x``) at ``lone_yz``, the
+    others at ``rest_yz`` (m). Means per slot over the slots after ``settle_slots`` (all UAVs arrived) of
+    the lone UAV's own reward (eq. 21), of the team reward (mean over UAVs) and of the sum rate (Mbit/s)."""
+    env = gym.make(star_ris_uvaa.ENV_ID, **dict(env_kwargs or {}))
+    policy = TowardRisPolicy(env.unwrapped.config, anchor_m=(x, *rest_yz))  # type: ignore[attr-defined]
+    policy.slots[0, 1:] = TowardRisPolicy(env.unwrapped.config, anchor_m=(x, *lone_yz)).slots[0, 1:]  # type: ignore[attr-defined]
+    own, team, rate = [], [], []
+    for seed in range(EVAL_SEED, EVAL_SEED + episodes):
+        observation, _ = env.reset(seed=seed)
+        truncated, slot = False, 0
+        while not truncated:
+            action, _ = policy.predict(observation)
+            observation, reward, _, truncated, info = env.step(action)
+            slot += 1
+            if slot > settle_slots:
+                lone = int(np.argmin(info["uav_positions"][:, 0]))  # slots are taken in x order
+                own.append(info["agent_rewards"][lone])
+                team.append(float(reward))
+                rate.append(info["rate_bps"] / 1e6)
+    env.close()
+    return {"lone_reward": float(np.mean(own)), "team_reward": float(np.mean(team)), "rate_mbps": float(np.mean(rate))}
+
+
 def end_positions(results: Path) -> dict[str, tuple[float, float]]:
     """Label -> mean ``(y, z)`` (m) of the UAVs over the last :data:`LAST_SLOTS` slots of each trial's recorded
     evaluation episode (``tracks`` of its ``result.json``), averaged over the label's seeds."""
@@ -104,9 +135,20 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
     parser.add_argument("--out", type=Path, help="also write the rows as JSON")
     parser.add_argument("--results", type=Path, help="an experiment's results folder: mark where its swarms ended")
     parser.add_argument("--figure", type=Path, help="also draw the grid (and the end positions) as a PNG")
+    parser.add_argument("--lone", type=float, nargs=2, metavar=("Y", "Z"), help="also: one UAV alone at (Y, Z) ...")
+    parser.add_argument("--rest", type=float, nargs=2, metavar=("Y", "Z"), help="... the others at (Y, Z)")
     parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="ScenarioConfig overrides")
     args = parser.parse_args(argv)
-    rows = landscape(args.y, args.z, args.x, args.episodes, parse_overrides(args.overrides))
+    overrides = parse_overrides(args.overrides)
+    if (args.lone is None) != (args.rest is None):
+        parser.error("--lone and --rest go together")
+    if args.lone is not None:
+        alone = lone_uav(tuple(args.lone), tuple(args.rest), args.x, args.episodes, env_kwargs=overrides)
+        together = lone_uav(tuple(args.rest), tuple(args.rest), args.x, args.episodes, env_kwargs=overrides)
+        for name, result in (("all at --rest", together), ("one at --lone", alone)):
+            print(f"{name}: " + ", ".join(f"{key} {value:.3f}" for key, value in result.items()) + " per slot")
+        print(f"the lone UAV's own reward changes by {alone['lone_reward'] - together['lone_reward']:+.3f} per slot")
+    rows = landscape(args.y, args.z, args.x, args.episodes, overrides)
     print(format_grid(rows))
     print()
     print(format_grid(rows, "rate_mbps"))

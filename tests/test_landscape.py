@@ -45,3 +45,11 @@ def test_anchors_outside_the_box_are_clipped_and_bad_counts_refused() -> None:
         landscape.landscape([1400.0], [70.0], episodes=0)
     text = landscape.format_grid([row])
     assert "1449 | " in text and "61" in text
+
+
+def test_a_uav_going_alone_to_the_corner_gains_for_itself_and_the_team() -> None:
+    kwargs = {"n_uavs": 3, "horizon": 30}
+    alone = landscape.lone_uav((1449.0, 61.0), (1400.0, 75.0), episodes=2, settle_slots=20, env_kwargs=kwargs)
+    together = landscape.lone_uav((1400.0, 75.0), (1400.0, 75.0), episodes=2, settle_slots=20, env_kwargs=kwargs)
+    assert alone["rate_mbps"] > together["rate_mbps"]
+    assert alone["lone_reward"] > together["lone_reward"] and alone["team_reward"] > together["team_reward"]
