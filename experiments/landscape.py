@@ -28,7 +28,7 @@ import star_ris_uvaa
 from experiments.main_job import evaluate
 from experiments.one_episode import parse_overrides
 from experiments.plotting import plot_landscape
-from star_ris_uvaa.scripted import TowardRisPolicy
+from star_ris_uvaa.scripted import HOLD_MODES, TowardRisPolicy
 
 #: First evaluation seed shared by every comparison of the project.
 EVAL_SEED = 100_000
@@ -44,6 +44,7 @@ def landscape(
     x: float = 1500.0,
     episodes: int = 10,
     env_kwargs: dict[str, Any] | None = None,
+    hold: str = "hover",
 ) -> list[dict[str, float]]:
     """One row per anchor ``(x, y, z)`` (m): mean episode reward, sum rate (Mbit/s), energy (kJ), and
     out-of-bounds / collision counts over ``episodes`` evaluation episodes of the held formation.
@@ -51,6 +52,7 @@ def landscape(
     :param ys: anchor ``y`` values (m). :param zs: anchor altitudes (m). :param x: anchor ``x`` (m).
     :param episodes: evaluation episodes per anchor (env seeds ``100000 ..``).
     :param env_kwargs: :class:`star_ris_uvaa.ScenarioConfig` overrides.
+    :param hold: how the formation holds once arrived (``TowardRisPolicy``'s ``hold``).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -60,7 +62,7 @@ def landscape(
     rows = []
     for y in ys:
         for z in zs:
-            policy = TowardRisPolicy(config, anchor_m=(x, y, z))
+            policy = TowardRisPolicy(config, anchor_m=(x, y, z), hold=hold)
             results = evaluate(policy, env_kwargs, seeds)  # type: ignore[arg-type]
             row = {"x_m": float(policy.slots[:, 0].mean()), "y_m": float(policy.slots[0, 1])}
             row["z_m"] = float(policy.slots[0, 2])
@@ -132,6 +134,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
     parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_Z), help="anchor altitudes (m)")
     parser.add_argument("--x", type=float, default=1500.0, help="anchor x (m)")
     parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--hold", choices=HOLD_MODES, default="hover", help="how a formation holds once arrived")
     parser.add_argument("--out", type=Path, help="also write the rows as JSON")
     parser.add_argument("--results", type=Path, help="an experiment's results folder: mark where its swarms ended")
     parser.add_argument("--figure", type=Path, help="also draw the grid (and the end positions) as a PNG")
@@ -148,7 +151,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
         for name, result in (("all at --rest", together), ("one at --lone", alone)):
             print(f"{name}: " + ", ".join(f"{key} {value:.3f}" for key, value in result.items()) + " per slot")
         print(f"the lone UAV's own reward changes by {alone['lone_reward'] - together['lone_reward']:+.3f} per slot")
-    rows = landscape(args.y, args.z, args.x, args.episodes, overrides)
+    rows = landscape(args.y, args.z, args.x, args.episodes, overrides, args.hold)
     print(format_grid(rows))
     print()
     print(format_grid(rows, "rate_mbps"))

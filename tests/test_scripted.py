@@ -81,6 +81,22 @@ def test_an_anchored_formation_flies_to_its_anchor_clipped_into_the_box() -> Non
         TowardRisPolicy(config, anchor_m=(1500.0, np.nan, 70.0))
 
 
+def test_the_shuttling_hold_saves_energy_and_stays_safe() -> None:
+    env = gym.make(star_ris_uvaa.ENV_ID, n_uavs=4, horizon=40)
+    config: ScenarioConfig = env.unwrapped.config
+    hover_infos, _, _ = _episode(TowardRisPolicy(config), env, seed=3)
+    shuttle = TowardRisPolicy(config, hold="shuttle")
+    infos, _, _ = _episode(shuttle, env, seed=3)
+    assert not any(info["out_of_bounds"].any() or info["collisions"].any() for info in infos)
+    tracks = np.stack([info["uav_positions"] for info in infos[-10:]])
+    np.testing.assert_allclose(np.ptp(tracks[..., 0], axis=0), shuttle.cruise_speed * config.slot_s, rtol=1e-4)
+    np.testing.assert_allclose(np.ptp(tracks[..., 1:], axis=0), 0.0, atol=1e-3)  # y and z held (float32 actions)
+    energy = [np.mean([info["energy_j"] for info in run[-10:]]) for run in (hover_infos, infos)]
+    assert energy[1] < 0.8 * energy[0]  # P(v_me) = 126 W against the hover power P(0) = 168.5 W (eq. 14)
+    with pytest.raises(ValueError, match="hold must be one of"):
+        TowardRisPolicy(config, hold="orbit")
+
+
 def test_toward_ris_beats_hover_which_beats_random_on_the_shared_seeds() -> None:
     env = gym.make(star_ris_uvaa.ENV_ID)
     rng = np.random.default_rng(0)

@@ -28,6 +28,8 @@ from .scenario import Scenario
 
 #: Distance (m) from its formation slot under which a UAV counts as arrived and hovers.
 ARRIVED_M = 0.01
+#: How :class:`TowardRisPolicy` holds its formation once arrived.
+HOLD_MODES = ("hover", "shuttle")
 
 __all__ = ["SCRIPTED_POLICIES", "HoverPolicy", "ScriptedPolicy", "TowardRisPolicy", "make_scripted_policy"]
 
@@ -105,6 +107,9 @@ class TowardRisPolicy(ScriptedPolicy):
     :param anchor_m: centre ``(x, y, z)`` of the formation (m); ``None`` is the point of the box nearest the
         STAR-RIS at the lowest altitude. Any other point makes the policy a probe of the reward landscape
         (``python -m experiments.landscape``); it is clipped into the box less ``margin_m``.
+    :param hold: how the formation holds its place once every UAV has arrived: ``"hover"`` or ``"shuttle"``
+        (all UAVs together fly one slot at the cruise speed along x, towards the box centre, and back, so
+        that they spend the cruise speed's propulsion power instead of the hover power of eq. 14).
     """
 
     name = "toward_ris"
@@ -116,8 +121,12 @@ class TowardRisPolicy(ScriptedPolicy):
         margin_m: float = 1.0,
         cruise_speed_mps: float | None = None,
         anchor_m: tuple[float, float, float] | None = None,
+        hold: str = "hover",
     ) -> None:
         super().__init__(config)
+        if hold not in HOLD_MODES:
+            raise ValueError(f"hold must be one of {list(HOLD_MODES)}, got {hold!r}")
+        self.hold = hold
         if not spacing_m > 0.0 or not margin_m >= 0.0:
             raise ValueError(f"spacing_m must be > 0 and margin_m >= 0, got {spacing_m} and {margin_m}")
         scn = self.scenario
@@ -140,6 +149,7 @@ class TowardRisPolicy(ScriptedPolicy):
         centre_x = np.clip(anchor[0], low[0] + width / 2, high[0] - width / 2)
         self.slots = np.tile(anchor, (self.n_uavs, 1))
         self.slots[:, 0] = centre_x + offsets
+        self._shuttle_heading = 0.0 if centre_x <= (scn.area_low[0] + scn.area_high[0]) / 2 else np.pi
 
     def physical_actions(self, positions: np.ndarray) -> np.ndarray:
         config = self.config
@@ -156,6 +166,10 @@ class TowardRisPolicy(ScriptedPolicy):
         actions[:, 1] = np.maximum(np.minimum(self.cruise_speed, horizontal / dt), config.min_horizontal_speed_mps)
         actions[:, 2] = np.arctan2(to_target[:, 1], to_target[:, 0])
         actions[:, 3] = np.clip(vertical / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
+        if self.hold == "shuttle" and not np.any(horizontal) and not np.any(vertical):
+            # All on their slots: out for one slot together (keeping the x order), and back by the rule above.
+            actions[:, 1] = self.cruise_speed
+            actions[:, 2] = self._shuttle_heading
         return actions
 
 
