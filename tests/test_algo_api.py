@@ -16,6 +16,9 @@ from toy_env import SMALL, ToyUavEnv, make_toy_env, single_thread
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL, RandomAgent
 from sb3_hmcd.common.policies import MultiAgentPolicy
 from sb3_hmcd.common.torch_layers import BatchedLinear
+from sb3_hmcd.hmcd import HMCDPolicy
+from sb3_hmcd.maddpg import MADDPGPolicy
+from sb3_hmcd.sal import SALPolicy
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 
@@ -131,8 +134,8 @@ def test_tensorboard_run_name_and_logged_metrics(cls: type, tmp_path) -> None:
 
 
 def test_policy_aliases_and_structure() -> None:
-    for cls in LEARNERS:
-        assert cls.policy_aliases["MlpPolicy"] is MultiAgentPolicy
+    policies = {cls.__name__: cls.policy_aliases["MlpPolicy"] for cls in LEARNERS}
+    assert policies == {"HMCD": HMCDPolicy, "MASAC": MultiAgentPolicy, "MADDPG": MADDPGPolicy, "SAL": SALPolicy}
     assert RandomAgent.policy_aliases["MlpPolicy"].__name__ == "RandomPolicy"
     critics = {cls.__name__: type(build(cls).critic).__name__ for cls in LEARNERS}
     assert critics == {
@@ -202,7 +205,8 @@ def test_explicit_layout_without_env_attributes() -> None:
         ),
         (HMCD, {"velocity_transition_fraction": 0.0}, "velocity_transition_fraction"),
         (HMCD, {"policy_kwargs": {"attention_dim": 0}}, "attention_dim"),
-        (HMCD, {"policy_kwargs": {"critic_type": "mlp"}}, "critic_type"),
+        (HMCD, {"policy_kwargs": {"attention": False}}, "attention"),
+        (HMCD, {"policy_kwargs": {"local_observations": True}}, "local_observations"),
         (HMCD, {"actor_observation": "own"}, "actor_observation"),
         (SAL, {"actor_observation": "global"}, "actor_observation"),
         (MADDPG, {"exploration_std": -1.0}, "exploration_std"),
@@ -212,6 +216,27 @@ def test_explicit_layout_without_env_attributes() -> None:
 def test_bad_arguments_raise_clear_errors(cls: type, kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         build(cls, **kwargs)
+
+
+def test_policy_must_be_the_algorithms_own() -> None:
+    with pytest.raises(ValueError, match="HMCDPolicy"):
+        HMCD(MultiAgentPolicy, ToyUavEnv(n_uavs=3), **SMALL)
+    assert type(MASAC(HMCDPolicy, ToyUavEnv(n_uavs=3), **SMALL).critic).__name__ == "AttentionCritic"
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+def test_models_saved_with_the_flat_policy_kwargs_load(cls: type) -> None:
+    """Models saved before the layout was one object: ``MultiAgentPolicy`` with the layout spelt out."""
+    model = build(cls)
+    legacy = cls("MlpPolicy", ToyUavEnv(n_uavs=3), _init_setup_model=False, **SMALL)
+    legacy.policy_class = MultiAgentPolicy
+    legacy.policy_kwargs.update(
+        n_agents=3, observation_layout={"per_agent": 3, "shared": 4}, critic_type="old", deterministic_actor=False
+    )
+    legacy._setup_model()
+    assert type(legacy.policy) is type(model.policy) and type(legacy.critic) is type(model.critic)
+    assert legacy.policy_kwargs == model.policy_kwargs
+    legacy.policy.load_state_dict(model.policy.state_dict())
 
 
 def test_missing_env_description_raises() -> None:

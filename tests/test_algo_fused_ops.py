@@ -18,9 +18,11 @@ from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 from toy_env import single_thread
 
 from sb3_hmcd.common.autograd_ops import masked_attention_mix, relu_linear, scalar_output, shared_input_products
-from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic
+from sb3_hmcd.common.critics import CentralisedCritic
+from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import MultiAgentPolicy
 from sb3_hmcd.common.torch_layers import BatchedLinear, BatchedSequential, create_batched_mlp
+from sb3_hmcd.hmcd import AttentionCritic, HMCDPolicy
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 
@@ -28,14 +30,13 @@ _single_thread = pytest.fixture(autouse=True)(single_thread)
 def make_critic(n_agents: int, critic_type: str, net_arch: list[int], attention_dim: int = 8) -> th.nn.Module:
     obs_space = spaces.Box(-1.0, 1.0, (3 * n_agents + 4,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (4 * n_agents,), np.float32)
-    policy = MultiAgentPolicy(
+    policy = HMCDPolicy(
         obs_space,
         act_space,
         lambda _: 1e-3,
         net_arch=net_arch,
-        n_agents=n_agents,
-        observation_layout={"per_agent": 3, "shared": 4},
-        critic_type=critic_type,
+        layout=AgentLayout(n_agents, 4, 3 * n_agents + 4, per_agent_obs=3, shared_obs=4),
+        attention=critic_type == "attention",
         attention_dim=attention_dim,
     )
     return policy.critic.double()
@@ -261,7 +262,7 @@ def test_masked_attention_mix_matches_softmax_attention_and_passes_gradcheck() -
 def test_actor_heads_in_one_product_match_sb3s_separate_heads() -> None:
     obs_space = spaces.Box(-1.0, 1.0, (3 * 3 + 4,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (4 * 3,), np.float32)
-    actor = MultiAgentPolicy(obs_space, act_space, lambda _: 1e-3, net_arch=[8, 6], n_agents=3).actor
+    actor = MultiAgentPolicy(obs_space, act_space, lambda _: 1e-3, net_arch=[8, 6], layout=AgentLayout(3, 4, 13)).actor
     with th.no_grad():
         actor.log_std[0].bias.fill_(-30.0)  # below SB3's LOG_STD_MIN for half of the outputs
         actor.log_std[0].bias[:, :, :2] = 5.0  # above LOG_STD_MAX

@@ -9,22 +9,30 @@ from gymnasium import spaces
 from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
 from toy_env import single_thread
 
-from sb3_hmcd.common.critics import AttentionCritic, MultiAgentCritic
+from sb3_hmcd.common.critics import CentralisedCritic, MultiAgentCritic
+from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import MultiAgentPolicy
 from sb3_hmcd.common.torch_layers import BatchedLinear
+from sb3_hmcd.hmcd import AttentionCritic, HMCDPolicy
+from sb3_hmcd.maddpg import MADDPGPolicy, MultiAgentDeterministicActor
+from sb3_hmcd.sal import LocalCritic, SALPolicy
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 
-LAYOUT = {"per_agent": 3, "shared": 4}
+#: Critic name -> the policy that builds it.
+POLICIES: dict[str, type[MultiAgentPolicy]] = {"attention": HMCDPolicy, "mlp": MultiAgentPolicy, "local": SALPolicy}
 
 
-def make_policy(n_agents: int, **kwargs) -> MultiAgentPolicy:
+def make_policy(n_agents: int, critic: str = "mlp", deterministic_actor: bool = False, **kwargs) -> MultiAgentPolicy:
+    """A policy with ``critic``'s critics and, with ``deterministic_actor``, MADDPG's actors."""
     obs_space = spaces.Box(-1.0, 1.0, (3 * n_agents + 4,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (4 * n_agents,), np.float32)
     kwargs.setdefault("net_arch", [16, 16])
-    return MultiAgentPolicy(
-        obs_space, act_space, lambda _: 1e-3, n_agents=n_agents, observation_layout=LAYOUT, **kwargs
-    )
+    policy_class = POLICIES[critic]
+    if deterministic_actor:  # MADDPG's actors with this critic
+        policy_class = type("DeterministicPolicy", (MADDPGPolicy, policy_class), {})
+    layout = AgentLayout(n_agents, 4, 3 * n_agents + 4, per_agent_obs=3, shared_obs=4)
+    return policy_class(obs_space, act_space, lambda _: 1e-3, layout=layout, **kwargs)
 
 
 def batch(n_agents: int, size: int = 7, seed: int = 0) -> tuple[th.Tensor, th.Tensor]:
@@ -80,12 +88,13 @@ def test_per_agent_log_probs_add_up_to_the_joint_one() -> None:
     th.testing.assert_close(log_prob.sum(dim=1), joint.log_prob(actions, gaussian.reshape(7, -1)))
 
 
-@pytest.mark.parametrize("critic_type", ["attention", "mlp", "local"])
+@pytest.mark.parametrize("critic", ["attention", "mlp", "local"])
 @pytest.mark.parametrize("deterministic_actor", [False, True])
-def test_actor_loss_of_one_agent_only_moves_that_agent(critic_type: str, deterministic_actor: bool) -> None:
+def test_actor_loss_of_one_agent_only_moves_that_agent(critic: str, deterministic_actor: bool) -> None:
     """Eq. 25 for agent m: gradients reach agent m's actor and no other agent's."""
     n_agents, m = 3, 1
-    policy = make_policy(n_agents, critic_type=critic_type, deterministic_actor=deterministic_actor)
+    policy = make_policy(n_agents, critic=critic, deterministic_actor=deterministic_actor)
+    assert isinstance(policy.actor, MultiAgentDeterministicActor) == deterministic_actor
     obs, buffer_actions = batch(n_agents)
     actions_pi, log_prob = policy.actor.action_log_prob(obs)
     q_pi = th.stack(policy.critic(obs, buffer_actions, own_actions=actions_pi)).amin(dim=0)
@@ -102,7 +111,7 @@ def test_actor_loss_of_one_agent_only_moves_that_agent(critic_type: str, determi
 
 def test_local_actors_see_only_their_own_block() -> None:
     n_agents = 3
-    actor = make_policy(n_agents, local_observations=True, critic_type="local").actor
+    actor = make_policy(n_agents, local_observations=True, critic="local").actor
     obs, _ = batch(n_agents)
     moved = obs.clone()
     moved[:, 3:6] += 0.5  # agent 1's own block
@@ -113,10 +122,10 @@ def test_local_actors_see_only_their_own_block() -> None:
     assert not th.allclose(before[:, 4:8], after[:, 4:8])
 
 
-@pytest.mark.parametrize("critic_type", ["attention", "mlp", "local"])
+@pytest.mark.parametrize("critic_name", ["attention", "mlp", "local"])
 @pytest.mark.parametrize("n_agents", [1, 2, 3])
-def test_critic_shapes_and_own_action_substitution(critic_type: str, n_agents: int) -> None:
-    critic = make_policy(n_agents, critic_type=critic_type).critic
+def test_critic_shapes_and_own_action_substitution(critic_name: str, n_agents: int) -> None:
+    critic = make_policy(n_agents, critic=critic_name).critic
     obs, actions = batch(n_agents)
     q = critic(obs, actions)
     assert len(q) == 2 and all(value.shape == (7, n_agents) for value in q)
@@ -135,7 +144,7 @@ def test_critic_shapes_and_own_action_substitution(critic_type: str, n_agents: i
 
 def test_local_critic_ignores_other_agents() -> None:
     n_agents = 3
-    critic = make_policy(n_agents, critic_type="local", local_observations=True).critic
+    critic = make_policy(n_agents, critic="local", local_observations=True).critic
     obs, actions = batch(n_agents)
     moved_obs, moved_actions = obs.clone(), actions.clone()
     moved_obs[:, 0:3] += 0.3
@@ -170,7 +179,7 @@ def tie_agents(critic: AttentionCritic) -> None:
 
 @pytest.mark.parametrize("n_agents", [2, 3, 5])
 def test_attention_critic_is_permutation_equivariant(n_agents: int) -> None:
-    critic = make_policy(n_agents, critic_type="attention", attention_dim=8).critic
+    critic = make_policy(n_agents, critic="attention", attention_dim=8).critic
     assert isinstance(critic, AttentionCritic)
     tie_agents(critic)
     obs, actions = batch(n_agents, size=11)
@@ -185,18 +194,18 @@ def test_attention_critic_is_permutation_equivariant(n_agents: int) -> None:
 
 
 def test_attention_critic_single_agent() -> None:
-    critic = make_policy(1, critic_type="attention").critic
+    critic = make_policy(1, critic="attention").critic
     assert isinstance(critic, AttentionCritic)
     obs, actions = batch(1)
     q1, q2 = critic(obs, actions)
     assert q1.shape == (7, 1) and th.isfinite(q1).all() and th.isfinite(q2).all()
-    assert critic.attention_entropy() is None
+    assert critic.attention_entropy() is None and critic.log_values() == {}
     (q1.sum() + q2.sum()).backward()
     assert critic.g[0].weight.grad is not None
 
 
 def test_attention_critic_two_agents_attend_to_each_other() -> None:
-    critic = make_policy(2, critic_type="attention", attention_dim=8).critic
+    critic = make_policy(2, critic="attention", attention_dim=8).critic
     assert isinstance(critic, AttentionCritic)
     obs, actions = batch(2)
     critic(obs, actions)
@@ -206,11 +215,12 @@ def test_attention_critic_two_agents_attend_to_each_other() -> None:
     th.testing.assert_close(weights, expected)
     entropy = critic.attention_entropy()
     assert entropy is not None and abs(float(entropy)) < 1e-6
+    assert critic.log_values() == {"attention_entropy": entropy}
 
 
 def test_attention_query_depends_on_own_action_keys_on_others() -> None:
     """Changing agent 0's action moves Q_1 only through the key/value path (and Q_0 through g)."""
-    critic = make_policy(3, critic_type="attention", attention_dim=8).critic
+    critic = make_policy(3, critic="attention", attention_dim=8).critic
     obs, actions = batch(3)
     other = actions.clone()
     other[:, 0:4] = -other[:, 0:4]
@@ -225,8 +235,26 @@ def test_attention_query_depends_on_own_action_keys_on_others() -> None:
         assert not th.allclose(a[:, 0], b[:, 0])
 
 
-def test_critics_are_multi_agent_critics() -> None:
-    for critic_type, expected in MultiAgentPolicy.critic_types.items():
-        policy = make_policy(2, critic_type=critic_type)
-        assert isinstance(policy.critic, expected) and isinstance(policy.critic, MultiAgentCritic)
-        assert isinstance(policy.critic_target, expected)
+def test_each_policy_chooses_its_critic() -> None:
+    expected = {"attention": AttentionCritic, "mlp": CentralisedCritic, "local": LocalCritic}
+    for name, critic_class in expected.items():
+        policy = make_policy(2, critic=name)
+        assert isinstance(policy.critic, critic_class) and isinstance(policy.critic, MultiAgentCritic)
+        assert isinstance(policy.critic_target, critic_class)
+        if name != "attention":
+            policy.critic(*batch(2))
+            assert policy.critic.log_values() == {}  # only the attention critic logs extra values
+    assert isinstance(make_policy(2, critic="attention", attention=False).critic, CentralisedCritic)
+
+
+def test_policy_takes_the_layout_as_one_object() -> None:
+    policy = make_policy(3, critic="local", local_observations=True)
+    assert policy.n_agents == 3 and policy._get_constructor_parameters()["layout"] == policy.layout
+    assert policy.local_obs_indices()[1] == [3, 4, 5, 9, 10, 11, 12]
+    with pytest.raises(ValueError, match="layout"):
+        MultiAgentPolicy(
+            spaces.Box(-1.0, 1.0, (13,), np.float32),
+            spaces.Box(-1.0, 1.0, (12,), np.float32),
+            lambda _: 1e-3,
+            layout=AgentLayout(2, 4, 10),
+        )

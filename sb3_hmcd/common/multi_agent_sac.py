@@ -15,9 +15,9 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import LinearSchedule, polyak_update
 
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
-from sb3_hmcd.common.critics import AttentionCritic, MultiAgentCritic
+from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
-from sb3_hmcd.common.policies import MultiAgentActor, MultiAgentDeterministicActor, MultiAgentPolicy
+from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
 from sb3_hmcd.common.run_names import RunNamedAfterClass
 from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
@@ -63,11 +63,13 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
       ``a_hat^(m)`` is the buffer's joint action with agent ``m``'s block replaced by its fresh action;
     - soft update of the target critics and actors (eq. 26).
 
-    Subclasses choose the actor and critic (``HMCD``: attention critic, eqs. 27-28; ``MASAC``:
-    centralised MLP critics; ``MADDPG``: deterministic actors; ``SAL``: local observations) and the
-    adaptive velocity transition (eq. 29) of the rollout. The defaults are the paper's (Sec. VI-A).
+    Subclasses choose the actor and critic through their policy (``policy_aliases["MlpPolicy"]``, a
+    :class:`MultiAgentPolicy` subclass: ``HMCD``'s attention critic, eqs. 27-28; ``MASAC``'s centralised
+    MLP critics; ``MADDPG``'s deterministic actors, which have no log-probability and so no entropy
+    terms; ``SAL``'s local critics) and the adaptive velocity transition (eq. 29) of the rollout. The
+    defaults are the paper's (Sec. VI-A).
 
-    :param policy: The policy model (``"MlpPolicy"`` or a :class:`MultiAgentPolicy` subclass).
+    :param policy: The policy model (``"MlpPolicy"`` or a subclass of the algorithm's ``"MlpPolicy"``).
     :param env: The environment (global state observation, agent-major joint ``Box`` action).
     :param learning_rate: Adam learning rate of all networks (the paper's 7e-4), or a schedule of
         the progress remaining.
@@ -120,18 +122,14 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MultiAgentPolicy}  # type: ignore[assignment]
     policy: MultiAgentPolicy  # type: ignore[assignment]
-    actor: MultiAgentActor | MultiAgentDeterministicActor  # type: ignore[assignment]
-    actor_target: MultiAgentActor | MultiAgentDeterministicActor | None
+    actor: PerAgentActorMixin  # type: ignore[assignment]
+    actor_target: PerAgentActorMixin | None
     critic: MultiAgentCritic  # type: ignore[assignment]
     critic_target: MultiAgentCritic  # type: ignore[assignment]
     layout: AgentLayout
 
-    #: Critic plugged into the policy (see :attr:`MultiAgentPolicy.critic_types`).
-    critic_type: ClassVar[str] = "mlp"
     #: What the actors see by default (``"global"`` or ``"local"``); the ``actor_observation`` keyword overrides it.
     default_actor_observation: ClassVar[str] = "global"
-    #: Deterministic actors (no entropy terms) instead of squashed Gaussians.
-    deterministic_actor: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -239,8 +237,12 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             raise ValueError(
                 f"`velocity_transition_fraction` must lie in (0, 1], got {self.velocity_transition_fraction}."
             )
-        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, MultiAgentPolicy)):
-            raise ValueError(f"The policy must be a MultiAgentPolicy (e.g. 'MlpPolicy'), got {self.policy_class}.")
+        expected = self.policy_aliases["MlpPolicy"]
+        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, expected)):
+            raise ValueError(
+                f"The policy of {type(self).__name__} must be 'MlpPolicy' or a subclass of {expected.__name__}, "
+                f"got {self.policy_class}."
+            )
 
     def _setup_layout(self) -> None:
         self.layout = resolve_agent_layout(
@@ -280,15 +282,26 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
     def _policy_structure(self) -> dict[str, Any]:
         """Policy keyword arguments fixed by the algorithm (they are saved in ``policy_kwargs``)."""
         return {
-            "n_agents": self.n_agents,
-            "observation_layout": self.observation_layout,
-            "critic_type": self.critic_type,
+            "layout": self.layout,
             "local_observations": self.local_observations,
-            "deterministic_actor": self.deterministic_actor,
             "target_actor": self.target_actor,
         }
 
+    def _upgrade_saved_policy_kwargs(self) -> None:
+        """
+        Models saved before the policies moved into the algorithms' folders (``policy_class`` the shared
+        :class:`MultiAgentPolicy`, the layout and critic spelt out in ``policy_kwargs``) load as the
+        algorithm's own policy; the algorithm's saved attributes rebuild the same networks.
+        """
+        if not set(LEGACY_POLICY_KEYS) <= set(self.policy_kwargs):  # such models saved all of them
+            return
+        for key in LEGACY_POLICY_KEYS:
+            self.policy_kwargs.pop(key, None)
+        if self.policy_class is MultiAgentPolicy:
+            self.policy_class = self.policy_aliases["MlpPolicy"]
+
     def _setup_model(self) -> None:
+        self._upgrade_saved_policy_kwargs()
         self._check_hyperparameters()
         self._setup_layout()
         if self.device.type == "cpu":
@@ -412,7 +425,13 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         return ent_coef
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """Do ``gradient_steps`` updates of eqs. 23-26 for all agents at once."""
+        """
+        Do ``gradient_steps`` updates of eqs. 23-26 for all agents at once.
+
+        With deterministic actors (no log-probabilities) the targets and the actor loss have no entropy
+        terms and no temperature is learnt or logged: the DDPG update. The critic's
+        :meth:`~sb3_hmcd.common.critics.MultiAgentCritic.log_values` are logged as ``train/<name>``.
+        """
         assert self.replay_buffer is not None
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
@@ -427,9 +446,11 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             rewards = self.reward_scale * self._agent_rewards(replay_data)  # (B, N)
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
 
+            # log_prob is None for deterministic actors (MADDPG): then no term below involves ent_coef.
             actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
             ent_coef = self._entropy_coefficients(log_prob, stats)
-            stats["ent_coef"].append(ent_coef.detach())
+            if log_prob is not None:
+                stats["ent_coef"].append(ent_coef.detach())
 
             with th.no_grad():  # eq. 23, each agent with its own reward
                 next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
@@ -445,10 +466,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
                 stats["log_prob"].append(log_prob.detach().mean(dim=0))
             own = actions_pi.detach().reshape(-1, self.layout.n_agents, self.layout.agent_action_dim)
             stats["actor_saturated_fraction"].append((own.abs() > SATURATED).float().mean(dim=(0, 2)))
-            if isinstance(self.critic, AttentionCritic):
-                entropy = self.critic.attention_entropy()
-                if entropy is not None:
-                    stats["attention_entropy"].append(entropy)
+            for name, value in self.critic.log_values().items():
+                stats[name].append(value)
             critic_loss = 0.5 * sum(((q - target_q) ** 2).mean(dim=0) for q in current_q)  # eq. 24, (N,)
             assert isinstance(critic_loss, th.Tensor)
             stats["critic_loss"].append(critic_loss.detach())
@@ -479,8 +498,6 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         for name, values in stats.items():
-            if name == "ent_coef" and self.deterministic_actor:
-                continue
             self._record_per_agent(name, values)
 
     def _record_per_agent(self, name: str, values: list[th.Tensor]) -> None:
@@ -493,6 +510,9 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
 
 #: Values of ``actor_observation``.
 ACTOR_OBSERVATIONS = ("global", "local")
+
+#: Policy keywords of models saved before the layout was passed as one object (dropped on load).
+LEGACY_POLICY_KEYS = ("n_agents", "observation_layout", "critic_type", "deterministic_actor")
 
 
 def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:

@@ -1,14 +1,18 @@
-"""Per-agent actors and the multi-agent actor-critic policy.
+"""Per-agent actors and the multi-agent actor-critic policy shared by the algorithms.
 
-The actors subclass Stable-Baselines3's SAC and TD3 actors and only swap their joint layers for
+The stochastic actor subclasses Stable-Baselines3's SAC actor and only swaps its joint layers for
 per-agent ones (paper eq. 22, ``pi_m(a_m | s)``), evaluated for all agents in one batched module.
-The stochastic actor keeps SB3's squashed Gaussian, applied per agent so that log-probabilities come
-out per agent, which the per-agent entropy coefficients need.
+It keeps SB3's squashed Gaussian, applied per agent so that log-probabilities come out per agent,
+which the per-agent entropy coefficients need.
+
+:class:`MultiAgentPolicy` builds these actors with the centralised MLP critics (MASAC). What differs
+for one algorithm lives in its folder: HMCD's attention critic (:mod:`sb3_hmcd.hmcd.policies`), MADDPG's
+deterministic actors (:mod:`sb3_hmcd.maddpg.policies`), SAL's local critics (:mod:`sb3_hmcd.sal.policies`).
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, cast
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import torch as th
 from gymnasium import spaces
@@ -18,11 +22,10 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
-from stable_baselines3.td3.policies import Actor as TD3Actor
 from torch import nn
 
 from sb3_hmcd.common.autograd_ops import relu_linear
-from sb3_hmcd.common.critics import AttentionCritic, CentralisedCritic, LocalCritic, MultiAgentCritic
+from sb3_hmcd.common.critics import CentralisedCritic, MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.torch_layers import (
     AgentInputs,
@@ -34,10 +37,10 @@ from sb3_hmcd.common.torch_layers import (
     run_layers,
 )
 
-__all__ = ["MultiAgentActor", "MultiAgentDeterministicActor", "MultiAgentPolicy"]
+__all__ = ["MultiAgentActor", "MultiAgentPolicy", "PerAgentActorMixin"]
 
 
-def _agent_inputs(
+def agent_inputs(
     n_agents: int, features_dim: int, local_obs_indices: list[list[int]] | None
 ) -> tuple[AgentInputs, int]:
     indices = None if local_obs_indices is None else th.as_tensor(local_obs_indices, dtype=th.long)
@@ -53,8 +56,14 @@ def _agent_action_dim(action_space: spaces.Box, n_agents: int) -> int:
     return action_dim // n_agents
 
 
-class _PerAgentActor(BasePolicy):
-    """What both multi-agent actors add to SB3's actors: the agents and each one's input."""
+class PerAgentActorMixin(BasePolicy):
+    """
+    What the multi-agent actors add to SB3's actors: the agents and each one's input.
+
+    Put it before the SB3 actor class in the bases. Its subclasses implement ``action_log_prob(obs)``:
+    joint actions ``(B, N * d)`` and per-agent log-probabilities ``(B, N)``, or ``None`` for
+    deterministic actors (the algorithm then has no entropy terms).
+    """
 
     n_agents: int
     agent_action_dim: int
@@ -66,15 +75,20 @@ class _PerAgentActor(BasePolicy):
         self.n_agents = n_agents
         self.agent_action_dim = _agent_action_dim(action_space, n_agents)
         self.local_obs_indices = local_obs_indices
-        return _agent_inputs(n_agents, features_dim, local_obs_indices)
+        return agent_inputs(n_agents, features_dim, local_obs_indices)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
         return data
 
+    if TYPE_CHECKING:
 
-class MultiAgentActor(_PerAgentActor, Actor):
+        def action_log_prob(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor | None]:
+            """Joint actions and per-agent log-probabilities (``None``: deterministic actors)."""
+
+
+class MultiAgentActor(PerAgentActorMixin, Actor):
     """
     Stochastic per-agent actors ``pi_m(a_m | s)`` (eq. 22) with SB3's squashed Gaussian per agent.
 
@@ -161,55 +175,8 @@ class MultiAgentActor(_PerAgentActor, Actor):
         :return: Joint actions ``(B, N * d)`` and per-agent log-probabilities ``log pi_m(a_m | s)``,
             shape ``(B, N)``.
         """
-        actions, log_prob = super().action_log_prob(obs)
+        actions, log_prob = Actor.action_log_prob(self, obs)
         return actions.reshape(-1, self.n_agents * self.agent_action_dim), log_prob.reshape(-1, self.n_agents)
-
-
-class MultiAgentDeterministicActor(_PerAgentActor, TD3Actor):
-    """
-    Deterministic per-agent actors ``mu_m(s)`` of MADDPG, batched over agents.
-
-    Takes :class:`~stable_baselines3.td3.policies.Actor`'s parameters, plus ``n_agents`` and
-    ``local_obs_indices`` as in :class:`MultiAgentActor`.
-    """
-
-    def __init__(
-        self,
-        observation_space: spaces.Space,
-        action_space: spaces.Box,
-        net_arch: list[int],
-        features_extractor: nn.Module,
-        features_dim: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        normalize_images: bool = True,
-        n_agents: int = 1,
-        local_obs_indices: list[list[int]] | None = None,
-    ):
-        super().__init__(
-            observation_space,
-            action_space,
-            net_arch,
-            features_extractor,
-            features_dim,
-            activation_fn=activation_fn,
-            normalize_images=normalize_images,
-        )
-        inputs, input_dim = self._set_agents(action_space, n_agents, features_dim, local_obs_indices)
-        layers = create_batched_mlp(
-            n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
-        )
-        self.mu = BatchedSequential(inputs, *layers, MembersToBatch())
-
-    def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
-        """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""
-        return super().forward(obs).reshape(-1, self.n_agents * self.agent_action_dim)
-
-    def action_log_prob(self, obs: th.Tensor) -> tuple[th.Tensor, None]:
-        """:return: The deterministic joint actions and ``None`` (no log-probability)."""
-        return self(obs), None
-
-    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self(observation)  # type: ignore[arg-type]
 
 
 class MultiAgentPolicy(SACPolicy):
@@ -217,30 +184,25 @@ class MultiAgentPolicy(SACPolicy):
     Actor-critic policy for the multi-agent algorithms: per-agent actors, per-agent (twin) critics and
     their targets. It takes :class:`~stable_baselines3.sac.policies.SACPolicy`'s parameters, plus:
 
-    :param n_agents: Number of agents ``N``.
-    :param observation_layout: ``{"per_agent": p, "shared": c}``, needed for local observations.
-    :param critic_type: ``"attention"`` (HMCD, eqs. 27-28), ``"mlp"`` (centralised MLP critics) or
-        ``"local"`` (independent critics on local observation and own action, SAL).
-    :param attention_dim: Size ``d_k`` of queries, keys and values of the attention critic (eq. 28).
-        The paper does not state it (its complexity analysis reads as ``d_k`` = the hidden width);
-        64 keeps the critic's cost close to an MLP critic's.
-    :param local_observations: Whether the actors see only their local observation (SAL).
-    :param deterministic_actor: Deterministic actors (MADDPG) instead of squashed Gaussians.
+    :param layout: How the joint state and action split into agents
+        (:class:`~sb3_hmcd.common.layout.AgentLayout`, filled in by the algorithm); ``None`` is one agent.
+    :param local_observations: Whether the actors see only their local observation (needs the
+        layout's observation blocks).
     :param target_actor: Whether to keep target actors (eq. 23 samples the next action from them).
 
-    With the default Adam optimizer and no ``optimizer_kwargs``, Adam runs fused (``fused=True``).
+    This class builds stochastic actors and centralised MLP critics (:attr:`critic_class`); an
+    algorithm with other networks subclasses it and overrides :meth:`make_actor` or :meth:`make_critic`
+    (or just :attr:`critic_class`). With the default Adam optimizer and no ``optimizer_kwargs``, Adam
+    runs fused (``fused=True``).
     """
 
-    actor: MultiAgentActor | MultiAgentDeterministicActor  # type: ignore[assignment]
+    actor: PerAgentActorMixin  # type: ignore[assignment]
     critic: MultiAgentCritic  # type: ignore[assignment]
     critic_target: MultiAgentCritic  # type: ignore[assignment]
-    actor_target: MultiAgentActor | MultiAgentDeterministicActor | None
+    actor_target: PerAgentActorMixin | None
 
-    critic_types: ClassVar[dict[str, type[MultiAgentCritic]]] = {
-        "attention": AttentionCritic,
-        "mlp": CentralisedCritic,
-        "local": LocalCritic,
-    }
+    #: Critic built by :meth:`make_critic`.
+    critic_class: ClassVar[type[MultiAgentCritic]] = CentralisedCritic
 
     def __init__(
         self,
@@ -260,38 +222,29 @@ class MultiAgentPolicy(SACPolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         share_features_extractor: bool = False,
-        n_agents: int = 1,
-        observation_layout: dict[str, int] | None = None,
-        critic_type: str = "mlp",
-        attention_dim: int = 64,
+        layout: AgentLayout | None = None,
         local_observations: bool = False,
-        deterministic_actor: bool = False,
         target_actor: bool = False,
     ):
-        if critic_type not in self.critic_types:
-            raise ValueError(f"`critic_type` must be one of {sorted(self.critic_types)}, got {critic_type!r}.")
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise ValueError(f"The multi-agent policies need a flat Box state space, got {observation_space}.")
+        obs_dim, action_dim = int(observation_space.shape[0]), get_action_dim(action_space)
+        if layout is None:
+            layout = AgentLayout(1, action_dim, obs_dim)
+        if (layout.obs_dim, layout.action_dim) != (obs_dim, action_dim):
+            raise ValueError(
+                f"The layout's state and joint action sizes ({layout.obs_dim}, {layout.action_dim}) differ from "
+                f"the spaces' ({obs_dim}, {action_dim})."
+            )
         if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
             # One fused kernel per (stacked) parameter; much faster than the per-op default on CPU.
             optimizer_kwargs = {"fused": True}
         # Needed by ``_build``, which the parent constructor calls.
-        self.layout = AgentLayout(
-            n_agents,
-            _agent_action_dim(action_space, n_agents),
-            int(observation_space.shape[0]),
-            None if observation_layout is None else observation_layout["per_agent"],
-            None if observation_layout is None else observation_layout["shared"],
-        )
-        self.observation_layout = observation_layout
-        self.critic_type = critic_type
-        self.attention_dim = attention_dim
+        self.layout = layout
         self.local_observations = local_observations
-        self.deterministic_actor = deterministic_actor
         self.target_actor = target_actor
-        self._local_obs_indices = (
-            self.layout.local_obs_indices().tolist() if local_observations or critic_type == "local" else None
-        )
+        if local_observations:
+            layout.local_obs_indices()  # raises a clear error when the layout has no observation blocks
         super().__init__(
             observation_space,
             action_space,
@@ -316,6 +269,10 @@ class MultiAgentPolicy(SACPolicy):
         """Number of agents."""
         return self.layout.n_agents
 
+    def local_obs_indices(self) -> list[list[int]]:
+        """``(N, L)`` indices of each agent's local observation in the state (see :class:`AgentLayout`)."""
+        return self.layout.local_obs_indices().tolist()
+
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
         self.actor_target = None
@@ -328,45 +285,28 @@ class MultiAgentPolicy(SACPolicy):
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
-            n_agents=self.n_agents,
-            observation_layout=self.observation_layout,
-            critic_type=self.critic_type,
-            attention_dim=self.attention_dim,
+            layout=self.layout,
             local_observations=self.local_observations,
-            deterministic_actor=self.deterministic_actor,
             target_actor=self.target_actor,
             share_features_extractor=self.share_features_extractor,
         )
         return data
 
-    def make_actor(  # type: ignore[override]
-        self, features_extractor: BaseFeaturesExtractor | None = None
-    ) -> MultiAgentActor | MultiAgentDeterministicActor:
+    def _actor_local_obs_indices(self) -> list[list[int]] | None:
+        return self.local_obs_indices() if self.local_observations else None
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> PerAgentActorMixin:  # type: ignore[override]
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        local = self._local_obs_indices if self.local_observations else None
-        if self.deterministic_actor:
-            deterministic_kwargs = {key: actor_kwargs[key] for key in TD3_ACTOR_KEYS}
-            return MultiAgentDeterministicActor(
-                **deterministic_kwargs, n_agents=self.n_agents, local_obs_indices=local
-            ).to(self.device)
-        return MultiAgentActor(**actor_kwargs, n_agents=self.n_agents, local_obs_indices=local).to(self.device)
+        return MultiAgentActor(
+            **actor_kwargs, n_agents=self.n_agents, local_obs_indices=self._actor_local_obs_indices()
+        ).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> MultiAgentCritic:  # type: ignore[override]
+        return self._make_critic(self.critic_class, features_extractor)
+
+    def _make_critic(
+        self, critic_class: type[MultiAgentCritic], features_extractor: BaseFeaturesExtractor | None, **kwargs: Any
+    ) -> MultiAgentCritic:
+        """A ``critic_class`` with SB3's critic arguments, ``n_agents`` and the extra ``kwargs``."""
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        critic_kwargs["n_agents"] = self.n_agents
-        if self.critic_type == "attention":
-            critic_kwargs["attention_dim"] = self.attention_dim
-        elif self.critic_type == "local":
-            critic_kwargs["local_obs_indices"] = self._local_obs_indices
-        return self.critic_types[self.critic_type](**critic_kwargs).to(self.device)
-
-
-TD3_ACTOR_KEYS = (
-    "observation_space",
-    "action_space",
-    "net_arch",
-    "features_extractor",
-    "features_dim",
-    "activation_fn",
-    "normalize_images",
-)
+        return critic_class(**critic_kwargs, n_agents=self.n_agents, **kwargs).to(self.device)

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
-from sb3_hmcd.common.policies import MultiAgentPolicy
+from sb3_hmcd.hmcd.policies import HMCDPolicy
 
 __all__ = ["HMCD"]
 
@@ -29,18 +30,21 @@ class HMCD(MultiAgentSAC):
     Takes every parameter of :class:`MultiAgentSAC` (with the paper's defaults: lr 7e-4, gamma 0.90,
     tau 0.005, batch 256, alpha 0.01), plus:
 
-    :param policy: The policy model (``"MlpPolicy"``).
+    :param policy: The policy model (``"MlpPolicy"``: :class:`~sb3_hmcd.hmcd.policies.HMCDPolicy`).
     :param env: The environment.
     :param attention: Use the attention critic (eqs. 27-28); ``False`` is the ablation with
-        centralised MLP critics.
+        centralised MLP critics (the policy's ``attention`` keyword).
     :param velocity_transition: Use the adaptive velocity transition (eq. 29); ``False`` is the
         ablation without it.
     :param kwargs: Further :class:`MultiAgentSAC` parameters.
     """
 
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": HMCDPolicy}  # type: ignore[assignment]
+    policy: HMCDPolicy  # type: ignore[assignment]
+
     def __init__(
         self,
-        policy: str | type[MultiAgentPolicy],
+        policy: str | type[HMCDPolicy],
         env: GymEnv | str,
         attention: bool = True,
         velocity_transition: bool = True,
@@ -50,4 +54,4 @@ class HMCD(MultiAgentSAC):
         super().__init__(policy, env, velocity_transition=velocity_transition, **kwargs)
 
     def _policy_structure(self) -> dict[str, Any]:
-        return {**super()._policy_structure(), "critic_type": "attention" if self.attention else "mlp"}
+        return {**super()._policy_structure(), "attention": self.attention}

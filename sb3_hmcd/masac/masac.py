@@ -14,8 +14,7 @@ class MASAC(MultiAgentSAC):
 
     Takes every parameter of :class:`MultiAgentSAC`, with the paper's defaults.
 
-    It is :class:`MultiAgentSAC` with ``critic_type="mlp"``, target actors and
-    ``velocity_transition=False`` (its defaults); the class only names the baseline.
+    It is :class:`MultiAgentSAC` with its defaults (the shared
+    :class:`~sb3_hmcd.common.policies.MultiAgentPolicy`, target actors, ``velocity_transition=False``);
+    the class only names the baseline.
     """
-
-    critic_type = "mlp"

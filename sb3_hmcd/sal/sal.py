@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
-from sb3_hmcd.common.policies import MultiAgentPolicy
+from sb3_hmcd.sal.policies import SALPolicy
 
 __all__ = ["SAL"]
 
@@ -21,18 +22,19 @@ class SAL(MultiAgentSAC):
 
     Takes every parameter of :class:`MultiAgentSAC`, with the paper's defaults.
 
-    :param policy: The policy model (``"MlpPolicy"``).
+    :param policy: The policy model (``"MlpPolicy"``: :class:`~sb3_hmcd.sal.policies.SALPolicy`).
     :param env: The environment; it (or ``observation_layout``) must describe the state layout.
     :param target_actor: Keep target actors (``False``, as in SAC).
     :param kwargs: Further :class:`MultiAgentSAC` parameters.
     """
 
-    critic_type = "local"
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": SALPolicy}  # type: ignore[assignment]
+    policy: SALPolicy  # type: ignore[assignment]
     default_actor_observation = "local"
 
     def __init__(
         self,
-        policy: str | type[MultiAgentPolicy],
+        policy: str | type[SALPolicy],
         env: GymEnv | str,
         target_actor: bool = False,
         **kwargs: Any,
