@@ -1,4 +1,10 @@
-"""HMCD and baselines as Stable-Baselines3 algorithms."""
+"""HMCD and baselines as Stable-Baselines3 algorithms.
+
+:data:`ALGORITHMS` is the one registry of the package's algorithms (``--algo`` name -> class); rl_zoo3
+registration (:mod:`sb3_hmcd.zoo`), the experiments and the benchmarks read it.
+"""
+
+from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
@@ -10,4 +16,23 @@ from sb3_hmcd.sal import SAL
 
 __version__ = "0.1.0"
 
-__all__ = ["HMCD", "MADDPG", "MASAC", "SAL", "MultiAgentReplayBuffer", "MultiAgentSAC", "RandomAgent", "__version__"]
+#: Algorithm name (rl_zoo3's ``--algo``, lower case) -> class.
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
+    "hmcd": HMCD,
+    "masac": MASAC,
+    "maddpg": MADDPG,
+    "sal": SAL,
+    "random": RandomAgent,
+}
+
+__all__ = [
+    "ALGORITHMS",
+    "HMCD",
+    "MADDPG",
+    "MASAC",
+    "SAL",
+    "MultiAgentReplayBuffer",
+    "MultiAgentSAC",
+    "RandomAgent",
+    "__version__",
+]

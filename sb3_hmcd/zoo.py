@@ -41,7 +41,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from . import checkpoints
+from . import ALGORITHMS, checkpoints
 from .callbacks import DomainMetricsCallback
 from .run_folders import reserve_run_folder
 
@@ -56,14 +56,8 @@ __all__ = [
     "register",
 ]
 
-#: rl_zoo3 ``--algo`` name -> class name exported by :mod:`sb3_hmcd`.
-ALGORITHM_NAMES: dict[str, str] = {
-    "hmcd": "HMCD",
-    "masac": "MASAC",
-    "maddpg": "MADDPG",
-    "sal": "SAL",
-    "random": "RandomAgent",
-}
+#: rl_zoo3 ``--algo`` name -> class name, read from the registry :data:`sb3_hmcd.ALGORITHMS`.
+ALGORITHM_NAMES: dict[str, str] = {name: cls.__name__ for name, cls in ALGORITHMS.items()}
 
 #: Offset between the training seed and the evaluation env's seed.
 EVAL_SEED_OFFSET = 10_000
@@ -73,14 +67,8 @@ NET_ARCHS: dict[str, list[int]] = {"small": [64, 64], "medium": [256, 256], "big
 
 
 def available_algorithms() -> dict[str, type[BaseAlgorithm]]:
-    """The algorithms of :data:`ALGORITHM_NAMES` that :mod:`sb3_hmcd` exports (rl_zoo3 name -> class)."""
-    package = importlib.import_module("sb3_hmcd")
-    found: dict[str, type[BaseAlgorithm]] = {}
-    for name, attribute in ALGORITHM_NAMES.items():
-        cls = getattr(package, attribute, None)
-        if isinstance(cls, type) and issubclass(cls, BaseAlgorithm):
-            found[name] = cls
-    return found
+    """A copy of the registry :data:`sb3_hmcd.ALGORITHMS` (rl_zoo3 name -> class)."""
+    return dict(ALGORITHMS)
 
 
 # --------------------------------------------------------------------------- Optuna samplers / converters
