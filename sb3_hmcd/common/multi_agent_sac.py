@@ -14,6 +14,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import LinearSchedule, polyak_update
 
+from sb3_hmcd.common.allocator import keep_freed_cpu_memory
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
@@ -23,28 +24,9 @@ from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
 __all__ = ["MultiAgentSAC"]
 
-_allocator_warmed = False
-
 #: An action component with ``|a| > SATURATED`` (normalised) counts as saturated in the logs: the tanh
 #: squashing sits on its flat tail there, so the gradient through it is small.
 SATURATED = 0.99
-
-
-def _keep_freed_cpu_memory() -> None:
-    """
-    Let glibc keep freed CPU memory instead of returning it to the OS after every gradient step.
-
-    The per-agent networks' temporaries are large (``n_critics * N * batch * hidden`` floats, 4 MB at
-    the paper's sizes). With glibc's default thresholds the heap is trimmed after each backward pass
-    and every page is faulted in again on the next step (thousands of page faults per step, about a
-    tenth of its time). Freeing one 32 MB block raises glibc's dynamic mmap and trim thresholds to
-    their maximum, as any program that frees such a block would; elsewhere it does nothing.
-    """
-    global _allocator_warmed
-    if not _allocator_warmed:
-        block = th.empty((32 << 20) // 4 - 1024, dtype=th.float32)
-        del block
-        _allocator_warmed = True
 
 
 class MultiAgentSAC(RunNamedAfterClass, SAC):
@@ -305,7 +287,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self._check_hyperparameters()
         self._setup_layout()
         if self.device.type == "cpu":
-            _keep_freed_cpu_memory()
+            keep_freed_cpu_memory()
         for key, value in self._policy_structure().items():
             if key in self.policy_kwargs and self.policy_kwargs[key] != value:
                 raise ValueError(
