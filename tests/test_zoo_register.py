@@ -31,7 +31,8 @@ PAPER = {"learning_rate": 7e-4, "gamma": 0.90, "tau": 0.005, "batch_size": 256}
 
 def test_register_patches_every_algos_reference() -> None:
     registered = zoo.register()
-    assert set(registered) == set(zoo.ALGORITHM_NAMES)
+    assert registered == sb3_hmcd.ALGORITHMS == zoo.available_algorithms()  # the one registry
+    assert {name: cls.__name__ for name, cls in sb3_hmcd.ALGORITHMS.items()} == zoo.ALGORITHM_NAMES
     assert registered["hmcd"] is sb3_hmcd.HMCD and registered["random"] is sb3_hmcd.RandomAgent
     for module in (rl_zoo3, rl_zoo3.utils, rl_zoo3.exp_manager, rl_zoo3.train, rl_zoo3.enjoy):
         for name, cls in registered.items():
