@@ -20,22 +20,25 @@ def capture_sweeps(overrides: dict[str, Any], slots: int, seed: int = 0) -> list
     import gymnasium
 
     import star_ris_uvaa
+    from star_ris_uvaa.ris_control import atso
 
-    env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**overrides, "ris_controller": "atso"})
-    env.reset(seed=seed)
-    controller = env.unwrapped._simulator.controller  # type: ignore[attr-defined]
-    original = controller._sweep
     captured: list[tuple[Any, ...]] = []
+    kernel = atso.atso_sweep
 
     def recording(*args: Any) -> tuple[float, float]:
         captured.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
-        return original(*args)
+        return kernel(*args)
 
-    controller._sweep = recording
-    rng = np.random.default_rng(seed)
-    while len(captured) < slots:
-        if env.step(rng.uniform(-1.0, 1.0, env.action_space.shape))[3]:
-            env.reset()
+    atso.atso_sweep = recording  # type: ignore[assignment]  # what AtsoController.kernel() runs on the fast path, recorded
+    try:
+        env = gymnasium.make(star_ris_uvaa.ENV_ID, **{**overrides, "ris_controller": "atso", "fast_path": True})
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        while len(captured) < slots:
+            if env.step(rng.uniform(-1.0, 1.0, env.action_space.shape))[3]:
+                env.reset()
+    finally:
+        atso.atso_sweep = kernel
     return captured
 
 

@@ -214,9 +214,8 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     import gymnasium
 
     import star_ris_uvaa
-    from star_ris_uvaa import fast_slot
-    from star_ris_uvaa.fast_controllers import fast_configure
-    from star_ris_uvaa.ris_control import RisProblem
+    from star_ris_uvaa.fast import slot as fast_slot
+    from star_ris_uvaa.ris_control import RisProblem, atso_sweep
 
     # Every timed part steps the same episode (round robin, calls x repeats each): a horizon it cannot
     # reach, since the envs refuse to step past it.
@@ -234,9 +233,14 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     before = fast_slot.slot_before_ris(*before_args)
     problem = RisProblem(before[5], before[6], before[8], sim.config.bandwidth_hz)
     controller = sim.controller
-    ris = fast_configure(controller, problem, rng)
+    configure = sim.ris_configure()  # the controller's kernel (the fast path's choice)
+    ris = configure(problem, rng)
     state = controller._state
     sweep_args = controller.sweep_arguments(problem, *state, rng.random(problem.n_elements))
+
+    def fresh_sweep_args() -> tuple[Any, ...]:  # the sweep updates split and phases in place
+        return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in sweep_args)
+
     after_args = (
         before[5],
         before[6],
@@ -253,10 +257,8 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
         "simulator step": lambda: sim.step(physical),
         "standard normals": lambda: sim.rng.standard_normal(fast.n_normals),
         "slot_before_ris kernel": lambda: fast_slot.slot_before_ris(*before_args),
-        "ATSO configure (controller)": lambda: controller.configure(problem, rng),
-        "ATSO sweep kernel": lambda: controller._sweep(
-            *[a.copy() if isinstance(a, np.ndarray) else a for a in sweep_args]
-        ),
+        "ATSO configure (controller)": lambda: configure(problem, rng),
+        "ATSO sweep kernel": lambda: atso_sweep(*fresh_sweep_args()),
         "slot_after_ris kernel": lambda: fast_slot.slot_after_ris(*after_args),
     }
     times: dict[str, list[float]] = {name: [] for name in parts}

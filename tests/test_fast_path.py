@@ -19,7 +19,7 @@ import pytest
 
 import star_ris_uvaa
 from star_ris_uvaa import ScenarioConfig, StarRisUvaaEnv
-from star_ris_uvaa.fast_slot import normals_per_slot
+from star_ris_uvaa.fast.layout import normals_per_slot
 
 RTOL, ATOL, OBS_ATOL = 1e-9, 1e-12, 1e-6
 
@@ -209,8 +209,13 @@ def test_fast_path_is_a_validated_config_field() -> None:
 
 
 def test_compiled_cophase_matches_the_numpy_controller() -> None:
-    from star_ris_uvaa.fast_controllers import fast_configure
-    from star_ris_uvaa.ris_control import CophaseController, RisProblem, cophase_configuration
+    from star_ris_uvaa.ris_control import CophaseController, RisProblem, cophase_configuration, slot_configure
+
+    controller = CophaseController()
+    kernel = slot_configure(controller, fast_path=True)
+    assert kernel != controller.configure, "co-phasing must declare its kernel"
+    assert slot_configure(controller, fast_path=False) == controller.configure
+    assert slot_configure(CophaseController(objective="paper_power"), fast_path=True) is not kernel
 
     rng = np.random.default_rng(12)
     for trial in range(30):
@@ -221,7 +226,7 @@ def test_compiled_cophase_matches_the_numpy_controller() -> None:
             cascade[1] = 0.0  # one side without any RIS path
         direct = (rng.standard_normal(2) + 1j * rng.standard_normal(2)) * 1e-5
         problem = RisProblem(cascade, direct, float(10.0 ** rng.uniform(9, 12)), 2e6)
-        fast = fast_configure(CophaseController(), problem, rng)
+        fast = kernel(problem, rng)
         reference = cophase_configuration(problem)
         np.testing.assert_allclose(fast.reflection_split, reference.reflection_split, rtol=RTOL, atol=ATOL)
         for name in ("reflection_phase", "transmission_phase"):  # compared on the circle
@@ -231,9 +236,8 @@ def test_compiled_cophase_matches_the_numpy_controller() -> None:
         assert fast.objective == pytest.approx(reference.objective, rel=RTOL)
 
 
-def test_fast_configure_keeps_subclassed_and_wrapped_controllers() -> None:
-    from star_ris_uvaa.fast_controllers import fast_configure
-    from star_ris_uvaa.ris_control import CophaseController, RisConfiguration, RisProblem
+def test_slot_configure_keeps_subclassed_and_wrapped_controllers() -> None:
+    from star_ris_uvaa.ris_control import CophaseController, RisConfiguration, RisProblem, slot_configure
 
     class Marked(CophaseController):
         def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
@@ -242,7 +246,15 @@ def test_fast_configure_keeps_subclassed_and_wrapped_controllers() -> None:
             )
 
     problem = RisProblem(np.ones((2, 3), dtype=complex), np.ones(2, dtype=complex), 1.0, 1.0)
-    assert fast_configure(Marked(), problem, np.random.default_rng(0)).objective == -1.0
+    assert slot_configure(Marked(), fast_path=True)(problem, np.random.default_rng(0)).objective == -1.0
+    instance = CophaseController()
+    instance.configure = Marked().configure  # type: ignore[method-assign]
+    assert slot_configure(instance, fast_path=True)(problem, np.random.default_rng(0)).objective == -1.0
+
+    class Renamed(CophaseController):  # configure untouched: the kernel still belongs to it
+        name = "renamed"
+
+    assert slot_configure(Renamed(), fast_path=True) is slot_configure(CophaseController(), fast_path=True)
 
 
 def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
@@ -265,3 +277,66 @@ def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
     expected_rate = add["rate_bps"] / 1e6
     np.testing.assert_allclose(add["reward_terms"]["rate"], expected_rate, rtol=1e-12)
     assert np.all(add["reward_terms"]["out_of_bounds_penalty"][add["out_of_bounds"]] < 0.0)
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "reference"])
+def test_atso_runs_its_kernel_only_on_the_fast_path(monkeypatch: pytest.MonkeyPatch, fast: bool) -> None:
+    from star_ris_uvaa.ris_control import atso
+
+    calls = {"kernel": 0, "reference": 0}
+
+    def counted(name: str, sweep: Any) -> Any:
+        def wrapper(*args: Any) -> tuple[float, float]:
+            calls[name] += 1
+            return sweep(*args)  # type: ignore[no-any-return]
+
+        return wrapper
+
+    monkeypatch.setattr(atso, "atso_sweep", counted("kernel", atso.atso_sweep))
+    monkeypatch.setattr(atso, "atso_sweep_reference", counted("reference", atso.atso_sweep_reference))
+    env = StarRisUvaaEnv(fast_path=fast, n_uavs=2, ris_rows=2, ris_cols=2, ris_controller="atso")
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    assert calls == ({"kernel": 3, "reference": 0} if fast else {"kernel": 0, "reference": 3})
+
+
+def test_a_controller_without_a_kernel_runs_its_configure_on_the_fast_path() -> None:
+    from star_ris_uvaa.ris_control import (
+        FixedController,
+        RisConfiguration,
+        RisProblem,
+        register_controller,
+        unregister_controller,
+    )
+
+    class Counting:
+        """A user's controller: ``name``, ``reset`` and ``configure`` only (no ``kernel``)."""
+
+        name = "counting"
+
+        def __init__(self) -> None:
+            self.calls = 0
+            self.inner = FixedController(split=0.3)
+
+        def reset(self, n_elements: int, rng: np.random.Generator) -> None:
+            self.inner.reset(n_elements, rng)
+
+        def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
+            self.calls += 1
+            return self.inner.configure(problem, rng)
+
+    register_controller("counting_test", lambda config: Counting(), overwrite=True)
+    try:
+        records = {}
+        for fast in (True, False):
+            env = StarRisUvaaEnv(fast_path=fast, n_uavs=2, ris_rows=2, ris_cols=2, ris_controller="counting_test")
+            env.reset(seed=4)
+            infos = [env.step(np.full(env.action_space.shape, 0.2, dtype=np.float32))[-1] for _ in range(4)]
+            assert env._simulator.controller.calls == 4  # type: ignore[attr-defined]
+            records[fast] = infos
+        for fast_info, reference_info in zip(records[True], records[False]):
+            assert fast_info["ris_reflection_split_mean"] == pytest.approx(0.3, rel=1e-12)
+            _assert_same_value("rate_bps", fast_info["rate_bps"], reference_info["rate_bps"])
+    finally:
+        unregister_controller("counting_test")

@@ -324,9 +324,10 @@ def test_atso_controller_compiled_and_reference_agree(rng: np.random.Generator, 
     problems = [random_problem(rng, 25) for _ in range(8)]
     outputs = []
     for compiled in (True, False):
-        controller = AtsoController(objective=objective, compiled=compiled)
+        controller = AtsoController(objective=objective)
+        configure = controller.kernel() if compiled else controller.configure
         generator = np.random.default_rng(5)
-        outputs.append([controller.configure(problem, generator) for problem in problems])
+        outputs.append([configure(problem, generator) for problem in problems])
     for fast, slow in zip(*outputs):
         assert fast.objective == pytest.approx(slow.objective, rel=1e-9)
         np.testing.assert_allclose(fast.reflection_split, slow.reflection_split, atol=1e-9)

@@ -139,7 +139,9 @@ class ScenarioConfig:
     # --- adaptive velocity transition (eq. 29), published for the learner ---
     guidance_speed_std_mps: float = _f(1.0, "m/s", 0.0, 100.0)  # * sigma_b
     # --- simulation ---
-    fast_path: bool = _f(True, "-", boolean=True)  # compiled slot (fast_slot.py); False = numpy reference
+    fast_path: bool = _f(
+        True, "-", boolean=True
+    )  # compiled slot and controller kernels (fast/); False = numpy reference
 
     def __post_init__(self) -> None:
         for spec in dataclasses.fields(self):

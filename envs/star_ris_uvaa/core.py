@@ -14,18 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from . import fast_controllers, fast_slot
 from .actions import physical_action_bounds
 from .config import ScenarioConfig
+from .fast import slot as fast_slot
+from .fast.layout import ROW_ENERGY, ROW_SPEED, ROW_TERMS, ROW_TOTAL, U_DIR, U_MEAN_DIR, U_POS, U_SPEED, FastSlot
+from .physics.constants import TWO_PI
 from .physics.energy import slot_energy
 from .physics.geometry import close_pairs, outside_box
 from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
 from .reward import TERM_NAMES, penalty_weight, reward_terms
-from .ris_control import RisProblem, make_controller
+from .ris_control import Configure, RisConfiguration, RisController, RisProblem, make_controller, slot_configure
 from .scenario import Scenario
 from .validation import checked_seed, real_array
-
-TWO_PI = 2.0 * np.pi
 
 
 def observation_scaling(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -58,12 +58,78 @@ class SlotResult:
     info: dict[str, Any]
 
 
+def slot_info(
+    config: ScenarioConfig,
+    *,
+    rate_k: float,
+    rate_j: float,
+    energy: np.ndarray,
+    rewards: np.ndarray,
+    terms: dict[str, np.ndarray],
+    collisions: np.ndarray,
+    out_of_bounds: np.ndarray,
+    ris: RisConfiguration,
+    split_mean: float,
+    feasible: dict[str, bool],
+    positions: np.ndarray,
+    user_positions: np.ndarray,
+    slot: int,
+) -> dict[str, Any]:
+    """The info dict of one slot, the same on both paths (the QoS constraints 17g-17h are checked here).
+
+    :param config: the scenario (its QoS rates).
+    :param rate_k: the K user's rate (bit/s); ``rate_j`` the J user's.
+    :param energy: per-UAV slot energy ``E_m`` (J), shape ``(N,)``.
+    :param rewards: per-UAV eq. 21 rewards, shape ``(N,)``.
+    :param terms: eq. 21's terms by :data:`~.reward.TERM_NAMES`, each shape ``(N,)``.
+    :param collisions: per-UAV count of UAVs closer than ``min_separation_m``, int shape ``(N,)``.
+    :param out_of_bounds: per-UAV flag of a move clipped to the area, bool shape ``(N,)``.
+    :param ris: the STAR-RIS configuration of the slot (its ``objective`` is reported).
+    :param split_mean: mean of ``a^R_s`` over the elements.
+    :param feasible: the other constraints' flags by name: ``excitation_17b``, ``area_17c_17e``,
+        ``separation_17f``, ``ris_phases_17i``, ``ris_split_17j_17k``.
+    :param positions: UAV positions after the move, shape ``(N, 3)`` (m); copied.
+    :param user_positions: user positions after the move, shape ``(2, 2)`` (m); copied.
+    :param slot: the slot just completed (1-based).
+    """
+    qos_k = bool(rate_k >= config.qos_min_rate_k_bps)
+    qos_j = bool(rate_j >= config.qos_min_rate_j_bps)
+    constraints = {
+        "excitation_17b": feasible["excitation_17b"],
+        "area_17c_17e": feasible["area_17c_17e"],
+        "separation_17f": feasible["separation_17f"],
+        "qos_k_17g": qos_k,
+        "qos_j_17h": qos_j,
+        "ris_phases_17i": feasible["ris_phases_17i"],
+        "ris_split_17j_17k": feasible["ris_split_17j_17k"],
+    }
+    return {
+        "rate_bps": rate_k + rate_j,
+        "rate_k_bps": rate_k,
+        "rate_j_bps": rate_j,
+        "energy_j": energy,
+        "agent_rewards": rewards,
+        "reward_terms": terms,
+        "collisions": collisions,
+        "out_of_bounds": out_of_bounds,
+        "qos_met": qos_k and qos_j,
+        "ris_objective": ris.objective,
+        "ris_reflection_split_mean": split_mean,
+        "constraints": constraints,
+        "uav_positions": positions.copy(),
+        "user_positions": user_positions.copy(),
+        "slot": slot,
+    }
+
+
 class UvaaSimulator:
     """State and dynamics of the STAR-RIS-assisted UVAA system.
 
     With ``config.fast_path`` (the default) a slot runs through the compiled kernels of
-    :mod:`.fast_slot`; otherwise through the numpy reference (:mod:`.physics`, :mod:`.scenario`,
-    :mod:`.reward`). Both draw the same random numbers in the same order and agree to rounding.
+    :mod:`.fast.slot` and the STAR-RIS controller's kernel where it declares one
+    (:func:`~.ris_control.slot_configure`); otherwise through the numpy reference (:mod:`.physics`,
+    :mod:`.scenario`, :mod:`.reward`, the controller's ``configure``). Both draw the same random numbers
+    in the same order and agree to rounding; both build their info with :func:`slot_info`.
 
     :param config: the scenario.
     """
@@ -72,6 +138,7 @@ class UvaaSimulator:
         self.config = config
         self.scenario = Scenario(config)
         self.controller = make_controller(config)
+        self._ris_configure_of: tuple[RisController, Configure] | None = None
         self.mobility = GaussMarkovParameters(
             config.user_memory, config.user_mean_speed_mps, config.user_speed_std_mps, config.user_direction_std_rad
         )
@@ -85,7 +152,7 @@ class UvaaSimulator:
         self.positions = np.zeros((n, 3))
         self.previous_speed = np.zeros(n)
         self.users: UserMotionState | None = None
-        self._fast = fast_slot.FastSlot(scn, self._obs_mid, self._obs_half) if config.fast_path else None
+        self._fast = FastSlot(scn, self._obs_mid, self._obs_half) if config.fast_path else None
         self._packed_users: tuple[UserMotionState, np.ndarray] | None = None
 
     @property
@@ -106,6 +173,15 @@ class UvaaSimulator:
             "v_me": float(self.scenario.max_endurance_speed),
             "sigma": float(self.config.guidance_speed_std_mps),
         }
+
+    def ris_configure(self) -> Configure:
+        """What the fast path calls to configure the STAR-RIS: :func:`~.ris_control.slot_configure` of the
+        current :attr:`controller` (looked up again when the controller is replaced)."""
+        cached = self._ris_configure_of
+        if cached is None or cached[0] is not self.controller:
+            cached = (self.controller, slot_configure(self.controller, self.config.fast_path))
+            self._ris_configure_of = cached
+        return cached[1]
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Start an episode; ``seed`` (None or an integer >= 0) re-seeds the generator that drives the episode."""
@@ -206,50 +282,44 @@ class UvaaSimulator:
         self.positions, self.previous_speed, self.users = positions, speed_3d, users
         self.slot += 1
         ris = radio.ris
-        qos_k = bool(radio.rates_bps[0] >= config.qos_min_rate_k_bps)
-        qos_j = bool(radio.rates_bps[1] >= config.qos_min_rate_j_bps)
-        constraints = {
-            "excitation_17b": bool(np.all((currents >= 0.0) & (currents <= 1.0))),
-            "area_17c_17e": not bool(out_of_bounds.any()),
-            "separation_17f": not bool(collision_counts.any()),
-            "qos_k_17g": qos_k,
-            "qos_j_17h": qos_j,
-            "ris_phases_17i": bool(
-                np.all((ris.reflection_phase >= 0) & (ris.reflection_phase < TWO_PI))
-                and np.all((ris.transmission_phase >= 0) & (ris.transmission_phase < TWO_PI))
-            ),
-            "ris_split_17j_17k": bool(np.all((ris.reflection_split >= 0) & (ris.reflection_split <= 1))),
-        }
-        info: dict[str, Any] = {
-            "rate_bps": rate_total,
-            "rate_k_bps": float(radio.rates_bps[0]),
-            "rate_j_bps": float(radio.rates_bps[1]),
-            "energy_j": energy,
-            "agent_rewards": rewards,
-            "reward_terms": terms,
-            "collisions": collision_counts,
-            "out_of_bounds": out_of_bounds,
-            "qos_met": qos_k and qos_j,
-            "ris_objective": ris.objective,
-            "ris_reflection_split_mean": float(ris.reflection_split.mean()),
-            "constraints": constraints,
-            "uav_positions": positions.copy(),
-            "user_positions": users.positions.copy(),
-            "slot": self.slot,
-        }
+        info = slot_info(
+            config,
+            rate_k=float(radio.rates_bps[0]),
+            rate_j=float(radio.rates_bps[1]),
+            energy=energy,
+            rewards=rewards,
+            terms=terms,
+            collisions=collision_counts,
+            out_of_bounds=out_of_bounds,
+            ris=ris,
+            split_mean=float(ris.reflection_split.mean()),
+            feasible={
+                "excitation_17b": bool(np.all((currents >= 0.0) & (currents <= 1.0))),
+                "area_17c_17e": not bool(out_of_bounds.any()),
+                "separation_17f": not bool(collision_counts.any()),
+                "ris_phases_17i": bool(
+                    np.all((ris.reflection_phase >= 0) & (ris.reflection_phase < TWO_PI))
+                    and np.all((ris.transmission_phase >= 0) & (ris.transmission_phase < TWO_PI))
+                ),
+                "ris_split_17j_17k": bool(np.all((ris.reflection_split >= 0) & (ris.reflection_split <= 1))),
+            },
+            positions=positions,
+            user_positions=users.positions,
+            slot=self.slot,
+        )
         return SlotResult(self.observation(), rewards, self.slot >= config.horizon, info)
 
     def _users_vector(self, users: UserMotionState) -> np.ndarray:
-        """The users' state packed as :mod:`.fast_slot` expects it, shape ``(10,)``."""
+        """The users' state packed as :mod:`.fast.slot` expects it, shape ``(10,)``."""
         if self._packed_users is not None and self._packed_users[0] is users:
             return self._packed_users[1]
         parts = (users.positions.reshape(-1), users.speeds, users.directions, users.mean_directions)
         return np.concatenate(parts).astype(float)
 
     def _before_ris_arguments(
-        self, actions: np.ndarray, normals: np.ndarray, penalty: float, fast: fast_slot.FastSlot
+        self, actions: np.ndarray, normals: np.ndarray, penalty: float, fast: FastSlot
     ) -> tuple[Any, ...]:
-        """The arguments of :func:`.fast_slot.slot_before_ris` for this slot's state (also timed by the benchmarks)."""
+        """The arguments of :func:`.fast.slot.slot_before_ris` for this slot's state (also timed by the benchmarks)."""
         assert self.users is not None
         return (
             actions,
@@ -267,7 +337,7 @@ class UvaaSimulator:
             penalty,
         )
 
-    def _step_fast(self, actions: np.ndarray, fast: fast_slot.FastSlot) -> SlotResult:
+    def _step_fast(self, actions: np.ndarray, fast: FastSlot) -> SlotResult:
         """:meth:`step` on the compiled path: same draws, same outputs (to rounding) as the reference."""
         config = self.config
         assert self.users is not None
@@ -287,7 +357,7 @@ class UvaaSimulator:
             flags,
         ) = fast_slot.slot_before_ris(*self._before_ris_arguments(actions, normals, penalty, fast))
         problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
-        ris = fast_controllers.fast_configure(self.controller, problem, self.rng)
+        ris = self.ris_configure()(problem, self.rng)
         rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(
             cascade,
             direct,
@@ -298,37 +368,33 @@ class UvaaSimulator:
             fast.params,
             block,
         )
-        users = UserMotionState(packed[0:4].reshape(2, 2), packed[4:6], packed[6:8], packed[8:10])
+        users = UserMotionState(
+            packed[U_POS:U_SPEED].reshape(2, 2), packed[U_SPEED:U_DIR], packed[U_DIR:U_MEAN_DIR], packed[U_MEAN_DIR:]
+        )
         self._packed_users = (users, packed)
-        self.positions, self.previous_speed, self.users = positions, block[fast_slot.ROW_SPEED], users
+        self.positions, self.previous_speed, self.users = positions, block[ROW_SPEED], users
         self.slot += 1
-        qos_k = rate_k >= config.qos_min_rate_k_bps
-        qos_j = rate_j >= config.qos_min_rate_j_bps
-        rewards = block[fast_slot.ROW_TOTAL]
-        constraints = {
-            "excitation_17b": flags[0],
-            "area_17c_17e": flags[1],
-            "separation_17f": flags[2],
-            "qos_k_17g": qos_k,
-            "qos_j_17h": qos_j,
-            "ris_phases_17i": phases_ok,
-            "ris_split_17j_17k": split_ok,
-        }
-        info: dict[str, Any] = {
-            "rate_bps": rate_k + rate_j,
-            "rate_k_bps": rate_k,
-            "rate_j_bps": rate_j,
-            "energy_j": block[fast_slot.ROW_ENERGY],
-            "agent_rewards": rewards,
-            "reward_terms": {name: block[fast_slot.ROW_TERMS + i] for i, name in enumerate(TERM_NAMES)},
-            "collisions": collisions,
-            "out_of_bounds": out_of_bounds,
-            "qos_met": qos_k and qos_j,
-            "ris_objective": ris.objective,
-            "ris_reflection_split_mean": split_mean,
-            "constraints": constraints,
-            "uav_positions": positions.copy(),
-            "user_positions": users.positions.copy(),
-            "slot": self.slot,
-        }
+        rewards = block[ROW_TOTAL]
+        info = slot_info(
+            config,
+            rate_k=rate_k,
+            rate_j=rate_j,
+            energy=block[ROW_ENERGY],
+            rewards=rewards,
+            terms={name: block[ROW_TERMS + i] for i, name in enumerate(TERM_NAMES)},
+            collisions=collisions,
+            out_of_bounds=out_of_bounds,
+            ris=ris,
+            split_mean=split_mean,
+            feasible={
+                "excitation_17b": flags[0],
+                "area_17c_17e": flags[1],
+                "separation_17f": flags[2],
+                "ris_phases_17i": phases_ok,
+                "ris_split_17j_17k": split_ok,
+            },
+            positions=positions,
+            user_positions=users.positions,
+            slot=self.slot,
+        )
         return SlotResult(observation, rewards, self.slot >= config.horizon, info)

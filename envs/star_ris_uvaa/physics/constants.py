@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+TWO_PI = 2.0 * np.pi
+"""A full turn (rad): STAR-RIS phases live in ``[0, TWO_PI)`` (constraint 17i)."""
+
 SPEED_OF_LIGHT_MPS = 299_792_458.0
 """Speed of light in vacuum (m/s)."""
 

@@ -8,8 +8,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from .atso import AtsoController, atso_sweep, atso_sweep_reference
-from .base import PAPER_POWER, SUM_RATE, RisConfiguration, RisController, RisProblem, objective_value
+from ..fast.controllers import atso_sweep
+from .atso import AtsoController, atso_sweep_reference
+from .base import (
+    PAPER_POWER,
+    SUM_RATE,
+    Configure,
+    RisConfiguration,
+    RisController,
+    RisProblem,
+    objective_value,
+    slot_configure,
+)
 from .baselines import CophaseController, FixedController, RandomController, cophase_configuration
 from .registry import (
     CONTROLLER_NAMES,
@@ -25,6 +35,7 @@ __all__ = [
     "PAPER_POWER",
     "SUM_RATE",
     "AtsoController",
+    "Configure",
     "ControllerFactory",
     "CophaseController",
     "FixedController",
@@ -39,6 +50,7 @@ __all__ = [
     "make_controller",
     "objective_value",
     "register_controller",
+    "slot_configure",
     "unregister_controller",
 ]
 

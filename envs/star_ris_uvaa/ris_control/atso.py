@@ -16,159 +16,26 @@ The sweep returns the best configuration it passed through (the warm start inclu
 objective never ends below the starting configuration's. Randomness: one uniform per element, drawn
 by the caller from the environment's generator.
 
-``atso_sweep`` is the compiled kernel (numba) and ``atso_sweep_reference`` a plain numpy version of
-the same algorithm; on the same uniforms they agree to floating-point rounding.
+``atso_sweep_reference`` here is the numpy reference of the sweep and
+:func:`~star_ris_uvaa.fast.controllers.atso_sweep` its compiled kernel (numba); on the same uniforms they
+agree to floating-point rounding. :meth:`AtsoController.configure` runs the reference and
+:meth:`AtsoController.kernel` returns the same step on the kernel, which the env uses with ``fast_path``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
-import numba
 import numpy as np
 
-from .base import PAPER_POWER, SUM_RATE, RisConfiguration, RisProblem
+from ..fast.controllers import atso_sweep
+from ..physics.constants import TWO_PI
+from .base import PAPER_POWER, SUM_RATE, Configure, RisConfiguration, RisProblem
 
-TWO_PI = 2.0 * np.pi
-
-
-@numba.njit(cache=True, fastmath=False)
-def _metric(z_k: complex, z_j: complex, snr: float, bandwidth: float, paper_power: bool) -> float:
-    if paper_power:
-        total = z_k + z_j
-        return snr * (total.real * total.real + total.imag * total.imag)
-    p_k = z_k.real * z_k.real + z_k.imag * z_k.imag
-    p_j = z_j.real * z_j.real + z_j.imag * z_j.imag
-    return bandwidth * (np.log2(1.0 + snr * p_k) + np.log2(1.0 + snr * p_j))
-
-
-@numba.njit(cache=True, fastmath=False)
-def _unit(angle: float) -> complex:
-    """``exp(j angle)`` as ``cos + j sin`` (what numba's complex ``exp`` returns for a zero real part)."""
-    return complex(np.cos(angle), np.sin(angle))
-
-
-@numba.njit(cache=True, fastmath=False)
-def _draw(weights: np.ndarray, uniform: float) -> int:
-    """Index drawn with probability proportional to ``weights``: the first ``c`` whose running sum
-    reaches ``uniform * total``, accumulated in candidate order as ``np.cumsum`` in the reference."""
-    total = 0.0
-    for c in range(weights.shape[0]):
-        total += weights[c]
-    target, running = uniform * total, 0.0
-    for c in range(weights.shape[0]):
-        running += weights[c]
-        if running >= target:
-            return c
-    return weights.shape[0] - 1
-
-
-@numba.njit(cache=True, fastmath=False)
-def atso_sweep(
-    cascade_k: np.ndarray,
-    cascade_j: np.ndarray,
-    direct_k: complex,
-    direct_j: complex,
-    snr: float,
-    bandwidth: float,
-    split: np.ndarray,
-    phase_r: np.ndarray,
-    phase_t: np.ndarray,
-    uniforms: np.ndarray,
-    t_init: float,
-    cooling: float,
-    t_min: float,
-    selection_scale: float,
-    split_offsets: np.ndarray,
-    phase_offsets: np.ndarray,
-    paper_power: bool,
-) -> tuple[float, float]:
-    """One ATSO sweep, updating ``split``, ``phase_r``, ``phase_t`` (shape ``(N_S,)``) in place.
-
-    For the ``sum_rate`` objective the metric of a candidate ``(a, theta^R, theta^T)`` is separable,
-    ``B (f_K(a, theta^R) + f_J(a, theta^T))`` with ``f_U = log2(1 + snr |z_U|^2)`` (eq. 13), so each
-    element costs ``2 n_a n_p`` logarithms instead of ``2 n_a n_p^2``; every candidate's metric is still
-    formed as ``B (f_K + f_J)``, bit for bit the value the full loop gives, and each candidate's
-    tempered weight is computed once. ``paper_power`` (``snr |z_K + z_J|^2``) is not separable and runs
-    the full candidate loop.
-
-    :param cascade_k: ``c_{K,s}``, complex shape ``(N_S,)``; ``cascade_j`` likewise for J.
-    :param direct_k: ``h_MK`` (complex); ``direct_j`` likewise.
-    :param snr: ``snr_scale`` of the slot (1 / channel power units).
-    :param bandwidth: ``B`` (Hz).
-    :param split: ``a^R_s``, shape ``(N_S,)``; ``phase_r``, ``phase_t``: phases (rad), shape ``(N_S,)``.
-    :param uniforms: one uniform in ``[0, 1)`` per element, shape ``(N_S,)``.
-    :param split_offsets: shape ``(n_a,)``; ``phase_offsets``: shape ``(n_p,)`` (rad at ``T = 1``).
-    :return: ``(best objective, starting objective)``.
-    """
-    n = cascade_k.shape[0]
-    n_a, n_p = split_offsets.shape[0], phase_offsets.shape[0]
-    # Each element's current contribution, kept until the sweep reaches it (exp(j x) = cos x + j sin x).
-    contrib_k = np.empty(n, dtype=np.complex128)
-    contrib_j = np.empty(n, dtype=np.complex128)
-    sum_k, sum_j = direct_k, direct_j
-    for s in range(n):
-        contrib_k[s] = np.sqrt(split[s]) * _unit(phase_r[s]) * cascade_k[s]
-        contrib_j[s] = np.sqrt(1.0 - split[s]) * _unit(phase_t[s]) * cascade_j[s]
-        sum_k += contrib_k[s]
-        sum_j += contrib_j[s]
-    start = _metric(sum_k, sum_j, snr, bandwidth, paper_power)
-    best, best_step = start, -1
-    old_split, old_r, old_t = split.copy(), phase_r.copy(), phase_t.copy()
-    metrics = np.empty(n_a * n_p * n_p)
-    weights = np.empty(n_a * n_p * n_p)
-    rot_r = np.empty(n_p, dtype=np.complex128)
-    rot_t = np.empty(n_p, dtype=np.complex128)
-    log_k = np.empty((n_a, n_p))
-    log_j = np.empty((n_a, n_p))
-    temperature = t_init
-    for s in range(n):
-        base_k = sum_k - contrib_k[s]
-        base_j = sum_j - contrib_j[s]
-        for p in range(n_p):
-            rot_r[p] = _unit(phase_r[s] + temperature * phase_offsets[p]) * cascade_k[s]
-            rot_t[p] = _unit(phase_t[s] + temperature * phase_offsets[p]) * cascade_j[s]
-        index, top, bottom, choice = 0, -np.inf, np.inf, 0
-        for ia in range(n_a):
-            a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
-            amp_r, amp_t = np.sqrt(a), np.sqrt(1.0 - a)
-            if not paper_power:
-                for p in range(n_p):  # the n_p K-terms and n_p J-terms of this split candidate
-                    z_k = base_k + amp_r * rot_r[p]
-                    z_j = base_j + amp_t * rot_t[p]
-                    log_k[ia, p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
-                    log_j[ia, p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
-            for ir in range(n_p):
-                z_k = base_k + amp_r * rot_r[ir]
-                for it in range(n_p):
-                    if paper_power:
-                        value = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, True)
-                    else:
-                        value = bandwidth * (log_k[ia, ir] + log_j[ia, it])
-                    metrics[index] = value
-                    if value > top:
-                        top, choice = value, index
-                    bottom = min(bottom, value)
-                    index += 1
-        if temperature > t_min and top > bottom:  # step 3: tempered draw; else the (first) best
-            scale = selection_scale * temperature * (top - bottom)
-            for c in range(metrics.shape[0]):  # each candidate's weight, computed once
-                weights[c] = np.exp((metrics[c] - top) / scale)
-            choice = _draw(weights, uniforms[s])
-        ia, rest = choice // (n_p * n_p), choice % (n_p * n_p)
-        ir, it = rest // n_p, rest % n_p
-        a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
-        sum_k = base_k + np.sqrt(a) * rot_r[ir]
-        sum_j = base_j + np.sqrt(1.0 - a) * rot_t[it]
-        split[s] = a
-        phase_r[s] = (phase_r[s] + temperature * phase_offsets[ir]) % TWO_PI
-        phase_t[s] = (phase_t[s] + temperature * phase_offsets[it]) % TWO_PI
-        if metrics[choice] > best:
-            best, best_step = metrics[choice], s
-        temperature = max(cooling * temperature, t_min)
-    for s in range(best_step + 1, n):
-        split[s], phase_r[s], phase_t[s] = old_split[s], old_r[s], old_t[s]
-    return best, start
+#: An ATSO sweep: :func:`atso_sweep_reference` or its kernel :func:`~star_ris_uvaa.fast.controllers.atso_sweep`.
+Sweep = Callable[..., tuple[float, float]]
 
 
 def atso_sweep_reference(
@@ -247,7 +114,9 @@ class AtsoController:
     :param selection_scale: ``kappa``: at temperature ``T`` a candidate whose normalised metric is
         ``kappa T`` below the best is ``e`` times less likely to be drawn.
     :param objective: ``"sum_rate"`` (default) or ``"paper_power"`` (the paper's ``|S_k + S_j|^2``).
-    :param compiled: use the numba kernel (``False`` runs the numpy reference).
+
+    :meth:`configure` runs the numpy sweep (:func:`atso_sweep_reference`); :meth:`kernel` returns the same
+    step on the compiled sweep, which the env runs with ``fast_path=True``. Both share the warm start.
     """
 
     name = "atso"
@@ -263,7 +132,6 @@ class AtsoController:
         phase_spread: float = np.pi,
         selection_scale: float = 0.05,
         objective: str = SUM_RATE,
-        compiled: bool = True,
     ) -> None:
         if objective not in (SUM_RATE, PAPER_POWER):
             raise ValueError(f"objective must be '{SUM_RATE}' or '{PAPER_POWER}', got {objective!r}")
@@ -282,7 +150,6 @@ class AtsoController:
         if amplitude_candidates == 1:
             self.split_offsets = np.zeros(1)
         self.objective = objective
-        self._sweep = atso_sweep if compiled else atso_sweep_reference
         self._state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._direct_phase: np.ndarray | None = None
 
@@ -301,7 +168,7 @@ class AtsoController:
         self, problem: RisProblem, split: np.ndarray, phase_r: np.ndarray, phase_t: np.ndarray, uniforms: np.ndarray
     ) -> tuple[Any, ...]:
         """
-        The arguments of the compiled sweep for one slot (it updates ``split``, ``phase_r``, ``phase_t`` in place).
+        The arguments of a sweep (either) for one slot (it updates ``split``, ``phase_r``, ``phase_t`` in place).
 
         :param uniforms: One uniform draw in [0, 1) per element, shape ``(N_S,)`` (the acceptance tests).
         """
@@ -326,6 +193,14 @@ class AtsoController:
         )
 
     def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
+        """One slot's sweep on the numpy reference, warm-started from the previous slot."""
+        return self._configure(atso_sweep_reference, problem, rng)
+
+    def kernel(self) -> Configure:
+        """:meth:`configure` on the compiled sweep (same draws, same result to rounding)."""
+        return partial(self._configure, atso_sweep)
+
+    def _configure(self, sweep: Sweep, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
         if self._state is None or self._state[0].size != problem.n_elements:
             self.reset(problem.n_elements, rng)
         assert self._state is not None
@@ -338,6 +213,6 @@ class AtsoController:
             phase_r = np.mod(phase_r + rotation[0], TWO_PI)
             phase_t = np.mod(phase_t + rotation[1], TWO_PI)
         self._direct_phase = direct_phase
-        best, _ = self._sweep(*self.sweep_arguments(problem, split, phase_r, phase_t, rng.random(problem.n_elements)))
+        best, _ = sweep(*self.sweep_arguments(problem, split, phase_r, phase_t, rng.random(problem.n_elements)))
         self._state = (split, phase_r, phase_t)
         return RisConfiguration(split.copy(), phase_r.copy(), phase_t.copy(), float(best))

@@ -2,10 +2,16 @@
 
 A controller sees one slot's channels (``RisProblem``) and returns the coefficients of eqs. 1-2
 (``RisConfiguration``). Side 0 is the reflected (K) user, side 1 the transmitted (J) user.
+
+A controller's ``configure`` is its numpy reference. A controller may also declare a compiled twin: a
+method ``kernel()`` returning a callable with ``configure``'s signature (same draws from ``rng``, same
+result to rounding) or ``None``. :func:`slot_configure` is where the env picks one of the two, once per
+env: the kernel with ``fast_path=True`` where there is one, ``configure`` otherwise.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -86,3 +92,34 @@ class RisController(Protocol):
     def configure(self, problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
         """Choose this slot's coefficients; draw randomness only from ``rng``."""
         ...
+
+
+#: ``configure``'s signature: ``(problem, rng) -> RisConfiguration``.
+Configure = Callable[[RisProblem, np.random.Generator], RisConfiguration]
+
+
+def _defining_class(cls: type, attribute: str) -> type | None:
+    """The first class of ``cls``'s MRO whose own namespace holds ``attribute``."""
+    return next((klass for klass in cls.__mro__ if attribute in vars(klass)), None)
+
+
+def slot_configure(controller: RisController, fast_path: bool) -> Configure:
+    """What a slot calls to configure the STAR-RIS: ``controller.kernel()`` or ``controller.configure``.
+
+    The kernel is used when ``fast_path`` is set, the controller declares ``kernel()`` and it returns a
+    callable, and the kernel belongs to the controller's ``configure``: declared by the class that defines
+    ``configure`` or by a subclass of it. A subclass (or an instance) that overrides ``configure`` without
+    declaring its own ``kernel`` therefore runs its own ``configure``, and a controller without ``kernel``
+    (any user's) runs on the reference path.
+
+    :param controller: the STAR-RIS agent.
+    :param fast_path: ``ScenarioConfig.fast_path``.
+    """
+    if not fast_path or "configure" in vars(controller):
+        return controller.configure
+    kernel_owner = _defining_class(type(controller), "kernel")
+    configure_owner = _defining_class(type(controller), "configure")
+    if kernel_owner is None or configure_owner is None or not issubclass(kernel_owner, configure_owner):
+        return controller.configure
+    kernel: Configure | None = controller.kernel()  # type: ignore[attr-defined]
+    return controller.configure if kernel is None else kernel

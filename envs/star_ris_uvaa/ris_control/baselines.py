@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SUM_RATE, RisConfiguration, RisProblem, objective_value
-
-TWO_PI = 2.0 * np.pi
+from ..fast.controllers import COPHASE_MULTIPLIERS, cophase_kernel
+from ..physics.constants import TWO_PI
+from .base import SUM_RATE, Configure, RisConfiguration, RisProblem, objective_value
 
 
 def _configuration(
@@ -63,6 +63,19 @@ class CophaseController:
             return config
         value = objective_value(problem, config.coefficients(), self.objective)
         return RisConfiguration(config.reflection_split, config.reflection_phase, config.transmission_phase, value)
+
+    def kernel(self) -> Configure | None:
+        """:meth:`configure` compiled (:func:`~star_ris_uvaa.fast.controllers.cophase_kernel`) for the sum-rate
+        objective; ``None`` (the reference) for another objective."""
+        return _cophase_compiled if self.objective == SUM_RATE else None
+
+
+def _cophase_compiled(problem: RisProblem, rng: np.random.Generator) -> RisConfiguration:
+    """:func:`cophase_configuration` on its kernel (draws nothing, like the reference)."""
+    split, phase_r, phase_t, objective = cophase_kernel(
+        problem.cascade, problem.direct, float(problem.snr_scale), float(problem.bandwidth_hz), COPHASE_MULTIPLIERS
+    )
+    return RisConfiguration(split, phase_r, phase_t, objective)
 
 
 class RandomController:

@@ -1,4 +1,4 @@
-"""Compiled fast path of one slot: the physics of :mod:`.physics` fused into two numba kernels.
+"""Compiled fast path of one slot: the physics of :mod:`..physics` fused into two numba kernels.
 
 :func:`slot_before_ris` runs everything up to the STAR-RIS controller: the UAVs' move (clipped to
 the area, constraints 17c-17e), the slot energy (eqs. 14-15), collisions (17f), the users'
@@ -8,12 +8,12 @@ types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the obse
 :func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
 (eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
 
-The pure numpy functions in :mod:`.physics`, :mod:`.scenario` and :mod:`.reward` remain the
+The pure numpy functions in :mod:`..physics`, :mod:`..scenario` and :mod:`..reward` remain the
 documented reference: every line here mirrors one there, in the same order of operations, and
 ``tests/test_fast_path.py`` checks whole seeded episodes of both paths against each other. The
 kernels draw no random numbers: the caller passes the slot's standard normals, drawn from the env's
 generator in the reference order (``2 U`` for the Gauss-Markov step, then ``2 (2 + 2 N_S)`` for the
-fading, see :func:`normals_per_slot`), then the controller draws its own.
+fading, see :func:`.layout.normals_per_slot`), then the controller draws its own.
 """
 
 from __future__ import annotations
@@ -23,8 +23,10 @@ import math
 import numba
 import numpy as np
 
-from .fast_layout import (
+from ..physics.constants import MIN_LINK_DISTANCE_M, TWO_PI
+from .layout import (
     N_ROWS,
+    N_USER,
     P_ACT_HI,
     P_ACT_LO,
     P_AREA_HI,
@@ -79,10 +81,7 @@ from .fast_layout import (
     U_MEAN_DIR,
     U_POS,
     U_SPEED,
-    FastSlot,
-    normals_per_slot,
 )
-from .physics.constants import MIN_LINK_DISTANCE_M
 
 __all__ = [
     "N_ROWS",
@@ -91,8 +90,6 @@ __all__ = [
     "ROW_SPEED",
     "ROW_TERMS",
     "ROW_TOTAL",
-    "FastSlot",
-    "normals_per_slot",
     "slot_after_ris",
     "slot_before_ris",
 ]
@@ -106,7 +103,7 @@ def _unit(angle: float) -> complex:
 
 @numba.njit(cache=True)
 def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> float:
-    """:func:`.physics.geometry.displacement` for one target: writes the unit vector, returns the distance (m)."""
+    """:func:`..physics.geometry.displacement` for one target: writes the unit vector, returns the distance (m)."""
     d0, d1, d2 = target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]
     distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     safe = distance if distance > 0.0 else 1.0
@@ -379,7 +376,7 @@ def slot_before_ris(
     :param steer: steer the UVAA toward the RIS (``steering == "ris"``).
     :param penalty: ``eps_i`` of eq. 21 for this slot.
     :return: ``(positions (N, 3), block (N_ROWS, N), collisions (N,) int64, out_of_bounds (N,) bool,
-        users (10,), cascade (2, N_S) complex, direct (2,) complex, observation (3 N + 4,) float32,
+        users (N_USER,), cascade (2, N_S) complex, direct (2,) complex, observation (3 N + 4,) float32,
         snr_scale, normalising integral, (constraint 17b holds, 17c-17e hold, 17f holds))``.
     """
     n = positions.shape[0]
@@ -393,7 +390,7 @@ def slot_before_ris(
     )
     collisions = np.empty(n, dtype=np.int64)
     _collisions(new_positions, params[P_MIN_SEP], collisions)
-    new_users = np.empty(10)
+    new_users = np.empty(N_USER)
     _move_users(users, normals, regions, params, new_users)
     _reward_terms_before_ris(new_positions, moved, out_of_bounds, collisions, penalty, params, block)
     cascade = np.empty((2, rows * cols), dtype=np.complex128)
@@ -450,7 +447,7 @@ def slot_after_ris(
         a = split[s]
         sum_k += cascade[0, s] * (math.sqrt(a) * _unit(phase_r[s]))  # Theta^R (eq. 1)
         sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * _unit(phase_t[s]))  # Theta^T (eq. 2)
-        phases_ok = phases_ok and 0.0 <= phase_r[s] < 2.0 * np.pi and 0.0 <= phase_t[s] < 2.0 * np.pi
+        phases_ok = phases_ok and 0.0 <= phase_r[s] < TWO_PI and 0.0 <= phase_t[s] < TWO_PI
         split_ok = split_ok and 0.0 <= a <= 1.0
         split_sum += a
     received_k += sum_k

@@ -1,0 +1,16 @@
+"""The compiled (numba) fast path: kernels that mirror a numpy reference, and the layouts they share.
+
+Every compiled function here has a documented numpy reference elsewhere in the package and a test that
+holds the two together; ``ScenarioConfig.fast_path`` (default ``True``) picks the kernels, ``False`` the
+references, for the whole slot at once:
+
+- :mod:`.layout`       the constant vector, per-UAV result block and users' vector the kernels share
+  (indices generated from one tuple of names each), and :class:`~.layout.FastSlot`, which packs a scenario
+- :mod:`.slot`         one slot up to and after the STAR-RIS controller; reference: :mod:`..physics`,
+  :mod:`..scenario`, :mod:`..reward`
+- :mod:`.controllers`  the STAR-RIS controllers' kernels (ATSO's sweep, co-phasing); reference: their
+  controller's ``configure`` in :mod:`..ris_control`, which declares the kernel with ``kernel()``
+
+This package imports neither :mod:`..ris_control` nor :mod:`..core` at import time of
+:mod:`.controllers`, so that the controllers can import their kernels.
+"""
