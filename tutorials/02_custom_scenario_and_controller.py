@@ -38,6 +38,7 @@ import numpy as np
 import star_ris_uvaa
 from star_ris_uvaa import ScenarioConfig
 from star_ris_uvaa.episode import RecordEpisode
+from star_ris_uvaa.physics.constants import TWO_PI
 from star_ris_uvaa.ris_control import (
     CONTROLLER_NAMES,
     CophaseController,
@@ -83,7 +84,9 @@ except ValueError as error:
 # Each slot the env hands the controller a `RisProblem`: the per-element cascade channels of both users
 # (`cascade`, shape `(2, N_S)`: row 0 the reflected user K, row 1 the transmitted user J), their direct
 # channels, and the factor that turns a channel gain into an SNR. The controller returns the energy
-# split `a^R` and the two phase vectors (eqs. 1-2).
+# split `a^R` and the two phase vectors (eqs. 1-2). Its `configure` runs in numpy on both of the env's
+# paths: only a controller that declares a compiled twin with `kernel()` (the built-in `atso` and
+# `cophase` do) runs that instead when `fast_path=True`, the default.
 #
 # `MaxMinController` serves both users fairly. Every element is co-phased with its side's direct path, so
 # that all contributions add up; the per-element splits `a_s(mu) = x_s^2 / (x_s^2 + mu^2 y_s^2)`
@@ -91,10 +94,8 @@ except ValueError as error:
 # maximises the *smaller* of the two rates. (The built-in `cophase` walks the same curve to maximise
 # their sum.)
 
+
 # %%
-TWO_PI = 2 * np.pi
-
-
 def user_rates(problem: RisProblem, ris: RisConfiguration) -> np.ndarray:
     """Both users' rates (bit/s) under a configuration: B log2(1 + SNR) of the effective channels."""
     received = effective_channels(problem, ris.coefficients())

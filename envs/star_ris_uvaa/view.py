@@ -102,8 +102,14 @@ class _Dynamic:
         ris_x, ris_y, ris_z = _ris_outline(ep.geometry)
 
         def segment(a: Any, b: Any, name: str, colour: str, width: float) -> Any:
-            return go.Scatter3d(x=[a[0], b[0]], y=[a[1], b[1]], z=[a[2], b[2]], mode="lines", name=name,
-                                line={"color": colour, "width": width})  # fmt: skip
+            return go.Scatter3d(
+                x=[a[0], b[0]],
+                y=[a[1], b[1]],
+                z=[a[2], b[2]],
+                mode="lines",
+                name=name,
+                line={"color": colour, "width": width},
+            )
 
         uav_marker = {"size": sizes, "color": list(range(ep.n_uavs)), "colorscale": "Viridis", "line": {"width": 1}}
         user_marker = {"size": 6, "color": [BLUE, ORANGE], "symbol": "square"}
@@ -188,27 +194,67 @@ def episode_figure(episode: Episode, title: str | None = None, slot: int = 0) ->
 
     geometry, dynamic = episode.geometry, _Dynamic(episode)
     figure = make_subplots(
-        rows=4, cols=2, column_widths=[0.58, 0.42], horizontal_spacing=0.06, vertical_spacing=0.05,
-        shared_xaxes=True, specs=[[{"type": "scene", "rowspan": 4}, {"type": "xy"}], [None, {"type": "xy"}],
-                                  [None, {"type": "xy"}], [None, {"type": "xy"}]],
-        subplot_titles=("", "sum rate (Mbit/s)", "per-user rate (Mbit/s)", "UAV energy per slot (kJ, all UAVs)",
-                        "STAR-RIS split a^R (reflected share)"),
-    )  # fmt: skip
+        rows=4,
+        cols=2,
+        column_widths=[0.58, 0.42],
+        horizontal_spacing=0.06,
+        vertical_spacing=0.05,
+        shared_xaxes=True,
+        specs=[
+            [{"type": "scene", "rowspan": 4}, {"type": "xy"}],
+            [None, {"type": "xy"}],
+            [None, {"type": "xy"}],
+            [None, {"type": "xy"}],
+        ],
+        subplot_titles=(
+            "",
+            "sum rate (Mbit/s)",
+            "per-user rate (Mbit/s)",
+            "UAV energy per slot (kJ, all UAVs)",
+            "STAR-RIS split a^R (reflected share)",
+        ),
+    )
     xs, ys, zs = _box_edges(geometry.area_low, geometry.area_high)
     static = [go.Scatter3d(x=xs, y=ys, z=zs, mode="lines", name="flight box", line={"color": GREY, "width": 2})]
     for (low, high), colour, name in zip(geometry.user_regions, (BLUE, ORANGE), ("K", "J")):
         rx, ry, rz = _rectangle(low, high, 0.0)
-        static.append(go.Scatter3d(x=rx, y=ry, z=rz, mode="lines", name=f"user {name} region",
-                                   line={"color": colour, "width": 2, "dash": "dash"}))  # fmt: skip
+        static.append(
+            go.Scatter3d(
+                x=rx,
+                y=ry,
+                z=rz,
+                mode="lines",
+                name=f"user {name} region",
+                line={"color": colour, "width": 2, "dash": "dash"},
+            )
+        )
     for m in range(episode.n_uavs):
         track = episode.uav_positions[:, m]
-        static.append(go.Scatter3d(x=track[:, 0], y=track[:, 1], z=track[:, 2], mode="lines", name=f"UAV {m} track",
-                                   line={"color": GREY, "width": 2}, opacity=0.5, showlegend=m == 0,
-                                   legendgroup="tracks"))  # fmt: skip
+        static.append(
+            go.Scatter3d(
+                x=track[:, 0],
+                y=track[:, 1],
+                z=track[:, 2],
+                mode="lines",
+                name=f"UAV {m} track",
+                line={"color": GREY, "width": 2},
+                opacity=0.5,
+                showlegend=m == 0,
+                legendgroup="tracks",
+            )
+        )
     for u, (colour, name) in enumerate(zip((BLUE, ORANGE), "KJ")):
         track = episode.user_positions[:, u]
-        static.append(go.Scatter3d(x=track[:, 0], y=track[:, 1], z=np.zeros(len(track)), mode="lines",
-                                   name=f"user {name} track", line={"color": colour, "width": 3}))  # fmt: skip
+        static.append(
+            go.Scatter3d(
+                x=track[:, 0],
+                y=track[:, 1],
+                z=np.zeros(len(track)),
+                mode="lines",
+                name=f"user {name} track",
+                line={"color": colour, "width": 3},
+            )
+        )
     for trace in static:
         figure.add_trace(trace, row=1, col=1)
     first_dynamic = len(figure.data)
@@ -218,9 +264,18 @@ def episode_figure(episode: Episode, title: str | None = None, slot: int = 0) ->
         figure.add_trace(trace, row=1, col=1)
     slots = np.arange(1, episode.n_slots + 1)
     for name, values in dynamic.series().items():
-        figure.add_trace(go.Scatter(x=slots, y=values, mode="lines", name=name,
-                                    line={"color": SERIES_STYLE[name]}, showlegend=name in ("K", "J")),
-                         row=SERIES_ROWS[name], col=2)  # fmt: skip
+        figure.add_trace(
+            go.Scatter(
+                x=slots,
+                y=values,
+                mode="lines",
+                name=name,
+                line={"color": SERIES_STYLE[name]},
+                showlegend=name in ("K", "J"),
+            ),
+            row=SERIES_ROWS[name],
+            col=2,
+        )
     for name, trace in zip(dynamic.series(), initial[n_scene:]):
         figure.add_trace(trace, row=SERIES_ROWS[name], col=2)
     dynamic_indices = list(range(first_dynamic, first_dynamic + n_scene)) + list(
@@ -234,33 +289,73 @@ def episode_figure(episode: Episode, title: str | None = None, slot: int = 0) ->
     ]
     step_args = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}
     every = max(1, round(episode.n_slots / 20))  # at most about 20 tick labels; the title names the slot
-    steps = [{"method": "animate", "label": str(t) if t % every == 0 else "", "value": str(t),
-              "args": [[str(t)], step_args]} for t in range(episode.n_slots + 1)]  # fmt: skip
+    steps = [
+        {"method": "animate", "label": str(t) if t % every == 0 else "", "value": str(t), "args": [[str(t)], step_args]}
+        for t in range(episode.n_slots + 1)
+    ]
     play = {"frame": {"duration": 200, "redraw": True}, "transition": {"duration": 0}, "fromcurrent": True}
     pause = {"mode": "immediate", "frame": {"duration": 0, "redraw": False}}
     spans = np.array([*_scene_ranges(episode)], dtype=float)
     aspect = (spans[:, 1] - spans[:, 0]) / (spans[:, 1] - spans[:, 0]).max()
     figure.update_layout(
-        title={"text": dynamic.title(slot), "x": 0.01}, height=780, margin={"l": 10, "r": 10, "t": 90, "b": 60},
-        legend={"x": 0.0, "y": 1.0, "font": {"size": 10}, "bgcolor": "rgba(255,255,255,0.6)"}, hovermode="closest",
-        scene={"xaxis": {"title": "x (m)", "range": list(spans[0])},
-               "yaxis": {"title": "y (m)", "range": list(spans[1])},
-               "zaxis": {"title": "z (m)", "range": list(spans[2])},
-               "aspectmode": "manual", "aspectratio": dict(zip("xyz", aspect.tolist())),
-               "camera": {"eye": {"x": 1.0, "y": -1.25, "z": 0.7}},
-               "domain": {"x": [0.15, 0.56], "y": [0.0, 1.0]}},
-        sliders=[{"active": slot, "steps": steps, "currentvalue": {"visible": False}, "pad": {"t": 45},
-                  "x": 0.06, "len": 0.94}],
-        updatemenus=[{"type": "buttons", "showactive": False, "x": 0.0, "y": 0.0, "xanchor": "left",
-                      "yanchor": "top", "pad": {"t": 30}, "direction": "left",
-                      "buttons": [{"label": "play", "method": "animate", "args": [None, play]},
-                                  {"label": "pause", "method": "animate", "args": [[None], pause]}]}],
+        title={"text": dynamic.title(slot), "x": 0.01},
+        height=780,
+        margin={"l": 10, "r": 10, "t": 90, "b": 60},
+        legend={"x": 0.0, "y": 1.0, "font": {"size": 10}, "bgcolor": "rgba(255,255,255,0.6)"},
+        hovermode="closest",
+        scene={
+            "xaxis": {"title": "x (m)", "range": list(spans[0])},
+            "yaxis": {"title": "y (m)", "range": list(spans[1])},
+            "zaxis": {"title": "z (m)", "range": list(spans[2])},
+            "aspectmode": "manual",
+            "aspectratio": dict(zip("xyz", aspect.tolist())),
+            "camera": {"eye": {"x": 1.0, "y": -1.25, "z": 0.7}},
+            "domain": {"x": [0.15, 0.56], "y": [0.0, 1.0]},
+        },
+        sliders=[
+            {
+                "active": slot,
+                "steps": steps,
+                "currentvalue": {"visible": False},
+                "pad": {"t": 45},
+                "x": 0.06,
+                "len": 0.94,
+            }
+        ],
+        updatemenus=[
+            {
+                "type": "buttons",
+                "showactive": False,
+                "x": 0.0,
+                "y": 0.0,
+                "xanchor": "left",
+                "yanchor": "top",
+                "pad": {"t": 30},
+                "direction": "left",
+                "buttons": [
+                    {"label": "play", "method": "animate", "args": [None, play]},
+                    {"label": "pause", "method": "animate", "args": [[None], pause]},
+                ],
+            }
+        ],
         meta={"n_slots": episode.n_slots, "n_uavs": episode.n_uavs, "dynamic_traces": dynamic_indices},
-    )  # fmt: skip
+    )
     if title:
-        figure.update_layout(annotations=[*figure.layout.annotations, {"text": title, "xref": "paper", "yref": "paper",
-                                          "x": 0.0, "y": 1.07, "showarrow": False, "xanchor": "left",
-                                          "font": {"color": "#555"}}])  # fmt: skip
+        figure.update_layout(
+            annotations=[
+                *figure.layout.annotations,
+                {
+                    "text": title,
+                    "xref": "paper",
+                    "yref": "paper",
+                    "x": 0.0,
+                    "y": 1.07,
+                    "showarrow": False,
+                    "xanchor": "left",
+                    "font": {"color": "#555"},
+                },
+            ]
+        )
     figure.update_xaxes(title_text="slot", row=4, col=2)
     figure.update_yaxes(range=[-0.05, 1.05], row=4, col=2)
     return figure
@@ -291,14 +386,21 @@ def write_episode_html(episode: Episode | str | Path, path: str | Path, title: s
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure = episode_figure(episode, title=title)
-    figure.write_html(str(path), include_plotlyjs=True, full_html=True, auto_play=False, div_id=DIV_ID,
-                      config={"displaylogo": False, "responsive": True})  # fmt: skip
+    figure.write_html(
+        str(path),
+        include_plotlyjs=True,
+        full_html=True,
+        auto_play=False,
+        div_id=DIV_ID,
+        config={"displaylogo": False, "responsive": True},
+    )
     return path
 
 
 def main(argv: Sequence[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(prog="python -m star_ris_uvaa.view", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser = argparse.ArgumentParser(
+        prog="python -m star_ris_uvaa.view", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("episode", type=Path, help="a saved episode (.npz, star_ris_uvaa.episode)")
     parser.add_argument("-o", "--out", type=Path, help="the HTML file (default: the episode's name with .html)")
     parser.add_argument("--title", help="a line above the figure (default: the file's label and seed)")
