@@ -340,3 +340,29 @@ def test_a_controller_without_a_kernel_runs_its_configure_on_the_fast_path() -> 
             _assert_same_value("rate_bps", fast_info["rate_bps"], reference_info["rate_bps"])
     finally:
         unregister_controller("counting_test")
+
+
+def test_fast_layouts_are_generated_from_their_fields() -> None:
+    from star_ris_uvaa.fast import layout
+    from star_ris_uvaa.reward import TERM_NAMES
+
+    blocks = (
+        (layout.PARAM_FIELDS, layout.N_PARAMS),
+        (layout.ROW_FIELDS, layout.N_ROWS),
+        (layout.USER_FIELDS, layout.N_USER),
+    )
+    for fields, total in blocks:
+        index = 0
+        for name, size in fields:
+            assert getattr(layout, name) == index, name
+            index += size
+        assert index == total
+    assert len(TERM_NAMES) == layout.ROW_TOTAL - layout.ROW_TERMS
+    fields = (("A", 1), ("B", 3))
+    np.testing.assert_array_equal(layout.pack(fields, {"A": 2.0, "B": [3, 4, 5]}), [2.0, 3.0, 4.0, 5.0])
+    with pytest.raises(ValueError, match="takes 3"):
+        layout.pack(fields, {"A": 2.0, "B": [3, 4]})
+    with pytest.raises(ValueError, match="'B'"):
+        layout.pack(fields, {"A": 2.0})
+    with pytest.raises(ValueError, match="unique"):
+        layout.field_offsets((("A", 1), ("A", 2)))

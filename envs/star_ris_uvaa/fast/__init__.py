@@ -6,11 +6,11 @@ references, for the whole slot at once:
 
 - :mod:`.layout`       the constant vector, per-UAV result block and users' vector the kernels share
   (indices generated from one tuple of names each), and :class:`~.layout.FastSlot`, which packs a scenario
-- :mod:`.slot`         one slot up to and after the STAR-RIS controller; reference: :mod:`..physics`,
-  :mod:`..scenario`, :mod:`..reward`
+- :mod:`.slot`         one slot up to and after the STAR-RIS controller; reference: :mod:`star_ris_uvaa.physics`,
+  :mod:`star_ris_uvaa.scenario`, :mod:`star_ris_uvaa.reward`
 - :mod:`.controllers`  the STAR-RIS controllers' kernels (ATSO's sweep, co-phasing); reference: their
-  controller's ``configure`` in :mod:`..ris_control`, which declares the kernel with ``kernel()``
+  controller's ``configure`` in :mod:`star_ris_uvaa.ris_control`, which declares the kernel with ``kernel()``
 
-This package imports neither :mod:`..ris_control` nor :mod:`..core` at import time of
-:mod:`.controllers`, so that the controllers can import their kernels.
+:mod:`.controllers` imports nothing from :mod:`star_ris_uvaa.ris_control` (the kernels take plain arrays),
+so that the controllers can import their kernels without an import cycle.
 """

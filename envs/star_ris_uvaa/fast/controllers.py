@@ -1,13 +1,16 @@
 """Compiled kernels of the STAR-RIS controllers (numba): ATSO's sweep and the co-phased optimum.
 
-Each kernel mirrors a numpy reference in :mod:`..ris_control` and is declared by its controller's
-``kernel()`` (see :func:`~..ris_control.base.slot_configure`): :func:`atso_sweep` mirrors
-:func:`~..ris_control.atso.atso_sweep_reference` (used by :class:`~..ris_control.AtsoController`),
-:func:`cophase_kernel` mirrors :func:`~..ris_control.cophase_configuration` (used by
-:class:`~..ris_control.CophaseController`). The kernels take plain arrays and floats and import nothing
-from :mod:`..ris_control`, so that the controllers can import them. On the same inputs (and the same
-uniforms) a kernel and its reference agree to floating-point rounding (``tests/test_ris_control.py``,
-``tests/test_fast_path.py``).
+Each kernel mirrors a numpy reference in :mod:`star_ris_uvaa.ris_control` and is declared by its
+controller's ``kernel()`` (see :func:`~star_ris_uvaa.ris_control.base.slot_configure`):
+
+- :func:`atso_sweep` mirrors :func:`~star_ris_uvaa.ris_control.atso.atso_sweep_reference`
+  (:class:`~star_ris_uvaa.ris_control.AtsoController`);
+- :func:`cophase_kernel` mirrors :func:`~star_ris_uvaa.ris_control.cophase_configuration`
+  (:class:`~star_ris_uvaa.ris_control.CophaseController`).
+
+The kernels take plain arrays and floats and import nothing from :mod:`star_ris_uvaa.ris_control`, so
+that the controllers can import them. On the same inputs (and the same uniforms) a kernel and its
+reference agree to floating-point rounding (``tests/test_ris_control.py``, ``tests/test_fast_path.py``).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 from ..physics.constants import TWO_PI
 
 COPHASE_MULTIPLIERS = np.logspace(-4.0, 4.0, 257)
-"""The ``mu`` grid of :func:`~..ris_control.cophase_configuration` (its default ``n_multipliers``)."""
+"""The ``mu`` grid of :func:`~star_ris_uvaa.ris_control.cophase_configuration` (its default ``n_multipliers``)."""
 
 
 @numba.njit(cache=True, fastmath=False)

@@ -2,7 +2,7 @@
 
 The scenario's constants travel to the kernels as one float vector (:attr:`FastSlot.params`, indices
 ``P_*``); each slot's per-UAV results come back as rows of one float block (``ROW_*``), and the users'
-state as one vector (``U_*``). :class:`FastSlot` packs a :class:`~..scenario.Scenario` once.
+state as one vector (``U_*``). :class:`FastSlot` packs a :class:`~star_ris_uvaa.scenario.Scenario` once.
 
 Each layout is one tuple of ``(name, size)`` fields (:data:`PARAM_FIELDS`, :data:`ROW_FIELDS`,
 :data:`USER_FIELDS`); the module constant ``name`` is the field's first index, generated from the tuple,

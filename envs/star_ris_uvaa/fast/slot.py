@@ -1,4 +1,4 @@
-"""Compiled fast path of one slot: the physics of :mod:`..physics` fused into two numba kernels.
+"""Compiled fast path of one slot: the physics of :mod:`star_ris_uvaa.physics` fused into two numba kernels.
 
 :func:`slot_before_ris` runs everything up to the STAR-RIS controller: the UAVs' move (clipped to
 the area, constraints 17c-17e), the slot energy (eqs. 14-15), collisions (17f), the users'
@@ -8,12 +8,13 @@ types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the obse
 :func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
 (eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
 
-The pure numpy functions in :mod:`..physics`, :mod:`..scenario` and :mod:`..reward` remain the
-documented reference: every line here mirrors one there, in the same order of operations, and
-``tests/test_fast_path.py`` checks whole seeded episodes of both paths against each other. The
-kernels draw no random numbers: the caller passes the slot's standard normals, drawn from the env's
-generator in the reference order (``2 U`` for the Gauss-Markov step, then ``2 (2 + 2 N_S)`` for the
-fading, see :func:`.layout.normals_per_slot`), then the controller draws its own.
+The pure numpy functions in :mod:`star_ris_uvaa.physics`, :mod:`star_ris_uvaa.scenario` and
+:mod:`star_ris_uvaa.reward` remain the documented reference: every line here mirrors one there, in
+the same order of operations, and ``tests/test_fast_path.py`` checks whole seeded episodes of both
+paths against each other. The kernels draw no random numbers: the caller passes the slot's standard
+normals, drawn from the env's generator in the reference order (``2 U`` for the Gauss-Markov step,
+then ``2 (2 + 2 N_S)`` for the fading, see :func:`.layout.normals_per_slot`), then the controller
+draws its own.
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ def _unit(angle: float) -> complex:
 
 @numba.njit(cache=True)
 def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> float:
-    """:func:`..physics.geometry.displacement` for one target: writes the unit vector, returns the distance (m)."""
+    """:func:`~star_ris_uvaa.physics.geometry.displacement` for one target: writes the unit vector, returns the
+    distance (m)."""
     d0, d1, d2 = target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]
     distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     safe = distance if distance > 0.0 else 1.0

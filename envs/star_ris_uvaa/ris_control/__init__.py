@@ -1,7 +1,9 @@
 """STAR-RIS controllers (the STAR-RIS agent of the heterogeneous MDP) behind one small interface.
 
 ``ScenarioConfig.ris_controller`` names one of :data:`CONTROLLER_NAMES`: the built-ins below or a
-controller added with :func:`register_controller` (see :mod:`.registry`).
+controller added with :func:`register_controller` (see :mod:`.registry`). A controller's ``configure`` is
+its numpy reference; ``atso`` and ``cophase`` also declare a compiled twin with ``kernel()`` (in
+:mod:`star_ris_uvaa.fast.controllers`), which the env runs with ``fast_path=True`` (:func:`slot_configure`).
 """
 
 from __future__ import annotations
