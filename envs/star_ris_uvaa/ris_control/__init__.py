@@ -1,15 +1,27 @@
 """STAR-RIS controllers (the STAR-RIS agent of the heterogeneous MDP) behind one small interface.
 
 ``ScenarioConfig.ris_controller`` names one of :data:`CONTROLLER_NAMES`: the built-ins below or a
-controller added with :func:`register_controller` (see :mod:`.registry`).
+controller added with :func:`register_controller` (see :mod:`.registry`). A controller's ``configure`` is
+its numpy reference; ``atso`` and ``cophase`` also declare a compiled twin with ``kernel()`` (in
+:mod:`star_ris_uvaa.fast.controllers`), which the env runs with ``fast_path=True`` (:func:`slot_configure`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .atso import AtsoController, atso_sweep, atso_sweep_reference
-from .base import PAPER_POWER, SUM_RATE, RisConfiguration, RisController, RisProblem, objective_value
+from ..fast.controllers import atso_sweep
+from .atso import AtsoController, atso_sweep_reference
+from .base import (
+    PAPER_POWER,
+    SUM_RATE,
+    Configure,
+    RisConfiguration,
+    RisController,
+    RisProblem,
+    objective_value,
+    slot_configure,
+)
 from .baselines import CophaseController, FixedController, RandomController, cophase_configuration
 from .registry import (
     CONTROLLER_NAMES,
@@ -25,6 +37,7 @@ __all__ = [
     "PAPER_POWER",
     "SUM_RATE",
     "AtsoController",
+    "Configure",
     "ControllerFactory",
     "CophaseController",
     "FixedController",
@@ -39,6 +52,7 @@ __all__ = [
     "make_controller",
     "objective_value",
     "register_controller",
+    "slot_configure",
     "unregister_controller",
 ]
 
