@@ -32,7 +32,7 @@ import numpy as np
 
 import star_ris_uvaa
 from benchmarks.common import load_average
-from experiments.one_episode import parse_overrides
+from experiments.cli import parse_overrides
 
 
 def _actions(env: gym.Env, count: int, seed: int = 0) -> np.ndarray:

@@ -20,29 +20,23 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import time
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.base_class import BaseAlgorithm
 
 import star_ris_uvaa
-from experiments.one_episode import parse_overrides
+from experiments.cli import parse_overrides
+from experiments.evaluation import eval_seeds, evaluate, format_table, paired_difference, summarise
 from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd import train as zoo_train
-from sb3_hmcd.callbacks import EpisodeMetrics
-from star_ris_uvaa.episode import EpisodeRecorder
 from star_ris_uvaa.scripted import make_scripted_policy
 
 #: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
 DEFAULT_TIMESTEPS = 20_000
-#: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
-EVAL_SEED_BASE = 100_000
 CONFIG = zoo_train.CONFIG_DIR / "hmcd.yml"
 
 
@@ -63,89 +57,6 @@ def train_hmcd(
     elapsed = time.perf_counter() - start
     runs = sorted((out / "logs" / "hmcd").glob(f"{star_ris_uvaa.ENV_ID}_*"), key=lambda p: int(p.name.split("_")[-1]))
     return runs[-1], elapsed
-
-
-def evaluate(
-    model: BaseAlgorithm,
-    env_kwargs: dict[str, Any],
-    seeds: Sequence[int],
-    deterministic: bool = True,
-    record_folder: Path | None = None,
-) -> list[dict[str, Any]]:
-    """Run one episode per seed; per episode: reward, the domain metrics, and the UAV / user tracks.
-
-    :param record_folder: if given, every episode is also saved there as ``episode_seed<seed>.npz``
-        (:mod:`star_ris_uvaa.episode`; ``python -m star_ris_uvaa.view`` draws it) and its path is the
-        episode's ``episode_file``.
-    """
-    env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
-    recorder = EpisodeRecorder(env.unwrapped.config, policy=type(model).__name__, deterministic=deterministic)  # type: ignore[attr-defined]
-    episodes = []
-    for seed in seeds:
-        observation, info = env.reset(seed=seed)
-        recorder.reset(info)
-        metrics, reward_sum = EpisodeMetrics(), 0.0
-        uavs, users = [info["uav_positions"]], [info["user_positions"]]
-        done = False
-        while not done:
-            action, _ = model.predict(observation, deterministic=deterministic)
-            observation, reward, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            reward_sum += float(reward)
-            metrics.add(info)
-            recorder.step(info, env.unwrapped.to_physical(action)[:, 0])  # type: ignore[attr-defined]
-            uavs.append(info["uav_positions"])
-            users.append(info["user_positions"])
-        episode = {"seed": seed, "episode_reward": reward_sum, **metrics.summary(),
-                   "uav_positions": np.stack(uavs), "user_positions": np.stack(users)}  # fmt: skip
-        if record_folder is not None:
-            episode["episode_file"] = str(recorder.save(Path(record_folder) / f"episode_seed{seed}.npz", seed=seed))
-        episodes.append(episode)
-    env.close()
-    return episodes
-
-
-COLUMNS = [("rate_mbps", "sum rate Mbit/s"), ("rate_k_mbps", "K Mbit/s"), ("rate_j_mbps", "J Mbit/s"),
-           ("energy_kj", "energy kJ/episode"), ("qos_rate", "QoS met"), ("episode_reward", "reward")]  # fmt: skip
-
-
-def summarise(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    """Mean and standard deviation of each table column over the episodes."""
-    return {
-        key: {"mean": float(np.mean([e[key] for e in episodes])), "std": float(np.std([e[key] for e in episodes]))}
-        for key, _ in COLUMNS
-    }
-
-
-def format_table(summaries: dict[str, dict[str, dict[str, float]]], n_episodes: int) -> str:
-    """A fixed-width table: one row per policy, mean +- std over ``n_episodes`` episodes."""
-    header = f"{'policy':<12}" + "".join(f"{label:>20}" for _, label in COLUMNS)
-    lines = [f"evaluation on {n_episodes} episodes, same env seeds for every policy (mean +- std)", header]
-    for name, summary in summaries.items():
-        cells = "".join(f"{summary[key]['mean']:>11.3f} +- {summary[key]['std']:<5.2f}" for key, _ in COLUMNS)
-        lines.append(f"{name:<12}{cells}")
-    return "\n".join(lines)
-
-
-def paired_difference(
-    first: Sequence[dict[str, Any]], second: Sequence[dict[str, Any]], key: str = "episode_reward"
-) -> dict[str, float]:
-    """Mean of ``first - second`` over episodes paired by env seed, with a 95% percentile bootstrap CI.
-
-    :param first: evaluation episodes of one policy (:func:`evaluate`).
-    :param second: the other policy's episodes on the same seeds.
-    :param key: the compared column.
-    :return: ``mean``, ``low``, ``high``.
-    """
-    from scipy.stats import bootstrap
-
-    by_seed = {episode["seed"]: episode[key] for episode in second}
-    differences = np.array([episode[key] - by_seed[episode["seed"]] for episode in first], dtype=float)
-    if differences.size < 2:
-        return {"mean": float(differences.mean()), "low": math.nan, "high": math.nan}
-    interval = bootstrap((differences,), np.mean, n_resamples=10_000, method="percentile", random_state=0)
-    low, high = interval.confidence_interval
-    return {"mean": float(differences.mean()), "low": float(low), "high": float(high)}
 
 
 def read_episodes(path: Path) -> dict[str, list[float]]:
@@ -173,7 +84,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track)
     print(f"trained in {train_seconds:.0f} s ({args.timesteps / train_seconds:.1f} slots/s); run folder {run}")
 
-    seeds = [EVAL_SEED_BASE + i for i in range(args.eval_episodes)]
+    seeds = eval_seeds(args.eval_episodes)
     hmcd = HMCD.load(run / f"{star_ris_uvaa.ENV_ID}.zip", device="cpu")
     reference_env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
     policies: dict[str, Any] = {

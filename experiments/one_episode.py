@@ -9,7 +9,6 @@ interactive viewer (:mod:`star_ris_uvaa.view`; the episode file goes beside it).
 from __future__ import annotations
 
 import argparse
-import ast
 from pathlib import Path
 from typing import Any
 
@@ -17,21 +16,8 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
+from experiments.cli import parse_overrides
 from star_ris_uvaa.episode import EpisodeRecorder
-
-
-def parse_overrides(items: list[str]) -> dict[str, Any]:
-    """``["n_uavs=4", "steering='none'"]`` -> ``{"n_uavs": 4, "steering": "none"}``."""
-    overrides: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"override {item!r} is not of the form key=value")
-        try:
-            overrides[key] = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            overrides[key] = value
-    return overrides
 
 
 def run_episode(seed: int = 0, *, save: str | Path | None = None, **config: Any) -> dict[str, Any]:

@@ -55,7 +55,7 @@ from typing import Any
 
 import torch as th
 
-from experiments.one_episode import parse_overrides
+from experiments.cli import parse_overrides
 from experiments.paper_figures import FIGURES, Settings, run_figure
 from experiments.paper_runs import LEARNERS, paper_timesteps
 

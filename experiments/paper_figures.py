@@ -17,14 +17,12 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.main_job import evaluate, format_table, summarise
+from experiments.evaluation import eval_seeds, evaluate, format_table, pooled_summary, summarise
 from experiments.paper_runs import (
     LABELS,
     Run,
-    eval_seeds,
     evaluate_run,
     paper_timesteps,
-    pooled_summary,
     reward_curves,
     train_run,
 )
@@ -45,7 +43,7 @@ FIGURES: dict[str, str] = {
 }
 #: One colour per algorithm in every figure.
 COLOURS: dict[str, str] = dict(zip(LABELS.values(), ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:gray"]))
-#: Evaluation metrics of the sweeps: (key of :func:`experiments.main_job.summarise`, axis label).
+#: Evaluation metrics of the sweeps: (key of :func:`experiments.evaluation.summarise`, axis label).
 RATE = ("rate_mbps", "average sum rate (Mbit/s)")
 ENERGY = ("energy_kj", "total UAV energy per episode (kJ)")
 

@@ -10,7 +10,7 @@
   constructor keywords and are dropped (the policy becomes the first argument).
 - :func:`train_run` builds the algorithm on a monitored ``StarRisUvaa-v0`` and runs
   ``model.learn(..., callback=DomainMetricsCallback())`` in-process (SB3's own loop).
-- :func:`evaluate_run` evaluates it deterministically with :func:`experiments.main_job.evaluate` on
+- :func:`evaluate_run` evaluates it deterministically with :func:`experiments.evaluation.evaluate` on
   shared env seeds; :func:`reward_curves` stacks the per-episode training rewards of several seeds.
 """
 
@@ -34,7 +34,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
 
 import star_ris_uvaa
-from experiments.main_job import EVAL_SEED_BASE, evaluate, summarise
+from experiments.evaluation import evaluate
 from experiments.plotting import moving_average
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from sb3_hmcd.train import CONFIG_DIR as TRAIN_CONFIG_DIR
@@ -156,11 +156,6 @@ def make_env(env_kwargs: Mapping[str, Any]) -> gym.Env:
     return Monitor(gym.make(star_ris_uvaa.ENV_ID, **env_kwargs))
 
 
-def eval_seeds(n_episodes: int) -> list[int]:
-    """The env seeds of every evaluation (shared by all policies; disjoint from training seeds)."""
-    return [EVAL_SEED_BASE + i for i in range(n_episodes)]
-
-
 @dataclass
 class Run:
     """One training run (or, for Random, one untrained policy).
@@ -221,13 +216,8 @@ def train_run(
 
 
 def evaluate_run(run: Run, env_kwargs: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
-    """Deterministic evaluation episodes of ``run.model`` on ``seeds`` (:func:`experiments.main_job.evaluate`)."""
+    """Deterministic evaluation episodes of ``run.model`` on ``seeds`` (:func:`experiments.evaluation.evaluate`)."""
     return evaluate(run.model, dict(env_kwargs), seeds, deterministic=True)
-
-
-def pooled_summary(episodes_per_seed: Sequence[list[dict[str, Any]]]) -> dict[str, dict[str, float]]:
-    """:func:`experiments.main_job.summarise` over the evaluation episodes of every seed together."""
-    return summarise([episode for episodes in episodes_per_seed for episode in episodes])
 
 
 def reward_curves(histories: Sequence[Sequence[Mapping[str, float]]], window: int) -> dict[str, Any]:

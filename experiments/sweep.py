@@ -42,7 +42,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from experiments.one_episode import parse_overrides
+from experiments.cli import parse_overrides
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.trial import TrialSpec, git_commit, progress_metrics, run_trial, write_json_atomically
 

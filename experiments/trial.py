@@ -37,9 +37,9 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 import star_ris_uvaa
-from experiments.main_job import COLUMNS, evaluate
-from experiments.one_episode import parse_overrides
-from experiments.paper_runs import eval_seeds, make_env, zoo_hyperparams
+from experiments.cli import parse_overrides
+from experiments.evaluation import COLUMNS, eval_seeds, evaluate
+from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from sb3_hmcd.zoo import available_algorithms

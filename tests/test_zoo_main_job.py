@@ -10,6 +10,7 @@ import pytest
 import torch as th
 
 from experiments import main_job
+from experiments.evaluation import EVAL_SEED_BASE
 
 
 @pytest.fixture(autouse=True)
@@ -32,7 +33,7 @@ def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytes
         assert (out / name).stat().st_size > 0
         assert str(out / name) in printed
     results = json.loads((out / "results.json").read_text())
-    assert results["eval_seeds"] == [main_job.EVAL_SEED_BASE, main_job.EVAL_SEED_BASE + 1]
+    assert results["eval_seeds"] == [EVAL_SEED_BASE, EVAL_SEED_BASE + 1]
     assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}
     assert report["summary"]["RandomAgent"]["rate_mbps"]["mean"] > 0
     # HMCD minus each reference, paired by seed: the mean is the difference of the two means.
