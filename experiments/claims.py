@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from experiments import stats
+from experiments.algorithms import LABELS, LEARNERS, PAPER_ALGOS
 from experiments.sweep_specs import ABLATION, EXPERIMENTS
 
 REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
@@ -36,8 +37,6 @@ REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
     "not run",
 )
 PAPER_BUDGET = 300_000
-NAMES = {"hmcd": "HMCD", "masac": "MASAC", "maddpg": "MADDPG", "sal": "SAL", "random": "Random"}
-RANKING = ("hmcd", "masac", "maddpg", "sal", "random")
 #: The paper's 60 -> 100 element sum-rate gains (Sec. VI-C, Fig. 5).
 RIS_GAINS = {"hmcd": 0.393, "masac": 0.375, "maddpg": 0.347, "sal": 0.300, "random": 0.667}
 
@@ -95,7 +94,7 @@ def configurations(experiment: str, results: Sequence[Mapping[str, Any]]) -> lis
         Config(label, str(items[0]["spec"]["algo"]), registry.value_of(items[0]["spec"]), list(items))
         for label, items in stats.group_results(results).items()
     ]
-    order = [*RANKING, *ABLATION]
+    order = [*PAPER_ALGOS, *ABLATION]
 
     def key(c: Config) -> tuple[int, float, str]:
         name = c.label if c.label in ABLATION else c.algo
@@ -167,11 +166,11 @@ def convergence_claims(configs: Sequence[Config]) -> list[ClaimRow]:
     algos = _by_algo(configs)
     rows = []
     claim = "Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random"
-    present = [algo for algo in RANKING if algo in algos]
+    present = [algo for algo in PAPER_ALGOS if algo in algos]
     if len(present) >= 2:
-        verdict, order, steps = ordering([(NAMES[a], algos[a].scores("episode_reward")) for a in present])
-        iqms = ", ".join(f"{NAMES[a]} {_iqm(algos[a], 'episode_reward')}" for a in present)
-        detail = "; ".join(f"{NAMES[a]}-{NAMES[b]} {_ci(s)}" for a, b, s in zip(present, present[1:], steps))
+        verdict, order, steps = ordering([(LABELS[a], algos[a].scores("episode_reward")) for a in present])
+        iqms = ", ".join(f"{LABELS[a]} {_iqm(algos[a], 'episode_reward')}" for a in present)
+        detail = "; ".join(f"{LABELS[a]}-{LABELS[b]} {_ci(s)}" for a, b, s in zip(present, present[1:], steps))
         rows.append(
             ClaimRow(
                 claim,
@@ -184,16 +183,16 @@ def convergence_claims(configs: Sequence[Config]) -> list[ClaimRow]:
     else:
         rows.append(ClaimRow(claim, scenario, "-", "-", NOT_RUN))
     claim = "HMCD converges fastest (area under the training curve)"
-    learners = [a for a in RANKING[:4] if a in algos and algos[a].results[0]["history"]]
+    learners = [a for a in LEARNERS if a in algos and algos[a].results[0]["history"]]
     if "hmcd" in learners and len(learners) >= 2:
         others = sorted((a for a in learners if a != "hmcd"), key=lambda a: -float(np.nanmean(algos[a].speed())))
-        verdict, _, steps = ordering([("HMCD", algos["hmcd"].speed()), (NAMES[others[0]], algos[others[0]].speed())])
-        values = ", ".join(f"{NAMES[a]} {np.nanmean(algos[a].speed()):.2f}" for a in learners)
+        verdict, _, steps = ordering([("HMCD", algos["hmcd"].speed()), (LABELS[others[0]], algos[others[0]].speed())])
+        values = ", ".join(f"{LABELS[a]} {np.nanmean(algos[a].speed()):.2f}" for a in learners)
         rows.append(
             ClaimRow(
                 claim,
                 scenario,
-                f"mean training reward {values}; HMCD - {NAMES[others[0]]} (best other) {_ci(steps[0])}",
+                f"mean training reward {values}; HMCD - {LABELS[others[0]]} (best other) {_ci(steps[0])}",
                 _budget([algos[a] for a in learners]),
                 verdict,
             )
@@ -201,7 +200,7 @@ def convergence_claims(configs: Sequence[Config]) -> list[ClaimRow]:
     else:
         rows.append(ClaimRow(claim, scenario, "-", "-", NOT_RUN))
     for other, claimed in (("masac", 1.25), ("maddpg", 2.00)):
-        claim = f"HMCD reward {claimed:+.0%} vs {NAMES[other]}"
+        claim = f"HMCD reward {claimed:+.0%} vs {LABELS[other]}"
         if "hmcd" in algos and other in algos:
             gain = stats.difference_interval(
                 algos["hmcd"].scores("episode_reward"), algos[other].scores("episode_reward")
@@ -210,7 +209,7 @@ def convergence_claims(configs: Sequence[Config]) -> list[ClaimRow]:
                 ClaimRow(
                     claim,
                     scenario,
-                    f"{_ci(gain, percent=True)} (final evaluation reward, relative to |{NAMES[other]}|)",
+                    f"{_ci(gain, percent=True)} (final evaluation reward, relative to |{LABELS[other]}|)",
                     _budget([algos["hmcd"], algos[other]]),
                     gain_verdict(gain, claimed),
                 )
@@ -235,7 +234,7 @@ def uav_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
     rows = []
     for metric, noun in (("rate_mbps", "Sum rate"), ("energy_kj", "Total UAV energy")):
         claim = f"{noun} grows with N_M (every algorithm)"
-        ends = [a for a in RANKING if a in table and values and {values[0], values[-1]} <= table[a].keys()]
+        ends = [a for a in PAPER_ALGOS if a in table and values and {values[0], values[-1]} <= table[a].keys()]
         if len(values) >= 2 and ends:
             gains = {
                 a: stats.difference_interval(table[a][values[-1]].scores(metric), table[a][values[0]].scores(metric))
@@ -248,7 +247,7 @@ def uav_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
                 if any(g["high"] < 0 for g in gains.values())
                 else NOT_AT_BUDGET
             )
-            text = "; ".join(f"{NAMES[a]} {_ci(g, percent=True)}" for a, g in gains.items())
+            text = "; ".join(f"{LABELS[a]} {_ci(g, percent=True)}" for a, g in gains.items())
             rows.append(
                 ClaimRow(
                     claim,
@@ -264,18 +263,18 @@ def uav_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
         claim = f"HMCD has the {noun} at every N_M"
         verdicts, texts = [], []
         for value in values:
-            present = [a for a in RANKING if value in table.get(a, {})]
+            present = [a for a in PAPER_ALGOS if value in table.get(a, {})]
             if "hmcd" not in present or len(present) < 2:
                 continue
             means = {a: float(np.mean(table[a][value].scores(metric))) for a in present if a != "hmcd"}
             rival = max(means, key=means.get) if higher else min(means, key=means.get)  # type: ignore[arg-type]
             verdict, _, steps = ordering(
-                [("HMCD", table["hmcd"][value].scores(metric)), (NAMES[rival], table[rival][value].scores(metric))],
+                [("HMCD", table["hmcd"][value].scores(metric)), (LABELS[rival], table[rival][value].scores(metric))],
                 higher,
             )
             verdicts.append(verdict)
             texts.append(
-                f"N_M {value:g}: {f'HMCD - {NAMES[rival]}' if higher else f'{NAMES[rival]} - HMCD'} {_ci(steps[0])}"
+                f"N_M {value:g}: {f'HMCD - {LABELS[rival]}' if higher else f'{LABELS[rival]} - HMCD'} {_ci(steps[0])}"
             )
         if verdicts:
             verdict = (
@@ -296,7 +295,7 @@ def ris_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
     values, table = _swept(configs)
     rows = []
     for algo, claimed in RIS_GAINS.items():
-        claim = f"{NAMES[algo]} sum rate {claimed:+.1%} from 60 to 100 STAR-RIS elements"
+        claim = f"{LABELS[algo]} sum rate {claimed:+.1%} from 60 to 100 STAR-RIS elements"
         runs = table.get(algo, {})
         if len(values) >= 2 and {values[0], values[-1]} <= runs.keys():
             gain = stats.difference_interval(runs[values[-1]].scores("rate_mbps"), runs[values[0]].scores("rate_mbps"))

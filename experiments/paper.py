@@ -55,9 +55,10 @@ from typing import Any
 
 import torch as th
 
+from experiments.algorithms import PAPER_ALGOS
 from experiments.cli import parse_overrides
 from experiments.paper_figures import FIGURES, Settings, run_figure
-from experiments.paper_runs import LEARNERS, paper_timesteps
+from experiments.paper_runs import paper_timesteps
 
 #: Smoke setting of ``--quick`` (tests): a tiny scenario, learning after 50 slots, 100-slot runs.
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "horizon": 10}
@@ -77,15 +78,14 @@ class FigureDefaults:
     quick_values: tuple[float, ...] = ()
 
 
-ALL = (*LEARNERS, "random")
 #: Per figure: slots per training run, seeds, algorithms, swept values. The learners start learning after
 #: the configs' ``learning_starts`` = 1,000 random slots, so these budgets give 2-10 learning episodes.
 DEFAULTS: dict[str, FigureDefaults] = {
-    "convergence": FigureDefaults(2000, (0, 1), ALL),
+    "convergence": FigureDefaults(2000, (0, 1), PAPER_ALGOS),
     "lr": FigureDefaults(2000, (0, 1), ("hmcd",), (7e-4, 3e-3, 1e-4), (7e-4, 3e-3, 1e-4)),
     "gamma": FigureDefaults(2000, (0, 1), ("hmcd",), (0.90, 0.99, 0.999), (0.90, 0.99, 0.999)),
-    "uav_count": FigureDefaults(1200, (0,), ALL, (4, 8, 12, 16), (2, 3)),
-    "ris_size": FigureDefaults(1200, (0,), ALL, (60, 70, 80, 90, 100), (6, 9)),
+    "uav_count": FigureDefaults(1200, (0,), PAPER_ALGOS, (4, 8, 12, 16), (2, 3)),
+    "ris_size": FigureDefaults(1200, (0,), PAPER_ALGOS, (60, 70, 80, 90, 100), (6, 9)),
     "trajectory": FigureDefaults(2000, (0,), ("hmcd",)),
 }
 
@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     budget.add_argument("--paper-budget", action="store_true", help="the configs' n_timesteps (300,000 slots)")
     common.add_argument("--seeds", type=int, nargs="+", help="training seeds (default: the figure's)")
     common.add_argument("--eval-episodes", type=int, help="evaluation episodes per policy (default 5; quick 2)")
-    common.add_argument("--algos", nargs="+", choices=ALL, help="algorithms (default: the figure's)")
+    common.add_argument("--algos", nargs="+", choices=PAPER_ALGOS, help="algorithms (default: the figure's)")
     common.add_argument("--values", type=float, nargs="+", help="swept values (lr, gamma, N_M, N_S)")
     common.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="hyperparameter override of the learners, repeatable (like rl_zoo3 -params)")  # fmt: skip

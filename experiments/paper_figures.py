@@ -17,9 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
+from experiments.algorithms import COLOURS, LABELS, algorithm_class
 from experiments.evaluation import eval_seeds, evaluate, format_table, pooled_summary, summarise
 from experiments.paper_runs import (
-    LABELS,
     Run,
     evaluate_run,
     paper_timesteps,
@@ -29,7 +29,6 @@ from experiments.paper_runs import (
 from experiments.plotting import plot_convergence, plot_sweep, plot_trajectories_3d
 from experiments.stats import curve_band, interval
 from sb3_hmcd.run_folders import load_args_yaml
-from sb3_hmcd.zoo import available_algorithms
 from star_ris_uvaa.view import write_episode_html
 
 #: Subcommand -> what it reproduces.
@@ -41,8 +40,6 @@ FIGURES: dict[str, str] = {
     "ris_size": "Fig. 5: average sum rate against the number of STAR-RIS elements N_S",
     "trajectory": "Fig. 6: 3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
 }
-#: One colour per algorithm in every figure.
-COLOURS: dict[str, str] = dict(zip(LABELS.values(), ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:gray"]))
 #: Evaluation metrics of the sweeps: (key of :func:`experiments.evaluation.summarise`, axis label).
 RATE = ("rate_mbps", "average sum rate (Mbit/s)")
 ENERGY = ("energy_kj", "total UAV energy per episode (kJ)")
@@ -294,7 +291,7 @@ def trajectory(settings: Settings) -> dict[str, Any]:
     train_seconds = 0.0
     if settings.model is not None:
         env_kwargs = {**saved_env_kwargs(settings.model), **settings.env_kwargs}
-        model = available_algorithms()[algo].load(settings.model, device="cpu")
+        model = algorithm_class(algo).load(settings.model, device="cpu")
         source = settings.model
     else:
         env_kwargs = dict(settings.env_kwargs)

@@ -34,11 +34,11 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
 
 import star_ris_uvaa
+from experiments.algorithms import ALGORITHMS, algorithm_class
 from experiments.evaluation import evaluate
 from experiments.plotting import moving_average
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from sb3_hmcd.train import CONFIG_DIR as TRAIN_CONFIG_DIR
-from sb3_hmcd.zoo import ALGORITHM_NAMES, available_algorithms
 
 #: The rl-zoo configs, one per algorithm (``zoo_configs/``, the launcher's defaults).
 CONFIG_DIR = TRAIN_CONFIG_DIR
@@ -48,10 +48,6 @@ DROPPED_KEYS = frozenset({"n_timesteps", "callback", "policy"})
 #: rather than silently ignored.
 UNSUPPORTED_KEYS = frozenset({"n_envs", "normalize", "env_wrapper", "vec_env_wrapper", "frame_stack",
                               "monitor_kwargs", "noise_type", "noise_std"})  # fmt: skip
-#: rl_zoo3 name -> label in tables and figures.
-LABELS: dict[str, str] = {"hmcd": "HMCD", "masac": "MASAC", "maddpg": "MADDPG", "sal": "SAL", "random": "Random"}
-#: The learners of the paper (Random is evaluated, not trained).
-LEARNERS: tuple[str, ...] = ("hmcd", "masac", "maddpg", "sal")
 
 
 def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
@@ -109,8 +105,9 @@ def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
 
 def read_zoo_config(algo: str, config_dir: Path = CONFIG_DIR) -> dict[str, Any]:
     """The raw ``StarRisUvaa-v0`` entry of ``<config_dir>/<algo>.yml`` (``yaml.safe_load``, as rl_zoo3)."""
-    if algo not in ALGORITHM_NAMES:
-        raise ValueError(f"unknown algorithm {algo!r}; choose from {sorted(ALGORITHM_NAMES)}")
+    known = [name for name, algorithm in ALGORITHMS.items() if algorithm.class_name is not None]
+    if algo not in known:
+        raise ValueError(f"unknown algorithm {algo!r}; choose from {sorted(known)}")
     with open(config_dir / f"{algo}.yml") as handle:
         entries = yaml.safe_load(handle)
     return dict(entries[star_ris_uvaa.ENV_ID])
@@ -202,7 +199,7 @@ def train_run(
     :return: the :class:`Run`.
     """
     policy, kwargs, raw = zoo_hyperparams(algo, overrides)
-    cls = available_algorithms()[algo]
+    cls = algorithm_class(algo)
     model = cls(policy, make_env(env_kwargs), seed=seed, device="cpu", verbose=0, **kwargs)
     run = Run(algo, seed, model, hyperparams=raw)
     if algo == "random":

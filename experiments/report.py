@@ -27,9 +27,9 @@ from typing import Any
 import numpy as np
 
 from experiments import claims, stats
+from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
 from experiments.sweep_specs import EXPERIMENTS
-from experiments.trial import UNTRAINED
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Episodes of the trailing moving average of the training curves.

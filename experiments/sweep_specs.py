@@ -30,10 +30,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import star_ris_uvaa
-from experiments.paper_runs import LEARNERS
-from experiments.trial import UNTRAINED, TrialSpec
+from experiments.algorithms import SWEEP_ALGOS, UNTRAINED
+from experiments.trial import TrialSpec
 
-ALL_ALGOS: tuple[str, ...] = (*LEARNERS, "random", "hover", "toward_ris")
 #: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}
@@ -102,7 +101,7 @@ class Experiment:
     symbol: str = ""
     values: tuple[float, ...] = ()
     quick_values: tuple[float, ...] = ()
-    algos: tuple[str, ...] = ALL_ALGOS
+    algos: tuple[str, ...] = SWEEP_ALGOS
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     variants: Mapping[str, Variant] = field(default_factory=dict)
 

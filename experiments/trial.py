@@ -37,16 +37,14 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 import star_ris_uvaa
+from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
 from experiments.cli import parse_overrides
 from experiments.evaluation import COLUMNS, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
-from sb3_hmcd.zoo import available_algorithms
 from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 
-#: Policies evaluated without training: the scripted references and the random baseline.
-UNTRAINED = (*SCRIPTED_POLICIES, "random")
 #: Evaluation episodes of the learning curve (a subset of the final evaluation's seeds).
 CURVE_EPISODES = 3
 #: Episode columns kept in result files (the table's, plus the constraint counts).
@@ -78,7 +76,7 @@ class TrialSpec:
     label: str = ""
 
     def __post_init__(self) -> None:
-        known = (*available_algorithms(), *SCRIPTED_POLICIES)
+        known = tuple(ALGORITHMS)
         if self.algo not in known:
             raise ValueError(f"TrialSpec.algo must be one of {sorted(known)}, got {self.algo!r}")
         if self.timesteps < 0 or self.eval_episodes < 1 or self.eval_every < 0:
@@ -192,7 +190,7 @@ def build_policy(spec: TrialSpec) -> Any:
     if spec.algo in SCRIPTED_POLICIES:
         return make_scripted_policy(spec.algo, env)
     policy, kwargs, _ = zoo_hyperparams(spec.algo, spec.hyperparams)
-    return available_algorithms()[spec.algo](policy, env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
+    return algorithm_class(spec.algo)(policy, env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
 
 
 #: ``report(metrics, checkpoint)``: called with progress metrics after each learning-curve point
@@ -259,7 +257,7 @@ def run_trial(
     earlier_seconds, resumed_at = 0.0, []
     found = checkpoint_folder(checkpoint_dir) if checkpoint_every and spec.trained and checkpoint_dir else None
     if found is not None:
-        model, extra = load_checkpoint(found, available_algorithms()[spec.algo])
+        model, extra = load_checkpoint(found, algorithm_class(spec.algo))
         if extra["spec"] != asdict(spec):
             raise ValueError(f"{found} holds a checkpoint of {extra['spec']}, not of {asdict(spec)}")
         metrics.history, curve.points = extra["history"], extra["curve"]
