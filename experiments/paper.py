@@ -30,8 +30,9 @@ after ``FIGURE`` or after ``--``: the list flags (``--seeds``, ``--values``, ``-
 following word.
 
 Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
-``--param`` overrides them like rl_zoo3's ``-params``. The default budgets are CPU-sized (see
-``DEFAULTS`` and docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
+``--param`` overrides them like rl_zoo3's ``-params``. The figures, their default budgets, seeds,
+algorithms and swept values are the registry :data:`experiments.paper_figures.FIGURES`. The budgets are
+CPU-sized (docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
 ``n_timesteps``), so the figures show the start of learning, not the paper's converged policies.
 Each figure writes ``<out>/<figure>/results.json`` (every plotted number, settings, seeds, budgets, wall
 times) and ``<out>/<figure>/<figure>.png``.
@@ -49,7 +50,6 @@ import json
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -65,29 +65,6 @@ QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "ho
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32}
 QUICK_TIMESTEPS = 100
 QUICK_EVAL_EPISODES = 2
-
-
-@dataclass(frozen=True)
-class FigureDefaults:
-    """CPU-sized defaults of one figure (``--quick`` and the flags replace them)."""
-
-    timesteps: int
-    seeds: tuple[int, ...]
-    algos: tuple[str, ...]
-    values: tuple[float, ...] = ()
-    quick_values: tuple[float, ...] = ()
-
-
-#: Per figure: slots per training run, seeds, algorithms, swept values. The learners start learning after
-#: the configs' ``learning_starts`` = 1,000 random slots, so these budgets give 2-10 learning episodes.
-DEFAULTS: dict[str, FigureDefaults] = {
-    "convergence": FigureDefaults(2000, (0, 1), PAPER_ALGOS),
-    "lr": FigureDefaults(2000, (0, 1), ("hmcd",), (7e-4, 3e-3, 1e-4), (7e-4, 3e-3, 1e-4)),
-    "gamma": FigureDefaults(2000, (0, 1), ("hmcd",), (0.90, 0.99, 0.999), (0.90, 0.99, 0.999)),
-    "uav_count": FigureDefaults(1200, (0,), PAPER_ALGOS, (4, 8, 12, 16), (2, 3)),
-    "ris_size": FigureDefaults(1200, (0,), PAPER_ALGOS, (60, 70, 80, 90, 100), (6, 9)),
-    "trajectory": FigureDefaults(2000, (0,), ("hmcd",)),
-}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -114,9 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     report = commands.add_parser("report", help="rebuild docs/results.md and its figures from result files")
     report.add_argument("--results", type=Path, help="root of the result files (default: results/)")
     report.add_argument("--docs", type=Path, help="where results.md and figures/ go (default: docs/)")
-    for name, help_text in FIGURES.items():
-        sub = commands.add_parser(name, parents=[common], help=help_text, description=help_text)
-        if name == "trajectory":
+    for name, figure in FIGURES.items():
+        sub = commands.add_parser(name, parents=[common], help=figure.help, description=figure.help)
+        if figure.takes_model:
             sub.add_argument("--model", type=Path, help="trained model (.zip); default: train --algos[0] briefly")
             sub.add_argument("--eval-seed", type=int, help="env seed of the episode (default 100000)")
     return parser
@@ -124,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def settings_from_args(args: argparse.Namespace, argv: Sequence[str]) -> Settings:
     """Resolve the figure's defaults, ``--quick`` and the flags into :class:`Settings`."""
-    defaults = DEFAULTS[args.figure]
+    defaults = FIGURES[args.figure]
     if args.quick and args.paper_budget:
         raise SystemExit("--quick and --paper-budget exclude each other")
     env_kwargs = {**(QUICK_SCENARIO if args.quick else {}), **parse_overrides(args.overrides)}
@@ -158,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                        *(["--docs", str(args.docs)] if args.docs else [])])  # fmt: skip
     settings = settings_from_args(args, argv)
     th.set_num_threads(settings.threads)
-    print(f"== {settings.figure}: {FIGURES[settings.figure]} ==")
+    print(f"== {settings.figure}: {FIGURES[settings.figure].help} ==")
     budgets = {algo: settings.budget(algo) for algo in settings.algos if algo != "random"}
     print(f"scenario {settings.env_kwargs or '(default)'}, seeds {settings.seeds}, training slots per run "
           f"{budgets or '-'} (paper: {paper_timesteps('hmcd')}), {settings.eval_episodes} evaluation "

@@ -2,7 +2,9 @@
 
 Each function trains and evaluates what its figure needs with :mod:`experiments.paper_runs`, draws the
 PNG with :mod:`experiments.plotting` and returns the report that :func:`experiments.paper.main` writes to
-``results.json`` (``png`` and a printable ``table`` included).
+``results.json`` (``png`` and a printable ``table`` included). :data:`FIGURES`, the registry of the figures
+(one :class:`Figure` each: subcommand, paper figure, function, defaults), is what :mod:`experiments.paper`
+builds its command line from: a new figure is a function here and one entry there.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.algorithms import COLOURS, LABELS, algorithm_class
+from experiments.algorithms import COLOURS, LABELS, PAPER_ALGOS, algorithm_class
 from experiments.evaluation import eval_seeds, evaluate, format_table, pooled_summary, summarise
 from experiments.paper_runs import (
     Run,
@@ -31,15 +33,6 @@ from experiments.stats import curve_band, interval
 from sb3_hmcd.run_folders import load_args_yaml
 from star_ris_uvaa.view import write_episode_html
 
-#: Subcommand -> what it reproduces.
-FIGURES: dict[str, str] = {
-    "convergence": "Fig. 2(c): training episode reward of HMCD, MASAC, MADDPG, SAL (Random evaluated)",
-    "lr": "Fig. 2(a): HMCD convergence for several learning rates",
-    "gamma": "Fig. 2(b): HMCD convergence for several discount factors",
-    "uav_count": "Figs. 3-4: average sum rate and total UAV energy per episode against the number of UAVs N_M",
-    "ris_size": "Fig. 5: average sum rate against the number of STAR-RIS elements N_S",
-    "trajectory": "Fig. 6: 3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
-}
 #: Evaluation metrics of the sweeps: (key of :func:`experiments.evaluation.summarise`, axis label).
 RATE = ("rate_mbps", "average sum rate (Mbit/s)")
 ENERGY = ("energy_kj", "total UAV energy per episode (kJ)")
@@ -325,12 +318,106 @@ def trajectory(settings: Settings) -> dict[str, Any]:
             "html": str(html), "table": table}  # fmt: skip
 
 
-RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
-    "convergence": convergence, "lr": learning_rate, "gamma": discount, "uav_count": uav_count,
-    "ris_size": ris_size, "trajectory": trajectory,
-}  # fmt: skip
+@dataclass(frozen=True)
+class Figure:
+    """One figure of the paper: its subcommand, what it reproduces, the function that makes it, its defaults.
+
+    The figure writes ``<out>/<name>/<name>.png`` and ``<out>/<name>/results.json`` (and, for
+    ``trajectory``, ``<name>.html`` with its episode file) through :func:`experiments.paper.main`.
+
+    :ivar name: subcommand of :mod:`experiments.paper` and output folder.
+    :ivar paper: the paper's figure (``Fig. 2(c)``).
+    :ivar summary: what it shows (the subcommand's help, after ``paper``).
+    :ivar run: trains, evaluates and plots; returns the report (``png`` and a printable ``table`` included).
+    :ivar timesteps: CPU-sized default of the slots per training run.
+    :ivar seeds: default training seeds (``--quick``: the first).
+    :ivar algos: default algorithms (rl_zoo3 names).
+    :ivar values: default swept values; ``quick_values`` those of ``--quick``.
+    :ivar takes_model: whether the subcommand plots a given model (``--model``, ``--eval-seed``).
+    """
+
+    name: str
+    paper: str
+    summary: str
+    run: Callable[[Settings], dict[str, Any]]
+    timesteps: int
+    seeds: tuple[int, ...]
+    algos: tuple[str, ...]
+    values: tuple[float, ...] = ()
+    quick_values: tuple[float, ...] = ()
+    takes_model: bool = False
+
+    @property
+    def help(self) -> str:
+        """One line: the paper's figure and what it shows."""
+        return f"{self.paper}: {self.summary}"
+
+
+_CONVERGENCE = "training episode reward of HMCD, MASAC, MADDPG, SAL (Random evaluated)"
+#: Every figure by subcommand. The learners start learning after the configs' ``learning_starts`` = 1,000
+#: random slots, so the default budgets give 2-10 learning episodes.
+FIGURES: dict[str, Figure] = {
+    figure.name: figure
+    for figure in (
+        Figure("convergence", "Fig. 2(c)", _CONVERGENCE, convergence, 2000, (0, 1), PAPER_ALGOS),
+        Figure(
+            "lr",
+            "Fig. 2(a)",
+            "HMCD convergence for several learning rates",
+            learning_rate,
+            2000,
+            (0, 1),
+            ("hmcd",),
+            (7e-4, 3e-3, 1e-4),
+            (7e-4, 3e-3, 1e-4),
+        ),
+        Figure(
+            "gamma",
+            "Fig. 2(b)",
+            "HMCD convergence for several discount factors",
+            discount,
+            2000,
+            (0, 1),
+            ("hmcd",),
+            (0.90, 0.99, 0.999),
+            (0.90, 0.99, 0.999),
+        ),
+        Figure(
+            "uav_count",
+            "Figs. 3-4",
+            "average sum rate and total UAV energy per episode against the number of UAVs N_M",
+            uav_count,
+            1200,
+            (0,),
+            PAPER_ALGOS,
+            (4, 8, 12, 16),
+            (2, 3),
+        ),
+        Figure(
+            "ris_size",
+            "Fig. 5",
+            "average sum rate against the number of STAR-RIS elements N_S",
+            ris_size,
+            1200,
+            (0,),
+            PAPER_ALGOS,
+            (60, 70, 80, 90, 100),
+            (6, 9),
+        ),
+        Figure(
+            "trajectory",
+            "Fig. 6",
+            "3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
+            trajectory,
+            2000,
+            (0,),
+            ("hmcd",),
+            takes_model=True,
+        ),
+    )
+}
 
 
 def run_figure(settings: Settings) -> dict[str, Any]:
     """Run the figure named by ``settings.figure``."""
-    return RUNNERS[settings.figure](settings)
+    return FIGURES[settings.figure].run(settings)

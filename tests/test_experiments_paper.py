@@ -192,7 +192,7 @@ def test_paper_budget_and_overrides_resolve(tmp_path: Path) -> None:
     settings = paper.settings_from_args(parser.parse_args(["uav_count", "--paper-budget", "direct_blockage_db=10"]), [])
     assert settings.timesteps is None and settings.budget("hmcd") == 300_000
     assert settings.env_kwargs == {"direct_blockage_db": 10} and settings.values == [4, 8, 12, 16]
-    assert settings.seeds == list(paper.DEFAULTS["uav_count"].seeds) and settings.overrides("random") == {}
+    assert settings.seeds == list(paper.FIGURES["uav_count"].seeds) and settings.overrides("random") == {}
     arguments = parser.parse_args(["convergence", "--timesteps", "7", "--param", "tau=0.01"])
     settings = paper.settings_from_args(arguments, [])
     assert settings.budget("sal") == 7 and settings.overrides("sal") == {"tau": 0.01}
