@@ -12,6 +12,14 @@ Usage::
     python benchmarks/bench_learner.py --n-agents 4 --device cuda --rounds 5
 
 The goal of issue 3: HMCD at N = 8, hidden 256, batch 256 costs at most 4x SAC's step on the CPU.
+
+The suite (:mod:`benchmarks.run_all`) takes its ``learner``, ``flops`` and ``learner_scaling`` sections from
+:func:`learner_section`, :func:`flops_section` and :func:`learner_scaling_section` here.
+
+The learners are :data:`LEARNERS`, by class name. This script also runs where rl_zoo3 is not installed
+(``benchmarks/device/check.sh``), so it imports the classes from :mod:`sb3_hmcd` rather than the registry
+:mod:`experiments.algorithms` (which reads ``sb3_hmcd.zoo``); ``tests/test_benchmarks.py`` checks that both
+name the same learners in the same order.
 """
 
 from __future__ import annotations
@@ -34,6 +42,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
 
 GOAL_RATIO = 4.0
+#: The learners timed against SB3's SAC, by class name (the labels of ``experiments.algorithms.LEARNERS``).
+LEARNERS: dict[str, type[OffPolicyAlgorithm]] = {cls.__name__: cls for cls in (HMCD, MASAC, MADDPG, SAL)}
 
 
 class JointSizesEnv(gym.Env):
@@ -68,13 +78,7 @@ def build(name: str, n_agents: int, hidden: int, batch: int, device: str, fill: 
         device=device,
         seed=0,
     )
-    classes: dict[str, type[OffPolicyAlgorithm]] = {
-        "SAC": SAC,
-        "HMCD": HMCD,
-        "MASAC": MASAC,
-        "MADDPG": MADDPG,
-        "SAL": SAL,
-    }
+    classes: dict[str, type[OffPolicyAlgorithm]] = {"SAC": SAC, **LEARNERS}
     model = classes[name]("MlpPolicy", env, **common)
     model.set_logger(Logger(folder=None, output_formats=[]))
     buffer = model.replay_buffer
@@ -111,6 +115,126 @@ def time_steps(model: BaseAlgorithm, steps: int, device: str, clock: str = "wall
     return (timer() - start) / steps * 1e3
 
 
+def set_threads(threads: int) -> int:
+    """``torch.set_num_threads`` (0 leaves it) and the count in use."""
+    if threads > 0:
+        th.set_num_threads(threads)
+    return th.get_num_threads()
+
+
+def _interleaved(
+    names: list[str], n_agents: int, hidden: int, batch: int, steps: int, rounds: int, warmup: int
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """ms per gradient step of each learner, interleaved round by round; ratios to SAC per round."""
+    models, errors = {}, {}
+    for name in names:
+        try:
+            models[name] = build(name, n_agents, hidden, batch, "cpu", fill=4 * batch)
+            time_steps(models[name], warmup, "cpu")
+        except Exception as error:  # an unfinished algorithm must not sink the whole suite
+            errors[name] = f"{type(error).__name__}: {error}"
+    times: dict[str, list[float]] = {name: [] for name in models}
+    order = list(models)
+    for index in range(rounds):
+        for name in order[index % len(order) :] + order[: index % len(order)]:
+            times[name].append(float(time_steps(models[name], steps, "cpu")))
+    result: dict[str, Any] = {}
+    for name, values in times.items():
+        entry: dict[str, Any] = {"ms_per_step": statistics.median(values), "repeats_ms": values}
+        if "SAC" in times:
+            entry["x_sac"] = statistics.median(t / s for t, s in zip(values, times["SAC"]))
+        result[name] = entry
+    return result, {"models": models, "errors": errors}
+
+
+def learner_section(
+    n_agents: int, hidden: int, batch: int, steps: int, rounds: int, warmup: int, threads: int
+) -> dict[str, Any]:
+    """One gradient step of every learner of :data:`LEARNERS` against SB3 SAC (same sizes, same process)."""
+    used = set_threads(threads)
+    results, extra = _interleaved(["SAC", *LEARNERS], n_agents, hidden, batch, steps, rounds, warmup)
+    return {
+        "status": "ok" if "HMCD" in results else "error",
+        "n_agents": n_agents,
+        "hidden": hidden,
+        "batch": batch,
+        "steps_per_timing": steps,
+        "rounds": rounds,
+        "torch_threads": used,
+        "learners": results,
+        "errors": extra["errors"],
+        "_models": extra["models"],
+    }
+
+
+def matmul_gflops(size: int = 1024, seconds: float = 1.0, repeats: int = 5) -> dict[str, Any]:
+    """fp32 ``size x size @ size x size`` torch matmul throughput (GFLOP/s, ``2 size^3`` per product)."""
+    a, b = th.randn(size, size), th.randn(size, size)
+    for _ in range(3):
+        a @ b
+    start = time.perf_counter()
+    count = 0
+    while time.perf_counter() - start < seconds / repeats:
+        a @ b
+        count += 1
+    per_batch = max(1, count)
+    rates = []
+    for _ in range(repeats):
+        begin = time.perf_counter()
+        for _ in range(per_batch):
+            a @ b
+        rates.append(2.0 * size**3 * per_batch / (time.perf_counter() - begin) / 1e9)
+    return {
+        "size": size,
+        "gflops": statistics.median(rates),
+        "gflops_max": max(rates),
+        "repeats": rates,
+        "torch_threads": th.get_num_threads(),
+    }
+
+
+def flops_section(learner: dict[str, Any], matmul: dict[str, Any], batch: int) -> dict[str, Any]:
+    """FLOPs of one HMCD (and SAC) gradient step (FlopCounterMode) over its measured time."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    if learner.get("status") != "ok" or "_models" not in learner:
+        return {"status": "skipped", "note": "needs the learner section's timing"}
+    out: dict[str, Any] = {"status": "ok", "matmul_gflops": matmul["gflops"]}
+    for name in ("HMCD", "SAC"):
+        model = learner["_models"].get(name)
+        if model is None:
+            continue
+        with FlopCounterMode(display=False) as counter:
+            model.train(gradient_steps=1, batch_size=batch)
+        flops = int(counter.get_total_flops())
+        seconds = learner["learners"][name]["ms_per_step"] / 1e3
+        achieved = flops / seconds / 1e9
+        out[name] = {
+            "flops_per_step": flops,
+            "gflops_achieved": achieved,
+            "fraction_of_matmul": achieved / matmul["gflops"],
+        }
+    return out
+
+
+def learner_scaling_section(
+    n_agents: list[int], hidden: int, batch: int, steps: int, rounds: int, threads: int
+) -> dict[str, Any]:
+    """HMCD and SAC gradient-step cost over the number of UAVs."""
+    set_threads(threads)
+    points = []
+    for n in n_agents:
+        results, extra = _interleaved(["SAC", "HMCD"], n, hidden, batch, steps, rounds, warmup=5)
+        points.append(
+            {
+                "n_agents": n,
+                **{name: {k: v for k, v in r.items() if k != "repeats_ms"} for name, r in results.items()},
+                "errors": extra["errors"],
+            }
+        )
+    return {"status": "ok", "points": points}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--n-agents", type=int, default=8)
@@ -121,7 +245,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=30, help="untimed gradient steps per learner")
     parser.add_argument("--threads", type=int, default=2, help="torch.set_num_threads (0: leave as is)")
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--algos", nargs="+", default=["HMCD", "MASAC", "MADDPG", "SAL"])
+    parser.add_argument("--algos", nargs="+", default=list(LEARNERS))
     parser.add_argument("--clock", choices=["wall", "cpu"], default="wall", help="elapsed or process CPU time")
     args = parser.parse_args()
     if args.threads > 0:

@@ -148,22 +148,33 @@ def evaluate_goals(sections: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: dict[str, Any]) -> dict[str, Any]:
-    from . import atso_bench, env_bench, learner
+    from . import bench_atso, bench_env, bench_memory
 
     p = plan
     if name == "env":
-        return env_bench.throughput_section(base, p["env_steps"], p["env_repeats"], p["reference_steps"])
+        return bench_env.throughput_section(base, p["env_steps"], p["env_repeats"], p["reference_steps"])
     if name == "breakdown":
-        return env_bench.breakdown_section(base, p["breakdown_calls"], p["breakdown_repeats"])
+        return bench_env.breakdown_section(base, p["breakdown_calls"], p["breakdown_repeats"])
     if name == "atso":
-        return atso_bench.atso_section(base, p["atso_slots"], p["atso_reference_slots"], p["atso_repeats"])
+        return bench_atso.atso_section(base, p["atso_slots"], p["atso_reference_slots"], p["atso_repeats"])
     if name == "naive":
         env = done.get("env", {}).get("atso")
         if env is None:
             env = env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
-        return env_bench.naive_section(base, env["us_per_step"], p["naive_repeats"])
-    if name in ("learner", "flops"):
-        learned = done.get("learner") or learner.learner_section(
+        return bench_env.naive_section(base, env["us_per_step"], p["naive_repeats"])
+    if name in ("learner", "flops", "learner_scaling"):
+        from . import bench_learner  # torch and the algorithms: only for these sections
+
+        if name == "learner_scaling":
+            return bench_learner.learner_scaling_section(
+                p["learner_scaling_n"],
+                p["learner_hidden"],
+                p["learner_batch"],
+                p["learner_scaling_steps"],
+                p["learner_scaling_rounds"],
+                p["torch_threads"],
+            )
+        learned = done.get("learner") or bench_learner.learner_section(
             p["learner_n_agents"],
             p["learner_hidden"],
             p["learner_batch"],
@@ -174,18 +185,9 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
         )
         if name == "learner":
             return learned
-        return learner.flops_section(learned, learner.matmul_gflops(), p["learner_batch"])
-    if name == "learner_scaling":
-        return learner.learner_scaling_section(
-            p["learner_scaling_n"],
-            p["learner_hidden"],
-            p["learner_batch"],
-            p["learner_scaling_steps"],
-            p["learner_scaling_rounds"],
-            p["torch_threads"],
-        )
+        return bench_learner.flops_section(learned, bench_learner.matmul_gflops(), p["learner_batch"])
     if name == "scaling":
-        return env_bench.scaling_section(
+        return bench_env.scaling_section(
             base,
             p["scaling_n_uavs"],
             p["scaling_n_elements"],
@@ -195,11 +197,11 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
             p["scaling_candidates"],
         )
     if name == "memory":
-        return learner.memory_section(
+        return bench_memory.memory_section(
             p["memory_timesteps"], p["memory_buffer_size"], p["memory_learning_starts"], p["memory_timeout_s"]
         )
     if name == "parallel":
-        return env_bench.parallel_section(base, p["parallel_steps"], p["parallel_repeats"])
+        return bench_env.parallel_section(base, p["parallel_steps"], p["parallel_repeats"])
     raise ValueError(f"unknown section {name!r}; sections are {list(SECTIONS)}")
 
 

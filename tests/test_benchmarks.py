@@ -97,13 +97,18 @@ def test_validate_rejects_a_broken_layout(results: dict) -> None:
         run_all.run(("no-such-section",), progress=lambda line: None)
 
 
-def test_missing_learner_module_is_skipped_with_a_note(monkeypatch: pytest.MonkeyPatch) -> None:
-    from benchmarks import learner
+def test_learner_sections_time_every_registered_learner() -> None:
+    """bench_learner's learners are the registry's (experiments.algorithms), and the suite's sections time them."""
+    from benchmarks import bench_learner
+    from experiments.algorithms import LABELS, LEARNERS
 
-    monkeypatch.setattr(learner, "bench_learner_module", lambda: (None, "sb3_hmcd does not provide HMCD yet"))
-    section = learner.learner_section(2, 8, 4, 1, 1, 0, 0)
-    assert section == {"status": "skipped", "note": "sb3_hmcd does not provide HMCD yet"}
-    assert learner.flops_section(section, {"gflops": 1.0}, 4)["status"] == "skipped"
+    assert list(bench_learner.LEARNERS) == [LABELS[name] for name in LEARNERS]
+    section = bench_learner.learner_section(2, 8, 4, 1, 1, 1, 0)
+    assert section["status"] == "ok" and section["errors"] == {}
+    assert set(section["learners"]) == {"SAC", *bench_learner.LEARNERS}
+    flops = bench_learner.flops_section(section, {"gflops": 1.0}, 4)
+    assert flops["status"] == "ok" and flops["HMCD"]["flops_per_step"] > 0
+    assert bench_learner.flops_section({"status": "error"}, {"gflops": 1.0}, 4)["status"] == "skipped"
 
 
 def test_training_throughput_script_runs() -> None:

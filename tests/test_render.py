@@ -271,9 +271,9 @@ def test_aec_cycle_is_one_slot_of_the_parallel_env() -> None:
 
 
 def test_render_benchmark_reports_the_ratio(capsys: pytest.CaptureFixture[str]) -> None:
-    from benchmarks import render_bench
+    from benchmarks import bench_render
 
-    result = render_bench.main(["--steps", "5", "--repeats", "1", *(f"{k}={v}" for k, v in TINY.items())])
+    result = bench_render.main(["--steps", "5", "--repeats", "1", *(f"{k}={v}" for k, v in TINY.items())])
     assert result["frames_per_env_step"] == pytest.approx(result["frames_per_s"] / result["env_steps_per_s"])
     assert 0.0 < result["frames_share_of_recording"] < 1.0
     assert "frames per env step" in capsys.readouterr().out

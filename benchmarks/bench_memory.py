@@ -1,4 +1,4 @@
-"""Peak memory of a short training run, in its own process (``python -m benchmarks.memory_probe``).
+"""Peak memory of a short HMCD training run, in its own process (``python -m benchmarks.bench_memory``).
 
 Prints one JSON line: the peak RSS (``VmHWM``) after the imports, after building the learner and after
 ``learn``, the replay buffer's array sizes (what it actually stores) against the formula
@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import subprocess
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 
@@ -34,6 +36,36 @@ def _max_rss_bytes() -> int:
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * scale
 
 
+def memory_section(timesteps: int, buffer_size: int, learning_starts: int, timeout_s: float) -> dict[str, Any]:
+    """The suite's ``memory`` section: :func:`main` in a fresh process (its peak RSS is the run's alone)."""
+    command = [
+        sys.executable,
+        "-m",
+        "benchmarks.bench_memory",
+        "--timesteps",
+        str(timesteps),
+        "--buffer-size",
+        str(buffer_size),
+        "--learning-starts",
+        str(learning_starts),
+    ]
+    try:
+        done = subprocess.run(
+            command,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            check=False,
+            cwd=Path(__file__).resolve().parent.parent,
+        )
+    except subprocess.TimeoutExpired:
+        return {"status": "error", "note": f"memory probe exceeded {timeout_s} s", "command": " ".join(command)}
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    if done.returncode != 0 or not lines:
+        return {"status": "error", "note": (done.stderr or done.stdout)[-2000:], "command": " ".join(command)}
+    return {"status": "ok", **json.loads(lines[-1]), "command": " ".join(command[1:])}
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--timesteps", type=int, default=1500)
@@ -51,18 +83,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     import star_ris_uvaa
 
     torch.set_num_threads(args.threads)
-    algorithm_class: Any
-    try:
-        from sb3_hmcd import HMCD
+    from sb3_hmcd import HMCD
 
-        algorithm_class, algorithm = HMCD, "HMCD"
-    except ImportError:  # the algorithms are not there yet: measure SB3's SAC and say so
-        from stable_baselines3 import SAC
-
-        algorithm_class, algorithm = SAC, "SAC"
     rss_imports = _max_rss_bytes()
     env = gymnasium.make(star_ris_uvaa.ENV_ID)
-    model = algorithm_class(
+    model = HMCD(
         "MlpPolicy",
         env,
         buffer_size=args.buffer_size,
@@ -85,7 +110,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     per_agent = 1 if "agent_rewards" in arrays else 0
     formula = buffer.buffer_size * buffer.n_envs * (2 * obs_dim + act_dim + 3 + per_agent * n_agents) * 4
     result = {
-        "algorithm": algorithm,
+        "algorithm": "HMCD",
         "timesteps": args.timesteps,
         "gradient_steps": max(0, args.timesteps - args.learning_starts),
         "hidden": args.hidden,

@@ -1,6 +1,6 @@
 """What rendering costs next to the simulator: env steps/s, frames/s, their ratio, a recorded episode.
 
-Usage: ``python -m benchmarks.render_bench [--steps 400] [--repeats 5] [key=value ...]`` (the keys are
+Usage: ``python -m benchmarks.bench_render [--steps 400] [--repeats 5] [key=value ...]`` (the keys are
 :class:`star_ris_uvaa.ScenarioConfig` overrides; default: the paper's scenario).
 
 Prints and returns
