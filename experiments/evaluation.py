@@ -65,8 +65,13 @@ def evaluate(
             recorder.step(info, env.unwrapped.to_physical(action)[:, 0])  # type: ignore[attr-defined]
             uavs.append(info["uav_positions"])
             users.append(info["user_positions"])
-        episode = {"seed": seed, "episode_reward": reward_sum, **metrics.summary(),
-                   "uav_positions": np.stack(uavs), "user_positions": np.stack(users)}  # fmt: skip
+        episode = {
+            "seed": seed,
+            "episode_reward": reward_sum,
+            **metrics.summary(),
+            "uav_positions": np.stack(uavs),
+            "user_positions": np.stack(users),
+        }
         if record_folder is not None:
             episode["episode_file"] = str(recorder.save(Path(record_folder) / f"episode_seed{seed}.npz", seed=seed))
         episodes.append(episode)
@@ -74,8 +79,14 @@ def evaluate(
     return episodes
 
 
-COLUMNS = [("rate_mbps", "sum rate Mbit/s"), ("rate_k_mbps", "K Mbit/s"), ("rate_j_mbps", "J Mbit/s"),
-           ("energy_kj", "energy kJ/episode"), ("qos_rate", "QoS met"), ("episode_reward", "reward")]  # fmt: skip
+COLUMNS = [
+    ("rate_mbps", "sum rate Mbit/s"),
+    ("rate_k_mbps", "K Mbit/s"),
+    ("rate_j_mbps", "J Mbit/s"),
+    ("energy_kj", "energy kJ/episode"),
+    ("qos_rate", "QoS met"),
+    ("episode_reward", "reward"),
+]
 
 
 def summarise(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float]]:

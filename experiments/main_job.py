@@ -44,10 +44,29 @@ def train_hmcd(
     out: Path, timesteps: int, seed: int, env_kwargs: dict[str, Any], threads: int, track: bool = False
 ) -> tuple[Path, float]:
     """Train through :func:`sb3_hmcd.train.main` (rl_zoo3's loop); return the run folder and the wall time (s)."""
-    args = ["--algo", "hmcd", "--conf-file", str(CONFIG), "-n", str(timesteps), "--seed", str(seed),
-            "-f", str(out / "logs"), "-tb", str(out / "tensorboard"), "-P", "--verbose", "0",
-            "--eval-freq", str(max(timesteps // 5, 1)), "--eval-episodes", "2",
-            "--num-threads", str(threads)]  # fmt: skip
+    args = [
+        "--algo",
+        "hmcd",
+        "--conf-file",
+        str(CONFIG),
+        "-n",
+        str(timesteps),
+        "--seed",
+        str(seed),
+        "-f",
+        str(out / "logs"),
+        "-tb",
+        str(out / "tensorboard"),
+        "-P",
+        "--verbose",
+        "0",
+        "--eval-freq",
+        str(max(timesteps // 5, 1)),
+        "--eval-episodes",
+        "2",
+        "--num-threads",
+        str(threads),
+    ]
     if env_kwargs:
         args += ["--env-kwargs", *(f"{key}:{value!r}" for key, value in env_kwargs.items())]
     if track:
@@ -79,8 +98,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     env_kwargs = parse_overrides(args.overrides)
     out: Path = args.out
 
-    print(f"== main job: HMCD on {star_ris_uvaa.ENV_ID} {env_kwargs or '(default scenario)'}, "
-          f"{args.timesteps} training slots (paper: 300000), seed {args.seed} ==")  # fmt: skip
+    print(
+        f"== main job: HMCD on {star_ris_uvaa.ENV_ID} {env_kwargs or '(default scenario)'}, "
+        f"{args.timesteps} training slots (paper: 300000), seed {args.seed} =="
+    )
     run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track)
     print(f"trained in {train_seconds:.0f} s ({args.timesteps / train_seconds:.1f} slots/s); run folder {run}")
 
@@ -99,29 +120,44 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     differences = {name: paired_difference(results["HMCD"], episodes) for name, episodes in results.items()}
     del differences["HMCD"]
     for name, difference in differences.items():
-        print(f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
-              f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by seed)")  # fmt: skip
+        print(
+            f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
+            f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by seed)"
+        )
 
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
     config = env.config  # type: ignore[attr-defined]
     curve_path = out / "learning_curve.png"
     evaluations = np.load(run / "evaluations.npz")
     plot_learning_curve(
-        read_episodes(run / "episodes.csv"), curve_path,
+        read_episodes(run / "episodes.csv"),
+        curve_path,
         evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
-        baselines={f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
-                   for name in ("RandomAgent", "hover", "toward_ris")},
+        baselines={
+            f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
+            for name in ("RandomAgent", "hover", "toward_ris")
+        },
         title=f"HMCD, {args.timesteps} training slots (seed {args.seed})",
-    )  # fmt: skip
+    )
     trajectory_path = plot_trajectories(
-        {name: episodes[0]["uav_positions"] for name, episodes in results.items()}, out / "trajectories.png",
-        area_x=config.uav_area_x_m, area_y=config.uav_area_y_m, ris_xy=tuple(config.ris_center_m[:2]),
+        {name: episodes[0]["uav_positions"] for name, episodes in results.items()},
+        out / "trajectories.png",
+        area_x=config.uav_area_x_m,
+        area_y=config.uav_area_y_m,
+        ris_xy=tuple(config.ris_center_m[:2]),
         users={name: episodes[0]["user_positions"] for name, episodes in results.items()},
         title=f"Top view, evaluation episode seed {seeds[0]}",
-    )  # fmt: skip
-    report = {"timesteps": args.timesteps, "seed": args.seed, "train_seconds": train_seconds, "run": str(run),
-              "eval_seeds": seeds, "env_kwargs": env_kwargs, "summary": summaries,
-              "hmcd_minus": differences}  # fmt: skip
+    )
+    report = {
+        "timesteps": args.timesteps,
+        "seed": args.seed,
+        "train_seconds": train_seconds,
+        "run": str(run),
+        "eval_seeds": seeds,
+        "env_kwargs": env_kwargs,
+        "summary": summaries,
+        "hmcd_minus": differences,
+    }
     (out / "results.json").write_text(json.dumps(report, indent=2, default=str))
     print(f"learning curve:  {curve_path}\ntrajectories:    {trajectory_path}\nresults:         {out / 'results.json'}")
     print(f"model and logs:  {run}\ntensorboard:     tensorboard --logdir {out / 'tensorboard'}")

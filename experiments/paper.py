@@ -31,7 +31,7 @@ following word.
 
 Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
 ``--param`` overrides them like rl_zoo3's ``-params``. The figures, their default budgets, seeds,
-algorithms and swept values are the registry :data:`experiments.paper_figures.FIGURES`. The budgets are
+algorithms and swept values are the registry :data:`experiments.figures.FIGURES`. The budgets are
 CPU-sized (docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
 ``n_timesteps``), so the figures show the start of learning, not the paper's converged policies.
 Each figure writes ``<out>/<figure>/results.json`` (every plotted number, settings, seeds, budgets, wall
@@ -57,7 +57,8 @@ import torch as th
 
 from experiments.algorithms import PAPER_ALGOS
 from experiments.cli import parse_overrides
-from experiments.paper_figures import FIGURES, Settings, run_figure
+from experiments.figures import FIGURES, run_figure
+from experiments.paper_figures import Settings
 from experiments.paper_runs import paper_timesteps
 
 #: Smoke setting of ``--quick`` (tests): a tiny scenario, learning after 50 slots, 100-slot runs.
@@ -77,16 +78,22 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--eval-episodes", type=int, help="evaluation episodes per policy (default 5; quick 2)")
     common.add_argument("--algos", nargs="+", choices=PAPER_ALGOS, help="algorithms (default: the figure's)")
     common.add_argument("--values", type=float, nargs="+", help="swept values (lr, gamma, N_M, N_S)")
-    common.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                        help="hyperparameter override of the learners, repeatable (like rl_zoo3 -params)")  # fmt: skip
+    common.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="hyperparameter override of the learners, repeatable (like rl_zoo3 -params)",
+    )
     common.add_argument("--window", type=int, default=5, help="moving-average window of the curves (episodes)")
     common.add_argument("--out", type=Path, default=Path("outputs/paper"), help="output root")
     common.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest on 2 shared cores)")
     common.add_argument("--save-models", action="store_true", help="save the trained models under <out>/models")
     common.add_argument("--quick", action="store_true", help="tiny smoke setting (tests): 3 UAVs, 2 x 3 RIS, 100 slots")
     common.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
-    parser = argparse.ArgumentParser(prog="python -m experiments.paper", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.paper", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     commands = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
     report = commands.add_parser("report", help="rebuild docs/results.md and its figures from result files")
     report.add_argument("--results", type=Path, help="root of the result files (default: results/)")
@@ -116,12 +123,23 @@ def settings_from_args(args: argparse.Namespace, argv: Sequence[str]) -> Setting
     eval_episodes = args.eval_episodes or (QUICK_EVAL_EPISODES if args.quick else 5)
     values = args.values or list(defaults.quick_values if args.quick else defaults.values)
     return Settings(
-        figure=args.figure, out=args.out / args.figure, timesteps=timesteps, seeds=list(seeds),
-        eval_episodes=eval_episodes, algos=list(args.algos or defaults.algos), values=[float(v) for v in values],
-        env_kwargs=env_kwargs, params=params, window=args.window, quick=args.quick, save_models=args.save_models,
-        model=getattr(args, "model", None), eval_seed=getattr(args, "eval_seed", None), threads=args.threads,
+        figure=args.figure,
+        out=args.out / args.figure,
+        timesteps=timesteps,
+        seeds=list(seeds),
+        eval_episodes=eval_episodes,
+        algos=list(args.algos or defaults.algos),
+        values=[float(v) for v in values],
+        env_kwargs=env_kwargs,
+        params=params,
+        window=args.window,
+        quick=args.quick,
+        save_models=args.save_models,
+        model=getattr(args, "model", None),
+        eval_seed=getattr(args, "eval_seed", None),
+        threads=args.threads,
         argv=list(argv),
-    )  # fmt: skip
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -131,19 +149,29 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     if args.figure == "report":
         from experiments.report import main as build_report
 
-        return build_report([*(["--results", str(args.results)] if args.results else []),
-                       *(["--docs", str(args.docs)] if args.docs else [])])  # fmt: skip
+        return build_report(
+            [
+                *(["--results", str(args.results)] if args.results else []),
+                *(["--docs", str(args.docs)] if args.docs else []),
+            ]
+        )
     settings = settings_from_args(args, argv)
     th.set_num_threads(settings.threads)
     print(f"== {settings.figure}: {FIGURES[settings.figure].help} ==")
     budgets = {algo: settings.budget(algo) for algo in settings.algos if algo != "random"}
-    print(f"scenario {settings.env_kwargs or '(default)'}, seeds {settings.seeds}, training slots per run "
-          f"{budgets or '-'} (paper: {paper_timesteps('hmcd')}), {settings.eval_episodes} evaluation "
-          "episodes")  # fmt: skip
+    print(
+        f"scenario {settings.env_kwargs or '(default)'}, seeds {settings.seeds}, training slots per run "
+        f"{budgets or '-'} (paper: {paper_timesteps('hmcd')}), {settings.eval_episodes} evaluation "
+        "episodes"
+    )
     start = time.perf_counter()
     report = run_figure(settings)
-    report = {"figure": settings.figure, "settings": settings.to_json(), **report,
-              "wall_seconds": time.perf_counter() - start}  # fmt: skip
+    report = {
+        "figure": settings.figure,
+        "settings": settings.to_json(),
+        **report,
+        "wall_seconds": time.perf_counter() - start,
+    }
     settings.out.mkdir(parents=True, exist_ok=True)
     results = settings.out / "results.json"
     results.write_text(json.dumps(report, indent=2, default=str))

@@ -2,9 +2,8 @@
 
 Each function trains and evaluates what its figure needs with :mod:`experiments.paper_runs`, draws the
 PNG with :mod:`experiments.plotting` and returns the report that :func:`experiments.paper.main` writes to
-``results.json`` (``png`` and a printable ``table`` included). :data:`FIGURES`, the registry of the figures
-(one :class:`Figure` each: subcommand, paper figure, function, defaults), is what :mod:`experiments.paper`
-builds its command line from: a new figure is a function here and one entry there.
+``results.json`` (``png`` and a printable ``table`` included). The registry
+:data:`experiments.figures.FIGURES` names them: a new figure is a function here and one entry there.
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.algorithms import COLOURS, LABELS, PAPER_ALGOS, algorithm_class
+from experiments.algorithms import COLOURS, LABELS, algorithm_class
 from experiments.evaluation import eval_seeds, evaluate, format_table, pooled_summary, summarise
 from experiments.paper_runs import (
     Run,
@@ -42,7 +41,7 @@ ENERGY = ("energy_kj", "total UAV energy per episode (kJ)")
 class Settings:
     """Everything one figure run depends on (written to its ``results.json``).
 
-    :ivar figure: one of :data:`FIGURES`.
+    :ivar figure: one of :data:`experiments.figures.FIGURES`.
     :ivar out: the figure's folder.
     :ivar timesteps: slots per training run; None = each algorithm's config ``n_timesteps``.
     :ivar seeds: training seeds.
@@ -165,19 +164,35 @@ def _convergence(settings: Settings, variants: Sequence[tuple[str, str, dict[str
     starts = sorted({int(params.get("learning_starts", 0)) for params in hyperparams.values()})
     vlines = {f"learning starts ({value} slots)": value / horizon + 0.5 for value in starts if value > 0}
     png = plot_convergence(
-        {label: {"x": c["episodes"], "mean": c["reward_mean"], "low": c["reward_low"], "high": c["reward_high"]}
-         for label, c in curves.items()},
-        settings.out / f"{settings.figure}.png", baselines=baselines, vlines=vlines, colours=COLOURS,
-        ylabel=f"episode reward (team, eq. 21; mean of {settings.window})", title=title,
-    )  # fmt: skip
+        {
+            label: {"x": c["episodes"], "mean": c["reward_mean"], "low": c["reward_low"], "high": c["reward_high"]}
+            for label, c in curves.items()
+        },
+        settings.out / f"{settings.figure}.png",
+        baselines=baselines,
+        vlines=vlines,
+        colours=COLOURS,
+        ylabel=f"episode reward (team, eq. 21; mean of {settings.window})",
+        title=title,
+    )
     lines = [f"{'run':<24}{'final training reward':>26}{'train s/run':>14}"]
     for label, curve in curves.items():
-        lines.append(f"{label:<24}{curve['reward_mean'][-1]:>15.2f} +- {curve['reward_std'][-1]:<7.2f}"
-                     f"{np.mean(seconds[label]):>14.0f}")  # fmt: skip
+        lines.append(
+            f"{label:<24}{curve['reward_mean'][-1]:>15.2f} +- {curve['reward_std'][-1]:<7.2f}"
+            f"{np.mean(seconds[label]):>14.0f}"
+        )
     table = "\n".join([*lines, format_table(evaluation, len(seeds) * len(settings.seeds))])
-    return {"curves": curves, "evaluation": evaluation, "eval_seeds": seeds, "train_seconds": seconds,
-            "hyperparams": hyperparams, "models": models, "vlines": vlines, "png": str(png),
-            "table": table}  # fmt: skip
+    return {
+        "curves": curves,
+        "evaluation": evaluation,
+        "eval_seeds": seeds,
+        "train_seconds": seconds,
+        "hyperparams": hyperparams,
+        "models": models,
+        "vlines": vlines,
+        "png": str(png),
+        "table": table,
+    }
 
 
 def convergence(settings: Settings) -> dict[str, Any]:
@@ -210,9 +225,12 @@ def discount(settings: Settings) -> dict[str, Any]:
 
 # --------------------------------------------------------------------------- Figs. 3-5: scenario sweeps
 def _scenario_sweep(
-    settings: Settings, scenario_of: Callable[[float], dict[str, Any]], xlabel: str,
-    panels: Sequence[tuple[str, str]], title: str,
-) -> dict[str, Any]:  # fmt: skip
+    settings: Settings,
+    scenario_of: Callable[[float], dict[str, Any]],
+    xlabel: str,
+    panels: Sequence[tuple[str, str]],
+    title: str,
+) -> dict[str, Any]:
     """Train and evaluate every algorithm at every swept value; grouped bars of the evaluation metrics."""
     seeds = eval_seeds(settings.eval_episodes)
     labels = [LABELS[algo] for algo in settings.algos]
@@ -239,30 +257,54 @@ def _scenario_sweep(
                 series[label][key]["std"].append(summary[key]["std"])
                 series[label][key]["low"].append(ci["mean_low"])
                 series[label][key]["high"].append(ci["mean_high"])
-            points.append({
-                "value": value, "algo": algo, "label": label, "env_kwargs": env_kwargs, "train_seconds": seconds,
-                "env_n_uavs": config.n_uavs, "env_ris_rows": config.ris_rows, "env_ris_cols": config.ris_cols,
-                "env_ris_elements": config.ris_rows * config.ris_cols, "summary": summary,
-                "per_seed": {key: [summarise(e)[key]["mean"] for e in episodes] for key, _ in panels},
-            })  # fmt: skip
+            points.append(
+                {
+                    "value": value,
+                    "algo": algo,
+                    "label": label,
+                    "env_kwargs": env_kwargs,
+                    "train_seconds": seconds,
+                    "env_n_uavs": config.n_uavs,
+                    "env_ris_rows": config.ris_rows,
+                    "env_ris_cols": config.ris_cols,
+                    "env_ris_elements": config.ris_rows * config.ris_cols,
+                    "summary": summary,
+                    "per_seed": {key: [summarise(e)[key]["mean"] for e in episodes] for key, _ in panels},
+                }
+            )
     png = plot_sweep(settings.values, series, settings.out / f"{settings.figure}.png", panels, xlabel, title, COLOURS)
     header = f"{'policy':<10}" + "".join(f"{f'{xlabel.split()[0]} = {value:g}':>24}" for value in settings.values)
-    lines = [f"evaluation on {len(seeds)} episodes x {len(settings.seeds)} seed(s): "
-             + ", ".join(name for _, name in panels), header]  # fmt: skip
+    lines = [
+        f"evaluation on {len(seeds)} episodes x {len(settings.seeds)} seed(s): "
+        + ", ".join(name for _, name in panels),
+        header,
+    ]
     for label in labels:
         means = [series[label][key]["mean"] for key, _ in panels]
         cells = ["/".join(f"{values[i]:.2f}" for values in means) for i in range(len(settings.values))]
         lines.append(f"{label:<10}" + "".join(f"{cell:>24}" for cell in cells))
-    return {"x": settings.values, "xlabel": xlabel, "series": series, "points": points, "eval_seeds": seeds,
-            "png": str(png), "table": "\n".join(lines)}  # fmt: skip
+    return {
+        "x": settings.values,
+        "xlabel": xlabel,
+        "series": series,
+        "points": points,
+        "eval_seeds": seeds,
+        "png": str(png),
+        "table": "\n".join(lines),
+    }
 
 
 def uav_count(settings: Settings) -> dict[str, Any]:
     """Figs. 3-4: sum rate and total UAV energy against N_M (``n_uavs`` = each of ``settings.values``)."""
     if any(value != int(value) or value < 1 for value in settings.values):
         raise SystemExit(f"N_M values {settings.values} must be positive integers")
-    return _scenario_sweep(settings, lambda value: {"n_uavs": int(value)}, "N_M (UAVs)", [RATE, ENERGY],
-                           "Figs. 3-4: sum rate and UAV energy against the number of UAVs")  # fmt: skip
+    return _scenario_sweep(
+        settings,
+        lambda value: {"n_uavs": int(value)},
+        "N_M (UAVs)",
+        [RATE, ENERGY],
+        "Figs. 3-4: sum rate and UAV energy against the number of UAVs",
+    )
 
 
 def ris_size(settings: Settings) -> dict[str, Any]:
@@ -271,8 +313,13 @@ def ris_size(settings: Settings) -> dict[str, Any]:
     bad = [value for value in settings.values if value % cols]
     if bad:
         raise SystemExit(f"N_S values {bad} are not multiples of ris_cols = {cols}")
-    return _scenario_sweep(settings, lambda value: {"ris_rows": int(value) // cols, "ris_cols": cols},
-                           "N_S (STAR-RIS elements)", [RATE], "Fig. 5: sum rate against the STAR-RIS size")  # fmt: skip
+    return _scenario_sweep(
+        settings,
+        lambda value: {"ris_rows": int(value) // cols, "ris_cols": cols},
+        "N_S (STAR-RIS elements)",
+        [RATE],
+        "Fig. 5: sum rate against the STAR-RIS size",
+    )
 
 
 # --------------------------------------------------------------------------- Fig. 6: trajectories
@@ -293,131 +340,49 @@ def trajectory(settings: Settings) -> dict[str, Any]:
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
     config = env.unwrapped.config  # type: ignore[attr-defined]
     if model.observation_space.shape != env.observation_space.shape:
-        raise SystemExit(f"model {source} expects observations {model.observation_space.shape}, the scenario "
-                         f"{env_kwargs} gives {env.observation_space.shape}: pass its n_uavs=... override")  # fmt: skip
+        raise SystemExit(
+            f"model {source} expects observations {model.observation_space.shape}, the scenario "
+            f"{env_kwargs} gives {env.observation_space.shape}: pass its n_uavs=... override"
+        )
     seed = eval_seeds(1)[0] if settings.eval_seed is None else settings.eval_seed
     episode = evaluate(model, env_kwargs, [seed], record_folder=settings.out)[0]
     episode_file = episode.pop("episode_file")
-    html = write_episode_html(episode_file, settings.out / f"{settings.figure}.html",
-                              title=f"{LABELS[algo]}, evaluation episode seed {seed} ({source})")  # fmt: skip
+    html = write_episode_html(
+        episode_file,
+        settings.out / f"{settings.figure}.html",
+        title=f"{LABELS[algo]}, evaluation episode seed {seed} ({source})",
+    )
     uavs, users = episode.pop("uav_positions"), episode.pop("user_positions")
     distance = np.linalg.norm(uavs[..., :2] - np.asarray(config.ris_center_m[:2]), axis=-1).mean(axis=1)
     png = plot_trajectories_3d(
-        uavs, settings.out / f"{settings.figure}.png", area_x=config.uav_area_x_m, area_y=config.uav_area_y_m,
-        altitude=config.uav_altitude_m, ris_center=tuple(config.ris_center_m), users=users,
+        uavs,
+        settings.out / f"{settings.figure}.png",
+        area_x=config.uav_area_x_m,
+        area_y=config.uav_area_y_m,
+        altitude=config.uav_altitude_m,
+        ris_center=tuple(config.ris_center_m),
+        users=users,
         title=f"Fig. 6: {LABELS[algo]} trajectories, evaluation episode seed {seed} ({source})",
-    )  # fmt: skip
-    table = (f"{LABELS[algo]} episode (seed {seed}): reward {episode['episode_reward']:.2f}, sum rate "
-             f"{episode['rate_mbps']:.3f} Mbit/s, energy {episode['energy_kj']:.1f} kJ; mean horizontal distance "
-             f"to the STAR-RIS {distance[0]:.1f} m at the start, {distance[-1]:.1f} m at the end")  # fmt: skip
-    return {"model": str(source), "algo": algo, "env_kwargs": env_kwargs, "eval_seed": seed,
-            "train_seconds": train_seconds, "episode": episode, "uav_positions": uavs.tolist(),
-            "user_positions": users.tolist(), "mean_distance_to_ris_m": distance.tolist(),
-            "flight_box": {"x": config.uav_area_x_m, "y": config.uav_area_y_m, "z": config.uav_altitude_m},
-            "ris_center_m": list(config.ris_center_m), "png": str(png), "episode_file": episode_file,
-            "html": str(html), "table": table}  # fmt: skip
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One figure of the paper: its subcommand, what it reproduces, the function that makes it, its defaults.
-
-    The figure writes ``<out>/<name>/<name>.png`` and ``<out>/<name>/results.json`` (and, for
-    ``trajectory``, ``<name>.html`` with its episode file) through :func:`experiments.paper.main`.
-
-    :ivar name: subcommand of :mod:`experiments.paper` and output folder.
-    :ivar paper: the paper's figure (``Fig. 2(c)``).
-    :ivar summary: what it shows (the subcommand's help, after ``paper``).
-    :ivar run: trains, evaluates and plots; returns the report (``png`` and a printable ``table`` included).
-    :ivar timesteps: CPU-sized default of the slots per training run.
-    :ivar seeds: default training seeds (``--quick``: the first).
-    :ivar algos: default algorithms (rl_zoo3 names).
-    :ivar values: default swept values; ``quick_values`` those of ``--quick``.
-    :ivar takes_model: whether the subcommand plots a given model (``--model``, ``--eval-seed``).
-    """
-
-    name: str
-    paper: str
-    summary: str
-    run: Callable[[Settings], dict[str, Any]]
-    timesteps: int
-    seeds: tuple[int, ...]
-    algos: tuple[str, ...]
-    values: tuple[float, ...] = ()
-    quick_values: tuple[float, ...] = ()
-    takes_model: bool = False
-
-    @property
-    def help(self) -> str:
-        """One line: the paper's figure and what it shows."""
-        return f"{self.paper}: {self.summary}"
-
-
-_CONVERGENCE = "training episode reward of HMCD, MASAC, MADDPG, SAL (Random evaluated)"
-#: Every figure by subcommand. The learners start learning after the configs' ``learning_starts`` = 1,000
-#: random slots, so the default budgets give 2-10 learning episodes.
-FIGURES: dict[str, Figure] = {
-    figure.name: figure
-    for figure in (
-        Figure("convergence", "Fig. 2(c)", _CONVERGENCE, convergence, 2000, (0, 1), PAPER_ALGOS),
-        Figure(
-            "lr",
-            "Fig. 2(a)",
-            "HMCD convergence for several learning rates",
-            learning_rate,
-            2000,
-            (0, 1),
-            ("hmcd",),
-            (7e-4, 3e-3, 1e-4),
-            (7e-4, 3e-3, 1e-4),
-        ),
-        Figure(
-            "gamma",
-            "Fig. 2(b)",
-            "HMCD convergence for several discount factors",
-            discount,
-            2000,
-            (0, 1),
-            ("hmcd",),
-            (0.90, 0.99, 0.999),
-            (0.90, 0.99, 0.999),
-        ),
-        Figure(
-            "uav_count",
-            "Figs. 3-4",
-            "average sum rate and total UAV energy per episode against the number of UAVs N_M",
-            uav_count,
-            1200,
-            (0,),
-            PAPER_ALGOS,
-            (4, 8, 12, 16),
-            (2, 3),
-        ),
-        Figure(
-            "ris_size",
-            "Fig. 5",
-            "average sum rate against the number of STAR-RIS elements N_S",
-            ris_size,
-            1200,
-            (0,),
-            PAPER_ALGOS,
-            (60, 70, 80, 90, 100),
-            (6, 9),
-        ),
-        Figure(
-            "trajectory",
-            "Fig. 6",
-            "3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
-            trajectory,
-            2000,
-            (0,),
-            ("hmcd",),
-            takes_model=True,
-        ),
     )
-}
-
-
-def run_figure(settings: Settings) -> dict[str, Any]:
-    """Run the figure named by ``settings.figure``."""
-    return FIGURES[settings.figure].run(settings)
+    table = (
+        f"{LABELS[algo]} episode (seed {seed}): reward {episode['episode_reward']:.2f}, sum rate "
+        f"{episode['rate_mbps']:.3f} Mbit/s, energy {episode['energy_kj']:.1f} kJ; mean horizontal distance "
+        f"to the STAR-RIS {distance[0]:.1f} m at the start, {distance[-1]:.1f} m at the end"
+    )
+    return {
+        "model": str(source),
+        "algo": algo,
+        "env_kwargs": env_kwargs,
+        "eval_seed": seed,
+        "train_seconds": train_seconds,
+        "episode": episode,
+        "uav_positions": uavs.tolist(),
+        "user_positions": users.tolist(),
+        "mean_distance_to_ris_m": distance.tolist(),
+        "flight_box": {"x": config.uav_area_x_m, "y": config.uav_area_y_m, "z": config.uav_altitude_m},
+        "ris_center_m": list(config.ris_center_m),
+        "png": str(png),
+        "episode_file": episode_file,
+        "html": str(html),
+        "table": table,
+    }

@@ -46,8 +46,18 @@ CONFIG_DIR = TRAIN_CONFIG_DIR
 DROPPED_KEYS = frozenset({"n_timesteps", "callback", "policy"})
 #: rl_zoo3 keys that change the env or its wrappers; the paper's configs use none, so they are refused
 #: rather than silently ignored.
-UNSUPPORTED_KEYS = frozenset({"n_envs", "normalize", "env_wrapper", "vec_env_wrapper", "frame_stack",
-                              "monitor_kwargs", "noise_type", "noise_std"})  # fmt: skip
+UNSUPPORTED_KEYS = frozenset(
+    {
+        "n_envs",
+        "normalize",
+        "env_wrapper",
+        "vec_env_wrapper",
+        "frame_stack",
+        "monitor_kwargs",
+        "noise_type",
+        "noise_std",
+    }
+)
 
 
 def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:

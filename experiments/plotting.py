@@ -69,8 +69,13 @@ def plot_learning_curve(
         axis.plot(steps, values, color="tab:blue", alpha=0.3, lw=1, label="HMCD, each episode")
         axis.plot(steps, moving_average(values, window), color="tab:blue", lw=2, label=f"HMCD, mean of {window}")
         if key == "episode_reward" and evaluations is not None and len(evaluations["timesteps"]):
-            axis.plot(evaluations["timesteps"], evaluations["mean_reward"], "o-", color="tab:green",
-                      label="HMCD, evaluation (deterministic)")  # fmt: skip
+            axis.plot(
+                evaluations["timesteps"],
+                evaluations["mean_reward"],
+                "o-",
+                color="tab:green",
+                label="HMCD, evaluation (deterministic)",
+            )
         for (name, values_by_key), colour in zip((baselines or {}).items(), ["tab:red", "tab:orange", "tab:gray"]):
             if key in values_by_key:
                 axis.axhline(values_by_key[key], color=colour, ls="--", label=name)
@@ -103,8 +108,9 @@ def plot_trajectories(
     :return: the written path.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(trajectories), figsize=(4.5 * len(trajectories), 6.5), squeeze=False,
-                             constrained_layout=True)  # fmt: skip
+    fig, axes = plt.subplots(
+        1, len(trajectories), figsize=(4.5 * len(trajectories), 6.5), squeeze=False, constrained_layout=True
+    )
     for axis, (label, positions) in zip(axes[0], trajectories.items()):
         track = users.get(label) if users is not None else None
         _draw_top_view(plt, axis, positions, area_x, area_y, ris_xy, track)
@@ -137,8 +143,17 @@ def _draw_top_view(
 ) -> None:
     """One top-view panel: flight area, UAV tracks (circles start, squares end), user tracks, STAR-RIS."""
     positions = np.asarray(positions, dtype=float)
-    axis.add_patch(plt.Rectangle((area_x[0], area_y[0]), area_x[1] - area_x[0], area_y[1] - area_y[0],
-                                 fill=False, ls="--", color="gray", label="flight area"))  # fmt: skip
+    axis.add_patch(
+        plt.Rectangle(
+            (area_x[0], area_y[0]),
+            area_x[1] - area_x[0],
+            area_y[1] - area_y[0],
+            fill=False,
+            ls="--",
+            color="gray",
+            label="flight area",
+        )
+    )
     colours = plt.cm.viridis(np.linspace(0, 1, positions.shape[1]))
     for m in range(positions.shape[1]):
         axis.plot(positions[:, m, 0], positions[:, m, 1], color=colours[m], lw=1.2)
@@ -242,8 +257,7 @@ def plot_sweep(
     :return: the written path.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False,
-                             constrained_layout=True)  # fmt: skip
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False, constrained_layout=True)
     groups = np.arange(len(x))
     width = 0.8 / max(len(series), 1)
     for axis, (metric, ylabel) in zip(axes[0], panels):
@@ -252,8 +266,9 @@ def plot_sweep(
             offsets = groups - 0.4 + width * (index + 0.5)
             mean = np.asarray(metrics[metric]["mean"], dtype=float)
             low, high = _band(metrics[metric], mean)
-            axis.bar(offsets, mean, width, yerr=np.stack([mean - low, high - mean]), color=colour, capsize=2,
-                     label=label)  # fmt: skip
+            axis.bar(
+                offsets, mean, width, yerr=np.stack([mean - low, high - mean]), color=colour, capsize=2, label=label
+            )
         axis.set_xticks(groups, list(ticks) if ticks is not None else [f"{value:g}" for value in x])
         axis.set_xlabel(xlabel)
         axis.set_ylabel(ylabel)

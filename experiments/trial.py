@@ -202,11 +202,19 @@ def progress_metrics(
     spec: TrialSpec, timesteps: int, history: Sequence[Mapping[str, float]], curve: Sequence[Mapping[str, float]]
 ) -> dict[str, Any]:
     """What a trial reports while it runs: slots done, the last training episode, the last curve point."""
-    metrics: dict[str, Any] = {"timesteps": int(timesteps), "progress": timesteps / max(spec.timesteps, 1),
-                               "episodes": len(history)}  # fmt: skip
+    metrics: dict[str, Any] = {
+        "timesteps": int(timesteps),
+        "progress": timesteps / max(spec.timesteps, 1),
+        "episodes": len(history),
+    }
     if history:
-        metrics.update({f"train_{key}": float(history[-1][key]) for key in ("episode_reward", "rate_mbps", "energy_kj")
-                        if key in history[-1]})  # fmt: skip
+        metrics.update(
+            {
+                f"train_{key}": float(history[-1][key])
+                for key in ("episode_reward", "rate_mbps", "energy_kj")
+                if key in history[-1]
+            }
+        )
     if curve:
         metrics.update({f"eval_{key}": float(value) for key, value in curve[-1].items() if key != "timesteps"})
     return metrics
@@ -252,8 +260,9 @@ def run_trial(
         if report is not None:
             report(progress_metrics(spec, int(point["timesteps"]), metrics.history, curve.points), None)
 
-    curve = EvaluationCurveCallback(lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every,
-                                    on_point)  # fmt: skip
+    curve = EvaluationCurveCallback(
+        lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every, on_point
+    )
     earlier_seconds, resumed_at = 0.0, []
     found = checkpoint_folder(checkpoint_dir) if checkpoint_every and spec.trained and checkpoint_dir else None
     if found is not None:
@@ -273,12 +282,21 @@ def run_trial(
             folder = checkpoint_dir or Path(scratch) / "checkpoint"
             while model.num_timesteps < spec.timesteps:
                 stop = min((model.num_timesteps // every + 1) * every, spec.timesteps)
-                model.learn(stop - model.num_timesteps, callback=callbacks, tb_log_name=spec.run_name,
-                            reset_num_timesteps=model.num_timesteps == 0)  # fmt: skip
+                model.learn(
+                    stop - model.num_timesteps,
+                    callback=callbacks,
+                    tb_log_name=spec.run_name,
+                    reset_num_timesteps=model.num_timesteps == 0,
+                )
                 if checkpoint_every and model.num_timesteps < spec.timesteps:
                     seconds = earlier_seconds + time.perf_counter() - start
-                    extra = {"spec": asdict(spec), "history": metrics.history, "curve": curve.points,
-                             "train_seconds": seconds, "resumed_at": resumed_at}  # fmt: skip
+                    extra = {
+                        "spec": asdict(spec),
+                        "history": metrics.history,
+                        "curve": curve.points,
+                        "train_seconds": seconds,
+                        "resumed_at": resumed_at,
+                    }
                     save_checkpoint(folder, model, extra)
                     if report is not None:
                         report(progress_metrics(spec, model.num_timesteps, metrics.history, curve.points), folder)
@@ -330,11 +348,25 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--save-model", action="store_true", help="save the trained model as OUT/model.zip")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
-    spec = TrialSpec(args.algo, args.seed, args.timesteps, parse_overrides(args.env), parse_overrides(args.param),
-                     args.eval_episodes, args.eval_every, args.label)  # fmt: skip
-    result = run_trial(spec, args.out, args.threads, checkpoint_every=args.checkpoint_every,
-                       checkpoint_dir=args.checkpoint_dir, tensorboard_log=args.tensorboard,
-                       save_model=args.save_model)  # fmt: skip
+    spec = TrialSpec(
+        args.algo,
+        args.seed,
+        args.timesteps,
+        parse_overrides(args.env),
+        parse_overrides(args.param),
+        args.eval_episodes,
+        args.eval_every,
+        args.label,
+    )
+    result = run_trial(
+        spec,
+        args.out,
+        args.threads,
+        checkpoint_every=args.checkpoint_every,
+        checkpoint_dir=args.checkpoint_dir,
+        tensorboard_log=args.tensorboard,
+        save_model=args.save_model,
+    )
     summary = "  ".join(f"{key} {value:.3f}" for key, value in result["summary"].items())
     print(f"{spec.label} seed {spec.seed}: {summary}  ({result['total_seconds']:.0f} s)")
     return result

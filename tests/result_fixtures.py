@@ -31,21 +31,42 @@ def result_file(
     spread = noise if isinstance(noise, Mapping) else dict.fromkeys(truth, noise)
     episodes = []
     for index in range(spec.eval_episodes):
-        row = {"seed": 100_000 + index, "qos_rate": 0.8, "rate_k_mbps": 1.0, "rate_j_mbps": 0.5, "out_of_bounds": 0.0,
-               "collisions": 0.0}  # fmt: skip
+        row = {
+            "seed": 100_000 + index,
+            "qos_rate": 0.8,
+            "rate_k_mbps": 1.0,
+            "rate_j_mbps": 0.5,
+            "out_of_bounds": 0.0,
+            "collisions": 0.0,
+        }
         for key, value in truth.items():
             row[key] = float(value * (1.0 + spread.get(key, 0.0) * rng.standard_normal()))
         episodes.append({key: row[key] for key in ("seed", *EPISODE_KEYS) if key in row})
     n_history = max(spec.timesteps // spec.horizon, 1)
     final = truth["episode_reward"]
-    history = [{"timesteps": float((i + 1) * spec.horizon), "episode_reward": float(final * (i + 1) / n_history
-                + 0.02 * abs(final) * rng.standard_normal()), "rate_mbps": 1.0, "energy_kj": 1.0}
-               for i in range(n_history)]  # fmt: skip
-    return {"spec": asdict(spec), "label": spec.label, "episodes": episodes,
-            "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
-            "curve": [], "history": history, "train_seconds": 12.5, "total_seconds": 13.0,
-            "commit": "0123456789abcdef", "env_id": "StarRisUvaa-v0", "checkpoint_every": 0,
-            "resumed_at": []}  # fmt: skip
+    history = [
+        {
+            "timesteps": float((i + 1) * spec.horizon),
+            "episode_reward": float(final * (i + 1) / n_history + 0.02 * abs(final) * rng.standard_normal()),
+            "rate_mbps": 1.0,
+            "energy_kj": 1.0,
+        }
+        for i in range(n_history)
+    ]
+    return {
+        "spec": asdict(spec),
+        "label": spec.label,
+        "episodes": episodes,
+        "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
+        "curve": [],
+        "history": history,
+        "train_seconds": 12.5,
+        "total_seconds": 13.0,
+        "commit": "0123456789abcdef",
+        "env_id": "StarRisUvaa-v0",
+        "checkpoint_every": 0,
+        "resumed_at": [],
+    }
 
 
 def write_experiment(

@@ -56,8 +56,9 @@ def test_hmcd_beats_the_scripted_hover_and_random_on_a_reduced_star_ris_scenario
 
     trained, random = [], []
     for seed in SEEDS:
-        model = HMCD("MlpPolicy", make_env(), seed=seed, learning_starts=200, batch_size=64,
-                     policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
+        model = HMCD(
+            "MlpPolicy", make_env(), seed=seed, learning_starts=200, batch_size=64, policy_kwargs={"net_arch": [64, 64]}
+        )
         model.learn(4_000)
         trained.append(evaluate(model, make_env, 0))
         random.append(evaluate(RandomAgent("MlpPolicy", make_env(), seed=seed), make_env, 0))

@@ -102,8 +102,9 @@ def test_convergence_uses_the_zoo_configs(convergence: tuple[dict[str, Any], Pat
         assert results["hyperparams"][label] == expected
 
 
-@pytest.mark.parametrize(("figure", "key", "values"), [("lr", "learning_rate", [7e-4, 1e-4]),
-                                                       ("gamma", "gamma", [0.9, 0.999])])  # fmt: skip
+@pytest.mark.parametrize(
+    ("figure", "key", "values"), [("lr", "learning_rate", [7e-4, 1e-4]), ("gamma", "gamma", [0.9, 0.999])]
+)
 def test_hyperparameter_sweeps(figure: str, key: str, values: list[float], tmp_path: Path) -> None:
     results = run(figure, tmp_path, "--values", *map(str, values))
     assert len(results["curves"]) == len(values)

@@ -137,8 +137,15 @@ def test_simulator_runs_with_the_learning_libraries_blocked(tmp_path: Path) -> N
         """
     )
     env = {**_no_learning_environment(), "PYTHONPATH": str(ROOT / "envs")}
-    result = subprocess.run([sys.executable, "-c", blocker + SMOKE], cwd=tmp_path, env=env, capture_output=True,
-                            text=True, timeout=300, check=False)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-c", blocker + SMOKE],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert f"simulator ok from {ROOT / 'envs'}" in result.stdout
     assert (tmp_path / "episode.html").stat().st_size > 1_000_000
@@ -173,8 +180,15 @@ def test_simulator_wheel_installs_into_a_fresh_venv_with_its_dependencies_only(t
 
     probe = "import importlib.util as u; print([m for m in LEARNING if u.find_spec(m) is not None])"
     script = f"LEARNING = {LEARNING_LIBRARIES!r}\n{probe}\n{SMOKE}"
-    result = subprocess.run([str(python), "-c", script], cwd=tmp_path, env=_no_learning_environment(),
-                            capture_output=True, text=True, timeout=600, check=False)  # fmt: skip
+    result = subprocess.run(
+        [str(python), "-c", script],
+        cwd=tmp_path,
+        env=_no_learning_environment(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert result.stdout.splitlines()[0] == "[]", "a learning library is importable in the fresh venv"
     assert f"simulator ok from {site / 'star_ris_uvaa'}" in result.stdout
@@ -196,12 +210,16 @@ def test_sb3_hmcd_wheel_ships_the_zoo_configs_and_finds_them(tmp_path: Path) -> 
     assert {f"sb3_hmcd/zoo_configs/{name}" for name in configs} <= names
     assert any(n.endswith("dist-info/licenses/LICENSE") for n in names)
     target = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
-                   check=True, timeout=300)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+        check=True,
+        timeout=300,
+    )
     code = "from sb3_hmcd import train; print(train.CONFIG_DIR); print(train.prepare_argv(['--algo', 'sal']))"
     env = {**os.environ, "PYTHONPATH": str(target)}
-    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
-                            timeout=300, check=False)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, check=False
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     config_dir, argv = result.stdout.splitlines()[-2:]
     assert Path(config_dir) == target / "sb3_hmcd" / "zoo_configs"

@@ -34,8 +34,18 @@ from sb3_hmcd.common.model_files import KILL_WHILE_WRITING, ModelFileError, Repl
 from sb3_hmcd.run_folders import load_args_yaml, reserve_run_folder
 
 SMALL = ["--env-kwargs", "n_uavs:2", "ris_rows:2", "ris_cols:3", "horizon:10"]
-FAST = ["-params", "learning_starts:20", "batch_size:16", "buffer_size:1000000", "--verbose", "0",
-        "--num-threads", "1", "--eval-freq", "-1"]  # fmt: skip
+FAST = [
+    "-params",
+    "learning_starts:20",
+    "batch_size:16",
+    "buffer_size:1000000",
+    "--verbose",
+    "0",
+    "--num-threads",
+    "1",
+    "--eval-freq",
+    "-1",
+]
 CHECKPOINTED = ["--save-freq", "20", "--save-replay-buffer"]
 RUNS = Path("logs/hmcd")
 TOY = {"learning_starts": 10, "batch_size": 8, "buffer_size": 200, "seed": 0}
@@ -50,8 +60,9 @@ def _env() -> dict[str, str]:
 
 def _launch(cwd: Path, *args: str, **extra: str) -> subprocess.Popen[str]:
     command = [sys.executable, "-m", "sb3_hmcd.train", *args, *SMALL, *FAST]
-    return subprocess.Popen(command, cwd=cwd, env=_env() | extra, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)  # fmt: skip
+    return subprocess.Popen(
+        command, cwd=cwd, env=_env() | extra, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
 
 
 def _finish(process: subprocess.Popen[str], timeout: float = 300) -> tuple[int, str]:
@@ -124,15 +135,25 @@ def test_reserve_run_folder_under_a_race(tmp_path: Path) -> None:
 
 # --------------------------------------------------------------------------- killed checkpoints
 def test_sigkill_while_a_checkpoint_buffer_is_written_then_resume_from_the_folder(tmp_path: Path) -> None:
-    process = _launch(tmp_path, "-n", "60", "--seed", "0", *CHECKPOINTED,
-                      **{KILL_WHILE_WRITING: "rl_model_replay_buffer_40_steps.pkl"})  # fmt: skip
+    process = _launch(
+        tmp_path,
+        "-n",
+        "60",
+        "--seed",
+        "0",
+        *CHECKPOINTED,
+        **{KILL_WHILE_WRITING: "rl_model_replay_buffer_40_steps.pkl"},
+    )
     code, output = _finish(process)
     assert code == -signal.SIGKILL, output[-3000:]
     run = tmp_path / RUNS / "StarRisUvaa-v0_1"
     names = {path.name for path in run.iterdir()}
     for steps, kept in ((20, True), (40, False)):
-        pair = {f"rl_model_{steps}_steps.zip", f"rl_model_replay_buffer_{steps}_steps.pkl",
-                f"rl_model_{steps}_steps.manifest.json"}  # fmt: skip
+        pair = {
+            f"rl_model_{steps}_steps.zip",
+            f"rl_model_replay_buffer_{steps}_steps.pkl",
+            f"rl_model_{steps}_steps.manifest.json",
+        }
         assert (pair <= names) if kept else not (pair & names), names
     assert any(name.endswith(".tmp") for name in names)  # the half-written buffer never took the real name
 
@@ -338,8 +359,9 @@ def test_a_full_ring_buffer_round_trips_and_changes_capacity_oldest_first(tmp_pa
         buffer.with_capacity(10)
 
 
-def test_a_failed_save_leaves_the_previous_file(saved_models: dict[str, Path], tmp_path: Path,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_failed_save_leaves_the_previous_file(
+    saved_models: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     target = tmp_path / "model.zip"
     shutil.copy(saved_models["hmcd"], target)
     before = target.read_bytes()
@@ -386,9 +408,18 @@ def test_args_yml_is_read_without_running_code(finished_run: Path, tmp_path: Pat
 
 @pytest.mark.parametrize(
     "text",
-    ["__import__('os').system('true')", "dict(**globals())", "nn.Tanh()", "open('x')", "nn.__dict__", "1 + 1",
-     "print", "[x for x in ()]", "dict(a=os.system)"],
-)  # fmt: skip
+    [
+        "__import__('os').system('true')",
+        "dict(**globals())",
+        "nn.Tanh()",
+        "open('x')",
+        "nn.__dict__",
+        "1 + 1",
+        "print",
+        "[x for x in ()]",
+        "dict(a=os.system)",
+    ],
+)
 def test_hyperparameter_strings_are_read_not_run(text: str) -> None:
     from experiments.paper_runs import safe_value
 
@@ -400,7 +431,10 @@ def test_hyperparameter_strings_keep_rl_zoo3s_forms() -> None:
     from experiments.paper_runs import safe_value
 
     namespace = vars(rl_zoo3.exp_manager)
-    value = safe_value("dict(net_arch=dict(pi=[64], qf=[400, 300]), activation_fn=nn.ReLU, log_std_init=-3)",
-                       namespace, "policy_kwargs")  # fmt: skip
+    value = safe_value(
+        "dict(net_arch=dict(pi=[64], qf=[400, 300]), activation_fn=nn.ReLU, log_std_init=-3)",
+        namespace,
+        "policy_kwargs",
+    )
     assert value == {"net_arch": {"pi": [64], "qf": [400, 300]}, "activation_fn": th.nn.ReLU, "log_std_init": -3}
     assert safe_value("{'n_agents': 2, 'x': (1, nn.Tanh)}", namespace, "k") == {"n_agents": 2, "x": (1, th.nn.Tanh)}

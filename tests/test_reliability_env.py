@@ -186,9 +186,14 @@ def test_fuzz_config_and_actions_give_a_clear_error_or_finite_outputs() -> None:
 @pytest.mark.parametrize("fast", [True, False], ids=["fast", "reference"])
 def test_user_right_below_a_ground_level_ris_gives_finite_outputs(fast: bool) -> None:
     """The issue's singular geometry: zero RIS-user distance (and a zero-length direction)."""
-    env = StarRisUvaaEnv(**BASE | {"horizon": 100}, fast_path=fast, ris_center_m=(1500.0, 1500.0, 0.0),
-                         user_k_area_x_m=(1500.0, 1501.0), user_k_area_y_m=(1499.0, 1500.0),
-                         user_mean_speed_mps=50.0)  # fmt: skip
+    env = StarRisUvaaEnv(
+        **BASE | {"horizon": 100},
+        fast_path=fast,
+        ris_center_m=(1500.0, 1500.0, 0.0),
+        user_k_area_x_m=(1500.0, 1501.0),
+        user_k_area_y_m=(1499.0, 1500.0),
+        user_mean_speed_mps=50.0,
+    )
     env.reset(seed=0)
     env.action_space.seed(0)
     below = 0

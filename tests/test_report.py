@@ -17,8 +17,15 @@ from result_fixtures import write_experiment
 
 from experiments import claims, paper, report, stats
 
-REWARDS = {"hmcd": 225.0, "masac": 100.0, "maddpg": 75.0, "sal": 50.0, "random": 20.0, "hover": 30.0,
-           "toward_ris": 300.0}  # fmt: skip
+REWARDS = {
+    "hmcd": 225.0,
+    "masac": 100.0,
+    "maddpg": 75.0,
+    "sal": 50.0,
+    "random": 20.0,
+    "hover": 30.0,
+    "toward_ris": 300.0,
+}
 BASE_RATE = {"hmcd": 3.0, "masac": 2.8, "maddpg": 2.6, "sal": 2.4, "random": 2.0, "hover": 2.2, "toward_ris": 4.0}
 ENERGY = {"hmcd": 10.0, "masac": 11.0, "maddpg": 12.0, "sal": 13.0, "random": 14.0, "hover": 9.0, "toward_ris": 9.5}
 RIS_GAINS = {**claims.RIS_GAINS, "random": 0.20, "hover": 0.10, "toward_ris": 0.15}
@@ -30,8 +37,11 @@ def convergence(algo: str, value: float | None) -> dict[str, float]:
 
 def uav_count(algo: str, value: float | None) -> dict[str, float]:
     assert value is not None
-    return {"episode_reward": REWARDS[algo], "rate_mbps": BASE_RATE[algo] * (1 + 0.1 * value),
-            "energy_kj": ENERGY[algo] * value}  # fmt: skip
+    return {
+        "episode_reward": REWARDS[algo],
+        "rate_mbps": BASE_RATE[algo] * (1 + 0.1 * value),
+        "energy_kj": ENERGY[algo] * value,
+    }
 
 
 def uav_count_blocked(algo: str, value: float | None) -> dict[str, float]:

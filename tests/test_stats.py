@@ -25,8 +25,15 @@ TOLERANCE = 0.03
 
 
 def scipy_ci(samples: tuple[np.ndarray, ...], statistic: Any) -> tuple[float, float]:
-    result = scipy.stats.bootstrap(samples, statistic, n_resamples=REPS, method="percentile", vectorized=True,
-                                   paired=False, random_state=np.random.default_rng(12345))  # fmt: skip
+    result = scipy.stats.bootstrap(
+        samples,
+        statistic,
+        n_resamples=REPS,
+        method="percentile",
+        vectorized=True,
+        paired=False,
+        random_state=np.random.default_rng(12345),
+    )
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 

@@ -43,8 +43,15 @@ def read(path: Path) -> dict[str, Any]:
 
 def quick_specs(seeds: tuple[int, ...], timesteps: int, algos: tuple[str, ...] = ("hmcd",)) -> list[TrialSpec]:
     experiment = EXPERIMENTS["convergence"]
-    return experiment.specs(seeds, timesteps, algos=list(algos), env_kwargs=QUICK_SCENARIO, params=QUICK_PARAMS,
-                            eval_episodes=2, eval_every=timesteps // 2)  # fmt: skip
+    return experiment.specs(
+        seeds,
+        timesteps,
+        algos=list(algos),
+        env_kwargs=QUICK_SCENARIO,
+        params=QUICK_PARAMS,
+        eval_episodes=2,
+        eval_every=timesteps // 2,
+    )
 
 
 @pytest.fixture(autouse=True)
@@ -70,7 +77,9 @@ def test_every_experiment_builds_its_trials() -> None:
     assert [EXPERIMENTS["uav_count"].value_of(vars(s)) for s in uavs] == [4.0, 8.0]
     ris = EXPERIMENTS["ris_size"].specs([0], 100, algos=["sal"], values=[60, 100])
     assert [(s.label, s.env_kwargs["ris_rows"], s.env_kwargs["ris_cols"]) for s in ris] == [
-        ("sal_N_S=60", 6, 10), ("sal_N_S=100", 10, 10)]  # fmt: skip
+        ("sal_N_S=60", 6, 10),
+        ("sal_N_S=100", 10, 10),
+    ]
     assert [EXPERIMENTS["ris_size"].value_of(s) for s in ris] == [60.0, 100.0]
     with pytest.raises(ValueError, match="not a multiple of ris_cols"):
         EXPERIMENTS["ris_size"].specs([0], 100, values=[65])
@@ -115,8 +124,15 @@ def test_the_wandb_run_is_named_after_algorithm_value_and_seed(tmp_path: Path) -
 def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     specs = quick_specs((0, 1), 100, ("hmcd", "random"))
     results, storage = tmp_path / "results", str(tmp_path / "tune")
-    summary = sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2,
-                              checkpoint_every=40, settings={"note": "test"})  # fmt: skip
+    summary = sweep.run_sweep(
+        "convergence",
+        specs,
+        results=results,
+        storage=storage,
+        workers=2,
+        checkpoint_every=40,
+        settings={"note": "test"},
+    )
     printed = capsys.readouterr().out
     for spec in specs:
         assert f"{spec.run_name}: running" in printed and f"{spec.run_name}: finished" in printed
@@ -145,15 +161,31 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 # --------------------------------------------------------------------------- faults (slow)
-SLOW_ARGS = ["convergence", "--quick", "--algos", "hmcd", "--seeds", "0", "1", "--timesteps", "400",
-             "--checkpoint-every", "100", "--eval-every", "200", "--eval-episodes", "2"]  # fmt: skip
+SLOW_ARGS = [
+    "convergence",
+    "--quick",
+    "--algos",
+    "hmcd",
+    "--seeds",
+    "0",
+    "1",
+    "--timesteps",
+    "400",
+    "--checkpoint-every",
+    "100",
+    "--eval-every",
+    "200",
+    "--eval-episodes",
+    "2",
+]
 
 
 @pytest.fixture(scope="module")
 def references() -> dict[int, dict[str, Any]]:
     """Uninterrupted results of the two slow-test trials (in this process, one learn call each)."""
-    specs = EXPERIMENTS["convergence"].specs([0, 1], 400, algos=["hmcd"], env_kwargs=QUICK_SCENARIO,
-                                             params=QUICK_PARAMS, eval_episodes=2, eval_every=200)  # fmt: skip
+    specs = EXPERIMENTS["convergence"].specs(
+        [0, 1], 400, algos=["hmcd"], env_kwargs=QUICK_SCENARIO, params=QUICK_PARAMS, eval_episodes=2, eval_every=200
+    )
     return {spec.seed: run_trial(spec) for spec in specs}
 
 
@@ -163,10 +195,24 @@ def command(tmp_path: Path) -> Iterator[Any]:
     groups: list[int] = []
 
     def start(*extra: str, log: str = "log") -> subprocess.Popen[bytes]:
-        args = [sys.executable, "-m", "experiments.sweep", *SLOW_ARGS, "--results", str(tmp_path / "results"),
-                "--storage", str(tmp_path / "tune"), *extra]  # fmt: skip
-        process = subprocess.Popen(args, cwd=ROOT, stdout=open(tmp_path / log, "wb"), stderr=subprocess.STDOUT,  # noqa: SIM115
-                                   start_new_session=True)  # fmt: skip
+        args = [
+            sys.executable,
+            "-m",
+            "experiments.sweep",
+            *SLOW_ARGS,
+            "--results",
+            str(tmp_path / "results"),
+            "--storage",
+            str(tmp_path / "tune"),
+            *extra,
+        ]
+        process = subprocess.Popen(
+            args,
+            cwd=ROOT,
+            stdout=open(tmp_path / log, "wb"),  # noqa: SIM115
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         groups.append(process.pid)
         return process
 
@@ -206,8 +252,9 @@ def test_a_trial_whose_worker_is_killed_restarts_from_its_checkpoint(
     tmp_path: Path, command: Any, references: dict[int, dict[str, Any]]
 ) -> None:
     process = command("--workers", "2", "--max-failures", "2")
-    checkpointed = wait_for(lambda: [r for r in tune_reports(tmp_path, "hmcd_seed0") if r["timesteps"] >= 100
-                                     and "finished" not in r])  # fmt: skip
+    checkpointed = wait_for(
+        lambda: [r for r in tune_reports(tmp_path, "hmcd_seed0") if r["timesteps"] >= 100 and "finished" not in r]
+    )
     os.kill(checkpointed[0]["pid"], signal.SIGKILL)  # the Ray worker running hmcd_seed0
     assert process.wait(timeout=300) == 0
     log = (tmp_path / "log").read_text()

@@ -15,8 +15,9 @@ TINY_PARAMS = {"learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_a
 
 
 def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> None:
-    spec = TrialSpec("hmcd", seed=3, timesteps=80, env_kwargs=TINY_ENV, hyperparams=TINY_PARAMS,
-                     eval_episodes=3, eval_every=40)  # fmt: skip
+    spec = TrialSpec(
+        "hmcd", seed=3, timesteps=80, env_kwargs=TINY_ENV, hyperparams=TINY_PARAMS, eval_episodes=3, eval_every=40
+    )
     result = run_trial(spec, tmp_path, tensorboard_log=tmp_path / "tb", save_model=True)
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["summary"] == pytest.approx(result["summary"])
@@ -43,8 +44,21 @@ def test_untrained_trials_are_deterministic_and_need_no_training(tmp_path: Path)
 
 
 def test_the_command_line_parses_overrides_literally(tmp_path: Path) -> None:
-    result = main(["--algo", "hover", "--eval-episodes", "1", "--env", "n_uavs=3", "horizon=5",
-                   "--label", "hover-3", "--out", str(tmp_path)])  # fmt: skip
+    result = main(
+        [
+            "--algo",
+            "hover",
+            "--eval-episodes",
+            "1",
+            "--env",
+            "n_uavs=3",
+            "horizon=5",
+            "--label",
+            "hover-3",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert result["spec"]["env_kwargs"] == {"n_uavs": 3, "horizon": 5}
     assert result["label"] == "hover-3"
 

@@ -69,8 +69,7 @@ def test_a_resumed_trial_is_bit_identical_to_an_uninterrupted_one(algo: str, tmp
 
 
 def test_checkpoint_round_trip_restores_counters_generators_env_and_buffer(tmp_path: Path) -> None:
-    model = HMCD("MlpPolicy", make_env(TINY), seed=5,
-                 learning_starts=30, batch_size=16, buffer_size=500, device="cpu")  # fmt: skip
+    model = HMCD("MlpPolicy", make_env(TINY), seed=5, learning_starts=30, batch_size=16, buffer_size=500, device="cpu")
     model.learn(60)
     before = rng_state(model)
     env_before = model.get_env().envs[0].unwrapped._simulator.rng.bit_generator.state

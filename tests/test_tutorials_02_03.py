@@ -19,12 +19,22 @@ NAMES = ["02_custom_scenario_and_controller", "03_ablations_and_pettingzoo"]
 BUDGET = {"SB3_HMCD_TUTORIAL_TIMESTEPS": "150", "SB3_HMCD_TUTORIAL_EPISODES": "2", "WANDB_MODE": "offline"}
 #: What each tutorial must print (its results, not just that it ran).
 EXPECTED = {
-    NAMES[0]: ["ris_controller choices: ['atso', 'cophase', 'random', 'fixed', 'maxmin', 'logged_cophase']",
-               "80 slot problems recorded", "rejected: ris_rows must be in [1, 1024]", "maxmin ",
-               "viewer episodes/maxmin.html"],
-    NAMES[1]: ["training budget: 150 slots per run", "CentralisedCritic", "n_critics 1", "velocity transition False",
-               "2 vector entries (one per UAV)", "SuperSuit + SAC (shared): reward"],
-}  # fmt: skip
+    NAMES[0]: [
+        "ris_controller choices: ['atso', 'cophase', 'random', 'fixed', 'maxmin', 'logged_cophase']",
+        "80 slot problems recorded",
+        "rejected: ris_rows must be in [1, 1024]",
+        "maxmin ",
+        "viewer episodes/maxmin.html",
+    ],
+    NAMES[1]: [
+        "training budget: 150 slots per run",
+        "CentralisedCritic",
+        "n_critics 1",
+        "velocity transition False",
+        "2 vector entries (one per UAV)",
+        "SuperSuit + SAC (shared): reward",
+    ],
+}
 
 
 def _sources(notebook: nbformat.NotebookNode) -> list[tuple[str, str]]:
@@ -60,8 +70,15 @@ def test_notebook_runs(name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatc
 @pytest.mark.parametrize("name", NAMES)
 def test_script_runs(name: str, tmp_path: Path) -> None:
     env = {**os.environ, **BUDGET, "MPLBACKEND": "Agg"}
-    result = subprocess.run([sys.executable, str(TUTORIALS / f"{name}.py")], cwd=tmp_path, env=env,
-                            capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, str(TUTORIALS / f"{name}.py")],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     for expected in EXPECTED[name]:
         assert expected in result.stdout, expected

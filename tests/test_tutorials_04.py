@@ -23,13 +23,20 @@ NAME = "04_sweeps_and_results"
 #: Repository folders the tutorial must leave alone (it writes under a temporary folder only).
 WATCHED = ["results", "runs", "docs", "tutorials", "logs", "episodes"]
 #: What the tutorial must print (its results, not just that it ran).
-EXPECTED = ["python -m experiments.sweep convergence --quick --seeds 0 1 --algos hmcd random hover --workers 2",
-            "hmcd_seed0: finished, evaluation reward", "convergence: 6/6 trials finished",
-            "hmcd                     2 x 10", "HMCD vs Random, relative gain of the mean reward:",
-            "22 claims, 1 checked by these result files:", "| Convergence ranking (final reward)",
-            "## convergence (Fig. 2(c))", "| hover | - | 2 | 0 |", "| hmcd | - | 2 | 100 |",
-            "figures: ['convergence.png', 'convergence_profiles.png']",
-            "episode episode_0000.npz: 20 slots, 2 UAVs"]  # fmt: skip
+EXPECTED = [
+    "python -m experiments.sweep convergence --quick --seeds 0 1 --algos hmcd random hover --workers 2",
+    "hmcd_seed0: finished, evaluation reward",
+    "convergence: 6/6 trials finished",
+    "hmcd                     2 x 10",
+    "HMCD vs Random, relative gain of the mean reward:",
+    "22 claims, 1 checked by these result files:",
+    "| Convergence ranking (final reward)",
+    "## convergence (Fig. 2(c))",
+    "| hover | - | 2 | 0 |",
+    "| hmcd | - | 2 | 100 |",
+    "figures: ['convergence.png', 'convergence_profiles.png']",
+    "episode episode_0000.npz: 20 slots, 2 UAVs",
+]
 
 
 def _sources(notebook: nbformat.NotebookNode) -> list[tuple[str, str]]:
@@ -38,8 +45,13 @@ def _sources(notebook: nbformat.NotebookNode) -> list[tuple[str, str]]:
 
 def _repository_state() -> str:
     """Tracked changes and untracked or ignored files under :data:`WATCHED` (``__pycache__`` aside)."""
-    out = subprocess.run(["git", "status", "--porcelain", "--ignored", "--untracked-files=all", "--", *WATCHED],
-                         cwd=ROOT, capture_output=True, text=True, check=True).stdout  # fmt: skip
+    out = subprocess.run(
+        ["git", "status", "--porcelain", "--ignored", "--untracked-files=all", "--", *WATCHED],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     return "\n".join(line for line in out.splitlines() if "__pycache__" not in line)
 
 
@@ -53,8 +65,9 @@ def _check_output(text: str, parent: Path) -> None:
     assert len(list((folder / "results" / "convergence").glob("*/seed_*/result.json"))) == 6
     assert (folder / "docs" / "results.md").is_file() and (folder / "docs" / "figures" / "convergence.png").is_file()
     assert load_episode(folder / "episodes" / "episode_0000.npz").n_slots == 20
-    assert re.search(r"\| Convergence ranking .*\| \*\*(contradicted|reproduced|not reproduced at this budget)\*\* \|",
-                     text)  # fmt: skip
+    assert re.search(
+        r"\| Convergence ranking .*\| \*\*(contradicted|reproduced|not reproduced at this budget)\*\* \|", text
+    )
 
 
 def test_notebook_and_script_are_paired() -> None:
@@ -91,8 +104,15 @@ def test_script_runs(tmp_path: Path) -> None:
     env = {**os.environ, "SB3_HMCD_TUTORIAL_DIR": str(tmp_path), "WANDB_MODE": "offline", "MPLBACKEND": "Agg"}
     env.pop("RAY_ADDRESS", None)
     (tmp_path / "cwd").mkdir()
-    result = subprocess.run([sys.executable, str(TUTORIALS / f"{NAME}.py")], cwd=tmp_path / "cwd", env=env,
-                            capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, str(TUTORIALS / f"{NAME}.py")],
+        cwd=tmp_path / "cwd",
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     _check_output(result.stdout, tmp_path)
     assert not list((tmp_path / "cwd").iterdir()), "the tutorial wrote into its working folder"

@@ -24,8 +24,16 @@ from star_ris_uvaa.view import DIV_ID, episode_figure, write_episode_html
 
 TINY: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 12}
 CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]  # fmt: skip
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def _record(folder: Path, seed: int = 0, **scenario: Any) -> Path:
@@ -158,8 +166,13 @@ def test_one_episode_writes_the_episode_and_its_viewer(tmp_path: Path, capsys: p
 
 def test_view_command_writes_a_standalone_page(tmp_path: Path, episode_file: Path) -> None:
     out = tmp_path / "page.html"
-    result = subprocess.run([sys.executable, "-m", "star_ris_uvaa.view", str(episode_file), "-o", str(out)],
-                            capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-m", "star_ris_uvaa.view", str(episode_file), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr
     assert f"wrote {out}" in result.stdout
     html = out.read_text()

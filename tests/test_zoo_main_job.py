@@ -25,8 +25,20 @@ def _isolated(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]
 
 def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "job"
-    report = main_job.main(["--timesteps", "40", "--eval-episodes", "2", "--out", str(out),
-                            "n_uavs=2", "ris_rows=2", "ris_cols=3", "horizon=10"])  # fmt: skip
+    report = main_job.main(
+        [
+            "--timesteps",
+            "40",
+            "--eval-episodes",
+            "2",
+            "--out",
+            str(out),
+            "n_uavs=2",
+            "ris_rows=2",
+            "ris_cols=3",
+            "horizon=10",
+        ]
+    )
     printed = capsys.readouterr().out
     assert "sum rate Mbit/s" in printed and "HMCD " in printed and "RandomAgent " in printed
     for name in ("learning_curve.png", "trajectories.png", "results.json"):

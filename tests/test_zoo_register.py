@@ -167,8 +167,9 @@ def test_optional_wandb_callback_wraps_wandb_callback_in_a_run(tmp_path: Any, mo
 def test_eval_env_is_seeded_separately(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The training env starts from ``seed``, the EvalCallback's env from ``seed + EVAL_SEED_OFFSET``."""
     monkeypatch.chdir(tmp_path)
-    manager = zoo.ExperimentManager(argparse.Namespace(), "hmcd", star_ris_uvaa.ENV_ID, "logs", seed=3,
-                                    env_kwargs=SMALL)  # fmt: skip
+    manager = zoo.ExperimentManager(
+        argparse.Namespace(), "hmcd", star_ris_uvaa.ENV_ID, "logs", seed=3, env_kwargs=SMALL
+    )
     for eval_env, seed in ((False, 3), (True, 3 + zoo.EVAL_SEED_OFFSET)):
         observation = manager.create_envs(1, eval_env=eval_env, no_log=True).reset()[0]
         expected, _ = gym.make(star_ris_uvaa.ENV_ID, **SMALL).reset(seed=seed)

@@ -6,7 +6,7 @@
 #       extension: .py
 #       format_name: percent
 #       format_version: '1.3'
-#       jupytext_version: 1.19.7
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -57,8 +57,10 @@ env = gym.make(star_ris_uvaa.ENV_ID, **SCENARIO)
 config = env.unwrapped.config
 print("observation:", env.observation_space)  # eq. 18, normalised UAV and user positions
 print("action:     ", env.action_space)  # eq. 19, 4 values in [-1, 1] per UAV
-print(f"STAR-RIS {config.ris_rows} x {config.ris_cols} elements at {config.ris_center_m} m, "
-      f"{config.horizon} slots of {config.slot_s} s per episode")  # fmt: skip
+print(
+    f"STAR-RIS {config.ris_rows} x {config.ris_cols} elements at {config.ris_center_m} m, "
+    f"{config.horizon} slots of {config.slot_s} s per episode"
+)
 
 # %% [markdown]
 # ## 2. One slot of physics
@@ -89,7 +91,7 @@ print(
 print(f"team reward {reward:.3f}; per-UAV reward terms (eq. 21):")
 for name, values in info["reward_terms"].items():
     print(f"  {name:<22} {np.mean(values):+.3f}")
-print("constraints of eq. 17:", info["constraints"])  # fmt: skip
+print("constraints of eq. 17:", info["constraints"])
 
 # %% [markdown]
 # ## 3. Train HMCD
@@ -162,8 +164,12 @@ for name, results in evaluation.items():
 fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
 steps = [row["timesteps"] for row in callback.history]
 left.plot(steps, [row["rate_mbps"] for row in callback.history], "o-", label="HMCD training episodes")
-left.axhline(np.mean([m["rate_mbps"] for m, _ in evaluation["RandomAgent"]]), ls="--", color="tab:red",
-             label="RandomAgent (evaluation)")  # fmt: skip
+left.axhline(
+    np.mean([m["rate_mbps"] for m, _ in evaluation["RandomAgent"]]),
+    ls="--",
+    color="tab:red",
+    label="RandomAgent (evaluation)",
+)
 left.set(xlabel="training timesteps", ylabel="mean sum rate (Mbit/s)")
 left.legend()
 track = evaluation["HMCD"][0][1]

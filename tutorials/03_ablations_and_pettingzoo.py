@@ -85,14 +85,23 @@ def evaluate(predict, seeds=SEEDS) -> dict[str, float]:
 
 ablations = {}
 for name, options in VARIANTS.items():
-    model = HMCD("MlpPolicy", gym.make(star_ris_uvaa.ENV_ID, **TINY), learning_starts=min(100, TIMESTEPS // 2),
-                 batch_size=64, seed=0, verbose=0, **options)  # fmt: skip
+    model = HMCD(
+        "MlpPolicy",
+        gym.make(star_ris_uvaa.ENV_ID, **TINY),
+        learning_starts=min(100, TIMESTEPS // 2),
+        batch_size=64,
+        seed=0,
+        verbose=0,
+        **options,
+    )
     model.learn(TIMESTEPS)
     critic = model.policy.critic
     ablations[name] = evaluate(lambda obs, model=model: model.predict(obs, deterministic=True)[0])
-    print(f"{name:<24} {type(critic).__name__:<17} n_critics {critic.n_critics}  velocity transition "
-          f"{model.velocity_transition!s:<5}  reward {ablations[name]['reward']:8.2f}  "
-          f"sum rate {ablations[name]['rate_mbps']:.3f} Mbit/s")  # fmt: skip
+    print(
+        f"{name:<24} {type(critic).__name__:<17} n_critics {critic.n_critics}  velocity transition "
+        f"{model.velocity_transition!s:<5}  reward {ablations[name]['reward']:8.2f}  "
+        f"sum rate {ablations[name]['rate_mbps']:.3f} Mbit/s"
+    )
 
 # %% [markdown]
 # ## 2. The PettingZoo view through SuperSuit and plain SAC

@@ -81,8 +81,23 @@ print(f"convergence ({EXPERIMENTS['convergence'].figure}): default algorithms {E
 # finds its Tune experiment finished and repeats nothing.
 
 # %%
-argv = ["convergence", "--quick", "--seeds", "0", "1", "--algos", "hmcd", "random", "hover", "--workers", "2",
-        "--results", str(RESULTS), "--storage", str(STORAGE)]  # fmt: skip
+argv = [
+    "convergence",
+    "--quick",
+    "--seeds",
+    "0",
+    "1",
+    "--algos",
+    "hmcd",
+    "random",
+    "hover",
+    "--workers",
+    "2",
+    "--results",
+    str(RESULTS),
+    "--storage",
+    str(STORAGE),
+]
 print("python -m experiments.sweep", shlex.join(argv))
 
 # %% [markdown]
