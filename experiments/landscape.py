@@ -25,13 +25,11 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.main_job import evaluate
-from experiments.one_episode import parse_overrides
+from experiments.cli import parse_overrides
+from experiments.evaluation import eval_seeds, evaluate
 from experiments.plotting import plot_landscape
 from star_ris_uvaa.scripted import HOLD_MODES, TowardRisPolicy
 
-#: First evaluation seed shared by every comparison of the project.
-EVAL_SEED = 100_000
 DEFAULT_Y = (1400.0, 1415.0, 1430.0, 1440.0, 1449.0)
 DEFAULT_Z = (61.0, 65.0, 70.0, 75.0, 80.0)
 #: Slots at the end of an episode over which a swarm's resting place is averaged.
@@ -58,7 +56,7 @@ def landscape(
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env_kwargs = dict(env_kwargs or {})
     config = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped.config  # type: ignore[attr-defined]
-    seeds = range(EVAL_SEED, EVAL_SEED + episodes)
+    seeds = eval_seeds(episodes)
     rows = []
     for y in ys:
         for z in zs:
@@ -87,7 +85,7 @@ def lone_uav(
     policy = TowardRisPolicy(env.unwrapped.config, anchor_m=(x, *rest_yz))  # type: ignore[attr-defined]
     policy.slots[0, 1:] = TowardRisPolicy(env.unwrapped.config, anchor_m=(x, *lone_yz)).slots[0, 1:]  # type: ignore[attr-defined]
     own, team, rate = [], [], []
-    for seed in range(EVAL_SEED, EVAL_SEED + episodes):
+    for seed in eval_seeds(episodes):
         observation, _ = env.reset(seed=seed)
         truncated, slot = False, 0
         while not truncated:

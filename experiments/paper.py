@@ -30,8 +30,9 @@ after ``FIGURE`` or after ``--``: the list flags (``--seeds``, ``--values``, ``-
 following word.
 
 Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
-``--param`` overrides them like rl_zoo3's ``-params``. The default budgets are CPU-sized (see
-``DEFAULTS`` and docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
+``--param`` overrides them like rl_zoo3's ``-params``. The figures, their default budgets, seeds,
+algorithms and swept values are the registry :data:`experiments.figures.FIGURES`. The budgets are
+CPU-sized (docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
 ``n_timesteps``), so the figures show the start of learning, not the paper's converged policies.
 Each figure writes ``<out>/<figure>/results.json`` (every plotted number, settings, seeds, budgets, wall
 times) and ``<out>/<figure>/<figure>.png``.
@@ -49,45 +50,22 @@ import json
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch as th
 
-from experiments.one_episode import parse_overrides
-from experiments.paper_figures import FIGURES, Settings, run_figure
-from experiments.paper_runs import LEARNERS, paper_timesteps
+from experiments.algorithms import PAPER_ALGOS
+from experiments.cli import parse_overrides
+from experiments.figures import FIGURES, run_figure
+from experiments.paper_figures import Settings
+from experiments.paper_runs import paper_timesteps
 
 #: Smoke setting of ``--quick`` (tests): a tiny scenario, learning after 50 slots, 100-slot runs.
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "horizon": 10}
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32}
 QUICK_TIMESTEPS = 100
 QUICK_EVAL_EPISODES = 2
-
-
-@dataclass(frozen=True)
-class FigureDefaults:
-    """CPU-sized defaults of one figure (``--quick`` and the flags replace them)."""
-
-    timesteps: int
-    seeds: tuple[int, ...]
-    algos: tuple[str, ...]
-    values: tuple[float, ...] = ()
-    quick_values: tuple[float, ...] = ()
-
-
-ALL = (*LEARNERS, "random")
-#: Per figure: slots per training run, seeds, algorithms, swept values. The learners start learning after
-#: the configs' ``learning_starts`` = 1,000 random slots, so these budgets give 2-10 learning episodes.
-DEFAULTS: dict[str, FigureDefaults] = {
-    "convergence": FigureDefaults(2000, (0, 1), ALL),
-    "lr": FigureDefaults(2000, (0, 1), ("hmcd",), (7e-4, 3e-3, 1e-4), (7e-4, 3e-3, 1e-4)),
-    "gamma": FigureDefaults(2000, (0, 1), ("hmcd",), (0.90, 0.99, 0.999), (0.90, 0.99, 0.999)),
-    "uav_count": FigureDefaults(1200, (0,), ALL, (4, 8, 12, 16), (2, 3)),
-    "ris_size": FigureDefaults(1200, (0,), ALL, (60, 70, 80, 90, 100), (6, 9)),
-    "trajectory": FigureDefaults(2000, (0,), ("hmcd",)),
-}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -98,25 +76,31 @@ def build_parser() -> argparse.ArgumentParser:
     budget.add_argument("--paper-budget", action="store_true", help="the configs' n_timesteps (300,000 slots)")
     common.add_argument("--seeds", type=int, nargs="+", help="training seeds (default: the figure's)")
     common.add_argument("--eval-episodes", type=int, help="evaluation episodes per policy (default 5; quick 2)")
-    common.add_argument("--algos", nargs="+", choices=ALL, help="algorithms (default: the figure's)")
+    common.add_argument("--algos", nargs="+", choices=PAPER_ALGOS, help="algorithms (default: the figure's)")
     common.add_argument("--values", type=float, nargs="+", help="swept values (lr, gamma, N_M, N_S)")
-    common.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                        help="hyperparameter override of the learners, repeatable (like rl_zoo3 -params)")  # fmt: skip
+    common.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="hyperparameter override of the learners, repeatable (like rl_zoo3 -params)",
+    )
     common.add_argument("--window", type=int, default=5, help="moving-average window of the curves (episodes)")
     common.add_argument("--out", type=Path, default=Path("outputs/paper"), help="output root")
     common.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest on 2 shared cores)")
     common.add_argument("--save-models", action="store_true", help="save the trained models under <out>/models")
     common.add_argument("--quick", action="store_true", help="tiny smoke setting (tests): 3 UAVs, 2 x 3 RIS, 100 slots")
     common.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
-    parser = argparse.ArgumentParser(prog="python -m experiments.paper", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.paper", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     commands = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
     report = commands.add_parser("report", help="rebuild docs/results.md and its figures from result files")
     report.add_argument("--results", type=Path, help="root of the result files (default: results/)")
     report.add_argument("--docs", type=Path, help="where results.md and figures/ go (default: docs/)")
-    for name, help_text in FIGURES.items():
-        sub = commands.add_parser(name, parents=[common], help=help_text, description=help_text)
-        if name == "trajectory":
+    for name, figure in FIGURES.items():
+        sub = commands.add_parser(name, parents=[common], help=figure.help, description=figure.help)
+        if figure.takes_model:
             sub.add_argument("--model", type=Path, help="trained model (.zip); default: train --algos[0] briefly")
             sub.add_argument("--eval-seed", type=int, help="env seed of the episode (default 100000)")
     return parser
@@ -124,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def settings_from_args(args: argparse.Namespace, argv: Sequence[str]) -> Settings:
     """Resolve the figure's defaults, ``--quick`` and the flags into :class:`Settings`."""
-    defaults = DEFAULTS[args.figure]
+    defaults = FIGURES[args.figure]
     if args.quick and args.paper_budget:
         raise SystemExit("--quick and --paper-budget exclude each other")
     env_kwargs = {**(QUICK_SCENARIO if args.quick else {}), **parse_overrides(args.overrides)}
@@ -139,12 +123,23 @@ def settings_from_args(args: argparse.Namespace, argv: Sequence[str]) -> Setting
     eval_episodes = args.eval_episodes or (QUICK_EVAL_EPISODES if args.quick else 5)
     values = args.values or list(defaults.quick_values if args.quick else defaults.values)
     return Settings(
-        figure=args.figure, out=args.out / args.figure, timesteps=timesteps, seeds=list(seeds),
-        eval_episodes=eval_episodes, algos=list(args.algos or defaults.algos), values=[float(v) for v in values],
-        env_kwargs=env_kwargs, params=params, window=args.window, quick=args.quick, save_models=args.save_models,
-        model=getattr(args, "model", None), eval_seed=getattr(args, "eval_seed", None), threads=args.threads,
+        figure=args.figure,
+        out=args.out / args.figure,
+        timesteps=timesteps,
+        seeds=list(seeds),
+        eval_episodes=eval_episodes,
+        algos=list(args.algos or defaults.algos),
+        values=[float(v) for v in values],
+        env_kwargs=env_kwargs,
+        params=params,
+        window=args.window,
+        quick=args.quick,
+        save_models=args.save_models,
+        model=getattr(args, "model", None),
+        eval_seed=getattr(args, "eval_seed", None),
+        threads=args.threads,
         argv=list(argv),
-    )  # fmt: skip
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -154,19 +149,29 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     if args.figure == "report":
         from experiments.report import main as build_report
 
-        return build_report([*(["--results", str(args.results)] if args.results else []),
-                       *(["--docs", str(args.docs)] if args.docs else [])])  # fmt: skip
+        return build_report(
+            [
+                *(["--results", str(args.results)] if args.results else []),
+                *(["--docs", str(args.docs)] if args.docs else []),
+            ]
+        )
     settings = settings_from_args(args, argv)
     th.set_num_threads(settings.threads)
-    print(f"== {settings.figure}: {FIGURES[settings.figure]} ==")
+    print(f"== {settings.figure}: {FIGURES[settings.figure].help} ==")
     budgets = {algo: settings.budget(algo) for algo in settings.algos if algo != "random"}
-    print(f"scenario {settings.env_kwargs or '(default)'}, seeds {settings.seeds}, training slots per run "
-          f"{budgets or '-'} (paper: {paper_timesteps('hmcd')}), {settings.eval_episodes} evaluation "
-          "episodes")  # fmt: skip
+    print(
+        f"scenario {settings.env_kwargs or '(default)'}, seeds {settings.seeds}, training slots per run "
+        f"{budgets or '-'} (paper: {paper_timesteps('hmcd')}), {settings.eval_episodes} evaluation "
+        "episodes"
+    )
     start = time.perf_counter()
     report = run_figure(settings)
-    report = {"figure": settings.figure, "settings": settings.to_json(), **report,
-              "wall_seconds": time.perf_counter() - start}  # fmt: skip
+    report = {
+        "figure": settings.figure,
+        "settings": settings.to_json(),
+        **report,
+        "wall_seconds": time.perf_counter() - start,
+    }
     settings.out.mkdir(parents=True, exist_ok=True)
     results = settings.out / "results.json"
     results.write_text(json.dumps(report, indent=2, default=str))

@@ -10,7 +10,7 @@
   constructor keywords and are dropped (the policy becomes the first argument).
 - :func:`train_run` builds the algorithm on a monitored ``StarRisUvaa-v0`` and runs
   ``model.learn(..., callback=DomainMetricsCallback())`` in-process (SB3's own loop).
-- :func:`evaluate_run` evaluates it deterministically with :func:`experiments.main_job.evaluate` on
+- :func:`evaluate_run` evaluates it deterministically with :func:`experiments.evaluation.evaluate` on
   shared env seeds; :func:`reward_curves` stacks the per-episode training rewards of several seeds.
 """
 
@@ -34,11 +34,11 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
 
 import star_ris_uvaa
-from experiments.main_job import EVAL_SEED_BASE, evaluate, summarise
+from experiments.algorithms import ALGORITHMS, algorithm_class
+from experiments.evaluation import evaluate
 from experiments.plotting import moving_average
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from sb3_hmcd.train import CONFIG_DIR as TRAIN_CONFIG_DIR
-from sb3_hmcd.zoo import ALGORITHM_NAMES, available_algorithms
 
 #: The rl-zoo configs, one per algorithm (``zoo_configs/``, the launcher's defaults).
 CONFIG_DIR = TRAIN_CONFIG_DIR
@@ -46,12 +46,18 @@ CONFIG_DIR = TRAIN_CONFIG_DIR
 DROPPED_KEYS = frozenset({"n_timesteps", "callback", "policy"})
 #: rl_zoo3 keys that change the env or its wrappers; the paper's configs use none, so they are refused
 #: rather than silently ignored.
-UNSUPPORTED_KEYS = frozenset({"n_envs", "normalize", "env_wrapper", "vec_env_wrapper", "frame_stack",
-                              "monitor_kwargs", "noise_type", "noise_std"})  # fmt: skip
-#: rl_zoo3 name -> label in tables and figures.
-LABELS: dict[str, str] = {"hmcd": "HMCD", "masac": "MASAC", "maddpg": "MADDPG", "sal": "SAL", "random": "Random"}
-#: The learners of the paper (Random is evaluated, not trained).
-LEARNERS: tuple[str, ...] = ("hmcd", "masac", "maddpg", "sal")
+UNSUPPORTED_KEYS = frozenset(
+    {
+        "n_envs",
+        "normalize",
+        "env_wrapper",
+        "vec_env_wrapper",
+        "frame_stack",
+        "monitor_kwargs",
+        "noise_type",
+        "noise_std",
+    }
+)
 
 
 def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
@@ -109,8 +115,9 @@ def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
 
 def read_zoo_config(algo: str, config_dir: Path = CONFIG_DIR) -> dict[str, Any]:
     """The raw ``StarRisUvaa-v0`` entry of ``<config_dir>/<algo>.yml`` (``yaml.safe_load``, as rl_zoo3)."""
-    if algo not in ALGORITHM_NAMES:
-        raise ValueError(f"unknown algorithm {algo!r}; choose from {sorted(ALGORITHM_NAMES)}")
+    known = [name for name, algorithm in ALGORITHMS.items() if algorithm.class_name is not None]
+    if algo not in known:
+        raise ValueError(f"unknown algorithm {algo!r}; choose from {sorted(known)}")
     with open(config_dir / f"{algo}.yml") as handle:
         entries = yaml.safe_load(handle)
     return dict(entries[star_ris_uvaa.ENV_ID])
@@ -154,11 +161,6 @@ def zoo_hyperparams(
 def make_env(env_kwargs: Mapping[str, Any]) -> gym.Env:
     """``StarRisUvaa-v0`` with ``env_kwargs``, wrapped in SB3's ``Monitor`` (episode rewards in ``info``)."""
     return Monitor(gym.make(star_ris_uvaa.ENV_ID, **env_kwargs))
-
-
-def eval_seeds(n_episodes: int) -> list[int]:
-    """The env seeds of every evaluation (shared by all policies; disjoint from training seeds)."""
-    return [EVAL_SEED_BASE + i for i in range(n_episodes)]
 
 
 @dataclass
@@ -207,7 +209,7 @@ def train_run(
     :return: the :class:`Run`.
     """
     policy, kwargs, raw = zoo_hyperparams(algo, overrides)
-    cls = available_algorithms()[algo]
+    cls = algorithm_class(algo)
     model = cls(policy, make_env(env_kwargs), seed=seed, device="cpu", verbose=0, **kwargs)
     run = Run(algo, seed, model, hyperparams=raw)
     if algo == "random":
@@ -221,13 +223,8 @@ def train_run(
 
 
 def evaluate_run(run: Run, env_kwargs: Mapping[str, Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
-    """Deterministic evaluation episodes of ``run.model`` on ``seeds`` (:func:`experiments.main_job.evaluate`)."""
+    """Deterministic evaluation episodes of ``run.model`` on ``seeds`` (:func:`experiments.evaluation.evaluate`)."""
     return evaluate(run.model, dict(env_kwargs), seeds, deterministic=True)
-
-
-def pooled_summary(episodes_per_seed: Sequence[list[dict[str, Any]]]) -> dict[str, dict[str, float]]:
-    """:func:`experiments.main_job.summarise` over the evaluation episodes of every seed together."""
-    return summarise([episode for episodes in episodes_per_seed for episode in episodes])
 
 
 def reward_curves(histories: Sequence[Sequence[Mapping[str, float]]], window: int) -> dict[str, Any]:

@@ -10,6 +10,7 @@ import pytest
 import torch as th
 
 from experiments import main_job
+from experiments.evaluation import EVAL_SEED_BASE
 
 
 @pytest.fixture(autouse=True)
@@ -24,15 +25,27 @@ def _isolated(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]
 
 def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "job"
-    report = main_job.main(["--timesteps", "40", "--eval-episodes", "2", "--out", str(out),
-                            "n_uavs=2", "ris_rows=2", "ris_cols=3", "horizon=10"])  # fmt: skip
+    report = main_job.main(
+        [
+            "--timesteps",
+            "40",
+            "--eval-episodes",
+            "2",
+            "--out",
+            str(out),
+            "n_uavs=2",
+            "ris_rows=2",
+            "ris_cols=3",
+            "horizon=10",
+        ]
+    )
     printed = capsys.readouterr().out
     assert "sum rate Mbit/s" in printed and "HMCD " in printed and "RandomAgent " in printed
     for name in ("learning_curve.png", "trajectories.png", "results.json"):
         assert (out / name).stat().st_size > 0
         assert str(out / name) in printed
     results = json.loads((out / "results.json").read_text())
-    assert results["eval_seeds"] == [main_job.EVAL_SEED_BASE, main_job.EVAL_SEED_BASE + 1]
+    assert results["eval_seeds"] == [EVAL_SEED_BASE, EVAL_SEED_BASE + 1]
     assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}
     assert report["summary"]["RandomAgent"]["rate_mbps"]["mean"] > 0
     # HMCD minus each reference, paired by seed: the mean is the difference of the two means.

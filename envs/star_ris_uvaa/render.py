@@ -10,7 +10,7 @@ the STAR-RIS energy split, over two panels that share the y axis (the STAR-RIS n
 in both, the beam from the swarm's centre to the STAR-RIS (gold) and from the STAR-RIS to K (reflected,
 blue) and J (transmitted, orange), each as wide as its share of the energy split. Frames are drawn with
 Pillow (imported on first use; the physics imports without it) on a cached background, so a frame costs
-about as much as a slot (``benchmarks/render_bench.py`` prints the ratio). ``"human"`` shows the frames in a
+about as much as a slot (``benchmarks/bench_render.py`` prints the ratio). ``"human"`` shows the frames in a
 matplotlib window, paced at ``render_fps``; with a non-interactive backend (no display) it warns once and
 draws nothing.
 """
