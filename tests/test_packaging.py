@@ -9,6 +9,7 @@ nothing else (torch, stable-baselines3, wandb, rl_zoo3) is needed.
 
 from __future__ import annotations
 
+import ast
 import importlib.metadata
 import os
 import shutil
@@ -121,6 +122,28 @@ def _no_learning_environment() -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     env["MPLBACKEND"] = "Agg"
     return env
+
+
+def _imported_packages(folder: Path) -> dict[str, set[str]]:
+    """Module path -> top-level packages it imports (absolute imports, read from the source)."""
+    found = {}
+    for path in sorted(folder.rglob("*.py")):
+        names = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+        found[str(path.relative_to(ROOT))] = names
+    return found
+
+
+@pytest.mark.parametrize(("package", "forbidden"), [("envs/star_ris_uvaa", "sb3_hmcd"), ("sb3_hmcd", "star_ris_uvaa")])
+def test_the_two_packages_never_import_each_other(package: str, forbidden: str) -> None:
+    imports = _imported_packages(ROOT / package)
+    assert len(imports) > 10
+    offenders = sorted(module for module, names in imports.items() if forbidden in names)
+    assert not offenders, f"{offenders} import {forbidden}"
 
 
 def test_simulator_runs_with_the_learning_libraries_blocked(tmp_path: Path) -> None:
