@@ -249,8 +249,10 @@ def attach_replay_buffer(model: Any, pair: Pair, allow_missing: bool = False, tr
         capacity = getattr(model, "buffer_size", None)
         if capacity is not None and capacity != model.replay_buffer.buffer_size:
             if not hasattr(model.replay_buffer, "with_capacity"):
-                raise CheckpointError(f"{pair.replay_buffer}: holds {model.replay_buffer.buffer_size} slots, "
-                                      f"the model's buffer_size is {capacity}; {hint}")  # fmt: skip
+                held = model.replay_buffer.buffer_size
+                raise CheckpointError(
+                    f"{pair.replay_buffer}: holds {held} slots, the model's buffer_size is {capacity}; {hint}"
+                )
             try:
                 model.replay_buffer = model.replay_buffer.with_capacity(capacity)
             except ValueError as error:

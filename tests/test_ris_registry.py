@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import star_ris_uvaa
-from star_ris_uvaa.config import RIS_CONTROLLERS, ScenarioConfig
+from star_ris_uvaa.config import ScenarioConfig
 from star_ris_uvaa.ris_control import (
     CONTROLLER_NAMES,
     FixedController,
@@ -49,7 +49,7 @@ def all_reflect() -> Iterator[str]:
 
 
 def test_built_ins_are_registered_in_order() -> None:
-    assert tuple(CONTROLLER_NAMES) == RIS_CONTROLLERS == ("atso", "cophase", "random", "fixed")
+    assert tuple(CONTROLLER_NAMES) == ("atso", "cophase", "random", "fixed")
     assert "atso" in CONTROLLER_NAMES and "nope" not in CONTROLLER_NAMES and len(CONTROLLER_NAMES) == 4
 
 

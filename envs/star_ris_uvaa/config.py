@@ -23,7 +23,6 @@ from .ris_control.registry import CONTROLLER_NAMES
 
 Interval = tuple[float, float]
 
-RIS_CONTROLLERS = ("atso", "cophase", "random", "fixed")
 ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
 INFEASIBLE_REWARDS = ("replace", "add")
@@ -71,7 +70,7 @@ class ScenarioConfig:
         (1500.0, 1500.0, 20.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, vector=True
     )
     ris_spacing_wavelengths: float = _f(0.5, "lambda", 0.01, 10.0)  # *
-    ris_controller: str = _f("atso", "-", choices=CONTROLLER_NAMES)  # RIS_CONTROLLERS + register_controller()
+    ris_controller: str = _f("atso", "-", choices=CONTROLLER_NAMES)  # the built-in ones + register_controller()
     # --- users (one per side*) ---
     user_k_area_x_m: Interval = _f((1480.0, 1530.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
     user_k_area_y_m: Interval = _f((1400.0, 1490.0), "m", -MAX_COORDINATE_M, MAX_COORDINATE_M, interval=True)
