@@ -69,6 +69,8 @@ LEARNING_AB: dict[str, Variant] = {
     "hmcd_cart_net64_local": ("hmcd", _CARTESIAN, {**_NET64, "actor_observation": "local"}),
     "hmcd_cart_net64_team": ("hmcd", _CARTESIAN, {**_NET64, "reward_credit": "team"}),
     "hmcd_cart_net64_autoalpha": ("hmcd", _CARTESIAN, {**_NET64, "ent_coef": "auto"}),
+    # eq. 21's boundary-avoidance reference point xi at the STAR-RIS-side corner instead of the box centre
+    "hmcd_cart_net64_xi_corner": ("hmcd", {**_CARTESIAN, "reference_point_m": (1500.0, 1449.0, 61.0)}, _NET64),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),
