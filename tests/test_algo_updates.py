@@ -43,34 +43,33 @@ def make(cls: type[MultiAgentSAC], n_uavs: int = 2, **kwargs) -> MultiAgentSAC:
     return model
 
 
-@pytest.mark.parametrize("cls", LEARNERS)
-def test_each_critic_learns_its_own_agents_reward(cls: type[MultiAgentSAC]) -> None:
-    """Only agent 0 is rewarded: Q_0 goes to the reward, Q_1 to 0 (terminal transitions)."""
-    model = make(cls, learning_rate=3e-3)
-    fill_terminal(model, np.array([1.0, 0.0]))
+def critic_values_after_training(model: MultiAgentSAC) -> list[th.Tensor]:
+    """300 gradient steps on the filled buffer, then every critic's ``Q`` on the buffer's transitions."""
     model.train(gradient_steps=300, batch_size=32)
     buffer = model.replay_buffer
     assert buffer is not None
     obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
     actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
     with th.no_grad():
-        for q in model.critic(obs, actions):
-            assert abs(float(q[:, 0].mean()) - 1.0) < 0.1
-            assert abs(float(q[:, 1].mean())) < 0.1
+        return list(model.critic(obs, actions))
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+def test_each_critic_learns_its_own_agents_reward(cls: type[MultiAgentSAC]) -> None:
+    """Only agent 0 is rewarded: Q_0 goes to the reward, Q_1 to 0 (terminal transitions)."""
+    model = make(cls, learning_rate=3e-3)
+    fill_terminal(model, np.array([1.0, 0.0]))
+    for q in critic_values_after_training(model):
+        assert abs(float(q[:, 0].mean()) - 1.0) < 0.1
+        assert abs(float(q[:, 1].mean())) < 0.1
 
 
 def test_team_credit_gives_every_critic_the_team_reward() -> None:
     """reward_credit="team": only agent 0 is rewarded (1.0), and both Q_0 and Q_1 go to the team mean 0.5."""
     model = make(HMCD, learning_rate=3e-3, reward_credit="team")
     fill_terminal(model, np.array([1.0, 0.0]))
-    model.train(gradient_steps=300, batch_size=32)
-    buffer = model.replay_buffer
-    assert buffer is not None
-    obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
-    actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
-    with th.no_grad():
-        for q in model.critic(obs, actions):
-            np.testing.assert_allclose(q.mean(dim=0).numpy(), [0.5, 0.5], atol=0.1)
+    for q in critic_values_after_training(model):
+        np.testing.assert_allclose(q.mean(dim=0).numpy(), [0.5, 0.5], atol=0.1)
 
 
 def test_logged_critic_loss_is_against_each_agents_reward() -> None:
