@@ -190,6 +190,11 @@ def build_policy(spec: TrialSpec) -> Any:
     if spec.algo in SCRIPTED_POLICIES:
         return make_scripted_policy(spec.algo, env)
     policy, kwargs, _ = zoo_hyperparams(spec.algo, spec.hyperparams)
+    warmup = kwargs.get("warmup_policy")
+    if isinstance(warmup, str):  # a scripted reference flies the warm-up
+        if warmup not in SCRIPTED_POLICIES:
+            raise ValueError(f"warmup_policy must name a scripted policy {sorted(SCRIPTED_POLICIES)}, got {warmup!r}")
+        kwargs["warmup_policy"] = make_scripted_policy(warmup, env)
     return algorithm_class(spec.algo)(policy, env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
 
 

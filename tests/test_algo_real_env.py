@@ -68,3 +68,45 @@ def test_hmcd_flies_the_env_energy_optimal_speed_at_first(small_scenario: dict[s
     normalised = buffer.actions[:20, 0].reshape(20, -1, 4)[..., guidance["action_index"]]
     speeds = guidance["v_min"] + (normalised + 1) / 2 * (guidance["v_max"] - guidance["v_min"])
     assert abs(speeds.mean() - guidance["v_me"]) < 4 * guidance["sigma"] / np.sqrt(speeds.size) + 0.6
+
+
+def test_a_warmup_policy_flies_the_warmup_then_the_learner_acts(small_scenario: dict[str, Any], tmp_path) -> None:
+    """With ``warmup_policy`` the first ``learning_starts`` stored actions are that policy's own (eq. 29 does
+    not touch them), with noise of the stated spread; after the warm-up the learner's actions are stored."""
+    from star_ris_uvaa.scripted import make_scripted_policy
+
+    env = make_env(small_scenario)
+    scripted = make_scripted_policy("toward_ris", env)
+    warmup, steps = 40, 60
+    model = HMCD("MlpPolicy", env, seed=0, **{**SMALL, "learning_starts": warmup}, warmup_policy=scripted)
+    model.learn(steps)
+    buffer = model.replay_buffer
+    assert buffer is not None
+    observations, actions = buffer.observations[:steps, 0], buffer.actions[:steps, 0]
+    expected = np.stack([scripted.predict(obs)[0] for obs in observations])
+    np.testing.assert_allclose(actions[:warmup], expected[:warmup], atol=1e-6)
+    assert np.abs(actions[warmup:] - expected[warmup:]).max() > 0.1  # the learner, not the script
+    model.save(tmp_path / "model")
+    assert HMCD.load(tmp_path / "model").warmup_policy is None  # not saved with the model
+
+    noise = 0.05
+    noisy = HMCD(
+        "MlpPolicy", env, seed=0, **{**SMALL, "learning_starts": warmup}, warmup_policy=scripted, warmup_noise_std=noise
+    )
+    noisy.learn(warmup)
+    assert noisy.replay_buffer is not None
+    obs_noisy, act_noisy = noisy.replay_buffer.observations[:warmup, 0], noisy.replay_buffer.actions[:warmup, 0]
+    clean = np.stack([scripted.predict(obs)[0] for obs in obs_noisy])
+    inside = np.abs(clean) < 1 - 5 * noise  # components the clip at +-1 cannot have changed
+    deviations = (act_noisy - clean)[inside]
+    # sample std of >= 100 normal draws within 30% of sigma (chi-square tail far below 1e-3)
+    assert deviations.size >= 100 and abs(deviations.std() / noise - 1) < 0.3 and abs(deviations.mean()) < noise / 2
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"warmup_policy": "toward_ris"}, "warmup_policy"), ({"warmup_noise_std": -0.1}, "warmup_noise_std")],
+)
+def test_bad_warmup_arguments_raise(small_scenario: dict[str, Any], kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        HMCD("MlpPolicy", make_env(small_scenario), **SMALL, **kwargs)

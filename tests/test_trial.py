@@ -84,3 +84,14 @@ def _circular() -> dict:
     loop: dict = {}
     loop["self"] = loop
     return {"loop": loop}
+
+
+def test_a_scripted_reference_named_as_warmup_policy_flies_the_warmup() -> None:
+    from experiments.trial import build_policy
+    from star_ris_uvaa.scripted import TowardRisPolicy
+
+    spec = TrialSpec("hmcd", env_kwargs=TINY_ENV, hyperparams={**TINY_PARAMS, "warmup_policy": "toward_ris"})
+    model = build_policy(spec)
+    assert isinstance(model.warmup_policy, TowardRisPolicy) and model.warmup_policy.n_uavs == TINY_ENV["n_uavs"]
+    with pytest.raises(ValueError, match="warmup_policy"):
+        build_policy(TrialSpec("hmcd", env_kwargs=TINY_ENV, hyperparams={**TINY_PARAMS, "warmup_policy": "nobody"}))

@@ -7,6 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
@@ -21,6 +22,7 @@ from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layo
 from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
 from sb3_hmcd.common.run_names import RunNamedAfterClass
 from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
+from sb3_hmcd.common.warmup import check_warmup, warmup_actions
 
 __all__ = ["MultiAgentSAC"]
 
@@ -56,7 +58,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
     :param learning_rate: Adam learning rate of all networks (the paper's 7e-4), or a schedule of
         the progress remaining.
     :param buffer_size: Size of the replay buffer.
-    :param learning_starts: Number of uniformly random steps before learning starts.
+    :param learning_starts: Number of warm-up steps before learning starts (uniformly random actions, or
+        ``warmup_policy``'s).
     :param batch_size: Minibatch size ``N_B`` of each gradient step.
     :param tau: Soft update coefficient of eq. 26, in [0, 1].
     :param gamma: Discount factor, in [0, 1].
@@ -103,6 +106,12 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         Haarnoja et al. 2018): with a fixed entropy coefficient it sets how much the entropy term weighs
         against the reward, since multiplying the rewards by ``c`` acts like dividing ``alpha`` by ``c``. 1.0
         leaves the rewards as the environment gives them; Q values are then in scaled units.
+    :param warmup_policy: A policy with SB3's ``predict`` (a scripted reference, a trained model) that flies
+        the ``learning_starts`` warm-up steps instead of uniformly random actions; ``None`` keeps SB3's
+        random warm-up. Not saved with the model.
+    :param warmup_noise_std: Standard deviation of the Gaussian noise added to ``warmup_policy``'s normalised
+        actions (clipped to ``[-1, 1]``), so that the warm-up also tries actions near the policy's. The
+        warm-up policy flies its own speeds (eq. 29 guides only the learner's policy).
     :param _init_setup_model: Whether to build the networks at construction.
     """
 
@@ -152,6 +161,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         actor_observation: str | None = None,
         reward_credit: str = "own",
         reward_scale: float = 1.0,
+        warmup_policy: Any = None,
+        warmup_noise_std: float = 0.0,
         _init_setup_model: bool = True,
     ):
         super().__init__(
@@ -191,6 +202,8 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         self.actor_observation = self.default_actor_observation if actor_observation is None else actor_observation
         self.reward_credit = reward_credit
         self.reward_scale = reward_scale
+        self.warmup_policy = warmup_policy
+        self.warmup_noise_std = warmup_noise_std
         self.actor_target = None
         if _init_setup_model:
             self._setup_model()
@@ -223,6 +236,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             raise ValueError(f"`reward_credit` must be one of {list(REWARD_CREDITS)}, got {self.reward_credit!r}.")
         if not (np.isfinite(self.reward_scale) and self.reward_scale > 0.0):
             raise ValueError(f"`reward_scale` must be a finite number > 0, got {self.reward_scale}.")
+        check_warmup(self.warmup_policy, self.warmup_noise_std)
         if not 0.0 < self.velocity_transition_fraction <= 1.0:
             raise ValueError(
                 f"`velocity_transition_fraction` must lie in (0, 1], got {self.velocity_transition_fraction}."
@@ -342,6 +356,7 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
             "_velocity_guidance",
             "_critic_parameters",
             "_soft_update_pairs",
+            "warmup_policy",
         ]
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
@@ -370,9 +385,19 @@ class MultiAgentSAC(RunNamedAfterClass, SAC):
         action_noise: ActionNoise | None = None,
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
-        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        # A warm-up policy flies its own speeds: eq. 29 guides the learner's policy, not another one.
+        flies_warmup = self.warmup_policy is not None and self.num_timesteps < learning_starts
+        if flies_warmup:
+            space = self.action_space
+            assert isinstance(space, spaces.Box) and isinstance(self._last_obs, np.ndarray)
+            buffer_action = warmup_actions(
+                self.warmup_policy, self._last_obs, space, self.warmup_noise_std, space.np_random
+            )
+            action = self.policy.unscale_action(buffer_action)
+        else:
+            action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
         guidance = self._velocity_guidance
-        if self.velocity_transition:
+        if self.velocity_transition and not flies_warmup:
             assert guidance is not None
             zeta = self.velocity_zeta()
             policy_speed = self._agent_speeds(buffer_action)
