@@ -29,13 +29,14 @@ VARIANTS: list[tuple[type, dict[str, Any]]] = [
     (HMCD, {"velocity_transition": False}),
     (HMCD, {"ent_coef": "auto", "target_actor": False}),
     (HMCD, {"actor_observation": "local"}),
+    (HMCD, {"policy_kwargs": {"net_arch": [32, 32], "critic_observation": "local"}}),
     (MASAC, {}),
     (MADDPG, {}),
     (SAL, {}),
     (RandomAgent, {}),
 ]
 IDS = [
-    *("hmcd", "hmcd-no-attention", "hmcd-no-velocity", "hmcd-auto-alpha", "hmcd-local-actors"),
+    *("hmcd", "hmcd-no-attention", "hmcd-no-velocity", "hmcd-auto-alpha", "hmcd-local-actors", "hmcd-local-critics"),
     *("masac", "maddpg", "sal", "random"),
 ]
 LEARNERS = [HMCD, MASAC, MADDPG, SAL]

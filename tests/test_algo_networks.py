@@ -154,6 +154,35 @@ def test_local_critic_ignores_other_agents() -> None:
         assert not th.allclose(before[:, 0], after[:, 0])
 
 
+def test_attention_critic_on_local_observations_sees_other_agents_only_through_their_actions() -> None:
+    """critic_observation="local": g_m encodes (o_m, a_m); another UAV's position leaves Q_m unchanged, its
+    action still changes it (eq. 28's attention), and its own position changes it."""
+    n_agents = 3
+    critic = make_policy(n_agents, critic="attention", critic_observation="local").critic
+    assert isinstance(critic, AttentionCritic) and critic.g[0].weight.shape[1] == 3 + 4 + 4  # own, users, a_m
+    obs, actions = batch(n_agents)
+    moved = obs.clone()
+    moved[:, 0:3] += 0.3  # agent 0's position
+    turned = actions.clone()
+    turned[:, 0:4] = -turned[:, 0:4]  # agent 0's action
+    for before, after_move, after_turn in zip(critic(obs, actions), critic(moved, actions), critic(obs, turned)):
+        th.testing.assert_close(before[:, 1:], after_move[:, 1:])
+        assert not th.allclose(before[:, 0], after_move[:, 0])
+        assert not th.allclose(before[:, 1:], after_turn[:, 1:])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"critic_observation": "own"}, "critic_observation"),
+        ({"critic_observation": "local", "attention": False}, "attention"),
+    ],
+)
+def test_bad_critic_observation_raises(kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        make_policy(2, critic="attention", **kwargs)
+
+
 def tie_agents(critic: AttentionCritic) -> None:
     """Give every agent of each twin the same g and f; g's state weights treat the others alike."""
     n_agents, n_critics = critic.n_agents, critic.n_critics

@@ -94,6 +94,12 @@ class MultiAgentCritic(BaseModel):
         per_agent = self._agent_blocks(actions).transpose(0, 1)
         return per_agent.repeat(self.n_critics, 1, 1)
 
+    def _local_per_member(self, features: th.Tensor, local_obs_indices: th.Tensor) -> th.Tensor:
+        """Each member's own agent's local observation: ``(B, S)`` -> ``(K, B, L)`` for indices ``(N, L)``."""
+        batch = features.shape[0]
+        local = features[:, local_obs_indices.reshape(-1)].reshape(batch, self.n_agents, -1)
+        return local.transpose(0, 1).repeat(self.n_critics, 1, 1)
+
     def _split_members(self, q_values: th.Tensor) -> tuple[th.Tensor, ...]:
         """``(K, B, 1)`` -> ``n_critics`` tensors of shape ``(B, N)``."""
         per_critic = q_values.reshape(self.n_critics, self.n_agents, -1).transpose(1, 2)

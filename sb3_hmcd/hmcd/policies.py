@@ -33,7 +33,7 @@ class AttentionCritic(MultiAgentCritic):
 
     For agent ``m`` (and each twin critic)::
 
-        h_m = g_m(s, a_m)                            # one layer
+        h_m = g_m(s, a_m)                            # one layer (g_m(o_m, a_m) with local_obs_indices)
         q_m = h_m W_q,   k_n = a_n W_k,   v_n = a_n W_v
         x_m = sum_{n != m} softmax_n(q_m k_n^T / sqrt(d_k)) v_n
         Q_m(s, a) = f_m(h_m, x_m)                    # two layers for net_arch = [g_dim, f_dim]
@@ -49,10 +49,23 @@ class AttentionCritic(MultiAgentCritic):
     ``d`` = 4 is much smaller than ``d_k``; :meth:`attend` forms ``x_m`` itself.
 
     :param attention_dim: Size ``d_k`` of queries, keys and values.
+    :param local_obs_indices: ``(N, L)`` indices of each agent's local observation ``o_m`` in the state: ``g_m``
+        then encodes ``(o_m, a_m)`` instead of ``(s, a_m)`` (``critic_observation="local"`` of
+        :class:`HMCDPolicy`); ``None`` is eq. 27 as written.
     """
 
-    def __init__(self, *args, attention_dim: int = 64, **kwargs) -> None:
+    def __init__(
+        self, *args, attention_dim: int = 64, local_obs_indices: list[list[int]] | None = None, **kwargs
+    ) -> None:
         super().__init__(*args, **kwargs)
+        indices, state_dim = None, self.features_dim
+        if local_obs_indices is not None:
+            indices = th.as_tensor(local_obs_indices, dtype=th.long)
+            if indices.ndim != 2 or indices.shape[0] != self.n_agents:
+                raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
+            state_dim = indices.shape[1]
+        self.local_obs_indices: th.Tensor | None
+        self.register_buffer("local_obs_indices", indices, persistent=False)
         if len(self.net_arch) < 1:
             raise ValueError("The attention critic needs net_arch = [g_dim, f_dim, ...] (at least g's width).")
         if attention_dim < 1:
@@ -60,7 +73,7 @@ class AttentionCritic(MultiAgentCritic):
         g_dim, f_arch = self.net_arch[0], self.net_arch[1:] or self.net_arch[:1]
         self.attention_dim = attention_dim
         self.g = BatchedSequential(
-            BatchedLinear(self.n_members, self.features_dim + self.agent_action_dim, g_dim),
+            BatchedLinear(self.n_members, state_dim + self.agent_action_dim, g_dim),
             make_activation(self.activation_fn),
         )
         self.query = BatchedLinear(self.n_critics, g_dim, attention_dim, bias=False)
@@ -133,7 +146,10 @@ class AttentionCritic(MultiAgentCritic):
         features = self._features(obs)
         batch = features.shape[0]
         own = self._own_per_member(actions if own_actions is None else own_actions)
-        states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
+        if self.local_obs_indices is None:
+            states = features.unsqueeze(0).expand(self.n_members, batch, features.shape[1])
+        else:
+            states = self._local_per_member(features, self.local_obs_indices)
         g_layer, g_activation = self.g
         assert isinstance(g_layer, BatchedLinear)
         g_pre_activation = g_layer.forward_concat([states, own])
@@ -181,6 +197,10 @@ class HMCDPolicy(MultiAgentPolicy):
     :param attention_dim: Size ``d_k`` of queries, keys and values of the attention critic (eq. 28).
         The paper does not state it (its complexity analysis reads as ``d_k`` = the hidden width);
         64 keeps the critic's cost close to an MLP critic's.
+    :param critic_observation: What each critic's encoder ``g_m`` of eq. 27 sees besides ``a_m``: ``"global"``
+        (the state ``s`` of eq. 18, as written) or ``"local"`` (the UAV's own position and the users, as SAL's
+        critics; the other agents still enter through the attention over their actions, eq. 28). Needs the
+        observation layout.
     """
 
     def __init__(
@@ -206,10 +226,18 @@ class HMCDPolicy(MultiAgentPolicy):
         target_actor: bool = False,
         attention: bool = True,
         attention_dim: int = 64,
+        critic_observation: str = "global",
     ):
         # Needed by ``make_critic``, which the parent constructor calls.
+        if critic_observation not in CRITIC_OBSERVATIONS:
+            raise ValueError(
+                f"`critic_observation` must be one of {list(CRITIC_OBSERVATIONS)}, got {critic_observation!r}."
+            )
+        if critic_observation == "local" and not attention:
+            raise ValueError("`critic_observation='local'` needs the attention critic (`attention=True`).")
         self.attention = attention
         self.attention_dim = attention_dim
+        self.critic_observation = critic_observation
         super().__init__(
             observation_space,
             action_space,
@@ -234,10 +262,19 @@ class HMCDPolicy(MultiAgentPolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(attention=self.attention, attention_dim=self.attention_dim)
+        data.update(
+            attention=self.attention, attention_dim=self.attention_dim, critic_observation=self.critic_observation
+        )
         return data
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> MultiAgentCritic:  # type: ignore[override]
         if not self.attention:
             return super().make_critic(features_extractor)
-        return self._make_critic(AttentionCritic, features_extractor, attention_dim=self.attention_dim)
+        local = self.local_obs_indices() if self.critic_observation == "local" else None
+        return self._make_critic(
+            AttentionCritic, features_extractor, attention_dim=self.attention_dim, local_obs_indices=local
+        )
+
+
+#: Values of :class:`HMCDPolicy`'s ``critic_observation``.
+CRITIC_OBSERVATIONS = ("global", "local")

@@ -36,10 +36,7 @@ class LocalCritic(MultiAgentCritic):
     def forward(
         self, obs: th.Tensor, actions: th.Tensor, own_actions: th.Tensor | None = None
     ) -> tuple[th.Tensor, ...]:
-        features = self._features(obs)
-        batch = features.shape[0]
-        local = features[:, self.local_obs_indices.reshape(-1)].reshape(batch, self.n_agents, -1)
-        local = local.transpose(0, 1).repeat(self.n_critics, 1, 1)
+        local = self._local_per_member(self._features(obs), self.local_obs_indices)
         own = self._own_per_member(actions if own_actions is None else own_actions)
         return self._split_members(self.q_net.forward_concat([local, own]))
 
