@@ -71,6 +71,26 @@ LEARNING_AB: dict[str, Variant] = {
     "hmcd_cart_net64_autoalpha": ("hmcd", _CARTESIAN, {**_NET64, "ent_coef": "auto"}),
     # eq. 21's boundary-avoidance reference point xi at the STAR-RIS-side corner instead of the box centre
     "hmcd_cart_net64_xi_corner": ("hmcd", {**_CARTESIAN, "reference_point_m": (1500.0, 1449.0, 61.0)}, _NET64),
+    # the learning_starts warm-up flown by toward_ris (with a little noise) instead of random actions
+    "hmcd_cart_net64_warmup": (
+        "hmcd",
+        _CARTESIAN,
+        {**_NET64, "warmup_policy": "toward_ris", "warmup_noise_std": 0.05},
+    ),
+    # eq. 27's encoder g_m on the UAV's own position and the users instead of the whole state
+    "hmcd_cart_net64_critic_local": (
+        "hmcd",
+        _CARTESIAN,
+        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
+    ),
+    # run with --timesteps 20000 (against convergence's hmcd)
+    "hmcd_critic_local_20k": (
+        "hmcd",
+        _CARTESIAN,
+        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
+    ),
+    # run with --timesteps 20000 (against convergence's hmcd): eq. 29's zeta at 1 after a tenth of the run
+    "hmcd_vt01_20k": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.1}),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),
