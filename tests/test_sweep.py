@@ -296,4 +296,6 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert by_label["hmcd_add"].env_kwargs["infeasible_reward"] == "add"
     assert by_label["hmcd_cart_net64_vt05"].hyperparams["velocity_transition_fraction"] == 0.5
     assert by_label["hmcd_cart_net64_local"].hyperparams["actor_observation"] == "local"
+    assert by_label["hmcd_cart_net64_critic_local"].hyperparams["policy_kwargs"]["critic_observation"] == "local"
+    assert by_label["hmcd_cart_net64_warmup"].hyperparams["warmup_policy"] == "toward_ris"
     assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random")} == {0}
