@@ -240,14 +240,17 @@ def uav_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
                 a: stats.difference_interval(table[a][values[-1]].scores(metric), table[a][values[0]].scores(metric))
                 for a in ends
             }
+            missing = [a for a in PAPER_ALGOS if a not in ends]  # "every algorithm" needs all of them
             verdict = (
-                REPRODUCED
-                if all(g["low"] > 0 for g in gains.values())
-                else CONTRADICTED
+                CONTRADICTED
                 if any(g["high"] < 0 for g in gains.values())
+                else REPRODUCED
+                if all(g["low"] > 0 for g in gains.values()) and not missing
                 else NOT_AT_BUDGET
             )
             text = "; ".join(f"{LABELS[a]} {_ci(g, percent=True)}" for a, g in gains.items())
+            if missing:
+                text += f"; not run: {', '.join(LABELS[a] for a in missing)}"
             rows.append(
                 ClaimRow(
                     claim,

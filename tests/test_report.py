@@ -141,6 +141,15 @@ def test_without_result_files_every_claim_is_not_run(tmp_path: Path) -> None:
     assert not (tmp_path / "docs" / "figures").exists()
 
 
+def test_a_claim_on_every_algorithm_is_not_reproduced_by_some_of_them(tmp_path: Path) -> None:
+    """uav_count with only Random run: its growth with N_M does not make "every algorithm" reproduced."""
+    write_experiment(tmp_path / "results", "uav_count", uav_count, seeds=(0, 1), algos=["random"], values=[4, 16])
+    written = report.build_report(tmp_path / "results", tmp_path / "docs")
+    rows = {row["claim"]: row for row in written["claims"] if row["scenario"] == "default"}
+    row = rows["Sum rate grows with N_M (every algorithm)"]
+    assert row["verdict"] == claims.NOT_AT_BUDGET and "not run: HMCD" in row["measured"]
+
+
 def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
     paths = write_experiment(tmp_path, "uav_count", uav_count, seeds=(0, 1), algos=["hmcd", "random"], values=[4, 8])
     results = [json.loads(path.read_text()) for path in paths]
