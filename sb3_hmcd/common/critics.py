@@ -94,6 +94,13 @@ class MultiAgentCritic(BaseModel):
         per_agent = self._agent_blocks(actions).transpose(0, 1)
         return per_agent.repeat(self.n_critics, 1, 1)
 
+    def _checked_local_obs_indices(self, local_obs_indices: list[list[int]]) -> th.Tensor:
+        """``local_obs_indices`` as a tensor of shape ``(N, L)``; ``ValueError`` for another shape."""
+        indices = th.as_tensor(local_obs_indices, dtype=th.long)
+        if indices.ndim != 2 or indices.shape[0] != self.n_agents:
+            raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
+        return indices
+
     def _local_per_member(self, features: th.Tensor, local_obs_indices: th.Tensor) -> th.Tensor:
         """Each member's own agent's local observation: ``(B, S)`` -> ``(K, B, L)`` for indices ``(N, L)``."""
         batch = features.shape[0]

@@ -64,7 +64,12 @@ class GuidedRolloutSAC(SAC):
             space = self.action_space
             assert isinstance(space, spaces.Box) and isinstance(self._last_obs, np.ndarray)
             buffer_action = warmup_actions(
-                self.warmup_policy, self._last_obs, space, self.warmup_noise_std, space.np_random
+                self.warmup_policy,
+                self._last_obs,
+                space,
+                self.policy.scale_action,
+                self.warmup_noise_std,
+                space.np_random,
             )
             action = self.policy.unscale_action(buffer_action)
         else:

@@ -9,6 +9,7 @@ learner acts on its own; the warm-up transitions stay in the buffer like any oth
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -39,6 +40,7 @@ def warmup_actions(
     warmup_policy: PredictsActions,
     observations: np.ndarray,
     action_space: spaces.Box,
+    scale_action: Callable[[np.ndarray], np.ndarray],
     noise_std: float,
     rng: np.random.Generator,
 ) -> np.ndarray:
@@ -47,6 +49,7 @@ def warmup_actions(
     :param warmup_policy: the policy that flies the warm-up.
     :param observations: the envs' current observations, shape ``(n_envs, obs_dim)``.
     :param action_space: the env's action space (the policy's actions are in its units).
+    :param scale_action: maps env actions to ``[-1, 1]`` (the SB3 policy's ``scale_action``).
     :param noise_std: standard deviation of the Gaussian noise added to each normalised action component.
     :param rng: the generator of the noise (the action space's, which checkpoints save).
     :return: normalised actions, shape ``(n_envs, action_dim)``, clipped to ``[-1, 1]``.
@@ -59,8 +62,7 @@ def warmup_actions(
             f"`warmup_policy` returned actions of shape {actions.shape[1:]}; "
             f"the env's action space has shape {action_space.shape}."
         )
-    low, high = action_space.low, action_space.high
-    scaled = 2.0 * (actions - low) / (high - low) - 1.0
+    scaled = scale_action(actions)
     if noise_std > 0.0:
         scaled = scaled + rng.normal(0.0, noise_std, size=scaled.shape)
     return np.clip(scaled, -1.0, 1.0).astype(np.float32)

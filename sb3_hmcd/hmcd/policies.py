@@ -60,9 +60,7 @@ class AttentionCritic(MultiAgentCritic):
         super().__init__(*args, **kwargs)
         indices, state_dim = None, self.features_dim
         if local_obs_indices is not None:
-            indices = th.as_tensor(local_obs_indices, dtype=th.long)
-            if indices.ndim != 2 or indices.shape[0] != self.n_agents:
-                raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
+            indices = self._checked_local_obs_indices(local_obs_indices)
             state_dim = indices.shape[1]
         self.local_obs_indices: th.Tensor | None
         self.register_buffer("local_obs_indices", indices, persistent=False)

@@ -22,9 +22,7 @@ class LocalCritic(MultiAgentCritic):
 
     def __init__(self, *args, local_obs_indices: list[list[int]], **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        indices = th.as_tensor(local_obs_indices, dtype=th.long)
-        if indices.ndim != 2 or indices.shape[0] != self.n_agents:
-            raise ValueError(f"`local_obs_indices` must have shape (n_agents, L), got {tuple(indices.shape)}.")
+        indices = self._checked_local_obs_indices(local_obs_indices)
         self.local_obs_indices: th.Tensor
         self.register_buffer("local_obs_indices", indices, persistent=False)
         self.q_net = BatchedSequential(
