@@ -91,6 +91,13 @@ LEARNING_AB: dict[str, Variant] = {
     ),
     # run with --timesteps 20000 (against convergence's hmcd): eq. 29's zeta at 1 after a tenth of the run
     "hmcd_vt01_20k": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.1}),
+    # 17c-17e held by a geofence (the move clipped to the box, no O_m) instead of eq. 21's penalty
+    "hmcd_cart_net64_geofence": ("hmcd", {**_CARTESIAN, "area_constraint": "geofence"}, _NET64),
+    "hmcd_critic_local_geofence": (
+        "hmcd",
+        {**_CARTESIAN, "area_constraint": "geofence"},
+        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
+    ),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),

@@ -39,6 +39,12 @@ CONFIGS: dict[str, dict[str, Any]] = {
         "uav_area_x_m": (1480.0, 1520.0),
         "infeasible_reward": "add",
     },
+    "crowded_geofence": {
+        "n_uavs": 12,
+        "min_separation_m": 15.0,
+        "uav_area_x_m": (1480.0, 1520.0),
+        "area_constraint": "geofence",
+    },
 }
 
 
@@ -100,7 +106,8 @@ def test_fast_path_matches_reference_over_seeded_episodes(name: str) -> None:
     if name.startswith("crowded"):  # the penalty branches of eq. 21 were exercised, not only the feasible one
         infos = [info for _, _, info in reference if "collisions" in info]
         assert sum(int(info["collisions"].sum()) for info in infos) > 0
-        assert sum(int(info["out_of_bounds"].sum()) for info in infos) > 0
+        flagged = sum(int(info["out_of_bounds"].sum()) for info in infos)
+        assert flagged == 0 if name.endswith("geofence") else flagged > 0
 
 
 def test_reward_terms_sum_to_agent_rewards_and_reward_is_their_mean() -> None:
@@ -277,6 +284,42 @@ def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
     expected_rate = add["rate_bps"] / 1e6
     np.testing.assert_allclose(add["reward_terms"]["rate"], expected_rate, rtol=1e-12)
     assert np.all(add["reward_terms"]["out_of_bounds_penalty"][add["out_of_bounds"]] < 0.0)
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "reference"])
+def test_geofence_flies_the_same_clipped_moves_and_flags_nothing(fast: bool) -> None:
+    """``area_constraint="geofence"``: the same positions, rates and energies as eq. 21's penalty mode, no
+    ``O_m``, and the UAVs the penalty mode flags keep their whole first-case reward (the "add" reward less
+    its out-of-bounds penalty)."""
+    infos: dict[str, list[dict[str, Any]]] = {}
+    for name, overrides in {
+        "penalty": {},
+        "add": {"infeasible_reward": "add"},
+        "geofence": {"area_constraint": "geofence"},
+    }.items():
+        env = StarRisUvaaEnv(n_uavs=3, horizon=6, fast_path=fast, **overrides)
+        env.reset(seed=5)
+        action = np.zeros(env.action_space.shape)
+        action[0::4] = 1.0  # full excitation
+        action[2::4] = 1.0  # v_y = v_max: through the y wall within a few slots
+        action[3::4] = -1.0  # full descent: through the floor too
+        infos[name] = [env.step(action)[-1] for _ in range(6)]
+    flagged = np.array([info["out_of_bounds"] for info in infos["penalty"]])
+    assert flagged.sum() >= 6, "the test needs out-of-bounds UAV-slots"
+    for penalty, add, geofence in zip(infos["penalty"], infos["add"], infos["geofence"], strict=True):
+        np.testing.assert_array_equal(geofence["uav_positions"], penalty["uav_positions"])
+        np.testing.assert_allclose(geofence["rate_bps"], penalty["rate_bps"], rtol=1e-12)
+        np.testing.assert_allclose(geofence["energy_j"], penalty["energy_j"], rtol=1e-12)
+        assert not geofence["out_of_bounds"].any()
+        assert geofence["constraints"]["area_17c_17e"]
+        expected = add["agent_rewards"] - add["reward_terms"]["out_of_bounds_penalty"]
+        np.testing.assert_allclose(geofence["agent_rewards"], expected, rtol=1e-12, atol=1e-12)
+    assert (infos["geofence"][-1]["agent_rewards"] > infos["penalty"][-1]["agent_rewards"]).all()
+
+
+def test_area_constraint_rejects_an_unknown_mode() -> None:
+    with pytest.raises(ValueError, match="area_constraint"):
+        StarRisUvaaEnv(area_constraint="bounce")
 
 
 @pytest.mark.parametrize("fast", [True, False], ids=["fast", "reference"])

@@ -27,6 +27,7 @@ ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
 INFEASIBLE_REWARDS = ("replace", "add")
 HORIZONTAL_ACTIONS = ("polar", "cartesian")
+AREA_CONSTRAINTS = ("penalty", "geofence")
 
 #: Largest |coordinate| of an area, the STAR-RIS or the reference point (m): 1000 km.
 MAX_COORDINATE_M = 1e6
@@ -62,6 +63,10 @@ class ScenarioConfig:
     # * frame of the centralised view's normalised horizontal action: (v_x, v_y), or (speed, heading) as written
     # in eq. 19 ("polar"); docs/modelling.md sec. 8
     horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
+    # * how 17c-17e hold: a move leaving the box is clipped to it and flagged O_m = 1 (eq. 21 as written,
+    # "penalty"), or the flight controller clips the commanded velocity to the box and nothing is flagged
+    # ("geofence"); docs/modelling.md sec. 6
+    area_constraint: str = _f("penalty", "-", choices=AREA_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements

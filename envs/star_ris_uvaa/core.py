@@ -246,6 +246,8 @@ class UvaaSimulator:
         dt = config.slot_s
         intended = self.positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb_rate])
         out_of_bounds = outside_box(intended, scn.area_low, scn.area_high)
+        if config.area_constraint == "geofence":  # the flight controller clips the move: no O_m (eq. 21)
+            out_of_bounds = np.zeros_like(out_of_bounds)
         positions = np.clip(intended, scn.area_low, scn.area_high)
         moved = positions - self.positions
         horizontal_speed = np.hypot(moved[:, 0], moved[:, 1]) / dt

@@ -44,6 +44,7 @@ from .layout import (
     P_EXP_MS,
     P_EXP_SU,
     P_GAIN_NUM,
+    P_GEOFENCE,
     P_GM_A,
     P_GM_DIR_STD,
     P_GM_MEAN,
@@ -142,7 +143,7 @@ def _move_uavs(
             outside = outside or intended < low or intended > high
             new_positions[m, i] = min(max(intended, low), high)
             moved[m, i] = new_positions[m, i] - positions[m, i]
-        out_of_bounds[m] = outside
+        out_of_bounds[m] = outside and params[P_GEOFENCE] == 0.0
         horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
         speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
         # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
