@@ -325,6 +325,25 @@ def test_rate_grows_with_the_swarm_when_the_direct_path_is_blocked() -> None:
     assert rates[0] < rates[1] < rates[2]
 
 
+def test_cascade_gain_of_a_steered_line_formation_grows_as_the_uav_count() -> None:
+    """Eqs. 11-12 with the direct links blocked: ``G_U = 4 pi eta |c_U . v|^2 / int |AF|^2`` with
+    ``|AF(RIS)|^2 = N^2`` (steered) and ``int |AF|^2 = 4 pi N (1 + O(sinc(k d)))``, so the gain of
+    ``toward_ris``'s line formation (2 m spacing along x) is proportional to ``N``. Same fading draws for every
+    ``N`` (the slot draws ``2 (2 + 2 N_S)`` normals whatever ``N``), so the ratios are deterministic; the
+    sinc coupling of 2 m neighbours (16 wavelengths) moves them by under 2%."""
+    users = np.array([[1505.0, 1445.0], [1505.0, 1555.0]])
+    controller = GivenController(np.full(6, 0.5), np.zeros(6), np.zeros(6))
+    gains = {}
+    for n in (4, 8, 16):
+        config = ScenarioConfig(n_uavs=n, ris_rows=2, ris_cols=3, direct_blockage_db=100.0)
+        formation = np.column_stack([1500.0 + 2.0 * (np.arange(n) - (n - 1) / 2), np.full(n, 1449.0), np.full(n, 61.0)])
+        rng = np.random.default_rng(11)
+        slots = [Scenario(config).radio_slot(formation, np.ones(n), users, controller, rng) for _ in range(50)]
+        gains[n] = np.mean([slot.gains for slot in slots], axis=0)
+    np.testing.assert_allclose(gains[8] / gains[4], 2.0, rtol=0.02)
+    np.testing.assert_allclose(gains[16] / gains[8], 2.0, rtol=0.02)
+
+
 def test_gains_are_invariant_to_a_common_scaling_of_the_currents(rng: np.random.Generator) -> None:
     """Eqs. 11-12 normalise by int |AF|^2: the total radiated power is P_t whatever the excitation scale."""
     config = ScenarioConfig(n_uavs=5, ris_rows=2, ris_cols=3)
