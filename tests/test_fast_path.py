@@ -106,8 +106,9 @@ def test_fast_path_matches_reference_over_seeded_episodes(name: str) -> None:
     if name.startswith("crowded"):  # the penalty branches of eq. 21 were exercised, not only the feasible one
         infos = [info for _, _, info in reference if "collisions" in info]
         assert sum(int(info["collisions"].sum()) for info in infos) > 0
-        flagged = sum(int(info["out_of_bounds"].sum()) for info in infos)
-        assert flagged == 0 if name.endswith("geofence") else flagged > 0
+        assert sum(int(info["out_of_bounds"].sum()) for info in infos) > 0
+        penalties = sum(float(info["reward_terms"]["out_of_bounds_penalty"].sum()) for info in infos)
+        assert penalties == 0.0 if name.endswith("geofence") else penalties < 0.0
 
 
 def test_reward_terms_sum_to_agent_rewards_and_reward_is_their_mean() -> None:
@@ -287,10 +288,10 @@ def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
 
 
 @pytest.mark.parametrize("fast", [True, False], ids=["fast", "reference"])
-def test_geofence_flies_the_same_clipped_moves_and_flags_nothing(fast: bool) -> None:
-    """``area_constraint="geofence"``: the same positions, rates and energies as eq. 21's penalty mode, no
-    ``O_m``, and the UAVs the penalty mode flags keep their whole first-case reward (the "add" reward less
-    its out-of-bounds penalty)."""
+def test_geofence_flies_the_same_clipped_moves_without_the_penalty(fast: bool) -> None:
+    """``area_constraint="geofence"``: the same positions, rates, energies and clipped-move flags as eq. 21's
+    penalty mode, but the clipped UAVs keep their whole first-case reward (the "add" reward less its
+    out-of-bounds penalty)."""
     infos: dict[str, list[dict[str, Any]]] = {}
     for name, overrides in {
         "penalty": {},
@@ -310,8 +311,8 @@ def test_geofence_flies_the_same_clipped_moves_and_flags_nothing(fast: bool) -> 
         np.testing.assert_array_equal(geofence["uav_positions"], penalty["uav_positions"])
         np.testing.assert_allclose(geofence["rate_bps"], penalty["rate_bps"], rtol=1e-12)
         np.testing.assert_allclose(geofence["energy_j"], penalty["energy_j"], rtol=1e-12)
-        assert not geofence["out_of_bounds"].any()
-        assert geofence["constraints"]["area_17c_17e"]
+        np.testing.assert_array_equal(geofence["out_of_bounds"], penalty["out_of_bounds"])
+        np.testing.assert_array_equal(geofence["reward_terms"]["out_of_bounds_penalty"], 0.0)
         expected = add["agent_rewards"] - add["reward_terms"]["out_of_bounds_penalty"]
         np.testing.assert_allclose(geofence["agent_rewards"], expected, rtol=1e-12, atol=1e-12)
     assert (infos["geofence"][-1]["agent_rewards"] > infos["penalty"][-1]["agent_rewards"]).all()

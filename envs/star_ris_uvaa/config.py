@@ -63,9 +63,9 @@ class ScenarioConfig:
     # * frame of the centralised view's normalised horizontal action: (v_x, v_y), or (speed, heading) as written
     # in eq. 19 ("polar"); docs/modelling.md sec. 8
     horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
-    # * how 17c-17e hold: a move leaving the box is clipped to it and flagged O_m = 1 (eq. 21 as written,
-    # "penalty"), or the flight controller clips the commanded velocity to the box and nothing is flagged
-    # ("geofence"); docs/modelling.md sec. 6
+    # * how 17c-17e hold: a move leaving the box is clipped to it and penalised by eq. 21 as O_m = 1
+    # ("penalty", as written), or the flight controller's geofence clips it and eq. 21 does not penalise it
+    # ("geofence"); info["out_of_bounds"] flags the clipped moves in both; docs/modelling.md sec. 6
     area_constraint: str = _f("penalty", "-", choices=AREA_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---

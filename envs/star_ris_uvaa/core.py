@@ -246,8 +246,6 @@ class UvaaSimulator:
         dt = config.slot_s
         intended = self.positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb_rate])
         out_of_bounds = outside_box(intended, scn.area_low, scn.area_high)
-        if config.area_constraint == "geofence":  # the flight controller clips the move: no O_m (eq. 21)
-            out_of_bounds = np.zeros_like(out_of_bounds)
         positions = np.clip(intended, scn.area_low, scn.area_high)
         moved = positions - self.positions
         horizontal_speed = np.hypot(moved[:, 0], moved[:, 1]) / dt
@@ -279,6 +277,7 @@ class UvaaSimulator:
             penalty_epsilon=config.penalty_epsilon,
             penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
             penalties_add=config.infeasible_reward == "add",
+            penalise_out_of_bounds=config.area_constraint == "penalty",
         )
         rewards = terms.pop("total")
         self.positions, self.previous_speed, self.users = positions, speed_3d, users

@@ -47,6 +47,7 @@ def reward_terms(
     penalty_epsilon: float,
     penalty_ramp_slots: int,
     penalties_add: bool = False,
+    penalise_out_of_bounds: bool = True,
 ) -> dict[str, np.ndarray]:
     """Named reward terms of eq. 21, each of shape ``(N,)``.
 
@@ -62,9 +63,13 @@ def reward_terms(
     :param slot: ``t``, the index of this slot in the episode, 1 .. L (so ``eps_i`` reaches 1 at ``t = t_max``).
     :param penalties_add: ``False`` (eq. 21 as written): an infeasible UAV gets only the penalties;
         ``True`` (``infeasible_reward="add"``): it keeps eta and the guidance terms, and the penalties are added.
+    :param penalise_out_of_bounds: ``True`` (eq. 21 as written): ``O_m`` makes the UAV infeasible and costs
+        ``eps_1``; ``False`` (``area_constraint="geofence"``): the move was clipped to the area by the flight
+        controller, and ``out_of_bounds`` neither costs nor makes the UAV infeasible.
     :return: dict with :data:`TERM_NAMES` keys and ``"total"``.
     """
-    feasible = ~out_of_bounds & (collision_counts == 0)
+    flagged = out_of_bounds if penalise_out_of_bounds else np.zeros_like(out_of_bounds)  # O_m
+    feasible = ~flagged & (collision_counts == 0)
     earns = np.ones_like(feasible) if penalties_add else feasible  # who gets eq. 21's first case
     rate_term = np.full(energy_j.shape, rate_weight * sum_rate_bps / rate_scale_bps)
     energy_term = -energy_weight * energy_j / energy_scale_j
@@ -79,7 +84,7 @@ def reward_terms(
         "energy": np.where(earns, energy_term, zero),
         "ris_proximity": np.where(earns, proximity, zero),
         "boundary": np.where(earns, boundary, zero),
-        "out_of_bounds_penalty": -weight * out_of_bounds.astype(float),
+        "out_of_bounds_penalty": -weight * flagged.astype(float),
         "collision_penalty": -weight * collision_counts.astype(float),
     }
     terms["total"] = np.sum([terms[name] for name in TERM_NAMES], axis=0)

@@ -72,7 +72,7 @@ PARAM_FIELDS: Fields = (
     ("P_ACT_LO", 4),  # physical action bounds
     ("P_ACT_HI", 4),
     ("P_PENALTY_ADDS", 1),  # 1.0: eq. 21's penalties are added to the first case (infeasible_reward='add')
-    ("P_GEOFENCE", 1),  # 1.0: a move clipped to the box is not flagged out of bounds (area_constraint='geofence')
+    ("P_GEOFENCE", 1),  # 1.0: a move clipped to the box is not penalised by eq. 21 (area_constraint='geofence')
 )
 """The constant parameter vector (see :attr:`FastSlot.params`)."""
 

@@ -143,7 +143,7 @@ def _move_uavs(
             outside = outside or intended < low or intended > high
             new_positions[m, i] = min(max(intended, low), high)
             moved[m, i] = new_positions[m, i] - positions[m, i]
-        out_of_bounds[m] = outside and params[P_GEOFENCE] == 0.0
+        out_of_bounds[m] = outside
         horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
         speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
         # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
@@ -219,8 +219,10 @@ def _reward_terms_before_ris(
     """The terms of eq. 21 that do not depend on the STAR-RIS (reward.reward_terms, same operations)."""
     to_ris = np.empty(3)  # q^R_m, UAV -> RIS
     to_reference = np.empty(3)  # q^xi_m, UAV -> reference point
+    penalised = params[P_GEOFENCE] == 0.0  # a geofence clips the move without making the UAV infeasible
     for m in range(positions.shape[0]):
-        feasible = (not out_of_bounds[m]) and counts[m] == 0  # constraints 17c-17f
+        flagged = out_of_bounds[m] and penalised  # O_m of eq. 21
+        feasible = (not flagged) and counts[m] == 0  # constraints 17c-17f
         earns = feasible or params[P_PENALTY_ADDS] > 0.0
         block[ROW_EARNS, m] = 1.0 if earns else 0.0
         for i in range(3):
@@ -236,7 +238,7 @@ def _reward_terms_before_ris(
         block[ROW_TERMS + 1, m] = energy_term if earns else 0.0
         block[ROW_TERMS + 2, m] = params[P_PROX_W] * cosine if earns else 0.0
         block[ROW_TERMS + 3, m] = -params[P_BOUND_W] * distance / params[P_HALF_DIAG] if earns else 0.0
-        block[ROW_TERMS + 4, m] = -penalty * (1.0 if out_of_bounds[m] else 0.0)
+        block[ROW_TERMS + 4, m] = -penalty * (1.0 if flagged else 0.0)
         block[ROW_TERMS + 5, m] = -penalty * float(counts[m])
 
 
