@@ -160,9 +160,8 @@ def gain_verdict(gain: Mapping[str, float], claimed: float) -> str:
     return NOT_AT_BUDGET
 
 
-def convergence_claims(configs: Sequence[Config]) -> list[ClaimRow]:
-    """Ranking, speed, and the reward gains over MASAC and MADDPG (default scenario, Fig. 2(c))."""
-    scenario = "default"
+def convergence_claims(configs: Sequence[Config], scenario: str = "default") -> list[ClaimRow]:
+    """Ranking, speed, and the reward gains over MASAC and MADDPG (Fig. 2(c)) on one scenario."""
     algos = _by_algo(configs)
     rows = []
     claim = "Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random"
@@ -322,7 +321,9 @@ def all_claims(configs_of: Mapping[str, Sequence[Config]]) -> list[ClaimRow]:
     def configs(name: str) -> Sequence[Config]:
         return configs_of.get(name, [])
 
-    rows = convergence_claims(configs("convergence"))
+    rows = []
+    for name, scenario in (("convergence", "default"), ("convergence_geofence", "area_constraint=geofence")):
+        rows += convergence_claims(configs(name), scenario)
     for name, scenario in (("uav_count", "default"), ("uav_count_blocked", "direct_blockage_db=10")):
         rows += uav_claims(configs(name), scenario)
     for name, scenario in (("ris_size", "default"), ("ris_size_blocked", "direct_blockage_db=10")):

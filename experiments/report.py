@@ -9,8 +9,8 @@ writes:
   budgets and verdicts (:mod:`experiments.claims`), then one table per experiment (per configuration:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
-- ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``, ``lr``,
-  ``gamma``), grouped bars with CI error bars (``uav_count*``, ``ris_size*``, ``ablation``), and rliable
+- ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
+  ``convergence_geofence``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``, ``ris_size*``, ``ablation``), and rliable
   performance profiles of the final evaluation reward (``<experiment>_profiles.png``).
 
 The bootstrap is seeded, so the same result files give the same document.
@@ -79,7 +79,7 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     experiment = EXPERIMENTS[name]
     paths = []
     title = f"{name} ({experiment.figure})"
-    if name in ("convergence", "lr", "gamma"):
+    if name in ("convergence", "convergence_geofence", "lr", "gamma"):
         learners = [c for c in configs if c.algo not in UNTRAINED]
         curves = _curves(learners)
         baselines = {}

@@ -38,6 +38,8 @@ QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "ho
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}
 QUICK_TIMESTEPS = 100
 BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
+#: Constraints 17c-17e held by the flight controller's geofence instead of eq. 21's penalty.
+GEOFENCE: dict[str, Any] = {"area_constraint": "geofence"}
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
 Variant = tuple[str, dict[str, Any], dict[str, Any]]
 #: Ablation variants by label.
@@ -92,10 +94,10 @@ LEARNING_AB: dict[str, Variant] = {
     # run with --timesteps 20000 (against convergence's hmcd): eq. 29's zeta at 1 after a tenth of the run
     "hmcd_vt01_20k": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.1}),
     # 17c-17e held by a geofence (the move clipped to the box, no O_m) instead of eq. 21's penalty
-    "hmcd_cart_net64_geofence": ("hmcd", {**_CARTESIAN, "area_constraint": "geofence"}, _NET64),
+    "hmcd_cart_net64_geofence": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _NET64),
     "hmcd_critic_local_geofence": (
         "hmcd",
-        {**_CARTESIAN, "area_constraint": "geofence"},
+        {**_CARTESIAN, **GEOFENCE},
         {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
     ),
     "hover": ("hover", {}, {}),
@@ -221,6 +223,7 @@ class Experiment:
 
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
+    "convergence_geofence": Experiment("convergence_geofence", "Fig. 2(c)", env_kwargs=GEOFENCE),
     "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
     "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
     "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),

@@ -100,9 +100,10 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
         ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
         ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", "area_constraint=geofence"): claims.NOT_RUN,
     }
     assert {key: found.get(key) for key in expected} == expected
-    assert len(found) == 4 + 2 * 4 + 2 * 5
+    assert len(found) == 2 * 4 + 2 * 4 + 2 * 5
 
 
 def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:
@@ -115,7 +116,7 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     assert "N_S 60 -> 100: +39.3% [+39.3, +39.3]" in text and "N_M 4 -> 16: HMCD +" in text
     assert "N_M 4: MASAC - HMCD 0.00 [0.00, 0.00]" in text  # lower is better: the rival's excess
     assert "3 seeds, untrained, 4 eval. episodes" in text
-    for absent in ("lr", "gamma", "ris_size_blocked"):
+    for absent in ("lr", "gamma", "ris_size_blocked", "convergence_geofence"):
         assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
     assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
     for name in ("convergence", "convergence_profiles", "uav_count", "uav_count_blocked", "ris_size", "ablation"):
