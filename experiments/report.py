@@ -10,8 +10,9 @@ writes:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
 - ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
-  ``convergence_geofence``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``, ``ris_size*``, ``ablation``), and rliable
-  performance profiles of the final evaluation reward (``<experiment>_profiles.png``).
+  ``convergence_geofence``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
+  ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
+  (``<experiment>_profiles.png``).
 
 The bootstrap is seeded, so the same result files give the same document.
 """
