@@ -27,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
+import star_ris_uvaa
 from experiments import claims, stats
 from experiments.algorithms import UNTRAINED
-from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
+from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import EXPERIMENTS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,6 +76,37 @@ def _interval_or_nan(config: claims.Config | None, metric: str) -> dict[str, flo
     return config.interval(metric)
 
 
+def trajectories(name: str, configs: Sequence[claims.Config], folder: Path) -> Path | None:
+    """Top view of the recorded evaluation episode (``tracks``) of each learner's lowest seed and of
+    ``toward_ris``: where each swarm flies, redrawn from the result files."""
+    tracks, users = {}, {}
+    env_kwargs: dict[str, Any] = {}
+    episode_seeds = set()
+    for config in configs:
+        if config.algo in UNTRAINED and config.algo != "toward_ris":
+            continue
+        first = min(config.results, key=lambda result: int(result["spec"]["seed"]))
+        recorded = first.get("tracks") or {}
+        if "uav_positions" in recorded:
+            label = f"{config.label} (seed {first['spec']['seed']})"
+            tracks[label] = np.asarray(recorded["uav_positions"], dtype=float)
+            users[label] = np.asarray(recorded["user_positions"], dtype=float)
+            env_kwargs = dict(first["spec"]["env_kwargs"])
+            episode_seeds.add(int(recorded["seed"]))
+    if not tracks:
+        return None
+    scenario = star_ris_uvaa.ScenarioConfig.from_kwargs(**env_kwargs)
+    return plot_trajectories(
+        tracks,
+        folder / f"{name}_trajectories.png",
+        scenario.uav_area_x_m,
+        scenario.uav_area_y_m,
+        scenario.ris_center_m[:2],
+        users,
+        title=f"{name}: each policy's first evaluation episode (env seed {', '.join(map(str, sorted(episode_seeds)))})",
+    )
+
+
 def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[Path]:
     """The figures of one experiment (see the module docstring)."""
     experiment = EXPERIMENTS[name]
@@ -92,6 +124,9 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
                     "low": value["mean_low"],
                     "high": value["mean_high"],
                 }
+        if name.startswith("convergence"):
+            drawn = trajectories(name, configs, folder)
+            paths += [drawn] if drawn is not None else []
         if curves:
             paths.append(
                 plot_convergence(

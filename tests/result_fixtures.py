@@ -53,12 +53,17 @@ def result_file(
         }
         for i in range(n_history)
     ]
+    # Two UAVs flying 10 slots from the box's middle toward the STAR-RIS side, users standing still.
+    path = np.linspace([1500.0, 1400.0, 75.0], [1500.0, 1449.0, 61.0], 11)
+    uavs = np.stack([path, path + np.array([10.0, 0.0, 0.0])], axis=1)
+    users = np.tile([[1505.0, 1445.0], [1505.0, 1555.0]], (11, 1, 1))
     return {
         "spec": asdict(spec),
         "label": spec.label,
         "episodes": episodes,
         "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
         "curve": [],
+        "tracks": {"seed": 100_000, "uav_positions": uavs.tolist(), "user_positions": users.tolist()},
         "history": history,
         "train_seconds": 12.5,
         "total_seconds": 13.0,

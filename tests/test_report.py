@@ -119,7 +119,8 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     for absent in ("lr", "gamma", "ris_size_blocked", "convergence_geofence"):
         assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
     assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
-    for name in ("convergence", "convergence_profiles", "uav_count", "uav_count_blocked", "ris_size", "ablation"):
+    names = ("convergence", "convergence_profiles", "convergence_trajectories", "uav_count", "ris_size", "ablation")
+    for name in (*names, "uav_count_blocked"):
         assert (docs / "figures" / f"{name}.png").stat().st_size > 5000
         assert f"(figures/{name}.png)" in text
     assert set(written["figures"]) == {"convergence", "uav_count", "uav_count_blocked", "ris_size", "ablation"}
