@@ -124,9 +124,6 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
                     "low": value["mean_low"],
                     "high": value["mean_high"],
                 }
-        if name.startswith("convergence"):
-            drawn = trajectories(name, configs, folder)
-            paths += [drawn] if drawn is not None else []
         if curves:
             paths.append(
                 plot_convergence(
@@ -137,6 +134,9 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
                     title=title,
                 )
             )
+        if name.startswith("convergence"):
+            drawn = trajectories(name, configs, folder)
+            paths += [drawn] if drawn is not None else []
     else:
         kind = "uav" if experiment.key == "n_uavs" else "ris" if experiment.key else "ablation"
         rows: dict[str, dict[float | None, claims.Config]] = {}

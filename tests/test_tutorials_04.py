@@ -29,12 +29,12 @@ EXPECTED = [
     "convergence: 6/6 trials finished",
     "hmcd                     2 x 10",
     "HMCD vs Random, relative gain of the mean reward:",
-    "22 claims, 1 checked by these result files:",
+    "26 claims, 1 checked by these result files:",
     "| Convergence ranking (final reward)",
     "## convergence (Fig. 2(c))",
     "| hover | - | 2 | 0 |",
     "| hmcd | - | 2 | 100 |",
-    "figures: ['convergence.png', 'convergence_profiles.png']",
+    "figures: ['convergence.png', 'convergence_trajectories.png', 'convergence_profiles.png']",
     "episode episode_0000.npz: 20 slots, 2 UAVs",
 ]
 
