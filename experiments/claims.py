@@ -170,6 +170,10 @@ def convergence_claims(configs: Sequence[Config], scenario: str = "default") -> 
         verdict, order, steps = ordering([(LABELS[a], algos[a].scores("episode_reward")) for a in present])
         iqms = ", ".join(f"{LABELS[a]} {_iqm(algos[a], 'episode_reward')}" for a in present)
         detail = "; ".join(f"{LABELS[a]}-{LABELS[b]} {_ci(s)}" for a, b, s in zip(present, present[1:], steps))
+        missing = [a for a in PAPER_ALGOS if a not in algos]  # the whole ranking needs every algorithm
+        if missing:
+            detail += f"; not run: {', '.join(LABELS[a] for a in missing)}"
+            verdict = NOT_AT_BUDGET if verdict == REPRODUCED else verdict
         rows.append(
             ClaimRow(
                 claim,

@@ -69,6 +69,7 @@ def rebuilt(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], P
     write_experiment(results, "uav_count_blocked", uav_count_blocked, noise={"rate_mbps": 0.02})
     write_experiment(results, "ris_size", ris_size, noise=0.0)
     write_experiment(results, "ablation", convergence, algos=["hmcd", "hmcd_no_attention", "hover", "random"])
+    write_experiment(results, "convergence_geofence", convergence, algos=["hmcd", "random"])
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("MPLBACKEND", "Agg")
         patch.setattr(stats, "REPS", 200)
@@ -101,6 +102,10 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
         ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
         ("HMCD reward +125% vs MASAC", "area_constraint=geofence"): claims.NOT_RUN,
+        # HMCD > Random holds, but a ranking of five with three not run is not reproduced
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", "area_constraint=geofence"): (
+            claims.NOT_AT_BUDGET
+        ),
     }
     assert {key: found.get(key) for key in expected} == expected
     assert len(found) == 2 * 4 + 2 * 4 + 2 * 5
@@ -116,14 +121,22 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     assert "N_S 60 -> 100: +39.3% [+39.3, +39.3]" in text and "N_M 4 -> 16: HMCD +" in text
     assert "N_M 4: MASAC - HMCD 0.00 [0.00, 0.00]" in text  # lower is better: the rival's excess
     assert "3 seeds, untrained, 4 eval. episodes" in text
-    for absent in ("lr", "gamma", "ris_size_blocked", "convergence_geofence"):
+    for absent in ("lr", "gamma", "ris_size_blocked"):
         assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
     assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
     names = ("convergence", "convergence_profiles", "convergence_trajectories", "uav_count", "ris_size", "ablation")
     for name in (*names, "uav_count_blocked"):
         assert (docs / "figures" / f"{name}.png").stat().st_size > 5000
         assert f"(figures/{name}.png)" in text
-    assert set(written["figures"]) == {"convergence", "uav_count", "uav_count_blocked", "ris_size", "ablation"}
+    assert set(written["figures"]) == {
+        "convergence",
+        "convergence_geofence",
+        "uav_count",
+        "uav_count_blocked",
+        "ris_size",
+        "ablation",
+    }
+    assert "measured order HMCD > Random" in text and "not run: MASAC, MADDPG, SAL" in text
 
 
 def test_the_report_is_reproducible(rebuilt: tuple[dict[str, Any], Path], tmp_path: Path) -> None:
