@@ -29,6 +29,7 @@ import numpy as np
 from experiments import stats
 from experiments.algorithms import LABELS, LEARNERS, PAPER_ALGOS
 from experiments.sweep_specs import ABLATION, EXPERIMENTS
+from experiments.trial import recorded_scenario, resolved_scenario
 
 REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
     "reproduced",
@@ -39,6 +40,8 @@ REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
 PAPER_BUDGET = 300_000
 #: The paper's 60 -> 100 element sum-rate gains (Sec. VI-C, Fig. 5).
 RIS_GAINS = {"hmcd": 0.393, "masac": 0.375, "maddpg": 0.347, "sal": 0.300, "random": 0.667}
+#: Scenario fields that experiments sweep (left out of an experiment's scenario label).
+SWEPT_FIELDS = frozenset({"n_uavs", "ris_rows", "ris_cols"})
 
 
 @dataclass(frozen=True)
@@ -319,17 +322,38 @@ def ris_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
     return rows
 
 
+def _differences(scenario: Mapping[str, Any], defaults: Mapping[str, Any]) -> str:
+    pairs = [
+        f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"
+        for key, value in scenario.items()
+        if key not in SWEPT_FIELDS and value != defaults[key]
+    ]
+    return ", ".join(pairs) or "default"
+
+
+def scenario_label(name: str, configs: Sequence[Config]) -> str:
+    """How an experiment's scenario differs from today's defaults (``field=value, ...``, or ``default``).
+
+    Read from its result files (:func:`experiments.trial.recorded_scenario`), so that files made before a
+    default changed say so; with no files, from the experiment's fixed overrides. Files of different
+    scenarios in one experiment are listed apart, joined by `` | ``.
+    """
+    defaults = resolved_scenario({})
+    results = [result for config in configs for result in config.results]
+    scenarios = [recorded_scenario(r) for r in results] or [resolved_scenario(EXPERIMENTS[name].env_kwargs)]
+    return " | ".join(sorted({_differences(scenario, defaults) for scenario in scenarios}))
+
+
 def all_claims(configs_of: Mapping[str, Sequence[Config]]) -> list[ClaimRow]:
     """Every claim, from the configurations of each experiment (:func:`configurations`, by experiment name)."""
-
-    def configs(name: str) -> Sequence[Config]:
-        return configs_of.get(name, [])
-
+    checks = (
+        (convergence_claims, ("convergence", "convergence_penalty")),
+        (uav_claims, ("uav_count", "uav_count_blocked")),
+        (ris_claims, ("ris_size", "ris_size_blocked")),
+    )
     rows = []
-    for name, scenario in (("convergence", "default"), ("convergence_geofence", "area_constraint=geofence")):
-        rows += convergence_claims(configs(name), scenario)
-    for name, scenario in (("uav_count", "default"), ("uav_count_blocked", "direct_blockage_db=10")):
-        rows += uav_claims(configs(name), scenario)
-    for name, scenario in (("ris_size", "default"), ("ris_size_blocked", "direct_blockage_db=10")):
-        rows += ris_claims(configs(name), scenario)
+    for check, names in checks:
+        for name in names:
+            configs = configs_of.get(name, [])
+            rows += check(configs, scenario_label(name, configs))
     return rows

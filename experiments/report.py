@@ -10,7 +10,7 @@ writes:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
 - ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
-  ``convergence_geofence``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
+  ``convergence_penalty``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
   ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
   (``<experiment>_profiles.png``).
 
@@ -112,7 +112,7 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     experiment = EXPERIMENTS[name]
     paths = []
     title = f"{name} ({experiment.figure})"
-    if name in ("convergence", "convergence_geofence", "lr", "gamma"):
+    if name in ("convergence", "convergence_penalty", "lr", "gamma"):
         learners = [c for c in configs if c.algo not in UNTRAINED]
         curves = _curves(learners)
         baselines = {}
@@ -255,7 +255,8 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         commits = sorted({str(r.get("commit", "unknown")) for r in results[name]})
         hours = sum(float(r.get("total_seconds", 0.0)) for r in results[name]) / 3600
         lines += [
-            f"{len(results[name])} trials, code {', '.join(commits)}, {hours:.2f} CPU hours in all.",
+            f"{len(results[name])} trials, code {', '.join(commits)}, {hours:.2f} CPU hours in all. "
+            f"Scenario (apart from the swept values): {claims.scenario_label(name, configs)}.",
             "",
             *experiment_table(configs),
         ]

@@ -44,7 +44,7 @@ from typing import Any
 
 from experiments.cli import parse_overrides
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
-from experiments.trial import TrialSpec, git_commit, progress_metrics, run_trial, write_json_atomically
+from experiments.trial import TrialSpec, git_commit, progress_metrics, run_trial, same_trial, write_json_atomically
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULT = "result.json"
@@ -390,7 +390,7 @@ def run_sweep(
 def _finished(results: Path, experiment: str, spec: TrialSpec) -> bool:
     """Whether a result file of exactly this spec is already in the results tree."""
     path = result_path(results, experiment, spec)
-    return path.is_file() and json.loads(path.read_text()).get("spec") == json.loads(json.dumps(asdict(spec)))
+    return path.is_file() and same_trial(json.loads(path.read_text()), spec)
 
 
 def _trial_name(trial: Any) -> str:

@@ -6,21 +6,22 @@ a trial's result lands in ``<results>/<experiment>/<label>/seed_<s>/result.json`
 :meth:`Experiment.value_of` reads the swept value back from a spec, which is how
 :mod:`experiments.report` groups result files without any other index.
 
-=====================  ============  ===================================================================
-experiment             paper         configurations
-=====================  ============  ===================================================================
-``convergence``        Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
-``lr``                 Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
-``gamma``              Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
-``uav_count``          Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
-``ris_size``           Fig. 5        the same at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
-``uav_count_blocked``  Figs. 3-4     ``uav_count`` with ``direct_blockage_db=10`` (weak direct links)
-``ris_size_blocked``   Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
-``ablation``           Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
-                                     toward_ris and Random references
-``learning_ab``        -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
-                                     infeasible reward, reward scale, updates per slot); the references
-=====================  ============  ===================================================================
+=========================  ============  ===================================================================
+experiment                 paper         configurations
+=========================  ============  ===================================================================
+``convergence``            Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
+``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalty on a move clipped to the box
+``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
+``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
+``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
+``ris_size``               Fig. 5        the same at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
+``uav_count_blocked``      Figs. 3-4     ``uav_count`` with ``direct_blockage_db=10`` (weak direct links)
+``ris_size_blocked``       Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
+``ablation``               Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
+                                         toward_ris and Random references
+``learning_ab``            -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
+                                         infeasible reward, reward scale, updates per slot); the references
+=========================  ============  ===================================================================
 """
 
 from __future__ import annotations
@@ -38,8 +39,10 @@ QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "ho
 QUICK_PARAMS: dict[str, Any] = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000}
 QUICK_TIMESTEPS = 100
 BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
-#: Constraints 17c-17e held by the flight controller's geofence instead of eq. 21's penalty.
+#: Constraints 17c-17e held by the flight controller's geofence (the default since the learning study) ...
 GEOFENCE: dict[str, Any] = {"area_constraint": "geofence"}
+#: ... or by eq. 21's penalty on a clipped move, as the paper writes it.
+PENALTY: dict[str, Any] = {"area_constraint": "penalty"}
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
 Variant = tuple[str, dict[str, Any], dict[str, Any]]
 #: Ablation variants by label.
@@ -52,7 +55,9 @@ ABLATION: dict[str, Variant] = {
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),
 }
-_POLAR, _CARTESIAN = {"horizontal_action": "polar"}, {"horizontal_action": "cartesian"}
+# The study ran with eq. 21's penalty at the box's faces, spelled out like the other open choices.
+_POLAR = {"horizontal_action": "polar", **PENALTY}
+_CARTESIAN = {"horizontal_action": "cartesian", **PENALTY}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
 #: variant spelling out the action frame and hidden sizes so that it does not depend on the defaults.
@@ -100,9 +105,9 @@ LEARNING_AB: dict[str, Variant] = {
         {**_CARTESIAN, **GEOFENCE},
         {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
     ),
-    "hover": ("hover", {}, {}),
-    "toward_ris": ("toward_ris", {}, {}),
-    "random": ("random", {}, {}),
+    "hover": ("hover", PENALTY, {}),
+    "toward_ris": ("toward_ris", PENALTY, {}),
+    "random": ("random", PENALTY, {}),
 }
 
 
@@ -223,7 +228,7 @@ class Experiment:
 
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
-    "convergence_geofence": Experiment("convergence_geofence", "Fig. 2(c)", env_kwargs=GEOFENCE),
+    "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs=PENALTY),
     "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
     "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
     "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),

@@ -49,6 +49,9 @@ from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 CURVE_EPISODES = 3
 #: Episode columns kept in result files (the table's, plus the constraint counts).
 EPISODE_KEYS = (*(key for key, _ in COLUMNS), "out_of_bounds", "collisions")
+#: Scenario defaults that have changed, with the value they had when result files did not yet record their
+#: whole scenario (``"scenario"``): such a file was made under these, its ``env_kwargs`` on top (CHANGELOG).
+EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,35 @@ class TrialSpec:
     def horizon(self) -> int:
         """Slots per episode of the trial's scenario."""
         return int(star_ris_uvaa.ScenarioConfig.from_kwargs(**self.env_kwargs).horizon)
+
+
+def resolved_scenario(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """Every :class:`~star_ris_uvaa.ScenarioConfig` field of a scenario given by its overrides, as JSON values."""
+    config = star_ris_uvaa.ScenarioConfig.from_kwargs(**env_kwargs)
+    return dict(json.loads(json.dumps(asdict(config), default=str)))
+
+
+def recorded_scenario(result: Mapping[str, Any]) -> dict[str, Any]:
+    """The whole scenario a result file was made on.
+
+    Files record it (``"scenario"``); for older ones it is rebuilt from their ``env_kwargs`` over the
+    defaults of that time (:data:`EARLIER_DEFAULTS`). Fields added since keep their defaults, which by the
+    project's rule reproduce the behaviour from before the field existed.
+    """
+    scenario = result.get("scenario")
+    if scenario is None:
+        return resolved_scenario({**EARLIER_DEFAULTS, **result["spec"]["env_kwargs"]})
+    return {**resolved_scenario({}), **scenario}
+
+
+def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
+    """Whether a result file is one of ``spec``: the same spec, the scenario compared field by field after
+    resolving (so ``{}`` and the default spelled out are the same trial, and a changed default is not)."""
+    wanted = json.loads(json.dumps(asdict(spec)))
+    stored = dict(result.get("spec") or {})
+    if {k: v for k, v in stored.items() if k != "env_kwargs"} != {k: v for k, v in wanted.items() if k != "env_kwargs"}:
+        return False
+    return recorded_scenario(result) == resolved_scenario(spec.env_kwargs)
 
 
 def episode_rows(episodes: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
@@ -312,6 +344,7 @@ def run_trial(
     result = {
         "spec": asdict(spec),
         "label": spec.label,
+        "scenario": resolved_scenario(env_kwargs),
         "episodes": episodes,
         "summary": {key: float(np.mean([row[key] for row in episodes])) for key in EPISODE_KEYS},
         "curve": curve.points,

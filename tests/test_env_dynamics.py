@@ -186,9 +186,11 @@ def test_energy_follows_eq15_along_the_trajectory(fast_path: bool, overrides: di
 
 
 @PATHS
-@pytest.mark.parametrize("slot_s", [1.0, 0.5])
-def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
+@pytest.mark.parametrize(("slot_s", "area_constraint"), [(1.0, "geofence"), (0.5, "geofence"), (1.0, "penalty")])
+def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float, area_constraint: str) -> None:
+    """Eq. 21 term by term; a clipped move (``O_m``) makes the UAV infeasible only with ``"penalty"``."""
     weights: dict[str, Any] = {
+        "area_constraint": area_constraint,
         "rate_weight": 2.0,
         "energy_weight": 0.5,
         "rate_scale_bps": 2e6,
@@ -205,14 +207,16 @@ def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
     xi = (low + high) / 2
     half_diagonal = 0.5 * float(np.linalg.norm(high - low))
     previous = reset_info["uav_positions"]
-    seen_feasible = seen_infeasible = False
+    seen_feasible = seen_infeasible = seen_clipped_feasible = False
     for _, _, _, info in steps:
         terms, positions = info["reward_terms"], info["uav_positions"]
         eps = epsilon(config, info["slot"])
         for u in range(4):
-            oob, collisions = bool(info["out_of_bounds"][u]), int(info["collisions"][u])
+            oob = bool(info["out_of_bounds"][u]) and area_constraint == "penalty"
+            collisions = int(info["collisions"][u])
             if not oob and collisions == 0:
                 seen_feasible = True
+                seen_clipped_feasible |= bool(info["out_of_bounds"][u])
                 z = positions[u] - previous[u]
                 q = ris - positions[u]
                 cosine = float(q @ z / (np.linalg.norm(q) * np.linalg.norm(z))) if np.linalg.norm(z) > 0 else 0.0
@@ -229,12 +233,16 @@ def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float) -> None:
                     assert terms[name][u] == 0.0
                 assert info["agent_rewards"][u] == pytest.approx(-(eps * oob + eps * collisions), rel=1e-12)
         previous = positions
-    assert seen_feasible and seen_infeasible
+    assert seen_feasible and (seen_infeasible if area_constraint == "penalty" else seen_clipped_feasible)
 
 
 @PATHS
-def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_path: bool) -> None:
-    env = star_ris_uvaa.parallel_env(fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=20)
+@pytest.mark.parametrize("area_constraint", ["penalty", "geofence"])
+def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_path: bool, area_constraint: str) -> None:
+    """Both modes clip and flag a move leaving the box; only ``"penalty"`` replaces its reward by ``-eps_1``."""
+    env = star_ris_uvaa.parallel_env(
+        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=20, area_constraint=area_constraint
+    )
     config = env.config
     low, high = area(config)
     _, infos = env.reset(seed=5)
@@ -249,8 +257,12 @@ def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_pa
         np.testing.assert_allclose(info["uav_positions"], np.clip(intended, low, high), atol=1e-9)
         eps = epsilon(config, info["slot"])
         for u in np.flatnonzero(leaving & (info["collisions"] == 0)):
-            assert rewards[f"uav_{u}"] == pytest.approx(-eps, rel=1e-12)
-            assert info["reward_terms"]["out_of_bounds_penalty"][u] == pytest.approx(-eps, rel=1e-12)
+            if area_constraint == "penalty":
+                assert rewards[f"uav_{u}"] == pytest.approx(-eps, rel=1e-12)
+                assert info["reward_terms"]["out_of_bounds_penalty"][u] == pytest.approx(-eps, rel=1e-12)
+            else:
+                assert info["reward_terms"]["out_of_bounds_penalty"][u] == 0.0
+                assert info["reward_terms"]["rate"][u] > 0.0
         position = info["uav_positions"]
     # After 12 slots every UAV sits in the north-east top corner and is still flagged for pushing on.
     np.testing.assert_allclose(position, np.tile(high, (3, 1)), atol=1e-9)

@@ -32,12 +32,13 @@ CONFIGS: dict[str, dict[str, Any]] = {
     "paper_power": {"atso_objective": "paper_power", "atso_phase_candidates": 3},
     "one_uav_odd_ris": {"n_uavs": 1, "ris_rows": 3, "ris_cols": 5},
     "odd_ris_blocked": {"n_uavs": 5, "ris_rows": 7, "ris_cols": 1, "direct_blockage_db": 10.0},
-    "crowded": {"n_uavs": 12, "min_separation_m": 15.0, "uav_area_x_m": (1480.0, 1520.0)},
+    "crowded": {"n_uavs": 12, "min_separation_m": 15.0, "uav_area_x_m": (1480.0, 1520.0), "area_constraint": "penalty"},
     "crowded_penalties_add": {
         "n_uavs": 12,
         "min_separation_m": 15.0,
         "uav_area_x_m": (1480.0, 1520.0),
         "infeasible_reward": "add",
+        "area_constraint": "penalty",
     },
     "crowded_geofence": {
         "n_uavs": 12,
@@ -269,7 +270,7 @@ def test_infeasible_reward_add_keeps_eta_and_adds_the_penalties() -> None:
     """With ``infeasible_reward="add"`` an out-of-bounds UAV earns the rate and energy terms plus the penalty."""
     rewards = {}
     for mode in ("replace", "add"):
-        env = StarRisUvaaEnv(n_uavs=2, infeasible_reward=mode, horizon=4)
+        env = StarRisUvaaEnv(n_uavs=2, infeasible_reward=mode, horizon=4, area_constraint="penalty")
         env.reset(seed=3)
         action = np.zeros(env.action_space.shape)
         action[0::4] = 1.0  # full excitation
@@ -294,9 +295,9 @@ def test_geofence_flies_the_same_clipped_moves_without_the_penalty(fast: bool) -
     out-of-bounds penalty)."""
     infos: dict[str, list[dict[str, Any]]] = {}
     for name, overrides in {
-        "penalty": {},
-        "add": {"infeasible_reward": "add"},
-        "geofence": {"area_constraint": "geofence"},
+        "penalty": {"area_constraint": "penalty"},
+        "add": {"infeasible_reward": "add", "area_constraint": "penalty"},
+        "geofence": {},  # the default
     }.items():
         env = StarRisUvaaEnv(n_uavs=3, horizon=6, fast_path=fast, **overrides)
         env.reset(seed=5)

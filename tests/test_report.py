@@ -69,7 +69,7 @@ def rebuilt(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], P
     write_experiment(results, "uav_count_blocked", uav_count_blocked, noise={"rate_mbps": 0.02})
     write_experiment(results, "ris_size", ris_size, noise=0.0)
     write_experiment(results, "ablation", convergence, algos=["hmcd", "hmcd_no_attention", "hover", "random"])
-    write_experiment(results, "convergence_geofence", convergence, algos=["hmcd", "random"])
+    write_experiment(results, "convergence_penalty", convergence, algos=["hmcd", "random"])
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("MPLBACKEND", "Agg")
         patch.setattr(stats, "REPS", 200)
@@ -101,9 +101,9 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
         ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
         ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
-        ("HMCD reward +125% vs MASAC", "area_constraint=geofence"): claims.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", "area_constraint=penalty"): claims.NOT_RUN,
         # HMCD > Random holds, but a ranking of five with three not run is not reproduced
-        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", "area_constraint=geofence"): (
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", "area_constraint=penalty"): (
             claims.NOT_AT_BUDGET
         ),
     }
@@ -130,7 +130,7 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
         assert f"(figures/{name}.png)" in text
     assert set(written["figures"]) == {
         "convergence",
-        "convergence_geofence",
+        "convergence_penalty",
         "uav_count",
         "uav_count_blocked",
         "ris_size",
@@ -175,3 +175,19 @@ def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
     assert entry["rate_mbps"]["mean"] == pytest.approx(3.0 * 1.8, rel=0.05)
     assert entry["rate_mbps"]["mean_low"] <= entry["rate_mbps"]["mean"] <= entry["rate_mbps"]["mean_high"]
     assert summary["random_N_M=4"]["timesteps"] == 0
+
+
+def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path) -> None:
+    """The scenario label comes from the result files: today's default, a fixed override, or, for a file that
+    predates recorded scenarios, the default of its time (eq. 21's penalty), listed apart when mixed."""
+    write_experiment(tmp_path, "convergence", convergence, algos=["hmcd", "random"])
+    write_experiment(tmp_path, "uav_count_blocked", uav_count_blocked, algos=["random"])
+    configs = {name: claims.configurations(name, items) for name, items in report.load_results(tmp_path).items()}
+    assert claims.scenario_label("convergence", configs["convergence"]) == "default"
+    assert claims.scenario_label("uav_count_blocked", configs["uav_count_blocked"]) == "direct_blockage_db=10"
+    assert claims.scenario_label("ris_size_blocked", []) == "direct_blockage_db=10"  # no files: the experiment's
+    assert claims.scenario_label("convergence_penalty", []) == "area_constraint=penalty"
+    random = next(c for c in configs["convergence"] if c.label == "random")
+    for result in random.results:
+        del result["scenario"]  # as written before result files recorded their scenario
+    assert claims.scenario_label("convergence", configs["convergence"]) == "area_constraint=penalty | default"

@@ -27,7 +27,7 @@ import pytest
 
 from experiments import sweep
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
-from experiments.trial import TrialSpec, run_trial
+from experiments.trial import EARLIER_DEFAULTS, TrialSpec, recorded_scenario, resolved_scenario, run_trial, same_trial
 
 ROOT = Path(__file__).resolve().parent.parent
 UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at")
@@ -299,3 +299,32 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert by_label["hmcd_cart_net64_critic_local"].hyperparams["policy_kwargs"]["critic_observation"] == "local"
     assert by_label["hmcd_cart_net64_warmup"].hyperparams["warmup_policy"] == "toward_ris"
     assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random")} == {0}
+    # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
+    constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
+    assert {label for label, mode in constraints.items() if mode == "geofence"} == {
+        "hmcd_cart_net64_geofence",
+        "hmcd_critic_local_geofence",
+    }
+    assert set(constraints.values()) == {"penalty", "geofence"}
+
+
+def test_a_result_file_matches_a_trial_by_its_resolved_scenario() -> None:
+    """The sweep skips a trial only for a result file of the same trial: the scenario is compared after
+    resolving the overrides, and a file written before files recorded their scenario counts as made under
+    the defaults of that time (``EARLIER_DEFAULTS``: eq. 21's penalty), not under today's geofence."""
+    spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["hmcd"])[0]
+    assert dict(spec.env_kwargs) == {}
+    spelled = TrialSpec(**{**vars(spec), "env_kwargs": {"area_constraint": "geofence"}})
+    recorded = {"spec": json.loads(json.dumps(vars(spelled))), "scenario": resolved_scenario(spelled.env_kwargs)}
+    assert same_trial(recorded, spec) and same_trial(recorded, spelled)
+    legacy_default = {"spec": json.loads(json.dumps(vars(spec)))}  # env_kwargs {} before the default changed
+    assert not same_trial(legacy_default, spec)
+    penalty = EXPERIMENTS["convergence_penalty"].specs([0], 1000, algos=["hmcd"])[0]
+    assert same_trial(legacy_default, penalty) and not same_trial(recorded, penalty)
+    legacy_geofence = {"spec": json.loads(json.dumps(vars(spelled)))}
+    assert same_trial(legacy_geofence, spec)
+    longer = TrialSpec(**{**vars(spec), "timesteps": 2000})
+    assert not same_trial(recorded, longer)
+    assert recorded_scenario(legacy_default)["area_constraint"] == "penalty"
+    assert recorded_scenario({"spec": {"env_kwargs": {}}, "scenario": {"n_uavs": 4}})["n_uavs"] == 4
+    assert EARLIER_DEFAULTS.keys() <= resolved_scenario({}).keys()

@@ -63,10 +63,10 @@ class ScenarioConfig:
     # * frame of the centralised view's normalised horizontal action: (v_x, v_y), or (speed, heading) as written
     # in eq. 19 ("polar"); docs/modelling.md sec. 8
     horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
-    # * how 17c-17e hold: a move leaving the box is clipped to it and penalised by eq. 21 as O_m = 1
-    # ("penalty", as written), or the flight controller's geofence clips it and eq. 21 does not penalise it
-    # ("geofence"); info["out_of_bounds"] flags the clipped moves in both; docs/modelling.md sec. 6
-    area_constraint: str = _f("penalty", "-", choices=AREA_CONSTRAINTS)
+    # * how 17c-17e hold: the flight controller's geofence clips a move leaving the box and eq. 21 does not
+    # penalise it ("geofence"), or the move is clipped and also penalised by eq. 21 as O_m = 1 ("penalty");
+    # info["out_of_bounds"] flags the clipped moves in both; docs/modelling.md sec. 6
+    area_constraint: str = _f("geofence", "-", choices=AREA_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
