@@ -12,7 +12,10 @@ writes:
 - ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
   ``convergence_penalty``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
   ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
-  (``<experiment>_profiles.png``).
+  (``<experiment>_profiles.png``); for the convergence experiments also the top view of each learner's
+  recorded evaluation episode (``<experiment>_trajectories.png``) and the swarm's mean distance to the
+  STAR-RIS per slot over seeds (``<experiment>_approach.png``, with a table of where the swarms ended and
+  how fast they still flew).
 
 The bootstrap is seeded, so the same result files give the same document.
 """
@@ -105,6 +108,71 @@ def trajectories(name: str, configs: Sequence[claims.Config], folder: Path) -> P
         users,
         title=f"{name}: each policy's first evaluation episode (env seed {', '.join(map(str, sorted(episode_seeds)))})",
     )
+
+
+#: Slots at the end of the recorded episode over which the swarm's speed is averaged ("holding" or not).
+LAST_SLOTS = 20
+#: A UAV this close to a face of the flight box is "on" it (``toward_ris`` holds 1 m inside).
+FACE_TOLERANCE_M = 2.0
+
+
+def _tracked(configs: Sequence[claims.Config]) -> list[tuple[claims.Config, list[np.ndarray]]]:
+    """Each learner's and scripted reference's recorded evaluation tracks, ``(slots + 1, N, 3)`` m per seed."""
+    found = []
+    for config in configs:
+        if config.algo == "random":
+            continue
+        tracks = [np.asarray(r["tracks"]["uav_positions"], dtype=float) for r in config.results if r.get("tracks")]
+        if tracks:
+            found.append((config, tracks))
+    return found
+
+
+def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple[Path | None, list[str]]:
+    """Whether the swarms approach the STAR-RIS and hold there, from the recorded evaluation episodes: the
+    mean UAV distance to the STAR-RIS per slot (``<name>_approach.png``, 95 % CI over seeds) and a table of
+    the distance at the start and end, the speed over the last :data:`LAST_SLOTS` slots, and the UAVs that
+    end on the flight box's faces toward the STAR-RIS (within 2 m)."""
+    tracked = _tracked(configs)
+    if not tracked:
+        return None, []
+    scenario = star_ris_uvaa.ScenarioConfig.from_kwargs(**tracked[0][0].results[0]["spec"]["env_kwargs"])
+    ris = np.asarray(scenario.ris_center_m, dtype=float)
+    bounds = np.array([scenario.uav_area_x_m, scenario.uav_area_y_m])  # (2, 2): x and y, (low, high)
+    faces = [
+        (axis, float(np.clip(ris[axis], *bounds[axis])))
+        for axis in (0, 1)
+        if not bounds[axis, 0] <= ris[axis] <= bounds[axis, 1]
+    ]
+    curves, lines = (
+        {},
+        [
+            "| configuration | seeds | distance to the STAR-RIS, start -> end (m) | speed over the last "
+            f"{LAST_SLOTS} slots (m/s) | UAVs ending on the face toward the STAR-RIS |",
+            "|---|---|---|---|---|",
+        ],
+    )
+    for config, tracks in tracked:
+        distance = np.array([np.linalg.norm(t - ris, axis=-1).mean(axis=1) for t in tracks])  # (seeds, slots + 1)
+        curves[config.label] = {"x": list(range(distance.shape[1])), **stats.curve_band(distance, reps=1000)}
+        speed = [
+            np.linalg.norm(np.diff(t[-LAST_SLOTS - 1 :], axis=0), axis=-1).mean() / scenario.slot_s for t in tracks
+        ]
+        on_face = [
+            sum(np.any([np.abs(t[-1, :, axis] - at) <= FACE_TOLERANCE_M for axis, at in faces], axis=0)) for t in tracks
+        ]
+        lines.append(
+            f"| {config.label} | {len(tracks)} | {distance[:, 0].mean():.1f} -> {distance[:, -1].mean():.1f} | "
+            f"{np.mean(speed):.1f} | {np.mean(on_face):.1f} of {tracks[0].shape[1]} |"
+        )
+    path = plot_convergence(
+        curves,
+        folder / f"{name}_approach.png",
+        xlabel="slot of the recorded evaluation episode (env seed 100000)",
+        ylabel="mean UAV distance to the STAR-RIS (m; 95% CI over seeds)",
+        title=f"{name}: does the swarm approach the STAR-RIS and hold there?",
+    )
+    return path, lines
 
 
 def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[Path]:
@@ -262,6 +330,10 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         ]
         paths = figures(name, configs, figures_dir)
         written["figures"][name] = [str(p) for p in paths]
+        if name.startswith("convergence"):
+            drawn, table = approach(name, configs, figures_dir)
+            paths += [drawn] if drawn is not None else []
+            lines += ["", "Where the swarms went (the recorded evaluation episode, mean over seeds):", "", *table]
         lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in paths)]
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "results.md").write_text("\n".join(lines) + "\n")

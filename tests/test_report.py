@@ -124,7 +124,15 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     for absent in ("lr", "gamma", "ris_size_blocked"):
         assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
     assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
-    names = ("convergence", "convergence_profiles", "convergence_trajectories", "uav_count", "ris_size", "ablation")
+    names = (
+        "convergence",
+        "convergence_profiles",
+        "convergence_trajectories",
+        "convergence_approach",
+        "uav_count",
+        "ris_size",
+        "ablation",
+    )
     for name in (*names, "uav_count_blocked"):
         assert (docs / "figures" / f"{name}.png").stat().st_size > 5000
         assert f"(figures/{name}.png)" in text
@@ -137,6 +145,10 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
         "ablation",
     }
     assert "measured order HMCD > Random" in text and "not run: MASAC, MADDPG, SAL" in text
+    # the fixture's two UAVs fly from (1500 | 1510, 1400, 75) to (1500 | 1510, 1449, 61), 5.1 m per slot, and end
+    # 1 m from the y face toward the STAR-RIS at (1500, 1500, 20): mean distances 114.35 -> 65.82 m
+    assert "| hmcd | 3 | 114.3 -> 65.8 | 5.1 | 2.0 of 2 |" in text
+    assert "(figures/convergence_approach.png)" in text and "| random | 3 |" not in text.split("Where the")[1][:400]
 
 
 def test_the_report_is_reproducible(rebuilt: tuple[dict[str, Any], Path], tmp_path: Path) -> None:

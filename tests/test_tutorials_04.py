@@ -34,7 +34,8 @@ EXPECTED = [
     "## convergence (Fig. 2(c))",
     "| hover | - | 2 | 0 |",
     "| hmcd | - | 2 | 100 |",
-    "figures: ['convergence.png', 'convergence_trajectories.png', 'convergence_profiles.png']",
+    "figures: ['convergence.png', 'convergence_trajectories.png', 'convergence_profiles.png', "
+    "'convergence_approach.png']",
     "episode episode_0000.npz: 20 slots, 2 UAVs",
 ]
 
