@@ -144,14 +144,12 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
         for axis in (0, 1)
         if not bounds[axis, 0] <= ris[axis] <= bounds[axis, 1]
     ]
-    curves, lines = (
-        {},
-        [
-            "| configuration | seeds | distance to the STAR-RIS, start -> end (m) | speed over the last "
-            f"{LAST_SLOTS} slots (m/s) | UAVs ending on the face toward the STAR-RIS |",
-            "|---|---|---|---|---|",
-        ],
-    )
+    curves: dict[str, dict[str, Any]] = {}
+    lines = [
+        "| configuration | seeds | distance to the STAR-RIS, start -> end (m) | speed over the last "
+        f"{LAST_SLOTS} slots (m/s) | UAVs ending on the face toward the STAR-RIS |",
+        "|---|---|---|---|---|",
+    ]
     for config, tracks in tracked:
         distance = np.array([np.linalg.norm(t - ris, axis=-1).mean(axis=1) for t in tracks])  # (seeds, slots + 1)
         curves[config.label] = {"x": list(range(distance.shape[1])), **stats.curve_band(distance, reps=1000)}
