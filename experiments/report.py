@@ -327,11 +327,11 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
             *experiment_table(configs),
         ]
         paths = figures(name, configs, figures_dir)
-        written["figures"][name] = [str(p) for p in paths]
         if name.startswith("convergence"):
             drawn, table = approach(name, configs, figures_dir)
             paths += [drawn] if drawn is not None else []
             lines += ["", "Where the swarms went (the recorded evaluation episode, mean over seeds):", "", *table]
+        written["figures"][name] = [str(p) for p in paths]
         lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in paths)]
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "results.md").write_text("\n".join(lines) + "\n")

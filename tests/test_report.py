@@ -136,6 +136,7 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     for name in (*names, "uav_count_blocked"):
         assert (docs / "figures" / f"{name}.png").stat().st_size > 5000
         assert f"(figures/{name}.png)" in text
+    assert [Path(p).name for p in written["figures"]["convergence"]][-1] == "convergence_approach.png"
     assert set(written["figures"]) == {
         "convergence",
         "convergence_penalty",
