@@ -35,6 +35,7 @@ from experiments import claims, stats
 from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import EXPERIMENTS
+from experiments.trial import recorded_scenario, resolved_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Episodes of the trailing moving average of the training curves.
@@ -242,6 +243,62 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     return paths
 
 
+def _flag_value(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list | tuple):
+        return "(" + ",".join(_flag_value(v) for v in value) + ")"
+    return str(value)
+
+
+def _env_flags(name: str, config: claims.Config) -> str:
+    """``--env`` pairs of the fields where a configuration's recorded scenario differs from what the
+    experiment's command resolves today (swept fields aside), e.g. files made under an earlier default."""
+    experiment = EXPERIMENTS[name]
+    variant = experiment.variants[config.label][1] if config.label in experiment.variants else {}
+    wanted = resolved_scenario({**experiment.env_kwargs, **variant})
+    recorded = recorded_scenario(config.results[0])
+    pairs = [
+        f"{key}={_flag_value(value)}"
+        for key, value in recorded.items()
+        if key not in claims.SWEPT_FIELDS and value != wanted.get(key)
+    ]
+    return " ".join(pairs)
+
+
+def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
+    """The ``python -m experiments.sweep`` commands that make an experiment's result files (rerunning one
+    skips its finished trials): one per budget, evaluation schedule, scenario and seed set."""
+    experiment = EXPERIMENTS[name]
+    groups: dict[tuple[Any, ...], tuple[list[str], set[float]]] = {}
+    for config in configs:
+        first = config.results[0]
+        spec = first["spec"]
+        trained = config.algo not in UNTRAINED
+        seeds = tuple(sorted({int(r["spec"]["seed"]) for r in config.results}))
+        key = (
+            int(spec["timesteps"]) if trained else 0,
+            int(spec["eval_every"]) if trained else 0,
+            int(first.get("checkpoint_every") or 0) if trained else 0,
+            int(spec["eval_episodes"]),
+            _env_flags(name, config),
+            seeds,
+        )
+        token = config.label if experiment.variants or experiment.key is None else config.algo
+        tokens, values = groups.setdefault(key, ([], set()))
+        tokens.extend([token] if token not in tokens else [])
+        values.update([config.value] if config.value is not None else [])
+    lines = []
+    for (timesteps, every, checkpoint, episodes, env, seeds), (tokens, values) in groups.items():
+        line = f"python -m experiments.sweep {name} --algos {' '.join(tokens)} --seeds {' '.join(map(str, seeds))}"
+        line += f" --values {' '.join(f'{v:g}' for v in sorted(values))}" if values else ""
+        line += f" --timesteps {timesteps} --eval-every {every}" if timesteps else ""
+        line += f" --checkpoint-every {checkpoint}" if checkpoint else ""
+        line += f" --eval-episodes {episodes}" if episodes != 10 else ""
+        lines.append(line + (f" --env {env}" if env else ""))
+    return lines
+
+
 def _cell(value: Mapping[str, float], key: str = "mean") -> str:
     return f"{value[key]:.2f} [{value[f'{key}_low']:.2f}, {value[f'{key}_high']:.2f}]"
 
@@ -325,6 +382,12 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
             f"Scenario (apart from the swept values): {claims.scenario_label(name, configs)}.",
             "",
             *experiment_table(configs),
+            "",
+            "The commands that made these files (rerunning one skips its finished trials):",
+            "",
+            "```",
+            *commands(name, configs),
+            "```",
         ]
         paths = figures(name, configs, figures_dir)
         if name.startswith("convergence"):

@@ -49,8 +49,9 @@ from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 CURVE_EPISODES = 3
 #: Episode columns kept in result files (the table's, plus the constraint counts).
 EPISODE_KEYS = (*(key for key, _ in COLUMNS), "out_of_bounds", "collisions")
-#: Scenario defaults that have changed, with the value they had when result files did not yet record their
-#: whole scenario (``"scenario"``): such a file was made under these, its ``env_kwargs`` on top (CHANGELOG).
+#: Scenario defaults that have changed, with the value they had just before result files recorded their whole
+#: scenario (``"scenario"``): a file without one is read as made under these, its ``env_kwargs`` on top. The
+#: committed result files all carry theirs, rebuilt from the defaults of the commit each records (CHANGELOG).
 EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
 
 

@@ -204,3 +204,14 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
     for result in random.results:
         del result["scenario"]  # as written before result files recorded their scenario
     assert claims.scenario_label("convergence", configs["convergence"]) == "area_constraint=penalty | default"
+    # the commands that remake the files, the older one with the scenario it was made on spelled out
+    assert report.commands("convergence", configs["convergence"]) == [
+        "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "--eval-episodes 4",
+        "python -m experiments.sweep convergence --algos random --seeds 0 1 2 --eval-episodes 4 "
+        "--env area_constraint=penalty",
+    ]
+    assert report.commands("uav_count_blocked", configs["uav_count_blocked"]) == [
+        "python -m experiments.sweep uav_count_blocked --algos random --seeds 0 1 2 --values 4 8 12 16 "
+        "--eval-episodes 4"
+    ]
