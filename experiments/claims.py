@@ -322,9 +322,18 @@ def ris_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
     return rows
 
 
+def scenario_value(value: Any) -> str:
+    """A scenario field's value as a ``--env key=value`` flag spells it (``10``, ``(1500,1449,61)``)."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list | tuple):
+        return "(" + ",".join(scenario_value(v) for v in value) + ")"
+    return str(value)
+
+
 def _differences(scenario: Mapping[str, Any], defaults: Mapping[str, Any]) -> str:
     pairs = [
-        f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"
+        f"{key}={scenario_value(value)}"
         for key, value in scenario.items()
         if key not in SWEPT_FIELDS and value != defaults[key]
     ]

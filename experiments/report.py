@@ -243,14 +243,6 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     return paths
 
 
-def _flag_value(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:g}"
-    if isinstance(value, list | tuple):
-        return "(" + ",".join(_flag_value(v) for v in value) + ")"
-    return str(value)
-
-
 def _env_flags(name: str, config: claims.Config) -> str:
     """``--env`` pairs of the fields where a configuration's recorded scenario differs from what the
     experiment's command resolves today (swept fields aside), e.g. files made under an earlier default."""
@@ -259,7 +251,7 @@ def _env_flags(name: str, config: claims.Config) -> str:
     wanted = resolved_scenario({**experiment.env_kwargs, **variant})
     recorded = recorded_scenario(config.results[0])
     pairs = [
-        f"{key}={_flag_value(value)}"
+        f"{key}={claims.scenario_value(value)}"
         for key, value in recorded.items()
         if key not in claims.SWEPT_FIELDS and value != wanted.get(key)
     ]
