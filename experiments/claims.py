@@ -331,13 +331,13 @@ def scenario_value(value: Any) -> str:
     return str(value)
 
 
-def _differences(scenario: Mapping[str, Any], defaults: Mapping[str, Any]) -> str:
-    pairs = [
+def scenario_differences(scenario: Mapping[str, Any], reference: Mapping[str, Any]) -> list[str]:
+    """``key=value`` for each field (swept ones aside) where a resolved scenario differs from a reference."""
+    return [
         f"{key}={scenario_value(value)}"
         for key, value in scenario.items()
-        if key not in SWEPT_FIELDS and value != defaults[key]
+        if key not in SWEPT_FIELDS and value != reference.get(key)
     ]
-    return ", ".join(pairs) or "default"
 
 
 def scenario_label(name: str, configs: Sequence[Config]) -> str:
@@ -350,7 +350,8 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
     defaults = resolved_scenario({})
     results = [result for config in configs for result in config.results]
     scenarios = [recorded_scenario(r) for r in results] or [resolved_scenario(EXPERIMENTS[name].env_kwargs)]
-    return " | ".join(sorted({_differences(scenario, defaults) for scenario in scenarios}))
+    labels = {", ".join(scenario_differences(scenario, defaults)) or "default" for scenario in scenarios}
+    return " | ".join(sorted(labels))
 
 
 def all_claims(configs_of: Mapping[str, Sequence[Config]]) -> list[ClaimRow]:

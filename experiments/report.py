@@ -249,13 +249,7 @@ def _env_flags(name: str, config: claims.Config) -> str:
     experiment = EXPERIMENTS[name]
     variant = experiment.variants[config.label][1] if config.label in experiment.variants else {}
     wanted = resolved_scenario({**experiment.env_kwargs, **variant})
-    recorded = recorded_scenario(config.results[0])
-    pairs = [
-        f"{key}={claims.scenario_value(value)}"
-        for key, value in recorded.items()
-        if key not in claims.SWEPT_FIELDS and value != wanted.get(key)
-    ]
-    return " ".join(pairs)
+    return " ".join(claims.scenario_differences(recorded_scenario(config.results[0]), wanted))
 
 
 def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
