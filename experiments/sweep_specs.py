@@ -105,6 +105,12 @@ LEARNING_AB: dict[str, Variant] = {
         {**_CARTESIAN, **GEOFENCE},
         {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
     ),
+    # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
+    "hmcd_critic_local_50k": (
+        "hmcd",
+        {**_CARTESIAN, **GEOFENCE},
+        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
+    ),
     "hover": ("hover", PENALTY, {}),
     "toward_ris": ("toward_ris", PENALTY, {}),
     "random": ("random", PENALTY, {}),

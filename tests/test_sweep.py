@@ -304,6 +304,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert {label for label, mode in constraints.items() if mode == "geofence"} == {
         "hmcd_cart_net64_geofence",
         "hmcd_critic_local_geofence",
+        "hmcd_critic_local_50k",
     }
     assert set(constraints.values()) == {"penalty", "geofence"}
 
