@@ -129,11 +129,26 @@ def _tracked(configs: Sequence[claims.Config]) -> list[tuple[claims.Config, list
     return found
 
 
+def _drift_mps(window: np.ndarray, slot_s: float) -> float:
+    """The mean UAV displacement from the first to the last slot of ``window`` ``(slots + 1, N, 3)`` m, per
+    second (m/s): the speed of a swarm's net travel, zero for one that holds its place."""
+    return float(np.linalg.norm(window[-1] - window[0], axis=-1).mean() / ((len(window) - 1) * slot_s))
+
+
+def _closest_pair_m(positions: np.ndarray) -> float:
+    """The smallest distance between two UAVs (m) of ``positions`` ``(N, 3)`` m (inf for one UAV)."""
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    return float(np.min(gaps[np.triu_indices(len(positions), k=1)], initial=np.inf))
+
+
 def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple[Path | None, list[str]]:
     """Whether the swarms approach the STAR-RIS and hold there, from the recorded evaluation episodes: the
     mean UAV distance to the STAR-RIS per slot (``<name>_approach.png``, 95 % CI over seeds) and a table of
-    the distance at the start and end, the speed over the last :data:`LAST_SLOTS` slots, and the UAVs that
-    end on the flight box's faces toward the STAR-RIS (within 2 m)."""
+    the distance at the start and end, the flown speed and the net drift (displacement over time) over the
+    last :data:`LAST_SLOTS` slots, the UAVs that end on the flight box's faces toward the STAR-RIS (within
+    2 m), the closest pair at the end and the evaluation's collisions (eq. 17f) per episode. A swarm that
+    holds a formation drifts little; a flown speed well above the drift is a zig-zag or a slide along the
+    geofence, which the rotary-wing model pays less for than hovering (eqs. 14-15 have no acceleration term)."""
     tracked = _tracked(configs)
     if not tracked:
         return None, []
@@ -147,9 +162,10 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
     ]
     curves: dict[str, dict[str, Any]] = {}
     lines = [
-        "| configuration | seeds | distance to the STAR-RIS, start -> end (m) | speed over the last "
-        f"{LAST_SLOTS} slots (m/s) | UAVs ending on the face toward the STAR-RIS |",
-        "|---|---|---|---|---|",
+        f"| configuration | seeds | distance to the STAR-RIS, start -> end (m) | last {LAST_SLOTS} slots: speed "
+        "flown / net drift (m/s) | UAVs ending on the face toward the STAR-RIS | closest pair at the end (m) | "
+        "collisions per episode |",
+        "|---|---|---|---|---|---|---|",
     ]
     for config, tracks in tracked:
         distance = np.array([np.linalg.norm(t - ris, axis=-1).mean(axis=1) for t in tracks])  # (seeds, slots + 1)
@@ -157,12 +173,15 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
         speed = [
             np.linalg.norm(np.diff(t[-LAST_SLOTS - 1 :], axis=0), axis=-1).mean() / scenario.slot_s for t in tracks
         ]
+        drift = [_drift_mps(t[-LAST_SLOTS - 1 :], scenario.slot_s) for t in tracks]
+        closest = [_closest_pair_m(t[-1]) for t in tracks]
         on_face = [
             sum(np.any([np.abs(t[-1, :, axis] - at) <= FACE_TOLERANCE_M for axis, at in faces], axis=0)) for t in tracks
         ]
         lines.append(
             f"| {config.label} | {len(tracks)} | {distance[:, 0].mean():.1f} -> {distance[:, -1].mean():.1f} | "
-            f"{np.mean(speed):.1f} | {np.mean(on_face):.1f} of {tracks[0].shape[1]} |"
+            f"{np.mean(speed):.1f} / {np.mean(drift):.1f} | {np.mean(on_face):.1f} of {tracks[0].shape[1]} | "
+            f"{np.mean(closest):.1f} | {np.mean(config.scores('collisions')):.1f} |"
         )
     path = plot_convergence(
         curves,
