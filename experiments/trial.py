@@ -125,12 +125,26 @@ def recorded_scenario(result: Mapping[str, Any]) -> dict[str, Any]:
     return {**resolved_scenario({}), **scenario}
 
 
+def resolved_hyperparams(spec: TrialSpec) -> dict[str, Any]:
+    """The learner's whole configuration as trained: its ``zoo_configs/<algo>.yml`` with the trial's overrides
+    on top, as JSON values (``n_timesteps`` left out: the trial's budget is ``spec.timesteps``); ``{}`` for an
+    untrained policy."""
+    if not spec.trained:
+        return {}
+    _, _, raw = zoo_hyperparams(spec.algo, spec.hyperparams)
+    return {key: value for key, value in json.loads(json.dumps(raw, default=str)).items() if key != "n_timesteps"}
+
+
 def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
     """Whether a result file is one of ``spec``: the same spec, the scenario compared field by field after
-    resolving (so ``{}`` and the default spelled out are the same trial, and a changed default is not)."""
+    resolving (so ``{}`` and the default spelled out are the same trial, and a changed default is not), and,
+    where the file records it (``"hyperparams"``), the same resolved zoo configuration, so that a changed
+    zoo default is a new trial too. Files from before the record are matched on their overrides alone."""
     wanted = json.loads(json.dumps(asdict(spec)))
     stored = dict(result.get("spec") or {})
     if {k: v for k, v in stored.items() if k != "env_kwargs"} != {k: v for k, v in wanted.items() if k != "env_kwargs"}:
+        return False
+    if "hyperparams" in result and result["hyperparams"] != resolved_hyperparams(spec):
         return False
     return recorded_scenario(result) == resolved_scenario(spec.env_kwargs)
 
@@ -346,6 +360,7 @@ def run_trial(
         "spec": asdict(spec),
         "label": spec.label,
         "scenario": resolved_scenario(env_kwargs),
+        "hyperparams": resolved_hyperparams(spec),
         "episodes": episodes,
         "summary": {key: float(np.mean([row[key] for row in episodes])) for key in EPISODE_KEYS},
         "curve": curve.points,

@@ -27,7 +27,15 @@ import pytest
 
 from experiments import sweep
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
-from experiments.trial import EARLIER_DEFAULTS, TrialSpec, recorded_scenario, resolved_scenario, run_trial, same_trial
+from experiments.trial import (
+    EARLIER_DEFAULTS,
+    TrialSpec,
+    recorded_scenario,
+    resolved_hyperparams,
+    resolved_scenario,
+    run_trial,
+    same_trial,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at")
@@ -329,3 +337,18 @@ def test_a_result_file_matches_a_trial_by_its_resolved_scenario() -> None:
     assert recorded_scenario(legacy_default)["area_constraint"] == "penalty"
     assert recorded_scenario({"spec": {"env_kwargs": {}}, "scenario": {"n_uavs": 4}})["n_uavs"] == 4
     assert EARLIER_DEFAULTS.keys() <= resolved_scenario({}).keys()
+
+
+def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
+    """A file records the resolved zoo configuration it trained with; when a zoo default changes (a new
+    ``net_arch`` in hmcd.yml, say) the sweep trains again instead of taking the old file for the new trial.
+    Files written before the record are matched on the overrides alone, as before."""
+    spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["hmcd"])[0]
+    base = {"spec": json.loads(json.dumps(vars(spec))), "scenario": resolved_scenario(spec.env_kwargs)}
+    assert resolved_hyperparams(spec)["gamma"] == 0.9 and "n_timesteps" not in resolved_hyperparams(spec)
+    assert same_trial({**base, "hyperparams": resolved_hyperparams(spec)}, spec)
+    assert same_trial(base, spec)  # no record: as before
+    changed = {**resolved_hyperparams(spec), "policy_kwargs": "dict(net_arch=[256, 256])"}
+    assert not same_trial({**base, "hyperparams": changed}, spec)
+    reference = EXPERIMENTS["convergence"].specs([0], 1000, algos=["toward_ris"])[0]
+    assert resolved_hyperparams(reference) == {}

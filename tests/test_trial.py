@@ -30,6 +30,9 @@ def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> N
         np.mean([e["episode_reward"] for e in saved["episodes"]])
     )
     assert saved["commit"] and saved["spec"]["seed"] == 3 and saved["train_seconds"] > 0
+    # the whole zoo configuration it trained with: the paper's values from hmcd.yml, the overrides on top
+    assert saved["hyperparams"]["learning_rate"] == pytest.approx(7e-4) and saved["hyperparams"]["gamma"] == 0.9
+    assert saved["hyperparams"]["policy_kwargs"] == {"net_arch": [16]} and "n_timesteps" not in saved["hyperparams"]
     assert (tmp_path / "model.zip").is_file()
     assert any((tmp_path / "tb").glob("hmcd*_seed3_1/events.*"))
     assert not list(tmp_path.glob(".result.json.*"))  # no temporary file left behind
@@ -40,7 +43,7 @@ def test_untrained_trials_are_deterministic_and_need_no_training(tmp_path: Path)
     again = run_trial(TrialSpec("toward_ris", seed=7, eval_episodes=2, env_kwargs=TINY_ENV))
     assert first["episodes"] == again["episodes"]  # the evaluation seeds, not the trial seed, drive the env
     assert first["history"] == [] and first["curve"] == []
-    assert first["summary"]["out_of_bounds"] == 0.0
+    assert first["summary"]["out_of_bounds"] == 0.0 and first["hyperparams"] == {}
 
 
 def test_the_command_line_parses_overrides_literally(tmp_path: Path) -> None:
