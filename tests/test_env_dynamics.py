@@ -101,9 +101,14 @@ VARIANTS = pytest.mark.parametrize(
         {},
         {"slot_s": 0.5, "steering": "none", "direct_blockage_db": 10.0},
         {"ris_controller": "cophase"},
-        {"atso_objective": "paper_power", "min_horizontal_speed_mps": 2.0, "penalty_ramp_slots": 3},
+        {
+            "atso_objective": "paper_power",
+            "min_horizontal_speed_mps": 2.0,
+            "penalty_ramp_slots": 3,
+            "area_constraint": "penalty",
+        },
     ],
-    ids=["defaults", "half-second-unsteered-blocked", "cophase", "paper-power"],
+    ids=["defaults", "half-second-unsteered-blocked", "cophase", "paper-power-penalty"],
 )
 
 
@@ -136,7 +141,9 @@ def test_info_of_every_step(fast_path: bool, overrides: dict[str, Any]) -> None:
         assert info["qos_met"] == (qos_k and qos_j)
         constraints = info["constraints"]
         assert constraints["qos_k_17g"] == qos_k and constraints["qos_j_17h"] == qos_j
-        assert constraints["area_17c_17e"] == (not info["out_of_bounds"].any())
+        # 17c-17e as eq. 21 counts it: broken by a clipped move under the penalty, held by the geofence
+        geofence = config.area_constraint == "geofence"
+        assert constraints["area_17c_17e"] == (geofence or not info["out_of_bounds"].any())
         assert constraints["separation_17f"] == (not info["collisions"].any())
         assert constraints["excitation_17b"] and constraints["ris_phases_17i"] and constraints["ris_split_17j_17k"]
         assert np.all((info["uav_positions"] >= low) & (info["uav_positions"] <= high))
@@ -266,7 +273,7 @@ def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_pa
         position = info["uav_positions"]
     # After 12 slots every UAV sits in the north-east top corner and is still flagged for pushing on.
     np.testing.assert_allclose(position, np.tile(high, (3, 1)), atol=1e-9)
-    assert info["out_of_bounds"].all() and not info["constraints"]["area_17c_17e"]
+    assert info["out_of_bounds"].all() and info["constraints"]["area_17c_17e"] == (area_constraint == "geofence")
 
 
 def _move_towards(position: np.ndarray, target: np.ndarray, config: ScenarioConfig) -> np.ndarray:

@@ -86,7 +86,8 @@ def slot_info(
     :param out_of_bounds: per-UAV flag of a move clipped to the area, bool shape ``(N,)``.
     :param ris: the STAR-RIS configuration of the slot (its ``objective`` is reported).
     :param split_mean: mean of ``a^R_s`` over the elements.
-    :param feasible: the other constraints' flags by name: ``excitation_17b``, ``area_17c_17e``,
+    :param feasible: the other constraints' flags by name: ``excitation_17b``, ``area_17c_17e`` (no move
+        clipped; under ``area_constraint="geofence"`` the constraint holds whatever the move),
         ``separation_17f``, ``ris_phases_17i``, ``ris_split_17j_17k``.
     :param positions: UAV positions after the move, shape ``(N, 3)`` (m); copied.
     :param user_positions: user positions after the move, shape ``(2, 2)`` (m); copied.
@@ -96,7 +97,8 @@ def slot_info(
     qos_j = bool(rate_j >= config.qos_min_rate_j_bps)
     constraints = {
         "excitation_17b": feasible["excitation_17b"],
-        "area_17c_17e": feasible["area_17c_17e"],
+        # eq. 21's O_m: under the geofence a clipped move is not out of the boundary (info["out_of_bounds"] is)
+        "area_17c_17e": feasible["area_17c_17e"] or config.area_constraint == "geofence",
         "separation_17f": feasible["separation_17f"],
         "qos_k_17g": qos_k,
         "qos_j_17h": qos_j,
