@@ -141,12 +141,27 @@ def _closest_pair_m(positions: np.ndarray) -> float:
     return float(np.min(gaps[np.triu_indices(len(positions), k=1)], initial=np.inf))
 
 
+def _close_pairs_on_edges(
+    track: np.ndarray, low: np.ndarray, high: np.ndarray, min_separation_m: float
+) -> tuple[int, int]:
+    """Over a recorded episode ``track`` ``(slots + 1, N, 3)`` m, the (slot, pair) cases of two UAVs closer
+    than ``min_separation_m`` (eq. 17f broken), and how many of them have both UAVs on an edge of the box
+    ``[low, high]`` (two or more coordinates on its faces: pressed into two faces by the geofence)."""
+    gaps = np.linalg.norm(track[:, :, None] - track[:, None], axis=-1)  # (slots + 1, N, N)
+    slot, first, second = np.nonzero(np.triu(gaps < min_separation_m, k=1))
+    on_faces = (np.isclose(track, low, atol=1e-2) | np.isclose(track, high, atol=1e-2)).sum(axis=-1)  # (slots + 1, N)
+    on_edge = (on_faces[slot, first] >= 2) & (on_faces[slot, second] >= 2)
+    return len(slot), int(on_edge.sum())
+
+
 def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple[Path | None, list[str]]:
     """Whether the swarms approach the STAR-RIS and hold there, from the recorded evaluation episodes: the
     mean UAV distance to the STAR-RIS per slot (``<name>_approach.png``, 95 % CI over seeds) and a table of
     the distance at the start and end, the flown speed and the net drift (displacement over time) over the
     last :data:`LAST_SLOTS` slots, the UAVs that end on the flight box's faces toward the STAR-RIS (within
-    2 m), the closest pair at the end and the evaluation's collisions (eq. 17f) per episode. A swarm that
+    2 m), the closest pair at the end, the evaluation's collisions (eq. 17f) per episode, and the close pairs
+    of the recorded episodes (summed over seeds), with those whose UAVs both sit on an edge of the box
+    (pressed into two faces, where the geofence lines them up). A swarm that
     holds a formation drifts little; a flown speed well above the drift is a zig-zag or a slide along the
     geofence, which the rotary-wing model pays less for than hovering (eqs. 14-15 have no acceleration term)."""
     tracked = _tracked(configs)
@@ -155,6 +170,7 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
     scenario = star_ris_uvaa.ScenarioConfig.from_kwargs(**tracked[0][0].results[0]["spec"]["env_kwargs"])
     ris = np.asarray(scenario.ris_center_m, dtype=float)
     bounds = np.array([scenario.uav_area_x_m, scenario.uav_area_y_m])  # (2, 2): x and y, (low, high)
+    low, high = np.array([*bounds, scenario.uav_altitude_m]).T  # (3,) each: the box's corners (m)
     faces = [
         (axis, float(np.clip(ris[axis], *bounds[axis])))
         for axis in (0, 1)
@@ -164,8 +180,8 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
     lines = [
         f"| configuration | seeds | distance to the STAR-RIS, start -> end (m) | last {LAST_SLOTS} slots: speed "
         "flown / net drift (m/s) | UAVs ending on the face toward the STAR-RIS | closest pair at the end (m) | "
-        "collisions per episode |",
-        "|---|---|---|---|---|---|---|",
+        "collisions per evaluation episode | close pairs in the recorded episode (both on an edge of the box) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for config, tracks in tracked:
         distance = np.array([np.linalg.norm(t - ris, axis=-1).mean(axis=1) for t in tracks])  # (seeds, slots + 1)
@@ -175,13 +191,14 @@ def approach(name: str, configs: Sequence[claims.Config], folder: Path) -> tuple
         ]
         drift = [_drift_mps(t[-LAST_SLOTS - 1 :], scenario.slot_s) for t in tracks]
         closest = [_closest_pair_m(t[-1]) for t in tracks]
+        close = np.sum([_close_pairs_on_edges(t, low, high, scenario.min_separation_m) for t in tracks], axis=0)
         on_face = [
             sum(np.any([np.abs(t[-1, :, axis] - at) <= FACE_TOLERANCE_M for axis, at in faces], axis=0)) for t in tracks
         ]
         lines.append(
             f"| {config.label} | {len(tracks)} | {distance[:, 0].mean():.1f} -> {distance[:, -1].mean():.1f} | "
             f"{np.mean(speed):.1f} / {np.mean(drift):.1f} | {np.mean(on_face):.1f} of {tracks[0].shape[1]} | "
-            f"{np.mean(closest):.1f} | {np.mean(config.scores('collisions')):.1f} |"
+            f"{np.mean(closest):.1f} | {np.mean(config.scores('collisions')):.1f} | {close[0]} ({close[1]}) |"
         )
     path = plot_convergence(
         curves,

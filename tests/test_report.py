@@ -150,7 +150,7 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     # the fixture's two UAVs fly from (1500 | 1510, 1400, 75) to (1500 | 1510, 1449, 61), 5.1 m per slot, and end
     # 1 m from the y face toward the STAR-RIS at (1500, 1500, 20): mean distances 114.35 -> 65.82 m
     # they are still flying at the end (drift = speed), 10 m apart
-    assert "| hmcd | 3 | 114.3 -> 65.8 | 5.1 / 5.1 | 2.0 of 2 | 10.0 | 0.0 |" in text
+    assert "| hmcd | 3 | 114.3 -> 65.8 | 5.1 / 5.1 | 2.0 of 2 | 10.0 | 0.0 | 0 (0) |" in text
     assert "(figures/convergence_approach.png)" in text and "| random | 3 |" not in text.split("Where the")[1][:400]
 
 
@@ -220,12 +220,13 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
 
 
 def test_the_approach_table_tells_a_held_place_from_a_zig_zag(tmp_path: Path) -> None:
-    """Two UAVs that end at the STAR-RIS-side face: one still, one flying 6 m back and forth along it every slot
-    (flown speed 6 m/s, net drift 0 over the last 20 slots), 0.3 m apart at the end, with the evaluation's
+    """Two UAVs on the bottom edge of the STAR-RIS-side face (y = 1450 m, z = 60 m): one still, one flying 6 m
+    back and forth along it every slot (flown speed 6 m/s, net drift 0 over the last 20 slots), 0.3 m apart
+    on the 21 even slots (closer than D_min = 0.5 m, both on an edge) and at the end, with the evaluation's
     collisions (eq. 17f) averaged over its episodes."""
     write_experiment(tmp_path, "convergence", convergence, seeds=(0,), algos=["hmcd"])
     config = claims.configurations("convergence", report.load_results(tmp_path)["convergence"])[0]
-    held = np.array([1500.0, 1449.0, 61.0])
+    held = np.array([1500.0, 1450.0, 60.0])
     zig = held + np.array([[0.3, 0.0, 0.0], [6.3, 0.0, 0.0]])[np.arange(41) % 2]  # (41, 3): even slots at +0.3 m
     tracks = np.stack([np.tile(held, (41, 1)), zig], axis=1)  # (41, 2, 3)
     result = dict(config.results[0])
@@ -233,6 +234,8 @@ def test_the_approach_table_tells_a_held_place_from_a_zig_zag(tmp_path: Path) ->
     result["episodes"] = [{**row, "collisions": float(i % 2)} for i, row in enumerate(result["episodes"])]
     held_config = claims.Config(config.label, config.algo, config.value, [result])
     _, table = report.approach("convergence", [held_config], tmp_path)
-    # both 65.4 m from (1500, 1500, 20) at the first and last slot (the zig-zag's even slots); the mean speed of
-    # the two is 3 m/s, the drift 0
-    assert table[2] == "| hmcd | 1 | 65.4 -> 65.4 | 3.0 / 0.0 | 2.0 of 2 | 0.3 | 0.5 |"
+    # both 64.0 m from (1500, 1500, 20) at the first and last slot; the two UAVs' mean speed 3 m/s, drift 0
+    assert table[2] == "| hmcd | 1 | 64.0 -> 64.0 | 3.0 / 0.0 | 2.0 of 2 | 0.3 | 0.5 | 21 (21) |"
+    tracks[:, :, 2] += 1.0  # 1 m above the floor: on one face only, no longer on an edge
+    result["tracks"] = {"seed": 100_000, "uav_positions": tracks.tolist()}
+    assert report.approach("convergence", [held_config], tmp_path)[1][2].endswith("| 21 (0) |")
