@@ -105,6 +105,8 @@ LEARNING_AB: dict[str, Variant] = {
         {**_CARTESIAN, **GEOFENCE},
         {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
     ),
+    # 17f held by the flight controller too (a move into another UAV's D_min refused), against the geofence run
+    "hmcd_geofence_hold": ("hmcd", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
     # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
     "hmcd_critic_local_50k": (
         "hmcd",

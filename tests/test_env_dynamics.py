@@ -25,6 +25,7 @@ INFO_KEYS = {
     "reward_terms",
     "collisions",
     "out_of_bounds",
+    "separation_held",
     "qos_met",
     "ris_objective",
     "uav_positions",
@@ -316,6 +317,39 @@ def test_collisions_below_dmin_are_flagged_and_penalised_with_growing_weights(fa
     assert distances[0, 1] == pytest.approx(0.4, abs=1e-9) and len(weights) >= 8
     assert np.all(np.diff(weights) >= 0) and weights[-1] == pytest.approx(1.0)
     assert weights[0] < 1.0
+
+
+@PATHS
+def test_the_separation_hold_stops_a_uav_short_of_a_collision_and_bills_it_as_hovering(fast_path: bool) -> None:
+    """With ``separation_constraint="hold"`` UAV 1 flies toward UAV 0 until its next move would end closer than
+    D_min: that move is refused (it stays, ``info["separation_held"]``), no collision is flagged or penalised,
+    and its slot energy is eq. 15 at zero speed (hover power, the kinetic energy it loses, no climb)."""
+    env = star_ris_uvaa.parallel_env(
+        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=30, separation_constraint="hold"
+    )
+    config = env.config
+    _, infos = env.reset(seed=8)
+    positions = infos["uav_0"]["uav_positions"]
+    hover = np.array([1.0, 0.0, 0.0, 0.0])
+    held, speed = [], 0.0
+    for offset in [None] * 12 + [np.array([0.6, 0.0, 0.0])] * 2 + [np.array([0.4, 0.0, 0.0])] * 6:
+        target = positions[0] + (np.zeros(3) if offset is None else offset)
+        actions = {"uav_0": hover, "uav_1": _move_towards(positions[1], target, config), "uav_2": hover}
+        infos = env.step(actions)[4]
+        info = infos["uav_0"]
+        previous, positions = positions, info["uav_positions"]
+        assert not info["collisions"].any() and info["constraints"]["separation_17f"]
+        assert np.all(info["reward_terms"]["collision_penalty"] == 0.0)
+        assert not info["separation_held"][[0, 2]].any()  # hovering UAVs are never held
+        held.append(bool(info["separation_held"][1]))
+        if held[-1]:
+            np.testing.assert_array_equal(positions[1], previous[1])
+            expected = propulsion_power(0.0, config) * config.slot_s - 0.5 * config.uav_mass_kg * speed**2
+            assert info["energy_j"][1] == pytest.approx(expected, rel=1e-9)
+        speed = float(np.linalg.norm(positions[1] - previous[1]) / config.slot_s)
+    # straight at UAV 0 it was held short of it; 0.6 m off was allowed, every move to 0.4 m refused
+    assert held[11] and held[12:14] == [False, False] and all(held[14:])
+    assert np.linalg.norm(positions[1] - positions[0]) == pytest.approx(0.6, abs=1e-9)
 
 
 def _twin_envs(fast_path: bool, parallel: bool) -> tuple[Any, Any]:

@@ -46,6 +46,12 @@ CONFIGS: dict[str, dict[str, Any]] = {
         "uav_area_x_m": (1480.0, 1520.0),
         "area_constraint": "geofence",
     },
+    "held_crowd": {
+        "n_uavs": 12,
+        "min_separation_m": 15.0,
+        "uav_area_x_m": (1480.0, 1520.0),
+        "separation_constraint": "hold",
+    },
 }
 
 
@@ -110,6 +116,8 @@ def test_fast_path_matches_reference_over_seeded_episodes(name: str) -> None:
         assert sum(int(info["out_of_bounds"].sum()) for info in infos) > 0
         penalties = sum(float(info["reward_terms"]["out_of_bounds_penalty"].sum()) for info in infos)
         assert penalties == 0.0 if name.endswith("geofence") else penalties < 0.0
+    if name == "held_crowd":  # the separation hold refused moves on both paths alike
+        assert sum(int(info["separation_held"].sum()) for _, _, info in reference if "separation_held" in info) > 0
 
 
 def test_reward_terms_sum_to_agent_rewards_and_reward_is_their_mean() -> None:

@@ -75,3 +75,33 @@ def test_constants_and_decibel_conversions() -> None:
     assert constants.watt_to_dbm(sigma2) == pytest.approx(-91.99, abs=0.01)
     wavelength = constants.wavelength_m(2.4e9)
     assert constants.free_space_reference_gain(wavelength) == pytest.approx((wavelength / (4 * math.pi)) ** 2)
+
+
+def test_the_separation_hold_refuses_the_moves_that_would_collide_in_a_chain() -> None:
+    """UAVs at x = 0, 5, 10 m (D_min = 1 m): A stays, B moves to 0.6 m (next to A, held), C to 5.3 m (next to
+    B once B is held: held on the second pass), D moves freely; nothing is closer than 1 m afterwards."""
+    previous = np.array([[0.0, 0, 60], [5.0, 0, 60], [10.0, 0, 60], [30.0, 0, 60]])
+    proposed = np.array([[0.0, 0, 60], [0.6, 0, 60], [5.3, 0, 60], [35.0, 0, 60]])
+    positions, held = geometry.hold_separation(previous, proposed, 1.0)
+    np.testing.assert_array_equal(held, [False, True, True, False])
+    np.testing.assert_array_equal(positions, [previous[0], previous[1], previous[2], proposed[3]])
+    assert not geometry.close_pairs(positions, 1.0).any()
+    np.testing.assert_array_equal(proposed[1], [0.6, 0, 60])  # the input is not modified
+
+
+def test_the_separation_hold_leaves_an_earlier_close_pair_that_does_not_move(rng: np.random.Generator) -> None:
+    previous = np.array([[0.0, 0, 60], [0.2, 0, 60], [9.0, 0, 60]])
+    proposed = previous + np.array([[0.0, 0, 0], [0.0, 0, 0], [-8.5, 0, 0]])  # the third flies into the pair
+    positions, held = geometry.hold_separation(previous, proposed, 1.0)
+    np.testing.assert_array_equal(held, [False, False, True])
+    np.testing.assert_array_equal(positions, previous)
+    # random swarms: afterwards every close pair is one of two UAVs that were close already and did not move
+    for _ in range(50):
+        previous = rng.uniform(0, 20, (8, 3))
+        proposed = previous + rng.uniform(-5, 5, (8, 3)) * (rng.random((8, 1)) < 0.8)
+        positions, held = geometry.hold_separation(previous, proposed, 3.0)
+        moved = np.any(positions != previous, axis=1)
+        close = geometry.close_pairs(positions, 3.0)
+        assert not close[moved].any()
+        assert np.all(close <= geometry.close_pairs(previous, 3.0))
+        np.testing.assert_array_equal(positions[~held], proposed[~held])

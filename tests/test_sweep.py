@@ -313,7 +313,9 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_cart_net64_geofence",
         "hmcd_critic_local_geofence",
         "hmcd_critic_local_50k",
+        "hmcd_geofence_hold",
     }
+    assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert set(constraints.values()) == {"penalty", "geofence"}
 
 

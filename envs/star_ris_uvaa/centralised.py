@@ -18,7 +18,8 @@ returned in ``info["agent_rewards"]`` (shape ``(N,)``) for multi-agent learners.
 ## Info
 Every step: ``rate_bps``, ``rate_k_bps``, ``rate_j_bps`` (bit/s), ``energy_j`` (``(N,)``, J of the slot),
 ``agent_rewards``, ``reward_terms`` (dict of ``(N,)`` arrays that sum to ``agent_rewards``),
-``collisions`` (``(N,)`` number of UAVs closer than ``D_min``), ``out_of_bounds`` (``(N,)`` bool),
+``collisions`` (``(N,)`` number of UAVs closer than ``D_min``), ``out_of_bounds`` (``(N,)`` bool: a move
+clipped to the box), ``separation_held`` (``(N,)`` bool: a move refused by ``separation_constraint="hold"``),
 ``qos_met``, ``ris_objective``, ``ris_reflection_split_mean``, ``constraints`` (eq. 17 checks),
 ``uav_positions``, ``user_positions``, ``slot``.
 

@@ -28,6 +28,7 @@ STEERING_MODES = ("ris", "none")
 INFEASIBLE_REWARDS = ("replace", "add")
 HORIZONTAL_ACTIONS = ("polar", "cartesian")
 AREA_CONSTRAINTS = ("penalty", "geofence")
+SEPARATION_CONSTRAINTS = ("penalty", "hold")
 
 #: Largest |coordinate| of an area, the STAR-RIS or the reference point (m): 1000 km.
 MAX_COORDINATE_M = 1e6
@@ -67,6 +68,10 @@ class ScenarioConfig:
     # penalise it ("geofence"), or the move is clipped and also penalised by eq. 21 as O_m = 1 ("penalty");
     # info["out_of_bounds"] flags the clipped moves in both; docs/modelling.md sec. 6
     area_constraint: str = _f("geofence", "-", choices=AREA_CONSTRAINTS)
+    # * how 17f holds: eq. 21's collision penalty on UAVs closer than min_separation_m ("penalty"), or also the
+    # flight controller's separation hold: a UAV whose move would end closer than that to another stays where
+    # it was for the slot, and eq. 21 sees no collision ("hold"); docs/modelling.md sec. 6
+    separation_constraint: str = _f("penalty", "-", choices=SEPARATION_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements

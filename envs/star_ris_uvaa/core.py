@@ -20,7 +20,7 @@ from .fast import slot as fast_slot
 from .fast.layout import ROW_ENERGY, ROW_SPEED, ROW_TERMS, ROW_TOTAL, U_DIR, U_MEAN_DIR, U_POS, U_SPEED, FastSlot
 from .physics.constants import TWO_PI
 from .physics.energy import slot_energy
-from .physics.geometry import close_pairs, outside_box
+from .physics.geometry import close_pairs, hold_separation, outside_box
 from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
 from .reward import TERM_NAMES, penalty_weight, reward_terms
 from .ris_control import Configure, RisConfiguration, RisController, RisProblem, make_controller, slot_configure
@@ -68,6 +68,7 @@ def slot_info(
     terms: dict[str, np.ndarray],
     collisions: np.ndarray,
     out_of_bounds: np.ndarray,
+    separation_held: np.ndarray,
     ris: RisConfiguration,
     split_mean: float,
     feasible: dict[str, bool],
@@ -84,6 +85,8 @@ def slot_info(
     :param terms: eq. 21's terms by :data:`~.reward.TERM_NAMES`, each shape ``(N,)``.
     :param collisions: per-UAV count of UAVs closer than ``min_separation_m``, int shape ``(N,)``.
     :param out_of_bounds: per-UAV flag of a move clipped to the area, bool shape ``(N,)``.
+    :param separation_held: per-UAV flag of a move refused by the separation hold
+        (``separation_constraint="hold"``), bool shape ``(N,)``.
     :param ris: the STAR-RIS configuration of the slot (its ``objective`` is reported).
     :param split_mean: mean of ``a^R_s`` over the elements.
     :param feasible: the other constraints' flags by name: ``excitation_17b``, ``area_17c_17e`` (no move
@@ -114,6 +117,7 @@ def slot_info(
         "reward_terms": terms,
         "collisions": collisions,
         "out_of_bounds": out_of_bounds,
+        "separation_held": separation_held,
         "qos_met": qos_k and qos_j,
         "ris_objective": ris.objective,
         "ris_reflection_split_mean": split_mean,
@@ -249,6 +253,9 @@ class UvaaSimulator:
         intended = self.positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb_rate])
         out_of_bounds = outside_box(intended, scn.area_low, scn.area_high)
         positions = np.clip(intended, scn.area_low, scn.area_high)
+        held = np.zeros(len(positions), dtype=bool)
+        if config.separation_constraint == "hold":
+            positions, held = hold_separation(self.positions, positions, config.min_separation_m)
         moved = positions - self.positions
         horizontal_speed = np.hypot(moved[:, 0], moved[:, 1]) / dt
         speed_3d = np.linalg.norm(moved, axis=1) / dt
@@ -294,6 +301,7 @@ class UvaaSimulator:
             terms=terms,
             collisions=collision_counts,
             out_of_bounds=out_of_bounds,
+            separation_held=held,
             ris=ris,
             split_mean=float(ris.reflection_split.mean()),
             feasible={
@@ -351,6 +359,7 @@ class UvaaSimulator:
             block,
             collisions,
             out_of_bounds,
+            held,
             packed,
             cascade,
             direct,
@@ -387,6 +396,7 @@ class UvaaSimulator:
             terms={name: block[ROW_TERMS + i] for i, name in enumerate(TERM_NAMES)},
             collisions=collisions,
             out_of_bounds=out_of_bounds,
+            separation_held=held,
             ris=ris,
             split_mean=split_mean,
             feasible={

@@ -73,6 +73,7 @@ PARAM_FIELDS: Fields = (
     ("P_ACT_HI", 4),
     ("P_PENALTY_ADDS", 1),  # 1.0: eq. 21's penalties are added to the first case (infeasible_reward='add')
     ("P_GEOFENCE", 1),  # 1.0: a move clipped to the box is not penalised by eq. 21 (area_constraint='geofence')
+    ("P_HOLD_SEP", 1),  # 1.0: the flight controller holds 17f (separation_constraint='hold')
 )
 """The constant parameter vector (see :attr:`FastSlot.params`)."""
 
@@ -197,6 +198,7 @@ class FastSlot:
             "P_QOS_J": config.qos_min_rate_j_bps,
             "P_PENALTY_ADDS": 1.0 if config.infeasible_reward == "add" else 0.0,
             "P_GEOFENCE": 1.0 if config.area_constraint == "geofence" else 0.0,
+            "P_HOLD_SEP": 1.0 if config.separation_constraint == "hold" else 0.0,
             "P_AREA_LO": scenario.area_low,
             "P_AREA_HI": scenario.area_high,
             "P_RIS_C": scenario.ris_center,

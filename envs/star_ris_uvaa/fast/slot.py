@@ -52,6 +52,7 @@ from .layout import (
     P_GM_SPEED_STD,
     P_HALF_DIAG,
     P_HALF_MASS,
+    P_HOLD_SEP,
     P_INDUCED,
     P_K,
     P_LOS_W,
@@ -144,17 +145,63 @@ def _move_uavs(
             new_positions[m, i] = min(max(intended, low), high)
             moved[m, i] = new_positions[m, i] - positions[m, i]
         out_of_bounds[m] = outside
-        horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
-        speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
-        # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
-        v2 = horizontal * horizontal
-        blade = params[P_BLADE] * (1.0 + 3.0 * v2 / params[P_TIP_SQ])
-        induced = params[P_INDUCED] * math.sqrt(math.sqrt(1.0 + v2 * v2 / params[P_V0_4]) - v2 / params[P_V0_2])
-        power = blade + induced + params[P_PARASITE] * v2 * horizontal
-        kinetic = params[P_HALF_MASS] * (speed * speed - previous_speed[m] * previous_speed[m])
-        block[ROW_ENERGY, m] = power * dt + kinetic + params[P_MG] * moved[m, 2]
-        block[ROW_SPEED, m] = speed
+        _slot_energy(m, moved, previous_speed, params, block)
     return excitation_ok
+
+
+@numba.njit(cache=True)
+def _slot_energy(m: int, moved: np.ndarray, previous_speed: np.ndarray, params: np.ndarray, block: np.ndarray) -> None:
+    """UAV ``m``'s 3D speed and slot energy (eqs. 14-15) from its displacement ``moved[m]``, into ``block``."""
+    dt = params[P_DT]
+    horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
+    speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
+    # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
+    v2 = horizontal * horizontal
+    blade = params[P_BLADE] * (1.0 + 3.0 * v2 / params[P_TIP_SQ])
+    induced = params[P_INDUCED] * math.sqrt(math.sqrt(1.0 + v2 * v2 / params[P_V0_4]) - v2 / params[P_V0_2])
+    power = blade + induced + params[P_PARASITE] * v2 * horizontal
+    kinetic = params[P_HALF_MASS] * (speed * speed - previous_speed[m] * previous_speed[m])
+    block[ROW_ENERGY, m] = power * dt + kinetic + params[P_MG] * moved[m, 2]
+    block[ROW_SPEED, m] = speed
+
+
+@numba.njit(cache=True)
+def _hold_separation(
+    positions: np.ndarray,
+    previous_speed: np.ndarray,
+    params: np.ndarray,
+    new_positions: np.ndarray,
+    moved: np.ndarray,
+    block: np.ndarray,
+    held: np.ndarray,
+) -> None:
+    """physics.geometry.hold_separation, then the held UAVs' speed and energy again (a zero move)."""
+    n = positions.shape[0]
+    min_separation = params[P_MIN_SEP]
+    held[:] = False
+    newly = np.zeros(n, dtype=np.bool_)
+    moving = np.zeros(n, dtype=np.bool_)
+    for m in range(n):
+        moving[m] = moved[m, 0] != 0.0 or moved[m, 1] != 0.0 or moved[m, 2] != 0.0
+    for _ in range(n):
+        newly[:] = False
+        for m in range(n):
+            for q in range(m + 1, n):
+                d0 = new_positions[m, 0] - new_positions[q, 0]
+                d1 = new_positions[m, 1] - new_positions[q, 1]
+                d2 = new_positions[m, 2] - new_positions[q, 2]
+                if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation:
+                    newly[m] = newly[m] or (moving[m] and not held[m])
+                    newly[q] = newly[q] or (moving[q] and not held[q])
+        if not newly.any():
+            break
+        for m in range(n):
+            if newly[m]:
+                held[m] = True
+                for i in range(3):
+                    new_positions[m, i] = positions[m, i]
+                    moved[m, i] = 0.0
+                _slot_energy(m, moved, previous_speed, params, block)
 
 
 @numba.njit(cache=True)
@@ -381,8 +428,9 @@ def slot_before_ris(
     :param steer: steer the UVAA toward the RIS (``steering == "ris"``).
     :param penalty: ``eps_i`` of eq. 21 for this slot.
     :return: ``(positions (N, 3), block (N_ROWS, N), collisions (N,) int64, out_of_bounds (N,) bool,
-        users (N_USER,), cascade (2, N_S) complex, direct (2,) complex, observation (3 N + 4,) float32,
-        snr_scale, normalising integral, (constraint 17b holds, 17c-17e hold, 17f holds))``.
+        separation held (N,) bool, users (N_USER,), cascade (2, N_S) complex, direct (2,) complex,
+        observation (3 N + 4,) float32, snr_scale, normalising integral,
+        (constraint 17b holds, 17c-17e hold, 17f holds))``.
     """
     n = positions.shape[0]
     new_positions = np.empty((n, 3))
@@ -393,6 +441,9 @@ def slot_before_ris(
     excitation_ok = _move_uavs(
         actions, positions, previous_speed, params, new_positions, moved, block, out_of_bounds, currents
     )
+    held = np.zeros(n, dtype=np.bool_)
+    if params[P_HOLD_SEP] > 0.0:
+        _hold_separation(positions, previous_speed, params, new_positions, moved, block, held)
     collisions = np.empty(n, dtype=np.int64)
     _collisions(new_positions, params[P_MIN_SEP], collisions)
     new_users = np.empty(N_USER)
@@ -413,6 +464,7 @@ def slot_before_ris(
         block,
         collisions,
         out_of_bounds,
+        held,
         new_users,
         cascade,
         direct,

@@ -45,6 +45,32 @@ def close_pairs(points: np.ndarray, min_separation: float) -> np.ndarray:
     return close
 
 
+def hold_separation(previous: np.ndarray, proposed: np.ndarray, min_separation: float) -> tuple[np.ndarray, np.ndarray]:
+    """A flight controller's separation hold for constraint 17f: a moving UAV whose proposed position is
+    closer than ``min_separation`` to another UAV's (proposed or held) position stays at its previous one.
+
+    Holding is repeated until no UAV that still moves is in a close pair (each pass holds at least one more
+    UAV, so at most ``N`` passes). Starting from previous positions that satisfy 17f, the result does too;
+    a pair that was already too close before the slot and does not move stays so.
+
+    :param previous: positions before the slot, shape ``(N, 3)`` (m).
+    :param proposed: positions after the move (clipped to the area), shape ``(N, 3)`` (m).
+    :param min_separation: ``D_min`` (m).
+    :return: ``(positions, held)``: positions shape ``(N, 3)`` (m) and the held UAVs, bool shape ``(N,)``.
+    """
+    previous = np.asarray(previous, dtype=float)
+    positions = np.array(proposed, dtype=float)
+    held = np.zeros(len(positions), dtype=bool)
+    moving = np.any(positions != previous, axis=1)
+    for _ in range(len(positions)):
+        newly = close_pairs(positions, min_separation).any(axis=1) & moving & ~held
+        if not newly.any():
+            break
+        held |= newly
+        positions[newly] = previous[newly]
+    return positions, held
+
+
 def outside_box(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Indicator of points outside the axis-aligned box ``[low, high]`` (constraints 17c-17e).
 
