@@ -1,4 +1,4 @@
-"""Learning checks (slow): after a small budget HMCD beats the scripted hover reference and the random baseline."""
+"""Learning checks (slow): after a small budget HMCD beats the scripted references and the random baseline."""
 
 from __future__ import annotations
 
@@ -44,10 +44,12 @@ REDUCED = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 
 
 @pytest.mark.slow
-def test_hmcd_beats_the_scripted_hover_and_random_on_a_reduced_star_ris_scenario() -> None:
-    """After 4,000 slots HMCD's deterministic policy earns more than hovering at full excitation (mean over
-    three seeds) and more than Random on every seed, on the same evaluation episodes. (Measured when this
-    test was written: hover 32.8, Random 17.2 and toward_ris 68.0 per episode; HMCD seed 0 45.5.)"""
+def test_hmcd_beats_the_scripted_references_and_random_on_a_reduced_star_ris_scenario() -> None:
+    """After 4,000 slots HMCD's deterministic policy earns more than flying to the STAR-RIS and holding there
+    (``toward_ris``, the best scripted reference; mean over three seeds), and more than hovering at full
+    excitation and than Random on every seed, on the same evaluation episodes. (Measured when this test was
+    last changed, on the default geofence: HMCD 66.4, 63.5, 64.4 for seeds 0, 1, 2; toward_ris 54.7, hover
+    25.0.)"""
     star_ris_uvaa = pytest.importorskip("star_ris_uvaa")
     from star_ris_uvaa.scripted import make_scripted_policy
 
@@ -62,8 +64,11 @@ def test_hmcd_beats_the_scripted_hover_and_random_on_a_reduced_star_ris_scenario
         model.learn(4_000)
         trained.append(evaluate(model, make_env, 0))
         random.append(evaluate(RandomAgent("MlpPolicy", make_env(), seed=seed), make_env, 0))
-    hover = evaluate(make_scripted_policy("hover", make_env()), make_env, 0)  # type: ignore[arg-type]
-    assert sum(trained) / len(trained) > hover, f"HMCD {trained} vs hover {hover:.1f}"
+    references = {}
+    for name in ("hover", "toward_ris"):
+        references[name] = evaluate(make_scripted_policy(name, make_env()), make_env, 0)  # type: ignore[arg-type]
+    assert sum(trained) / len(trained) > references["toward_ris"], f"HMCD {trained} vs {references}"
+    assert all(t > references["hover"] for t in trained), f"HMCD {trained} vs {references}"
     assert all(t > r for t, r in zip(trained, random)), f"HMCD {trained} vs Random {random}"
 
 
