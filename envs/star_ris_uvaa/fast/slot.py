@@ -187,10 +187,7 @@ def _hold_separation(
         newly[:] = False
         for m in range(n):
             for q in range(m + 1, n):
-                d0 = new_positions[m, 0] - new_positions[q, 0]
-                d1 = new_positions[m, 1] - new_positions[q, 1]
-                d2 = new_positions[m, 2] - new_positions[q, 2]
-                if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation:
+                if _too_close(new_positions, m, q, min_separation):
                     newly[m] = newly[m] or (moving[m] and not held[m])
                     newly[q] = newly[q] or (moving[q] and not held[q])
         if not newly.any():
@@ -205,16 +202,22 @@ def _hold_separation(
 
 
 @numba.njit(cache=True)
+def _too_close(positions: np.ndarray, m: int, q: int, min_separation: float) -> bool:
+    """Whether UAVs ``m`` and ``q`` are closer than ``min_separation`` (physics.geometry.close_pairs)."""
+    d0 = positions[m, 0] - positions[q, 0]
+    d1 = positions[m, 1] - positions[q, 1]
+    d2 = positions[m, 2] - positions[q, 2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation
+
+
+@numba.njit(cache=True)
 def _collisions(positions: np.ndarray, min_separation: float, counts: np.ndarray) -> None:
     """``sum_m' C_mm'`` of constraint 17f (physics.geometry.close_pairs summed over a row)."""
     n = positions.shape[0]
     counts[:] = 0
     for m in range(n):
         for q in range(m + 1, n):
-            d0 = positions[m, 0] - positions[q, 0]
-            d1 = positions[m, 1] - positions[q, 1]
-            d2 = positions[m, 2] - positions[q, 2]
-            if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation:
+            if _too_close(positions, m, q, min_separation):
                 counts[m] += 1
                 counts[q] += 1
 
