@@ -295,8 +295,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     """Every learner variant of learning_ab names its action frame and hidden sizes (they must not follow the
     defaults, which this study changed), and the references are untrained."""
     specs = EXPERIMENTS["learning_ab"].specs([0], 600, eval_episodes=2)
-    learners = [s for s in specs if s.algo == "hmcd"]
-    assert len(learners) == len(specs) - 3
+    learners = [s for s in specs if s.trained]
+    assert len(learners) == len(specs) - 3 and {s.algo for s in learners} == {"hmcd", "sal"}
     for spec in learners:
         assert spec.env_kwargs["horizontal_action"] in ("polar", "cartesian"), spec.label
         assert spec.hyperparams["policy_kwargs"]["net_arch"] in ([64, 64], [256, 256]), spec.label
@@ -314,6 +314,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_critic_local_geofence",
         "hmcd_critic_local_50k",
         "hmcd_geofence_hold",
+        "sal_geofence_hold",
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert set(constraints.values()) == {"penalty", "geofence"}
