@@ -230,8 +230,8 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     rng = np.random.default_rng(1)
     normals = rng.standard_normal(fast.n_normals)
     before_args = sim._before_ris_arguments(physical, normals, 0.5, fast)
-    before = fast_slot.slot_before_ris(*before_args)
-    problem = RisProblem(before[5], before[6], before[8], sim.config.bandwidth_hz)
+    _, block, _, _, _, _, cascade, direct, _, snr_scale, integral, _ = fast_slot.slot_before_ris(*before_args)
+    problem = RisProblem(cascade, direct, snr_scale, sim.config.bandwidth_hz)
     controller = sim.controller
     configure = sim.ris_configure()  # the controller's kernel (the fast path's choice)
     ris = configure(problem, rng)
@@ -242,14 +242,14 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
         return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in sweep_args)
 
     after_args = (
-        before[5],
-        before[6],
+        cascade,
+        direct,
         ris.reflection_split,
         ris.reflection_phase,
         ris.transmission_phase,
-        before[9],
+        integral,
         fast.params,
-        before[1],
+        block,
     )
     parts: dict[str, Any] = {
         "env.step (wrappers)": lambda: env.step(action),
