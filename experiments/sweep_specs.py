@@ -107,8 +107,11 @@ LEARNING_AB: dict[str, Variant] = {
     ),
     # 17f held by the flight controller too (a move into another UAV's D_min refused), against the geofence run
     "hmcd_geofence_hold": ("hmcd", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
-    # the same for SAL (its zoo config), against uav_count's sal_N_M=8 (the default scenario, 6,000 slots)
+    # the same for the other learners (their zoo configs), against uav_count's <algo>_N_M=8 (the default
+    # scenario, 6,000 slots)
     "sal_geofence_hold": ("sal", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
+    "masac_geofence_hold": ("masac", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
+    "maddpg_geofence_hold": ("maddpg", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
     # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
     "hmcd_critic_local_50k": (
         "hmcd",

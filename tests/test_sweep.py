@@ -296,7 +296,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     defaults, which this study changed), and the references are untrained."""
     specs = EXPERIMENTS["learning_ab"].specs([0], 600, eval_episodes=2)
     learners = [s for s in specs if s.trained]
-    assert len(learners) == len(specs) - 3 and {s.algo for s in learners} == {"hmcd", "sal"}
+    assert len(learners) == len(specs) - 3 and {s.algo for s in learners} == {"hmcd", "sal", "masac", "maddpg"}
     for spec in learners:
         assert spec.env_kwargs["horizontal_action"] in ("polar", "cartesian"), spec.label
         assert spec.hyperparams["policy_kwargs"]["net_arch"] in ([64, 64], [256, 256]), spec.label
@@ -315,6 +315,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_critic_local_50k",
         "hmcd_geofence_hold",
         "sal_geofence_hold",
+        "masac_geofence_hold",
+        "maddpg_geofence_hold",
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert set(constraints.values()) == {"penalty", "geofence"}
