@@ -36,6 +36,7 @@ from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import EXPERIMENTS
 from experiments.trial import recorded_scenario, resolved_scenario
+from star_ris_uvaa.physics.geometry import close_pairs, pairwise_distances
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Episodes of the trailing moving average of the training curves.
@@ -137,7 +138,7 @@ def _drift_mps(window: np.ndarray, slot_s: float) -> float:
 
 def _closest_pair_m(positions: np.ndarray) -> float:
     """The smallest distance between two UAVs (m) of ``positions`` ``(N, 3)`` m (inf for one UAV)."""
-    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    gaps = pairwise_distances(positions)
     return float(np.min(gaps[np.triu_indices(len(positions), k=1)], initial=np.inf))
 
 
@@ -147,8 +148,8 @@ def _close_pairs_on_edges(
     """Over a recorded episode ``track`` ``(slots + 1, N, 3)`` m, the (slot, pair) cases of two UAVs closer
     than ``min_separation_m`` (eq. 17f broken), and how many of them have both UAVs on an edge of the box
     ``[low, high]`` (two or more coordinates on its faces: pressed into two faces by the geofence)."""
-    gaps = np.linalg.norm(track[:, :, None] - track[:, None], axis=-1)  # (slots + 1, N, N)
-    slot, first, second = np.nonzero(np.triu(gaps < min_separation_m, k=1))
+    close = np.array([close_pairs(positions, min_separation_m) for positions in track])  # (slots + 1, N, N)
+    slot, first, second = np.nonzero(np.triu(close, k=1))
     on_faces = (np.isclose(track, low, atol=1e-2) | np.isclose(track, high, atol=1e-2)).sum(axis=-1)  # (slots + 1, N)
     on_edge = (on_faces[slot, first] >= 2) & (on_faces[slot, second] >= 2)
     return len(slot), int(on_edge.sum())

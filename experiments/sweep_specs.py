@@ -59,6 +59,9 @@ ABLATION: dict[str, Variant] = {
 _POLAR = {"horizontal_action": "polar", **PENALTY}
 _CARTESIAN = {"horizontal_action": "cartesian", **PENALTY}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
+_CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
+#: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
+_HOLD = {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
 #: variant spelling out the action frame and hidden sizes so that it does not depend on the defaults.
 LEARNING_AB: dict[str, Variant] = {
@@ -85,39 +88,23 @@ LEARNING_AB: dict[str, Variant] = {
         {**_NET64, "warmup_policy": "toward_ris", "warmup_noise_std": 0.05},
     ),
     # eq. 27's encoder g_m on the UAV's own position and the users instead of the whole state
-    "hmcd_cart_net64_critic_local": (
-        "hmcd",
-        _CARTESIAN,
-        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
-    ),
+    "hmcd_cart_net64_critic_local": ("hmcd", _CARTESIAN, _CRITIC_LOCAL),
     # run with --timesteps 20000 (against convergence's hmcd)
-    "hmcd_critic_local_20k": (
-        "hmcd",
-        _CARTESIAN,
-        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
-    ),
+    "hmcd_critic_local_20k": ("hmcd", _CARTESIAN, _CRITIC_LOCAL),
     # run with --timesteps 20000 (against convergence's hmcd): eq. 29's zeta at 1 after a tenth of the run
     "hmcd_vt01_20k": ("hmcd", _CARTESIAN, {**_NET64, "velocity_transition_fraction": 0.1}),
     # 17c-17e held by a geofence (the move clipped to the box, no O_m) instead of eq. 21's penalty
     "hmcd_cart_net64_geofence": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _NET64),
-    "hmcd_critic_local_geofence": (
-        "hmcd",
-        {**_CARTESIAN, **GEOFENCE},
-        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
-    ),
+    "hmcd_critic_local_geofence": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _CRITIC_LOCAL),
     # 17f held by the flight controller too (a move into another UAV's D_min refused), against the geofence run
-    "hmcd_geofence_hold": ("hmcd", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
+    "hmcd_geofence_hold": ("hmcd", _HOLD, _NET64),
     # the same for the other learners (their zoo configs), against uav_count's <algo>_N_M=8 (the default
     # scenario, 6,000 slots)
-    "sal_geofence_hold": ("sal", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
-    "masac_geofence_hold": ("masac", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
-    "maddpg_geofence_hold": ("maddpg", {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}, _NET64),
+    "sal_geofence_hold": ("sal", _HOLD, _NET64),
+    "masac_geofence_hold": ("masac", _HOLD, _NET64),
+    "maddpg_geofence_hold": ("maddpg", _HOLD, _NET64),
     # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
-    "hmcd_critic_local_50k": (
-        "hmcd",
-        {**_CARTESIAN, **GEOFENCE},
-        {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}},
-    ),
+    "hmcd_critic_local_50k": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _CRITIC_LOCAL),
     "hover": ("hover", PENALTY, {}),
     "toward_ris": ("toward_ris", PENALTY, {}),
     "random": ("random", PENALTY, {}),
