@@ -357,7 +357,7 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
 def all_claims(configs_of: Mapping[str, Sequence[Config]]) -> list[ClaimRow]:
     """Every claim, from the configurations of each experiment (:func:`configurations`, by experiment name)."""
     checks = (
-        (convergence_claims, ("convergence", "convergence_penalty")),
+        (convergence_claims, ("convergence", "convergence_penalty", "convergence_hold")),
         (uav_claims, ("uav_count", "uav_count_blocked")),
         (ris_claims, ("ris_size", "ris_size_blocked")),
     )

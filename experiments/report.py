@@ -10,7 +10,7 @@ writes:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
 - ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
-  ``convergence_penalty``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
+  ``convergence_penalty``, ``convergence_hold``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
   ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
   (``<experiment>_profiles.png``); for the convergence experiments also the top view of each learner's
   recorded evaluation episode (``<experiment>_trajectories.png``) and the swarm's mean distance to the
@@ -216,7 +216,7 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     experiment = EXPERIMENTS[name]
     paths = []
     title = f"{name} ({experiment.figure})"
-    if name in ("convergence", "convergence_penalty", "lr", "gamma"):
+    if name in ("convergence", "convergence_penalty", "convergence_hold", "lr", "gamma"):
         learners = [c for c in configs if c.algo not in UNTRAINED]
         curves = _curves(learners)
         baselines = {}

@@ -11,6 +11,7 @@ experiment                 paper         configurations
 =========================  ============  ===================================================================
 ``convergence``            Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
 ``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalty on a move clipped to the box
+``convergence_hold``       Fig. 2(c)     ``convergence`` with 17f held by the flight controller (separation hold)
 ``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
 ``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
 ``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
@@ -43,6 +44,8 @@ BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
 GEOFENCE: dict[str, Any] = {"area_constraint": "geofence"}
 #: ... or by eq. 21's penalty on a clipped move, as the paper writes it.
 PENALTY: dict[str, Any] = {"area_constraint": "penalty"}
+#: Constraint 17f held by the flight controller: a move that would end within D_min of another UAV is held.
+SEPARATION_HOLD: dict[str, Any] = {"separation_constraint": "hold"}
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
 Variant = tuple[str, dict[str, Any], dict[str, Any]]
 #: Ablation variants by label.
@@ -61,7 +64,7 @@ _CARTESIAN = {"horizontal_action": "cartesian", **PENALTY}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
 _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
 #: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
-_HOLD = {**_CARTESIAN, **GEOFENCE, "separation_constraint": "hold"}
+_HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
 #: variant spelling out the action frame and hidden sizes so that it does not depend on the defaults.
 LEARNING_AB: dict[str, Variant] = {
@@ -229,6 +232,7 @@ class Experiment:
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
     "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs=PENALTY),
+    "convergence_hold": Experiment("convergence_hold", "Fig. 2(c)", env_kwargs=SEPARATION_HOLD),
     "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
     "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
     "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),

@@ -103,13 +103,14 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
         ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
         ("HMCD reward +125% vs MASAC", "area_constraint=penalty"): claims.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", "separation_constraint=hold"): claims.NOT_RUN,  # no result files
         # HMCD > Random holds, but a ranking of five with three not run is not reproduced
         ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", "area_constraint=penalty"): (
             claims.NOT_AT_BUDGET
         ),
     }
     assert {key: found.get(key) for key in expected} == expected
-    assert len(found) == 2 * 4 + 2 * 4 + 2 * 5
+    assert len(found) == 3 * 4 + 2 * 4 + 2 * 5
 
 
 def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:
