@@ -22,8 +22,9 @@ buffer, counters, every random generator; :mod:`experiments.trial_state`).
   repeating finished trials. The Tune experiment is named ``<experiment>-<hash of the trial list>``.
 - **Output**: one line per trial state change and a progress bar; each finished trial's
   ``result.json`` is copied to ``<results>/<experiment>/<label>/seed_<s>/result.json``, and
-  ``<results>/<experiment>/summary.json`` holds the settings, code version, wall time, trial states and
-  the per-configuration statistics (:mod:`experiments.stats`). TensorBoard runs (and wandb runs with
+  ``<results>/<experiment>/summary.json`` holds the command's settings (and those of the earlier commands
+  that wrote it), code version, wall time and trial states, and the per-configuration statistics of every
+  result file in the folder (:mod:`experiments.stats`). TensorBoard runs (and wandb runs with
   ``--wandb-project``) are named ``<label>_seed<s>`` under each Tune trial folder.
 """
 
@@ -297,8 +298,6 @@ def run_sweep(
         os.environ.setdefault(variable, value)
     from ray import tune
 
-    from experiments.stats import summarise_results
-
     start = time.perf_counter()
     for spec in specs:
         if checkpoint_every % spec.horizon:
@@ -358,26 +357,9 @@ def run_sweep(
             import ray
 
             ray.shutdown()
-    found = {id(spec): result_path(results, experiment, spec) for spec in specs}
-    missing = [spec.run_name for spec in specs if not found[id(spec)].is_file()]
-    summary = {
-        "experiment": experiment,
-        "tune_experiment": f"{storage.rstrip('/')}/{name}",
-        "settings": dict(settings or {}),
-        "commit": git_commit(),
-        "wall_seconds": time.perf_counter() - start,
-        "trials": [
-            {
-                "run_name": spec.run_name,
-                "label": spec.label,
-                "seed": spec.seed,
-                "result": str(found[id(spec)].relative_to(results / experiment)),
-                "status": "missing" if spec.run_name in missing else "finished",
-            }
-            for spec in specs
-        ],
-        "statistics": summarise_results(experiment, [json.loads(p.read_text()) for p in found.values() if p.is_file()]),
-    }
+    summary = sweep_summary(results, experiment, specs, f"{storage.rstrip('/')}/{name}", settings)
+    summary["wall_seconds"] = time.perf_counter() - start
+    missing = [t["run_name"] for t in summary["trials"] if t["status"] == "missing"]
     write_json_atomically(results / experiment / "summary.json", summary)
     print(
         f"{experiment}: {len(specs) - len(missing)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
@@ -385,6 +367,50 @@ def run_sweep(
         + f"\nsummary: {results / experiment / 'summary.json'}"
     )
     return summary
+
+
+def sweep_summary(
+    results: Path, experiment: str, specs: Sequence[TrialSpec], tune_experiment: str, settings: Mapping[str, Any] | None
+) -> dict[str, Any]:
+    """The summary of one sweep command: its settings and trial states, and the statistics of the folder.
+
+    ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
+    result file under ``<results>/<experiment>/``, so that the summary written by the last of several
+    commands (say, the learners and then the references) describes all of them, as the report does.
+    ``commands`` lists the settings of each command that wrote the summary, oldest first.
+    """
+    from experiments.stats import summarise_results
+
+    folder = results / experiment
+    commands = []
+    if (folder / "summary.json").is_file():
+        try:
+            commands = list(json.loads((folder / "summary.json").read_text()).get("commands", []))
+        except (json.JSONDecodeError, AttributeError):
+            print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
+    settings = dict(settings or {})
+    commands = [command for command in commands if command != settings] + [settings]
+    files = sorted(folder.glob("*/seed_*/result.json"))
+    found = {id(spec): result_path(results, experiment, spec) for spec in specs}
+    return {
+        "experiment": experiment,
+        "tune_experiment": tune_experiment,
+        "settings": settings,
+        "commands": commands,
+        "commit": git_commit(),
+        "trials": [
+            {
+                "run_name": spec.run_name,
+                "label": spec.label,
+                "seed": spec.seed,
+                "result": str(found[id(spec)].relative_to(folder)),
+                "status": "finished" if found[id(spec)].is_file() else "missing",
+            }
+            for spec in specs
+        ],
+        "result_files": len(files),
+        "statistics": summarise_results(experiment, [json.loads(path.read_text()) for path in files]),
+    }
 
 
 def _finished(results: Path, experiment: str, spec: TrialSpec) -> bool:

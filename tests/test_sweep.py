@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from result_fixtures import write_experiment
 
 from experiments import sweep
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
@@ -112,6 +113,25 @@ def test_sweep_paths_names_and_defaults() -> None:
     assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
     with pytest.raises(SystemExit, match="not a multiple of the horizon 20"):
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
+
+
+def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(tmp_path: Path) -> None:
+    def truth(algo: str, value: float | None) -> dict[str, float]:
+        return {"episode_reward": {"hmcd": 300.0, "random": 150.0}[algo], "rate_mbps": 4.0, "energy_kj": 120.0}
+
+    write_experiment(tmp_path, "convergence", truth, algos=["hmcd"])  # the learners' command
+    references = EXPERIMENTS["convergence"].specs([0, 1, 2], 1000, eval_episodes=4, algos=["random"])
+    write_experiment(tmp_path, "convergence", truth, algos=["random"])
+    learners_settings, references_settings = {"argv": ["convergence", "--algos", "hmcd"]}, {"argv": ["random"]}
+    first = sweep.sweep_summary(tmp_path, "convergence", references[:1], "tune/a", learners_settings)
+    (tmp_path / "convergence" / "summary.json").write_text(json.dumps(first))
+    summary = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", references_settings)
+    assert [t["label"] for t in summary["trials"]] == ["random"] * 3  # this command's trials ...
+    assert summary["result_files"] == 6 and set(summary["statistics"]) == {"hmcd", "random"}  # ... the folder's
+    assert summary["statistics"]["hmcd"]["episode_reward"]["mean"] == pytest.approx(300.0, rel=0.05)
+    assert summary["commands"] == [learners_settings, references_settings]
+    (tmp_path / "convergence" / "summary.json").write_text("{half-written")  # an unreadable summary
+    assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/c", {})["commands"] == [{}]
 
 
 def test_the_wandb_run_is_named_after_algorithm_value_and_seed(tmp_path: Path) -> None:
