@@ -1,10 +1,10 @@
 """Compiled fast path of one slot: the physics of :mod:`star_ris_uvaa.physics` fused into two numba kernels.
 
 :func:`slot_before_ris` runs everything up to the STAR-RIS controller: the UAVs' move (clipped to
-the area, constraints 17c-17e), the slot energy (eqs. 14-15), collisions (17f), the users'
-Gauss-Markov step, the UVAA geometry, steering, array factor (eq. 3) and its closed-form
-normalising integral (denominator of eqs. 11-12), the UPA responses (eqs. 5, 9), the three link
-types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
+the area, constraints 17c-17e), the slot energy (eqs. 14-15), the separation hold and collisions (17f),
+all from :mod:`.flight`, then the users' Gauss-Markov step, the UVAA geometry, steering, array factor
+(eq. 3) and its closed-form normalising integral (denominator of eqs. 11-12), the UPA responses (eqs. 5,
+9), the three link types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
 :func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
 (eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
 
@@ -25,15 +25,11 @@ import numba
 import numpy as np
 
 from ..physics.constants import MIN_LINK_DISTANCE_M, TWO_PI
+from .flight import count_collisions, hold_separation, move_uavs
 from .layout import (
     N_ROWS,
     N_USER,
-    P_ACT_HI,
-    P_ACT_LO,
-    P_AREA_HI,
-    P_AREA_LO,
     P_BANDWIDTH,
-    P_BLADE,
     P_BLOCKAGE,
     P_BOUND_W,
     P_COL_AX,
@@ -51,16 +47,12 @@ from .layout import (
     P_GM_NOISE,
     P_GM_SPEED_STD,
     P_HALF_DIAG,
-    P_HALF_MASS,
     P_HOLD_SEP,
-    P_INDUCED,
     P_K,
     P_LOS_W,
-    P_MG,
     P_MIN_SEP,
     P_NLOS_W,
     P_NOISE,
-    P_PARASITE,
     P_PENALTY_ADDS,
     P_PROX_W,
     P_PT,
@@ -72,9 +64,6 @@ from .layout import (
     P_ROW_AX,
     P_SNR_NUM,
     P_SPACING,
-    P_TIP_SQ,
-    P_V0_2,
-    P_V0_4,
     ROW_EARNS,
     ROW_ENERGY,
     ROW_SPEED,
@@ -113,113 +102,6 @@ def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> floa
     safe = distance if distance > 0.0 else 1.0
     unit[0], unit[1], unit[2] = d0 / safe, d1 / safe, d2 / safe
     return distance
-
-
-@numba.njit(cache=True)
-def _move_uavs(
-    actions: np.ndarray,
-    positions: np.ndarray,
-    previous_speed: np.ndarray,
-    params: np.ndarray,
-    new_positions: np.ndarray,
-    moved: np.ndarray,
-    block: np.ndarray,
-    out_of_bounds: np.ndarray,
-    currents: np.ndarray,
-) -> bool:
-    """Clip the actions, move the UAVs, energy of eq. 15; returns whether all ``I_m`` lie in ``[0, 1]`` (17b)."""
-    dt = params[P_DT]
-    excitation_ok = True
-    act = np.empty(4)
-    for m in range(positions.shape[0]):
-        for i in range(4):  # np.clip(actions, action_low, action_high)
-            act[i] = min(max(actions[m, i], params[P_ACT_LO + i]), params[P_ACT_HI + i])
-        currents[m] = act[0]
-        excitation_ok = excitation_ok and 0.0 <= act[0] <= 1.0
-        step = (act[1] * math.cos(act[2]), act[1] * math.sin(act[2]), act[3])  # (v cos phi, v sin phi, omega)
-        outside = False
-        for i in range(3):
-            intended = positions[m, i] + dt * step[i]
-            low, high = params[P_AREA_LO + i], params[P_AREA_HI + i]
-            outside = outside or intended < low or intended > high
-            new_positions[m, i] = min(max(intended, low), high)
-            moved[m, i] = new_positions[m, i] - positions[m, i]
-        out_of_bounds[m] = outside
-        _slot_energy(m, moved, previous_speed, params, block)
-    return excitation_ok
-
-
-@numba.njit(cache=True)
-def _slot_energy(m: int, moved: np.ndarray, previous_speed: np.ndarray, params: np.ndarray, block: np.ndarray) -> None:
-    """UAV ``m``'s 3D speed and slot energy (eqs. 14-15) from its displacement ``moved[m]``, into ``block``."""
-    dt = params[P_DT]
-    horizontal = math.hypot(moved[m, 0], moved[m, 1]) / dt
-    speed = math.sqrt(moved[m, 0] * moved[m, 0] + moved[m, 1] * moved[m, 1] + moved[m, 2] * moved[m, 2]) / dt
-    # Propulsion power of eq. 14 (physics.energy.propulsion_power), then eq. 15.
-    v2 = horizontal * horizontal
-    blade = params[P_BLADE] * (1.0 + 3.0 * v2 / params[P_TIP_SQ])
-    induced = params[P_INDUCED] * math.sqrt(math.sqrt(1.0 + v2 * v2 / params[P_V0_4]) - v2 / params[P_V0_2])
-    power = blade + induced + params[P_PARASITE] * v2 * horizontal
-    kinetic = params[P_HALF_MASS] * (speed * speed - previous_speed[m] * previous_speed[m])
-    block[ROW_ENERGY, m] = power * dt + kinetic + params[P_MG] * moved[m, 2]
-    block[ROW_SPEED, m] = speed
-
-
-@numba.njit(cache=True)
-def _hold_separation(
-    positions: np.ndarray,
-    previous_speed: np.ndarray,
-    params: np.ndarray,
-    new_positions: np.ndarray,
-    moved: np.ndarray,
-    block: np.ndarray,
-    held: np.ndarray,
-) -> None:
-    """physics.geometry.hold_separation, then the held UAVs' speed and energy again (a zero move)."""
-    n = positions.shape[0]
-    min_separation = params[P_MIN_SEP]
-    held[:] = False
-    newly = np.zeros(n, dtype=np.bool_)
-    moving = np.zeros(n, dtype=np.bool_)
-    for m in range(n):
-        moving[m] = moved[m, 0] != 0.0 or moved[m, 1] != 0.0 or moved[m, 2] != 0.0
-    for _ in range(n):
-        newly[:] = False
-        for m in range(n):
-            for q in range(m + 1, n):
-                if _too_close(new_positions, m, q, min_separation):
-                    newly[m] = newly[m] or (moving[m] and not held[m])
-                    newly[q] = newly[q] or (moving[q] and not held[q])
-        if not newly.any():
-            break
-        for m in range(n):
-            if newly[m]:
-                held[m] = True
-                for i in range(3):
-                    new_positions[m, i] = positions[m, i]
-                    moved[m, i] = 0.0
-                _slot_energy(m, moved, previous_speed, params, block)
-
-
-@numba.njit(cache=True)
-def _too_close(positions: np.ndarray, m: int, q: int, min_separation: float) -> bool:
-    """Whether UAVs ``m`` and ``q`` are closer than ``min_separation`` (physics.geometry.close_pairs)."""
-    d0 = positions[m, 0] - positions[q, 0]
-    d1 = positions[m, 1] - positions[q, 1]
-    d2 = positions[m, 2] - positions[q, 2]
-    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < min_separation
-
-
-@numba.njit(cache=True)
-def _collisions(positions: np.ndarray, min_separation: float, counts: np.ndarray) -> None:
-    """``sum_m' C_mm'`` of constraint 17f (physics.geometry.close_pairs summed over a row)."""
-    n = positions.shape[0]
-    counts[:] = 0
-    for m in range(n):
-        for q in range(m + 1, n):
-            if _too_close(positions, m, q, min_separation):
-                counts[m] += 1
-                counts[q] += 1
 
 
 @numba.njit(cache=True)
@@ -441,14 +323,14 @@ def slot_before_ris(
     block = np.empty((N_ROWS, n))
     out_of_bounds = np.empty(n, dtype=np.bool_)
     currents = np.empty(n)
-    excitation_ok = _move_uavs(
+    excitation_ok = move_uavs(
         actions, positions, previous_speed, params, new_positions, moved, block, out_of_bounds, currents
     )
     held = np.zeros(n, dtype=np.bool_)
     if params[P_HOLD_SEP] > 0.0:
-        _hold_separation(positions, previous_speed, params, new_positions, moved, block, held)
+        hold_separation(positions, previous_speed, params, new_positions, moved, block, held)
     collisions = np.empty(n, dtype=np.int64)
-    _collisions(new_positions, params[P_MIN_SEP], collisions)
+    count_collisions(new_positions, params[P_MIN_SEP], collisions)
     new_users = np.empty(N_USER)
     _move_users(users, normals, regions, params, new_users)
     _reward_terms_before_ris(new_positions, moved, out_of_bounds, collisions, penalty, params, block)
