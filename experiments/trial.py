@@ -202,12 +202,23 @@ class WholeBudgetProgress(BaseCallback):
         return True
 
 
-def git_commit() -> str:
-    """The repository's commit (with ``+dirty`` when the tree has changes), or ``unknown``."""
-    root = Path(__file__).resolve().parent.parent
+#: Paths whose changes do not make the code version dirty: what the sweep and the report write.
+GENERATED_PATHS = ("results", "docs/results.md", "docs/figures")
+
+
+def git_commit(root: Path | None = None) -> str:
+    """The repository's commit (with ``+dirty`` when tracked or new files outside :data:`GENERATED_PATHS`
+    differ from it), or ``unknown``.
+
+    :param root: the repository (default: this project's).
+    """
+    root = root or Path(__file__).resolve().parent.parent
+    excluded = [f":(exclude){path}" for path in GENERATED_PATHS]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", ".", *excluded], cwd=root, capture_output=True, text=True, check=True
+        )
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return commit.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")

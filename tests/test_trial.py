@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from experiments.trial import TrialSpec, main, run_trial, write_json_atomically
+from experiments.trial import TrialSpec, git_commit, main, run_trial, write_json_atomically
 
 TINY_ENV = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 TINY_PARAMS = {"learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_arch": [16]}}
@@ -98,3 +99,23 @@ def test_a_scripted_reference_named_as_warmup_policy_flies_the_warmup() -> None:
     assert isinstance(model.warmup_policy, TowardRisPolicy) and model.warmup_policy.n_uavs == TINY_ENV["n_uavs"]
     with pytest.raises(ValueError, match="warmup_policy"):
         build_policy(TrialSpec("hmcd", env_kwargs=TINY_ENV, hyperparams={**TINY_PARAMS, "warmup_policy": "nobody"}))
+
+
+def test_the_code_version_is_dirty_for_code_changes_not_for_result_files(tmp_path: Path) -> None:
+    def git(*args: str) -> None:
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "results.md").write_text("old\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
+    assert git_commit(tmp_path) == head
+    write_json_atomically(tmp_path / "results" / "convergence" / "hmcd" / "seed_0" / "result.json", {"a": 1})
+    (tmp_path / "docs" / "results.md").write_text("regenerated\n")
+    assert git_commit(tmp_path) == head  # what the sweep and the report write is not code
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert git_commit(tmp_path) == head + "+dirty"
+    assert git_commit(tmp_path / "not-a-repository-subfolder-that-does-not-exist") == "unknown"
