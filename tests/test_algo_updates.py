@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import copy
+import warnings
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from stable_baselines3.common.logger import Logger
 from toy_env import SMALL, V_MAX, V_ME, V_MIN, ToyUavEnv, single_thread
 
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
+from sb3_hmcd.common.divergence import DIVERGENCE_RATIO, DivergenceMonitor
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
@@ -274,3 +276,36 @@ def test_critics_are_frozen_for_the_actor_loss_only(reload: bool, tmp_path) -> N
     model.train(gradient_steps=2, batch_size=32)
     assert seen == [(False, {True}), (True, {False})] * 2
     assert all(p.requires_grad for p in model.critic.parameters())
+
+
+def test_the_divergence_monitor_bounds_q_by_the_largest_discounted_return() -> None:
+    """``|Q| (1 - gamma) / (max|r| + max|alpha log pi|)``: 0.5 for Q = 5 with |r| <= 0.8, |bonus| <= 0.2 and
+    gamma = 0.9; the bounds only grow; one warning, naming the agents past the threshold."""
+    monitor = DivergenceMonitor(gamma=0.9)
+    ratio = monitor.update(np.array([0.8, 0.8]), np.array([0.2, 0.2]), np.array([5.0, -5.0]))
+    np.testing.assert_allclose(ratio, [0.5, 0.5])
+    np.testing.assert_allclose(monitor.update(np.array([0.1, 2.0]), None, np.array([5.0, 5.0])), [0.5, 0.25])
+    with pytest.warns(RuntimeWarning, match=r"agent\(s\) \[1\] have diverged"):
+        monitor.update(np.zeros(2), None, np.array([5.0, -100.0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        monitor.update(np.zeros(2), None, np.array([5.0, -1000.0]))  # warned once already
+    assert DivergenceMonitor(gamma=1.0).update(np.ones(1), None, np.array([1e9]))[0] == 0.0
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+def test_a_diverged_critic_is_logged_and_warned_about(cls: type[MultiAgentSAC]) -> None:
+    """At the fixed point of terminal transitions Q = r, so the ratio is 1 - gamma; a critic pushed 10^4 away
+    from every return its rewards allow is flagged by ``train/q_bound_ratio`` and a warning."""
+    model = make(cls, learning_rate=3e-3)
+    fill_terminal(model, np.array([1.0, -0.5]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        critic_values_after_training(model)
+    assert model.logger.name_to_value["train/q_bound_ratio"] < 0.5
+    with th.no_grad():
+        for parameter in model.critic.parameters():
+            parameter.add_(10.0)  # every weight and bias: the critic's values leave the return's range
+    with pytest.warns(RuntimeWarning, match="have diverged"):
+        model.train(gradient_steps=1, batch_size=32)
+    assert model.logger.name_to_value["train/q_bound_ratio"] > DIVERGENCE_RATIO

@@ -16,6 +16,7 @@ from stable_baselines3.common.utils import polyak_update
 from sb3_hmcd.common.allocator import keep_freed_cpu_memory
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.critics import MultiAgentCritic
+from sb3_hmcd.common.divergence import DivergenceMonitor
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
 from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
 from sb3_hmcd.common.rollout import SATURATED, GuidedRolloutSAC
@@ -332,6 +333,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
         else:
             self.ent_coef_tensor = self.ent_coef_tensor.repeat(n_agents)
+        self._divergence = DivergenceMonitor(self.gamma)
 
     def _create_aliases(self) -> None:
         super()._create_aliases()
@@ -348,6 +350,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             *super()._excluded_save_params(),
             "actor_target",
             "layout",
+            "_divergence",
             "_velocity_guidance",
             "_critic_parameters",
             "_soft_update_pairs",
@@ -399,6 +402,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
 
         next_actor = self.actor_target if self.actor_target is not None else self.actor
         stats: dict[str, list[th.Tensor]] = defaultdict(list)
+        bounds: dict[str, list[th.Tensor]] = defaultdict(list)  # per-slot |r| and |alpha log pi|, for the check
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             rewards = self.reward_scale * self._agent_rewards(replay_data)  # (B, N)
@@ -413,8 +417,10 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             with th.no_grad():  # eq. 23, each agent with its own reward
                 next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
                 next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
+                bounds["reward"].append(rewards.abs().amax(dim=0))
                 if next_log_prob is not None:
                     next_q = next_q - ent_coef * next_log_prob
+                    bounds["bonus"].append((ent_coef * next_log_prob).abs().amax(dim=0))
                 target_q = rewards + (1 - replay_data.dones) * discounts * next_q
 
             current_q = self.critic(replay_data.observations, replay_data.actions)
@@ -457,6 +463,13 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         for name, values in stats.items():
             self._record_per_agent(name, values)
+        if gradient_steps > 0:
+            ratio = self._divergence.update(
+                th.stack(bounds["reward"]).amax(dim=0).cpu().numpy(),
+                th.stack(bounds["bonus"]).amax(dim=0).cpu().numpy() if bounds["bonus"] else None,
+                th.stack(stats["q_value"]).mean(dim=0).cpu().numpy(),
+            )
+            self.logger.record("train/q_bound_ratio", float(ratio.max()))
 
     def _record_per_agent(self, name: str, values: list[th.Tensor]) -> None:
         mean = th.stack(values).mean(dim=0).cpu().numpy()
