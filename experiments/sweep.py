@@ -44,11 +44,11 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import parse_overrides
+from experiments.sweep_results import RESULT, finished, other_trials, result_path, sweep_summary
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
-from experiments.trial import TrialSpec, git_commit, progress_metrics, run_trial, same_trial, write_json_atomically
+from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULT = "result.json"
 #: Tune settings (environment defaults): its own console output off (this module prints one line per trial
 #: state change instead); the experiment state saved at least every 5 s, besides the snapshot that each
 #: trial checkpoint forces (``num_to_keep=1``), so that a restarted driver knows every checkpoint; no
@@ -68,11 +68,6 @@ def spec_from_json(data: Mapping[str, Any]) -> TrialSpec:
         key: (dict(value) if isinstance(value, Mapping) else value) for key, value in data.items()
     }
     return TrialSpec(**fields)
-
-
-def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
-    """Where the sweep writes a trial's result file."""
-    return results / experiment / spec.label / f"seed_{spec.seed}" / RESULT
 
 
 def fingerprint(specs: Sequence[TrialSpec]) -> str:
@@ -279,6 +274,7 @@ def run_sweep(
     wandb_project: str | None = None,
     settings: Mapping[str, Any] | None = None,
     on_tuner: Callable[[Any], None] | None = None,
+    replace: bool = False,
 ) -> dict[str, Any]:
     """Run ``specs`` as Tune trials (resuming this sweep's Tune experiment if it exists); write the summary.
 
@@ -292,6 +288,8 @@ def run_sweep(
     :param max_failures: restarts of a trial whose worker died.
     :param wandb_project: also log each trial to this wandb project.
     :param settings: the command's settings, written to the summary.
+    :param replace: retrain and replace result files of other trials found at the specs' paths (otherwise
+        they stop the sweep before it starts, with their paths).
     :return: the summary (also written to ``<results>/<experiment>/summary.json``).
     """
     for variable, value in TUNE_ENV.items():
@@ -303,6 +301,14 @@ def run_sweep(
         if checkpoint_every % spec.horizon:
             raise SystemExit(f"--checkpoint-every {checkpoint_every} is not a multiple of the horizon {spec.horizon}")
     results = results.resolve()
+    others = other_trials(results, experiment, specs)
+    if others and not replace:
+        listed = "\n  ".join(str(path) for path in others[:5]) + ("\n  ..." if len(others) > 5 else "")
+        raise SystemExit(
+            f"{len(others)} result file(s) at this sweep's paths are of other trials (another scenario or other "
+            f"hyperparameters under the same label):\n  {listed}\nkeep them with --name <folder> or --results "
+            "<root>, or retrain and replace them with --replace"
+        )
     storage = storage or str((ROOT / "runs" / "tune").resolve())
     if "://" not in storage:
         storage = str(Path(storage).resolve())
@@ -316,7 +322,7 @@ def run_sweep(
             print(f"resuming the sweep {path}", flush=True)
             tuner = tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)
         else:
-            todo = [spec for spec in specs if not _finished(results, experiment, spec)]
+            todo = [spec for spec in specs if not finished(results, experiment, spec)]
             print(
                 f"{experiment}: {len(specs)} trials, {len(specs) - len(todo)} already in {results}; "
                 f"Tune experiment {path}",
@@ -369,56 +375,6 @@ def run_sweep(
     return summary
 
 
-def sweep_summary(
-    results: Path, experiment: str, specs: Sequence[TrialSpec], tune_experiment: str, settings: Mapping[str, Any] | None
-) -> dict[str, Any]:
-    """The summary of one sweep command: its settings and trial states, and the statistics of the folder.
-
-    ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
-    result file under ``<results>/<experiment>/``, so that the summary written by the last of several
-    commands (say, the learners and then the references) describes all of them, as the report does.
-    ``commands`` lists the settings of each command that wrote the summary, oldest first.
-    """
-    from experiments.stats import summarise_results
-
-    folder = results / experiment
-    commands = []
-    if (folder / "summary.json").is_file():
-        try:
-            commands = list(json.loads((folder / "summary.json").read_text()).get("commands", []))
-        except (json.JSONDecodeError, AttributeError):
-            print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
-    settings = dict(settings or {})
-    commands = [command for command in commands if command != settings] + [settings]
-    files = sorted(folder.glob("*/seed_*/result.json"))
-    found = {id(spec): result_path(results, experiment, spec) for spec in specs}
-    return {
-        "experiment": experiment,
-        "tune_experiment": tune_experiment,
-        "settings": settings,
-        "commands": commands,
-        "commit": git_commit(),
-        "trials": [
-            {
-                "run_name": spec.run_name,
-                "label": spec.label,
-                "seed": spec.seed,
-                "result": str(found[id(spec)].relative_to(folder)),
-                "status": "finished" if found[id(spec)].is_file() else "missing",
-            }
-            for spec in specs
-        ],
-        "result_files": len(files),
-        "statistics": summarise_results(experiment, [json.loads(path.read_text()) for path in files]),
-    }
-
-
-def _finished(results: Path, experiment: str, spec: TrialSpec) -> bool:
-    """Whether a result file of exactly this spec is already in the results tree."""
-    path = result_path(results, experiment, spec)
-    return path.is_file() and same_trial(json.loads(path.read_text()), spec)
-
-
 def _trial_name(trial: Any) -> str:
     return spec_from_json(trial.config["spec"]).run_name
 
@@ -447,6 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-failures", type=int, default=3, help="restarts of a trial whose worker died")
     parser.add_argument("--results", type=Path, default=Path("results"), help="root of the result files")
     parser.add_argument("--name", help="results folder (default: the experiment)")
+    parser.add_argument("--replace", action="store_true", help="retrain and replace result files of other trials")
     parser.add_argument("--wandb-project", help="also log every trial to this wandb project")
     parser.add_argument("--quick", action="store_true", help="tiny scenario and budget (tests)")
     return parser
@@ -493,6 +450,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         max_failures=args.max_failures,
         wandb_project=args.wandb_project,
         settings=settings,
+        replace=args.replace,
     )
 
 

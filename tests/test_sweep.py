@@ -115,6 +115,43 @@ def test_sweep_paths_names_and_defaults() -> None:
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
 
 
+def test_a_result_file_of_another_trial_stops_the_sweep_unless_replace(tmp_path: Path) -> None:
+    """``--param`` and ``--env`` do not enter the label: a file made without them is not silently replaced."""
+
+    def truth(algo: str, value: float | None) -> dict[str, float]:
+        return {"episode_reward": 300.0, "rate_mbps": 4.0, "energy_kj": 120.0}
+
+    (made,) = write_experiment(tmp_path, "convergence", truth, seeds=(0,), algos=["hmcd"])
+    same = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"])
+    other = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"], params={"tau": 0.01})
+    assert sweep.other_trials(tmp_path, "convergence", same) == []
+    assert sweep.other_trials(tmp_path, "convergence", other) == [made]
+    before = made.read_text()
+    with pytest.raises(SystemExit, match=r"(?s)1 result file.*hmcd/seed_0/result.json.*--name.*--replace"):
+        sweep.run_sweep("convergence", other, results=tmp_path, storage=str(tmp_path / "tune"))
+    assert made.read_text() == before
+    with pytest.raises(SystemExit, match="other trials"):  # the same through the command line
+        sweep.main(
+            [
+                "convergence",
+                "--algos",
+                "hmcd",
+                "--seeds",
+                "0",
+                "--timesteps",
+                "1000",
+                "--eval-episodes",
+                "4",
+                "--param",
+                "tau=0.01",
+                "--results",
+                str(tmp_path),
+                "--storage",
+                str(tmp_path / "tune"),
+            ]
+        )
+
+
 def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(tmp_path: Path) -> None:
     def truth(algo: str, value: float | None) -> dict[str, float]:
         return {"episode_reward": {"hmcd": 300.0, "random": 150.0}[algo], "rate_mbps": 4.0, "energy_kj": 120.0}

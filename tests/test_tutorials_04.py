@@ -29,7 +29,7 @@ EXPECTED = [
     "convergence: 6/6 trials finished",
     "hmcd                     2 x 10",
     "HMCD vs Random, relative gain of the mean reward:",
-    "26 claims, 1 checked by these result files:",
+    "30 claims, 1 checked by these result files:",
     "| Convergence ranking (final reward)",
     "## convergence (Fig. 2(c))",
     "| hover | - | 2 | 0 |",

@@ -1,0 +1,84 @@
+"""The sweep's result folder: where each trial's file goes, which files are of other trials, the summary.
+
+``<results>/<experiment>/<label>/seed_<s>/result.json`` per trial (:func:`result_path`); a file there of
+another trial (other scenario or hyperparameters under the same label) is never replaced silently
+(:func:`other_trials`); ``<results>/<experiment>/summary.json`` is :func:`sweep_summary`'s.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from experiments.trial import TrialSpec, git_commit, same_trial
+
+#: A trial's result file name.
+RESULT = "result.json"
+
+
+def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
+    """Where the sweep writes a trial's result file."""
+    return results / experiment / spec.label / f"seed_{spec.seed}" / RESULT
+
+
+def finished(results: Path, experiment: str, spec: TrialSpec) -> bool:
+    """Whether a result file of exactly this spec is already in the results tree."""
+    path = result_path(results, experiment, spec)
+    return path.is_file() and same_trial(json.loads(path.read_text()), spec)
+
+
+def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> list[Path]:
+    """The result files at the specs' paths that are of other trials (say, made with other ``--env`` or
+    ``--param`` overrides, which do not enter the label, or before a default changed)."""
+    paths = [result_path(results, experiment, spec) for spec in specs]
+    return [
+        path
+        for spec, path in zip(specs, paths, strict=True)
+        if path.is_file() and not finished(results, experiment, spec)
+    ]
+
+
+def sweep_summary(
+    results: Path, experiment: str, specs: Sequence[TrialSpec], tune_experiment: str, settings: Mapping[str, Any] | None
+) -> dict[str, Any]:
+    """The summary of one sweep command: its settings and trial states, and the statistics of the folder.
+
+    ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
+    result file under ``<results>/<experiment>/``, so that the summary written by the last of several
+    commands (say, the learners and then the references) describes all of them, as the report does.
+    ``commands`` lists the settings of each command that wrote the summary, oldest first.
+    """
+    from experiments.stats import summarise_results
+
+    folder = results / experiment
+    commands = []
+    if (folder / "summary.json").is_file():
+        try:
+            commands = list(json.loads((folder / "summary.json").read_text()).get("commands", []))
+        except (json.JSONDecodeError, AttributeError):
+            print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
+    settings = dict(settings or {})
+    commands = [command for command in commands if command != settings] + [settings]
+    files = sorted(folder.glob("*/seed_*/result.json"))
+    found = {id(spec): result_path(results, experiment, spec) for spec in specs}
+    return {
+        "experiment": experiment,
+        "tune_experiment": tune_experiment,
+        "settings": settings,
+        "commands": commands,
+        "commit": git_commit(),
+        "trials": [
+            {
+                "run_name": spec.run_name,
+                "label": spec.label,
+                "seed": spec.seed,
+                "result": str(found[id(spec)].relative_to(folder)),
+                "status": "finished" if found[id(spec)].is_file() else "missing",
+            }
+            for spec in specs
+        ],
+        "result_files": len(files),
+        "statistics": summarise_results(experiment, [json.loads(path.read_text()) for path in files]),
+    }
