@@ -108,6 +108,10 @@ LEARNING_AB: dict[str, Variant] = {
     "maddpg_geofence_hold": ("maddpg", _HOLD, _NET64),
     # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
     "hmcd_critic_local_50k": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _CRITIC_LOCAL),
+    # run with --timesteps 50000 --eval-every 2500 (against convergence_hold's hmcd, whose critics diverge
+    # while eq. 29's zeta is small): the hold without eq. 29, and with zeta at 1 after 6,000 slots
+    "hmcd_hold_no_vt_50k": ("hmcd", _HOLD, {**_NET64, "velocity_transition": False}),
+    "hmcd_hold_vt012_50k": ("hmcd", _HOLD, {**_NET64, "velocity_transition_fraction": 0.12}),
     "hover": ("hover", PENALTY, {}),
     "toward_ris": ("toward_ris", PENALTY, {}),
     "random": ("random", PENALTY, {}),

@@ -374,8 +374,13 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "sal_geofence_hold",
         "masac_geofence_hold",
         "maddpg_geofence_hold",
+        "hmcd_hold_no_vt_50k",
+        "hmcd_hold_vt012_50k",
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
+    assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
+    assert by_label["hmcd_hold_vt012_50k"].hyperparams["velocity_transition_fraction"] == 0.12
+    assert by_label["hmcd_hold_vt012_50k"].env_kwargs["separation_constraint"] == "hold"
     assert set(constraints.values()) == {"penalty", "geofence"}
 
 
