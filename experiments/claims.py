@@ -28,7 +28,7 @@ import numpy as np
 
 from experiments import stats
 from experiments.algorithms import LABELS, LEARNERS, PAPER_ALGOS
-from experiments.sweep_specs import ABLATION, EXPERIMENTS
+from experiments.sweep_specs import ABLATION, CONVERGENCE_EXPERIMENTS, EXPERIMENTS
 from experiments.trial import recorded_scenario, resolved_scenario
 
 REPRODUCED, NOT_AT_BUDGET, CONTRADICTED, NOT_RUN = (
@@ -357,7 +357,7 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
 def all_claims(configs_of: Mapping[str, Sequence[Config]]) -> list[ClaimRow]:
     """Every claim, from the configurations of each experiment (:func:`configurations`, by experiment name)."""
     checks = (
-        (convergence_claims, ("convergence", "convergence_penalty", "convergence_hold")),
+        (convergence_claims, CONVERGENCE_EXPERIMENTS),
         (uav_claims, ("uav_count", "uav_count_blocked")),
         (ris_claims, ("ris_size", "ris_size_blocked")),
     )

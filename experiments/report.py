@@ -34,7 +34,7 @@ import star_ris_uvaa
 from experiments import claims, stats
 from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
-from experiments.sweep_specs import EXPERIMENTS
+from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
 from experiments.trial import recorded_scenario, resolved_scenario
 from star_ris_uvaa.physics.geometry import close_pairs, pairwise_distances
 
@@ -216,7 +216,7 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
     experiment = EXPERIMENTS[name]
     paths = []
     title = f"{name} ({experiment.figure})"
-    if name in ("convergence", "convergence_penalty", "convergence_hold", "lr", "gamma"):
+    if name in (*CONVERGENCE_EXPERIMENTS, "lr", "gamma"):
         learners = [c for c in configs if c.algo not in UNTRAINED]
         curves = _curves(learners)
         baselines = {}

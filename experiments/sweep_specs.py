@@ -233,6 +233,8 @@ class Experiment:
         return float(config.n_uavs if self.key == "n_uavs" else config.ris_rows * config.ris_cols)
 
 
+#: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
+CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_penalty", "convergence_hold")
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
     "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs=PENALTY),

@@ -461,22 +461,23 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        for name, values in stats.items():
-            self._record_per_agent(name, values)
+        means = {name: self._record_per_agent(name, values) for name, values in stats.items()}
         if gradient_steps > 0:
             ratio = self._divergence.update(
                 th.stack(bounds["reward"]).amax(dim=0).cpu().numpy(),
                 th.stack(bounds["bonus"]).amax(dim=0).cpu().numpy() if bounds["bonus"] else None,
-                th.stack(stats["q_value"]).mean(dim=0).cpu().numpy(),
+                means["q_value"],
             )
             self.logger.record("train/q_bound_ratio", float(ratio.max()))
 
-    def _record_per_agent(self, name: str, values: list[th.Tensor]) -> None:
+    def _record_per_agent(self, name: str, values: list[th.Tensor]) -> np.ndarray:
+        """Log the mean over the gradient steps as ``train/<name>`` (and per agent); return it."""
         mean = th.stack(values).mean(dim=0).cpu().numpy()
         self.logger.record(f"train/{name}", float(np.mean(mean)))
         if mean.ndim == 1:
             for agent, value in enumerate(mean):
                 self.logger.record(f"train/{name}_uav_{agent}", float(value))
+        return mean
 
 
 #: Values of ``actor_observation``.
