@@ -53,6 +53,9 @@ EPISODE_KEYS = (*(key for key, _ in COLUMNS), "out_of_bounds", "collisions")
 #: scenario (``"scenario"``): a file without one is read as made under these, its ``env_kwargs`` on top. The
 #: committed result files all carry theirs, rebuilt from the defaults of the commit each records (CHANGELOG).
 EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
+#: Scenario fields added after result files began to record their scenario, whose default has changed since,
+#: with the value they had when added: a recorded scenario without the field was made under that value.
+VALUES_WHEN_ADDED: dict[str, Any] = {"separation_constraint": "penalty"}
 
 
 @dataclass(frozen=True)
@@ -116,13 +119,14 @@ def recorded_scenario(result: Mapping[str, Any]) -> dict[str, Any]:
     """The whole scenario a result file was made on.
 
     Files record it (``"scenario"``); for older ones it is rebuilt from their ``env_kwargs`` over the
-    defaults of that time (:data:`EARLIER_DEFAULTS`). Fields added since keep their defaults, which by the
-    project's rule reproduce the behaviour from before the field existed.
+    defaults of that time (:data:`EARLIER_DEFAULTS`). Fields added since take the value they had when added
+    (:data:`VALUES_WHEN_ADDED`, else today's default), which by the project's rule reproduces the behaviour from
+    before the field existed.
     """
     scenario = result.get("scenario")
     if scenario is None:
         return resolved_scenario({**EARLIER_DEFAULTS, **result["spec"]["env_kwargs"]})
-    return {**resolved_scenario({}), **scenario}
+    return {**resolved_scenario({}), **VALUES_WHEN_ADDED, **scenario}
 
 
 def resolved_hyperparams(spec: TrialSpec) -> dict[str, Any]:

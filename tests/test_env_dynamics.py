@@ -249,7 +249,13 @@ def test_reward_terms_of_eq21_by_hand(fast_path: bool, slot_s: float, area_const
 def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_path: bool, area_constraint: str) -> None:
     """Both modes clip and flag a move leaving the box; only ``"penalty"`` replaces its reward by ``-eps_1``."""
     env = star_ris_uvaa.parallel_env(
-        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=20, area_constraint=area_constraint
+        fast_path=fast_path,
+        n_uavs=3,
+        ris_rows=2,
+        ris_cols=3,
+        horizon=20,
+        area_constraint=area_constraint,
+        separation_constraint="penalty",  # the three fly together into the corner
     )
     config = env.config
     low, high = area(config)
@@ -289,7 +295,14 @@ def _move_towards(position: np.ndarray, target: np.ndarray, config: ScenarioConf
 @PATHS
 def test_collisions_below_dmin_are_flagged_and_penalised_with_growing_weights(fast_path: bool) -> None:
     env = star_ris_uvaa.parallel_env(
-        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=30, penalty_epsilon=0.3, penalty_ramp_slots=6
+        fast_path=fast_path,
+        n_uavs=3,
+        ris_rows=2,
+        ris_cols=3,
+        horizon=30,
+        penalty_epsilon=0.3,
+        penalty_ramp_slots=6,
+        separation_constraint="penalty",
     )
     config = env.config
     _, infos = env.reset(seed=8)

@@ -32,19 +32,27 @@ CONFIGS: dict[str, dict[str, Any]] = {
     "paper_power": {"atso_objective": "paper_power", "atso_phase_candidates": 3},
     "one_uav_odd_ris": {"n_uavs": 1, "ris_rows": 3, "ris_cols": 5},
     "odd_ris_blocked": {"n_uavs": 5, "ris_rows": 7, "ris_cols": 1, "direct_blockage_db": 10.0},
-    "crowded": {"n_uavs": 12, "min_separation_m": 15.0, "uav_area_x_m": (1480.0, 1520.0), "area_constraint": "penalty"},
+    "crowded": {
+        "n_uavs": 12,
+        "min_separation_m": 15.0,
+        "uav_area_x_m": (1480.0, 1520.0),
+        "area_constraint": "penalty",
+        "separation_constraint": "penalty",
+    },
     "crowded_penalties_add": {
         "n_uavs": 12,
         "min_separation_m": 15.0,
         "uav_area_x_m": (1480.0, 1520.0),
         "infeasible_reward": "add",
         "area_constraint": "penalty",
+        "separation_constraint": "penalty",
     },
     "crowded_geofence": {
         "n_uavs": 12,
         "min_separation_m": 15.0,
         "uav_area_x_m": (1480.0, 1520.0),
         "area_constraint": "geofence",
+        "separation_constraint": "penalty",
     },
     "held_crowd": {
         "n_uavs": 12,

@@ -71,7 +71,7 @@ class ScenarioConfig:
     # * how 17f holds: eq. 21's collision penalty on UAVs closer than min_separation_m ("penalty"), or also the
     # flight controller's separation hold: a UAV whose move would end closer than that to another stays where
     # it was for the slot, and eq. 21 sees no collision ("hold"); docs/modelling.md sec. 6
-    separation_constraint: str = _f("penalty", "-", choices=SEPARATION_CONSTRAINTS)
+    separation_constraint: str = _f("hold", "-", choices=SEPARATION_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
