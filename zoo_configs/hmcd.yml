@@ -23,6 +23,8 @@ StarRisUvaa-v0:
   gradient_steps: 1            # paper Algorithm 2: N_U update(s) per slot; N_U is not given, 1 here
   policy_kwargs: "dict(net_arch=[64, 64])"  # choice: hidden sizes not in the paper; docs/results.md (as good per
                                # slot as [256, 256] at 6,000 slots, 3.7-5x cheaper per gradient step)
+  velocity_transition_fraction: 0.12  # choice: eq. 29's zeta reaches 1 after 12% of the run, not all of it;
+                               # with the separation hold the whole-run ramp diverges the critics (docs/learning.md)
   callback:
     - sb3_hmcd.callbacks.DomainMetricsCallback   # rollout/rate_mbps, energy_kj, qos_rate, ... per episode
     - sb3_hmcd.callbacks.OptionalWandbCallback   # wandb's WandbCallback when --track is on, else nothing
