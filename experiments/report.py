@@ -10,7 +10,7 @@ writes:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
 - ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
-  ``convergence_penalty``, ``convergence_hold``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
+  ``convergence_no_hold``, ``convergence_penalty``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
   ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
   (``<experiment>_profiles.png``); for the convergence experiments also the top view of each learner's
   recorded evaluation episode (``<experiment>_trajectories.png``) and the swarm's mean distance to the
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,13 @@ from experiments import claims, stats
 from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
-from experiments.trial import recorded_scenario, resolved_scenario
+from experiments.trial import (
+    TrialSpec,
+    recorded_hyperparams,
+    recorded_scenario,
+    resolved_hyperparams,
+    resolved_scenario,
+)
 from star_ris_uvaa.physics.geometry import close_pairs, pairwise_distances
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -289,6 +296,23 @@ def _env_flags(name: str, config: claims.Config) -> str:
     return " ".join(claims.scenario_differences(recorded_scenario(config.results[0]), wanted))
 
 
+def _param_flags(name: str, config: claims.Config) -> str:
+    """``--param`` pairs of the zoo-config keys where a configuration's recorded learner differs from what the
+    experiment's command resolves today, e.g. files made before a zoo config changed."""
+    experiment = EXPERIMENTS[name]
+    first = config.results[0]
+    spec = dict(first["spec"])
+    if config.label in experiment.variants:
+        spec["hyperparams"] = experiment.variants[config.label][2]
+    wanted = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
+    recorded = recorded_hyperparams(first)
+    return " ".join(
+        shlex.quote(f"{key}={claims.scenario_value(value)}")
+        for key, value in recorded.items()
+        if value != wanted.get(key)
+    )
+
+
 def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
     """The ``python -m experiments.sweep`` commands that make an experiment's result files (rerunning one
     skips its finished trials): one per budget, evaluation schedule, scenario and seed set."""
@@ -305,6 +329,7 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
             int(first.get("checkpoint_every") or 0) if trained else 0,
             int(spec["eval_episodes"]),
             _env_flags(name, config),
+            _param_flags(name, config) if trained else "",
             seeds,
         )
         token = config.label if experiment.variants or experiment.key is None else config.algo
@@ -312,13 +337,13 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
         tokens.extend([token] if token not in tokens else [])
         values.update([config.value] if config.value is not None else [])
     lines = []
-    for (timesteps, every, checkpoint, episodes, env, seeds), (tokens, values) in groups.items():
+    for (timesteps, every, checkpoint, episodes, env, params, seeds), (tokens, values) in groups.items():
         line = f"python -m experiments.sweep {name} --algos {' '.join(tokens)} --seeds {' '.join(map(str, seeds))}"
         line += f" --values {' '.join(f'{v:g}' for v in sorted(values))}" if values else ""
         line += f" --timesteps {timesteps} --eval-every {every}" if timesteps else ""
         line += f" --checkpoint-every {checkpoint}" if checkpoint else ""
         line += f" --eval-episodes {episodes}" if episodes != 10 else ""
-        lines.append(line + (f" --env {env}" if env else ""))
+        lines.append(line + (f" --env {env}" if env else "") + (f" --param {params}" if params else ""))
     return lines
 
 

@@ -10,8 +10,8 @@ a trial's result lands in ``<results>/<experiment>/<label>/seed_<s>/result.json`
 experiment                 paper         configurations
 =========================  ============  ===================================================================
 ``convergence``            Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
-``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalty on a move clipped to the box
-``convergence_hold``       Fig. 2(c)     ``convergence`` with 17f held by the flight controller (separation hold)
+``convergence_no_hold``    Fig. 2(c)     ``convergence`` with 17f left to eq. 21's collision penalty (no hold)
+``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalties alone, as the paper writes it
 ``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
 ``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
 ``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
@@ -44,8 +44,11 @@ BLOCKED: dict[str, Any] = {"direct_blockage_db": 10.0}
 GEOFENCE: dict[str, Any] = {"area_constraint": "geofence"}
 #: ... or by eq. 21's penalty on a clipped move, as the paper writes it.
 PENALTY: dict[str, Any] = {"area_constraint": "penalty"}
-#: Constraint 17f held by the flight controller: a move that would end within D_min of another UAV is held.
+#: Constraint 17f held by the flight controller: a move that would end within D_min of another UAV is held
+#: (the default since the separation study) ...
 SEPARATION_HOLD: dict[str, Any] = {"separation_constraint": "hold"}
+#: ... or by eq. 21's collision penalty alone, as the paper writes it.
+SEPARATION_PENALTY: dict[str, Any] = {"separation_constraint": "penalty"}
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
 Variant = tuple[str, dict[str, Any], dict[str, Any]]
 #: Ablation variants by label.
@@ -58,16 +61,19 @@ ABLATION: dict[str, Variant] = {
     "toward_ris": ("toward_ris", {}, {}),
     "random": ("random", {}, {}),
 }
-# The study ran with eq. 21's penalty at the box's faces, spelled out like the other open choices.
-_POLAR = {"horizontal_action": "polar", **PENALTY}
-_CARTESIAN = {"horizontal_action": "cartesian", **PENALTY}
+# The study ran with eq. 21's penalties at the box's faces and between UAVs, spelled out like the other open
+# choices, and with eq. 29's zeta ramped over the whole run (HMCD's variants, below).
+_POLAR = {"horizontal_action": "polar", **PENALTY, **SEPARATION_PENALTY}
+_CARTESIAN = {"horizontal_action": "cartesian", **PENALTY, **SEPARATION_PENALTY}
+_WHOLE_RUN_RAMP = {"velocity_transition_fraction": 1.0}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
 _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
 #: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
-#: variant spelling out the action frame and hidden sizes so that it does not depend on the defaults.
-LEARNING_AB: dict[str, Variant] = {
+#: variant spelling out the action frame, hidden sizes and eq. 29's ramp so that it does not depend on the
+#: defaults.
+_LEARNING_AB: dict[str, Variant] = {
     "hmcd_paper": ("hmcd", _POLAR, _NET256),
     "hmcd_no_vt": ("hmcd", _POLAR, {**_NET256, "velocity_transition": False}),
     "hmcd_add": ("hmcd", {**_POLAR, "infeasible_reward": "add"}, _NET256),
@@ -108,13 +114,16 @@ LEARNING_AB: dict[str, Variant] = {
     "maddpg_geofence_hold": ("maddpg", _HOLD, _NET64),
     # run with --timesteps 50000 --eval-every 2500 (against convergence's hmcd, the default scenario)
     "hmcd_critic_local_50k": ("hmcd", {**_CARTESIAN, **GEOFENCE}, _CRITIC_LOCAL),
-    # run with --timesteps 50000 --eval-every 2500 (against convergence_hold's hmcd, whose critics diverge
-    # while eq. 29's zeta is small): the hold without eq. 29, and with zeta at 1 after 6,000 slots
+    # run with --timesteps 50000 --eval-every 2500: the hold without eq. 29, against convergence's hmcd (eq. 29's
+    # zeta at 1 after 12% of the run)
     "hmcd_hold_no_vt_50k": ("hmcd", _HOLD, {**_NET64, "velocity_transition": False}),
-    "hmcd_hold_vt012_50k": ("hmcd", _HOLD, {**_NET64, "velocity_transition_fraction": 0.12}),
-    "hover": ("hover", PENALTY, {}),
-    "toward_ris": ("toward_ris", PENALTY, {}),
-    "random": ("random", PENALTY, {}),
+    "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),
+    "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
+    "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),
+}
+LEARNING_AB: dict[str, Variant] = {
+    label: (algo, scenario, {**_WHOLE_RUN_RAMP, **params} if algo == "hmcd" else params)
+    for label, (algo, scenario, params) in _LEARNING_AB.items()
 }
 
 
@@ -234,11 +243,11 @@ class Experiment:
 
 
 #: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
-CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_penalty", "convergence_hold")
+CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_no_hold", "convergence_penalty")
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
-    "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs=PENALTY),
-    "convergence_hold": Experiment("convergence_hold", "Fig. 2(c)", env_kwargs=SEPARATION_HOLD),
+    "convergence_no_hold": Experiment("convergence_no_hold", "Fig. 2(c)", env_kwargs=SEPARATION_PENALTY),
+    "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
     "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
     "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
     "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),

@@ -56,6 +56,9 @@ EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
 #: Scenario fields added after result files began to record their scenario, whose default has changed since,
 #: with the value they had when added: a recorded scenario without the field was made under that value.
 VALUES_WHEN_ADDED: dict[str, Any] = {"separation_constraint": "penalty"}
+#: Zoo-config keys added after result files began to record their resolved hyperparameters, by algorithm,
+#: with the value the learner took before: a recorded configuration without the key was trained under it.
+HYPERPARAMS_WHEN_ADDED: dict[str, dict[str, Any]] = {"hmcd": {"velocity_transition_fraction": 1.0}}
 
 
 @dataclass(frozen=True)
@@ -125,7 +128,7 @@ def recorded_scenario(result: Mapping[str, Any]) -> dict[str, Any]:
     """
     scenario = result.get("scenario")
     if scenario is None:
-        return resolved_scenario({**EARLIER_DEFAULTS, **result["spec"]["env_kwargs"]})
+        return resolved_scenario({**EARLIER_DEFAULTS, **VALUES_WHEN_ADDED, **result["spec"]["env_kwargs"]})
     return {**resolved_scenario({}), **VALUES_WHEN_ADDED, **scenario}
 
 
@@ -139,16 +142,39 @@ def resolved_hyperparams(spec: TrialSpec) -> dict[str, Any]:
     return {key: value for key, value in json.loads(json.dumps(raw, default=str)).items() if key != "n_timesteps"}
 
 
+def recorded_hyperparams(result: Mapping[str, Any]) -> dict[str, Any]:
+    """The learner's whole configuration a result file was trained with, as :func:`resolved_hyperparams`
+    gives it; ``{}`` for an untrained policy.
+
+    Files record it (``"hyperparams"``); for older ones it is rebuilt from their overrides over today's zoo
+    config. Keys added to a zoo config since a file was made take the value the learner had before
+    (:data:`HYPERPARAMS_WHEN_ADDED`), unless the file set them.
+    """
+    stored = result["spec"]
+    if "hyperparams" in result:
+        trained, overrides = dict(result["hyperparams"]), {}
+    else:
+        spec = TrialSpec(**{**stored, "env_kwargs": {}})
+        trained, overrides = resolved_hyperparams(spec), dict(stored["hyperparams"])
+    if not trained:
+        return trained
+    earlier = HYPERPARAMS_WHEN_ADDED.get(str(stored["algo"]), {})
+    if "hyperparams" in result:
+        return {**earlier, **trained}
+    return {**trained, **{key: value for key, value in earlier.items() if key not in overrides}}
+
+
 def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
-    """Whether a result file is one of ``spec``: the same spec, the scenario compared field by field after
-    resolving (so ``{}`` and the default spelled out are the same trial, and a changed default is not), and,
-    where the file records it (``"hyperparams"``), the same resolved zoo configuration, so that a changed
-    zoo default is a new trial too. Files from before the record are matched on their overrides alone."""
+    """Whether a result file is one of ``spec``: the same algorithm, seed, budget, evaluation and label, and
+    the same scenario and learner configuration after resolving (:func:`recorded_scenario`,
+    :func:`recorded_hyperparams`), so that ``{}`` and the default spelled out are the same trial, and a
+    changed default (of the scenario or of a zoo config) is not."""
     wanted = json.loads(json.dumps(asdict(spec)))
     stored = dict(result.get("spec") or {})
-    if {k: v for k, v in stored.items() if k != "env_kwargs"} != {k: v for k, v in wanted.items() if k != "env_kwargs"}:
+    overrides = ("env_kwargs", "hyperparams")
+    if any(stored.get(key) != value for key, value in wanted.items() if key not in overrides):
         return False
-    if "hyperparams" in result and result["hyperparams"] != resolved_hyperparams(spec):
+    if recorded_hyperparams(result) != resolved_hyperparams(spec):
         return False
     return recorded_scenario(result) == resolved_scenario(spec.env_kwargs)
 

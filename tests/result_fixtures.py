@@ -17,7 +17,7 @@ import numpy as np
 
 from experiments.sweep import result_path
 from experiments.sweep_specs import EXPERIMENTS
-from experiments.trial import EPISODE_KEYS, resolved_scenario, write_json_atomically
+from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scenario, write_json_atomically
 
 #: ``truth(algo, value) -> {"episode_reward": ..., "rate_mbps": ..., "energy_kj": ...}`` (means).
 Truth = Callable[[str, "float | None"], Mapping[str, float]]
@@ -61,6 +61,7 @@ def result_file(
         "spec": asdict(spec),
         "label": spec.label,
         "scenario": resolved_scenario(spec.env_kwargs),
+        "hyperparams": resolved_hyperparams(spec),
         "episodes": episodes,
         "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
         "curve": [],

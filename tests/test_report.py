@@ -85,6 +85,7 @@ def verdicts(written: dict[str, Any]) -> dict[tuple[str, str], str]:
 def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any], Path]) -> None:
     found = verdicts(rebuilt[0])
     default, blocked = "default", "direct_blockage_db=10"
+    penalties = "area_constraint=penalty, separation_constraint=penalty"
     expected = {
         ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", default): claims.REPRODUCED,
         ("HMCD converges fastest (area under the training curve)", default): claims.REPRODUCED,
@@ -102,12 +103,10 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
         ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
         ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
-        ("HMCD reward +125% vs MASAC", "area_constraint=penalty"): claims.NOT_RUN,
-        ("HMCD reward +125% vs MASAC", "separation_constraint=hold"): claims.NOT_RUN,  # no result files
+        ("HMCD reward +125% vs MASAC", penalties): claims.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", "separation_constraint=penalty"): claims.NOT_RUN,  # no result files
         # HMCD > Random holds, but a ranking of five with three not run is not reproduced
-        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", "area_constraint=penalty"): (
-            claims.NOT_AT_BUDGET
-        ),
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", penalties): (claims.NOT_AT_BUDGET),
     }
     assert {key: found.get(key) for key in expected} == expected
     assert len(found) == 3 * 4 + 2 * 4 + 2 * 5
@@ -202,21 +201,40 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
     assert claims.scenario_label("convergence", configs["convergence"]) == "default"
     assert claims.scenario_label("uav_count_blocked", configs["uav_count_blocked"]) == "direct_blockage_db=10"
     assert claims.scenario_label("ris_size_blocked", []) == "direct_blockage_db=10"  # no files: the experiment's
-    assert claims.scenario_label("convergence_penalty", []) == "area_constraint=penalty"
+    assert claims.scenario_label("convergence_penalty", []) == "area_constraint=penalty, separation_constraint=penalty"
     random = next(c for c in configs["convergence"] if c.label == "random")
     for result in random.results:
         del result["scenario"]  # as written before result files recorded their scenario
-    assert claims.scenario_label("convergence", configs["convergence"]) == "area_constraint=penalty | default"
+    old_defaults = "area_constraint=penalty, separation_constraint=penalty"
+    assert claims.scenario_label("convergence", configs["convergence"]) == f"{old_defaults} | default"
     # the commands that remake the files, the older one with the scenario it was made on spelled out
     assert report.commands("convergence", configs["convergence"]) == [
         "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4",
         "python -m experiments.sweep convergence --algos random --seeds 0 1 2 --eval-episodes 4 "
-        "--env area_constraint=penalty",
+        "--env area_constraint=penalty separation_constraint=penalty",
     ]
     assert report.commands("uav_count_blocked", configs["uav_count_blocked"]) == [
         "python -m experiments.sweep uav_count_blocked --algos random --seeds 0 1 2 --values 4 8 12 16 "
         "--eval-episodes 4"
+    ]
+
+
+def test_the_commands_spell_out_a_zoo_value_that_has_changed_since_the_files(tmp_path: Path) -> None:
+    """A file trained before a zoo config gained a key (HMCD's eq. 29 ramp, ``velocity_transition_fraction``)
+    is remade by the command that sets the earlier value with ``--param``; today's files need no flag."""
+    write_experiment(tmp_path, "convergence", convergence, algos=["hmcd", "masac"])
+    configs = claims.configurations("convergence", report.load_results(tmp_path)["convergence"])
+    hmcd = next(c for c in configs if c.algo == "hmcd")
+    plain = "python -m experiments.sweep convergence --algos hmcd masac --seeds 0 1 2 --timesteps 1000 --eval-every 100"
+    assert report.commands("convergence", configs) == [plain + " --eval-episodes 4"]
+    for result in hmcd.results:
+        del result["hyperparams"]["velocity_transition_fraction"]  # as recorded before hmcd.yml set it
+    assert report.commands("convergence", configs) == [
+        "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "--eval-episodes 4 --param velocity_transition_fraction=1",
+        "python -m experiments.sweep convergence --algos masac --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "--eval-episodes 4",
     ]
 
 

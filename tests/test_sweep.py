@@ -30,7 +30,9 @@ from experiments import sweep
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
     EARLIER_DEFAULTS,
+    HYPERPARAMS_WHEN_ADDED,
     TrialSpec,
+    recorded_hyperparams,
     recorded_scenario,
     resolved_hyperparams,
     resolved_scenario,
@@ -375,12 +377,20 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "masac_geofence_hold",
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
-        "hmcd_hold_vt012_50k",
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
-    assert by_label["hmcd_hold_vt012_50k"].hyperparams["velocity_transition_fraction"] == 0.12
-    assert by_label["hmcd_hold_vt012_50k"].env_kwargs["separation_constraint"] == "hold"
+    # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
+    hmcd = [s for s in learners if s.algo == "hmcd"]
+    assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1}
+    assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
+        "hmcd_geofence_hold",
+        "sal_geofence_hold",
+        "masac_geofence_hold",
+        "maddpg_geofence_hold",
+        "hmcd_hold_no_vt_50k",
+    }
+    assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}
     assert set(constraints.values()) == {"penalty", "geofence"}
 
 
@@ -388,17 +398,20 @@ def test_a_result_file_matches_a_trial_by_its_resolved_scenario() -> None:
     """The sweep skips a trial only for a result file of the same trial: the scenario is compared after
     resolving the overrides, and a file written before files recorded their scenario counts as made under
     the defaults of that time (``EARLIER_DEFAULTS``: eq. 21's penalty), not under today's geofence."""
-    spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["hmcd"])[0]
+    spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["masac"])[0]
     assert dict(spec.env_kwargs) == {}
     spelled = TrialSpec(**{**vars(spec), "env_kwargs": {"area_constraint": "geofence"}})
     recorded = {"spec": json.loads(json.dumps(vars(spelled))), "scenario": resolved_scenario(spelled.env_kwargs)}
     assert same_trial(recorded, spec) and same_trial(recorded, spelled)
     legacy_default = {"spec": json.loads(json.dumps(vars(spec)))}  # env_kwargs {} before the default changed
     assert not same_trial(legacy_default, spec)
-    penalty = EXPERIMENTS["convergence_penalty"].specs([0], 1000, algos=["hmcd"])[0]
+    penalty = EXPERIMENTS["convergence_penalty"].specs([0], 1000, algos=["masac"])[0]
     assert same_trial(legacy_default, penalty) and not same_trial(recorded, penalty)
+    # before the record there was no separation hold either (VALUES_WHEN_ADDED)
     legacy_geofence = {"spec": json.loads(json.dumps(vars(spelled)))}
-    assert same_trial(legacy_geofence, spec)
+    no_hold = EXPERIMENTS["convergence_no_hold"].specs([0], 1000, algos=["masac"])[0]
+    assert not same_trial(legacy_geofence, spec) and same_trial(legacy_geofence, no_hold)
+    assert recorded_scenario(legacy_geofence)["separation_constraint"] == "penalty"
     longer = TrialSpec(**{**vars(spec), "timesteps": 2000})
     assert not same_trial(recorded, longer)
     assert recorded_scenario(legacy_default)["area_constraint"] == "penalty"
@@ -414,7 +427,22 @@ def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
     base = {"spec": json.loads(json.dumps(vars(spec))), "scenario": resolved_scenario(spec.env_kwargs)}
     assert resolved_hyperparams(spec)["gamma"] == 0.9 and "n_timesteps" not in resolved_hyperparams(spec)
     assert same_trial({**base, "hyperparams": resolved_hyperparams(spec)}, spec)
-    assert same_trial(base, spec)  # no record: as before
+    # no record: the overrides over today's zoo config, with the keys added to it since at their earlier
+    # values (HMCD's eq. 29 ramped over the whole run), so an old HMCD file is not today's HMCD trial ...
+    assert HYPERPARAMS_WHEN_ADDED["hmcd"] == {"velocity_transition_fraction": 1.0}
+    assert resolved_hyperparams(spec)["velocity_transition_fraction"] == 0.12
+    assert recorded_hyperparams(base)["velocity_transition_fraction"] == 1.0
+    assert not same_trial(base, spec)
+    whole_run = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1}})
+    assert same_trial(base, whole_run)  # ... but the trial that spells the earlier value out
+    # a recorded configuration without the key trained under the earlier value too; one with it, under its own
+    recorded = {**resolved_hyperparams(spec)}
+    del recorded["velocity_transition_fraction"]
+    without_key = {**base, "hyperparams": recorded}
+    assert same_trial(without_key, whole_run) and not same_trial(without_key, spec)
+    masac = EXPERIMENTS["convergence"].specs([0], 1000, algos=["masac"])[0]
+    masac_file = {"spec": json.loads(json.dumps(vars(masac))), "scenario": resolved_scenario(masac.env_kwargs)}
+    assert same_trial(masac_file, masac)  # nothing added to masac.yml since: as before
     changed = {**resolved_hyperparams(spec), "policy_kwargs": "dict(net_arch=[256, 256])"}
     assert not same_trial({**base, "hyperparams": changed}, spec)
     reference = EXPERIMENTS["convergence"].specs([0], 1000, algos=["toward_ris"])[0]
