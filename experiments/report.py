@@ -37,6 +37,7 @@ from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
 from experiments.trial import (
+    HYPERPARAMS_WHEN_ADDED,
     TrialSpec,
     recorded_hyperparams,
     recorded_scenario,
@@ -298,7 +299,9 @@ def _env_flags(name: str, config: claims.Config) -> str:
 
 def _param_flags(name: str, config: claims.Config) -> str:
     """``--param`` pairs of the zoo-config keys where a configuration's recorded learner differs from what the
-    experiment's command resolves today, e.g. files made before a zoo config changed."""
+    experiment's command resolves today, e.g. files made before a zoo config changed. Of a file from before
+    the record, only the keys added to the zoo config since (:data:`~experiments.trial.HYPERPARAMS_WHEN_ADDED`)
+    are known."""
     experiment = EXPERIMENTS[name]
     first = config.results[0]
     spec = dict(first["spec"])
@@ -306,10 +309,11 @@ def _param_flags(name: str, config: claims.Config) -> str:
         spec["hyperparams"] = experiment.variants[config.label][2]
     wanted = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
     recorded = recorded_hyperparams(first)
+    known = recorded if "hyperparams" in first else HYPERPARAMS_WHEN_ADDED.get(config.algo, {})
     return " ".join(
-        shlex.quote(f"{key}={claims.scenario_value(value)}")
-        for key, value in recorded.items()
-        if value != wanted.get(key)
+        shlex.quote(f"{key}={claims.scenario_value(recorded[key])}")
+        for key in known
+        if recorded.get(key) != wanted.get(key)
     )
 
 
