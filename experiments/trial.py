@@ -152,16 +152,15 @@ def recorded_hyperparams(result: Mapping[str, Any]) -> dict[str, Any]:
     """
     stored = result["spec"]
     if "hyperparams" in result:
-        trained, overrides = dict(result["hyperparams"]), {}
+        trained = dict(result["hyperparams"])
+        set_by_file = trained.keys()
     else:
-        spec = TrialSpec(**{**stored, "env_kwargs": {}})
-        trained, overrides = resolved_hyperparams(spec), dict(stored["hyperparams"])
+        trained = resolved_hyperparams(TrialSpec(**{**stored, "env_kwargs": {}}))
+        set_by_file = stored["hyperparams"].keys()
     if not trained:
         return trained
     earlier = HYPERPARAMS_WHEN_ADDED.get(str(stored["algo"]), {})
-    if "hyperparams" in result:
-        return {**earlier, **trained}
-    return {**trained, **{key: value for key, value in earlier.items() if key not in overrides}}
+    return {**trained, **{key: value for key, value in earlier.items() if key not in set_by_file}}
 
 
 def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
