@@ -117,6 +117,13 @@ _LEARNING_AB: dict[str, Variant] = {
     # run with --timesteps 50000 --eval-every 2500: the hold without eq. 29, against convergence's hmcd (eq. 29's
     # zeta at 1 after 12% of the run)
     "hmcd_hold_no_vt_50k": ("hmcd", _HOLD, {**_NET64, "velocity_transition": False}),
+    # run with --timesteps 50000 --eval-every 2500: today's hmcd.yml with eq. 23's targets clamped into the range
+    # of returns the sampled rewards allow (clip_target_q), against convergence's hmcd
+    "hmcd_hold_clip_targets_50k": (
+        "hmcd",
+        _HOLD,
+        {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True},
+    ),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),

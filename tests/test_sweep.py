@@ -377,18 +377,22 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "masac_geofence_hold",
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
+        "hmcd_hold_clip_targets_50k",
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
+    clipped = by_label["hmcd_hold_clip_targets_50k"].hyperparams
+    assert clipped["clip_target_q"] is True and clipped["velocity_transition_fraction"] == 0.12
     # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
     hmcd = [s for s in learners if s.algo == "hmcd"]
-    assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1}
+    assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1, 0.12}
     assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
         "hmcd_geofence_hold",
         "sal_geofence_hold",
         "masac_geofence_hold",
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
+        "hmcd_hold_clip_targets_50k",
     }
     assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}
     assert set(constraints.values()) == {"penalty", "geofence"}

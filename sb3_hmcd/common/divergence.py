@@ -6,6 +6,12 @@ diverged (its targets feed on its own extrapolation), and the policy trained on 
 log ``train/q_bound_ratio``, the largest ``|mean Q_m| (1 - gamma) / (R_m + H_m)`` over the agents, with
 ``R_m`` and ``H_m`` the largest values seen in the sampled minibatches so far, and warn once when it
 passes :data:`DIVERGENCE_RATIO`. A healthy run stays below 1.
+
+The same bound can also stop the feedback before it starts: with ``clip_target_q`` the learners keep each
+agent's signed range of the rewards and bonuses they have sampled (:func:`widen_return_range`) and clamp
+the soft targets of eq. 23 into the range of discounted returns it allows (:func:`clamp_to_return_range`).
+A target outside that range comes from the critic's extrapolation alone: every return that the sampled
+transitions can make lies inside it.
 """
 
 from __future__ import annotations
@@ -13,8 +19,15 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import torch as th
 
-__all__ = ["DIVERGENCE_RATIO", "DivergenceMonitor"]
+__all__ = [
+    "DIVERGENCE_RATIO",
+    "DivergenceMonitor",
+    "clamp_to_return_range",
+    "empty_return_range",
+    "widen_return_range",
+]
 
 #: ``train/q_bound_ratio`` above which a critic counts as diverged (the bound itself is 1; the margin
 #: leaves room for a critic's ordinary approximation error).
@@ -64,3 +77,43 @@ class DivergenceMonitor:
                 stacklevel=3,
             )
         return ratio
+
+
+def empty_return_range(n_agents: int, device: th.device | str = "cpu") -> th.Tensor:
+    """
+    The range of no sample yet: rows ``(min r^m, max r^m, max |alpha_m log pi_m|)``, shape ``(3, N)``,
+    at ``(+inf, -inf, 0)``.
+    """
+    return th.tensor([[np.inf], [-np.inf], [0.0]], device=device).repeat(1, n_agents)
+
+
+def widen_return_range(return_range: th.Tensor, rewards: th.Tensor, bonus: th.Tensor | None) -> None:
+    """
+    Widen ``return_range`` (shape ``(3, N)``, see :func:`empty_return_range`) in place to hold a minibatch.
+
+    :param rewards: The minibatch's rewards as the critics see them (after ``reward_scale``), shape ``(B, N)``.
+    :param bonus: ``alpha_m log pi_m(a'_m | s')`` of the minibatch's targets, shape ``(B, N)``, or None for
+        deterministic actors.
+    """
+    th.minimum(return_range[0], rewards.amin(dim=0), out=return_range[0])
+    th.maximum(return_range[1], rewards.amax(dim=0), out=return_range[1])
+    if bonus is not None:
+        th.maximum(return_range[2], bonus.abs().amax(dim=0), out=return_range[2])
+
+
+def clamp_to_return_range(target_q: th.Tensor, return_range: th.Tensor, gamma: float) -> th.Tensor:
+    """
+    Clamp soft targets into ``[(min r - H) / (1 - gamma), (max r + H) / (1 - gamma)]`` per agent, with ``H``
+    the largest ``|alpha log pi|``: the range of every discounted soft return of rewards and bonuses in
+    ``return_range``.
+
+    :param target_q: The targets ``y_m`` of eq. 23, shape ``(B, N)``.
+    :param return_range: Rows ``(min r, max r, max |alpha log pi|)``, shape ``(3, N)``, widened by this
+        minibatch already (:func:`widen_return_range`).
+    :param gamma: The discount factor, in ``[0, 1)``.
+    :return: The clamped targets, shape ``(B, N)``.
+    """
+    horizon = 1.0 / (1.0 - gamma)
+    low = (return_range[0] - return_range[2]) * horizon
+    high = (return_range[1] + return_range[2]) * horizon
+    return th.clamp(target_q, min=low, max=high)

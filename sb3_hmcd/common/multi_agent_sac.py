@@ -16,13 +16,18 @@ from stable_baselines3.common.utils import polyak_update
 from sb3_hmcd.common.allocator import keep_freed_cpu_memory
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.critics import MultiAgentCritic
-from sb3_hmcd.common.divergence import DivergenceMonitor
+from sb3_hmcd.common.divergence import (
+    DivergenceMonitor,
+    clamp_to_return_range,
+    empty_return_range,
+    widen_return_range,
+)
+from sb3_hmcd.common.hyperparameters import check_hyperparameters
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
 from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
 from sb3_hmcd.common.rollout import SATURATED, GuidedRolloutSAC
 from sb3_hmcd.common.run_names import RunNamedAfterClass
 from sb3_hmcd.common.velocity import VelocityGuidance
-from sb3_hmcd.common.warmup import check_warmup
 
 __all__ = ["MultiAgentSAC"]
 
@@ -102,6 +107,10 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         Haarnoja et al. 2018): with a fixed entropy coefficient it sets how much the entropy term weighs
         against the reward, since multiplying the rewards by ``c`` acts like dividing ``alpha`` by ``c``. 1.0
         leaves the rewards as the environment gives them; Q values are then in scaled units.
+    :param clip_target_q: Clamp each agent's soft targets (eq. 23) into the range of discounted soft returns
+        that the rewards and entropy bonuses sampled so far allow (see :mod:`sb3_hmcd.common.divergence`), so
+        that a critic cannot feed on its own extrapolation; needs ``gamma < 1``. ``False`` (the paper's
+        update) leaves the targets as they are.
     :param warmup_policy: A policy with SB3's ``predict`` (a scripted reference, a trained model) that flies
         the ``learning_starts`` warm-up steps instead of uniformly random actions; ``None`` keeps SB3's
         random warm-up. Not saved with the model.
@@ -157,6 +166,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         actor_observation: str | None = None,
         reward_credit: str = "own",
         reward_scale: float = 1.0,
+        clip_target_q: bool = False,
         warmup_policy: Any = None,
         warmup_noise_std: float = 0.0,
         _init_setup_model: bool = True,
@@ -198,6 +208,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.actor_observation = self.default_actor_observation if actor_observation is None else actor_observation
         self.reward_credit = reward_credit
         self.reward_scale = reward_scale
+        self.clip_target_q = clip_target_q
         self.warmup_policy = warmup_policy
         self.warmup_noise_std = warmup_noise_std
         self.actor_target = None
@@ -207,36 +218,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     # ------------------------------------------------------------------ setup
 
     def _check_hyperparameters(self) -> None:
-        if isinstance(self.ent_coef, str):
-            init = self.ent_coef[len("auto_") :] if self.ent_coef.startswith("auto_") else None
-            valid = self.ent_coef == "auto" or (init is not None and _is_positive_float(init))
-            if not valid:
-                raise ValueError(
-                    f"`ent_coef` must be a float >= 0, 'auto' or 'auto_<init > 0>', got {self.ent_coef!r}."
-                )
-        elif not float(self.ent_coef) >= 0.0:
-            raise ValueError(f"`ent_coef` must be >= 0, got {self.ent_coef}.")
-        if not 0.0 <= self.tau <= 1.0:
-            raise ValueError(f"`tau` must lie in [0, 1], got {self.tau}.")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"`gamma` must lie in [0, 1], got {self.gamma}.")
-        if self.batch_size < 1:
-            raise ValueError(f"`batch_size` must be >= 1, got {self.batch_size}.")
-        if self.target_update_interval < 1:
-            raise ValueError(f"`target_update_interval` must be >= 1, got {self.target_update_interval}.")
-        if self.actor_observation not in ACTOR_OBSERVATIONS:
-            raise ValueError(
-                f"`actor_observation` must be one of {list(ACTOR_OBSERVATIONS)}, got {self.actor_observation!r}."
-            )
-        if self.reward_credit not in REWARD_CREDITS:
-            raise ValueError(f"`reward_credit` must be one of {list(REWARD_CREDITS)}, got {self.reward_credit!r}.")
-        if not (np.isfinite(self.reward_scale) and self.reward_scale > 0.0):
-            raise ValueError(f"`reward_scale` must be a finite number > 0, got {self.reward_scale}.")
-        check_warmup(self.warmup_policy, self.warmup_noise_std)
-        if not 0.0 < self.velocity_transition_fraction <= 1.0:
-            raise ValueError(
-                f"`velocity_transition_fraction` must lie in (0, 1], got {self.velocity_transition_fraction}."
-            )
+        check_hyperparameters(self)
         expected = self.policy_aliases["MlpPolicy"]
         if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, expected)):
             raise ValueError(
@@ -334,6 +316,11 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         else:
             self.ent_coef_tensor = self.ent_coef_tensor.repeat(n_agents)
         self._divergence = DivergenceMonitor(self.gamma)
+        self.return_range = empty_return_range(n_agents, self.device)
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()
+        return state_dicts, [*variables, "return_range"]  # the clamp of clip_target_q resumes where it was
 
     def _create_aliases(self) -> None:
         super()._create_aliases()
@@ -418,10 +405,15 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
                 next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
                 next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
                 bounds["reward"].append(rewards.abs().amax(dim=0))
-                if next_log_prob is not None:
-                    next_q = next_q - ent_coef * next_log_prob
-                    bounds["bonus"].append((ent_coef * next_log_prob).abs().amax(dim=0))
+                bonus = None if next_log_prob is None else ent_coef * next_log_prob
+                if bonus is not None:
+                    next_q = next_q - bonus
+                    bounds["bonus"].append(bonus.abs().amax(dim=0))
                 target_q = rewards + (1 - replay_data.dones) * discounts * next_q
+                if self.clip_target_q:
+                    widen_return_range(self.return_range, rewards, bonus)
+                    unclipped, target_q = target_q, clamp_to_return_range(target_q, self.return_range, self.gamma)
+                    stats["target_clipped_fraction"].append((target_q != unclipped).float().mean(dim=0))
 
             current_q = self.critic(replay_data.observations, replay_data.actions)
             stats["q_value"].append(current_q[0].detach().mean(dim=0))
@@ -480,11 +472,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         return mean
 
 
-#: Values of ``actor_observation``.
-ACTOR_OBSERVATIONS = ("global", "local")
-#: Values of ``reward_credit``.
-REWARD_CREDITS = ("own", "team")
-
 #: Policy keywords of models saved before the layout was passed as one object (dropped on load).
 LEGACY_POLICY_KEYS = ("n_agents", "observation_layout", "critic_type", "deterministic_actor")
 
@@ -492,10 +479,3 @@ LEGACY_POLICY_KEYS = ("n_agents", "observation_layout", "critic_type", "determin
 def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:
     for parameter in parameters:
         parameter.requires_grad_(requires_grad)
-
-
-def _is_positive_float(text: str) -> bool:
-    try:
-        return float(text) > 0.0
-    except ValueError:
-        return False
