@@ -103,9 +103,10 @@ def widen_return_range(return_range: th.Tensor, rewards: th.Tensor, bonus: th.Te
 
 def clamp_to_return_range(target_q: th.Tensor, return_range: th.Tensor, gamma: float) -> th.Tensor:
     """
-    Clamp soft targets into ``[(min r - H) / (1 - gamma), (max r + H) / (1 - gamma)]`` per agent, with ``H``
-    the largest ``|alpha log pi|``: the range of every discounted soft return of rewards and bonuses in
-    ``return_range``.
+    Clamp soft targets into the range of every discounted soft return of one or more slots whose rewards and
+    bonuses lie in ``return_range``, per agent: with ``lo = min r - H`` and ``hi = max r + H`` (``H`` the
+    largest ``|alpha log pi|``), from ``min(lo, lo / (1 - gamma))`` to ``max(hi, hi / (1 - gamma))`` (an
+    episode may end after one slot, so a positive ``lo`` bounds the returns by itself).
 
     :param target_q: The targets ``y_m`` of eq. 23, shape ``(B, N)``.
     :param return_range: Rows ``(min r, max r, max |alpha log pi|)``, shape ``(3, N)``, widened by this
@@ -114,6 +115,7 @@ def clamp_to_return_range(target_q: th.Tensor, return_range: th.Tensor, gamma: f
     :return: The clamped targets, shape ``(B, N)``.
     """
     horizon = 1.0 / (1.0 - gamma)
-    low = (return_range[0] - return_range[2]) * horizon
-    high = (return_range[1] + return_range[2]) * horizon
+    lowest, highest = return_range[0] - return_range[2], return_range[1] + return_range[2]
+    low = th.minimum(lowest, lowest * horizon)
+    high = th.maximum(highest, highest * horizon)
     return th.clamp(target_q, min=low, max=high)
