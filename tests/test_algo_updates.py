@@ -14,7 +14,13 @@ from stable_baselines3.common.logger import Logger
 from toy_env import SMALL, V_MAX, V_ME, V_MIN, ToyUavEnv, single_thread
 
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
-from sb3_hmcd.common.divergence import DIVERGENCE_RATIO, DivergenceMonitor
+from sb3_hmcd.common.divergence import (
+    DIVERGENCE_RATIO,
+    DivergenceMonitor,
+    clamp_to_return_range,
+    empty_return_range,
+    widen_return_range,
+)
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
@@ -24,8 +30,11 @@ LEARNERS = [HMCD, MASAC, MADDPG, SAL]
 GUIDANCE = VelocityGuidance(action_index=1, v_min=V_MIN, v_max=V_MAX, v_me=V_ME, sigma=1.0)
 
 
-def fill_terminal(model: MultiAgentSAC, agent_rewards: np.ndarray, n: int = 64, seed: int = 0) -> None:
-    """Synthetic terminal transitions (so that y_m = r^m) with the given per-agent rewards."""
+def fill_terminal(
+    model: MultiAgentSAC, agent_rewards: np.ndarray, n: int = 64, seed: int = 0, done: bool = True
+) -> None:
+    """Synthetic terminal transitions (so that y_m = r^m) with the given per-agent rewards (``done=False``:
+    transitions that go on, ``y_m = r^m + gamma ...``)."""
     rng = np.random.default_rng(seed)
     buffer = model.replay_buffer
     assert buffer is not None
@@ -34,7 +43,7 @@ def fill_terminal(model: MultiAgentSAC, agent_rewards: np.ndarray, n: int = 64, 
         obs = rng.uniform(-1, 1, (1, obs_dim)).astype(np.float32)
         act = rng.uniform(-1, 1, (1, act_dim)).astype(np.float32)
         buffer.add(
-            obs, obs, act, np.array([agent_rewards.mean()]), np.array([True]), [{"agent_rewards": agent_rewards}]
+            obs, obs, act, np.array([agent_rewards.mean()]), np.array([done]), [{"agent_rewards": agent_rewards}]
         )
 
 
@@ -309,3 +318,74 @@ def test_a_diverged_critic_is_logged_and_warned_about(cls: type[MultiAgentSAC]) 
     with pytest.warns(RuntimeWarning, match="have diverged"):
         model.train(gradient_steps=1, batch_size=32)
     assert model.logger.name_to_value["train/q_bound_ratio"] > DIVERGENCE_RATIO
+
+
+def test_the_return_range_holds_every_discounted_soft_return_of_its_rewards() -> None:
+    """Rewards in [-1, 2] and bonuses up to 0.5 at gamma = 0.9: [-15, 25]; rewards in [1, 2] without bonus:
+    [1, 20] (an episode may end after one slot). Random returns of 1-200 slots stay inside, and constant
+    extreme rewards over a long episode come within 1% of the ends."""
+    rng = np.random.default_rng(0)
+    return_range = empty_return_range(2)
+    widen_return_range(return_range, th.tensor([[-1.0, 1.0], [2.0, 2.0]]), th.tensor([[0.5, 0.0], [-0.2, 0.0]]))
+    widen_return_range(return_range, th.tensor([[0.0, 1.5]]), None)  # inside: nothing changes
+    th.testing.assert_close(return_range, th.tensor([[-1.0, 1.0], [2.0, 2.0], [0.5, 0.0]]))
+    huge = th.tensor([[-1e9, -1e9], [1e9, 1e9]])
+    th.testing.assert_close(clamp_to_return_range(huge, return_range, 0.9), th.tensor([[-15.0, 1.0], [25.0, 20.0]]))
+    for agent, (low, high) in enumerate([(-15.0, 25.0), (1.0, 20.0)]):
+        r_low, r_high, bonus = return_range[:, agent].tolist()
+        returns = []
+        for _ in range(2000):
+            n = int(rng.integers(1, 200))
+            rewards = rng.uniform(r_low, r_high, n) + rng.uniform(-bonus, bonus, n)
+            returns.append(float(np.sum(rewards * 0.9 ** np.arange(n))))
+        assert low <= min(returns) and max(returns) <= high
+        extremes = [np.sum(r * 0.9 ** np.arange(200)) for r in (r_low - bonus, r_high + bonus)]
+        assert min(extremes[0], r_low - bonus) == pytest.approx(low, rel=0.01)
+        assert extremes[1] == pytest.approx(high, rel=0.01)
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+def test_clipping_changes_nothing_while_the_targets_are_in_range(cls: type[MultiAgentSAC]) -> None:
+    """Terminal transitions (y_m = r^m, inside the range, one of them positive): with ``clip_target_q`` no
+    target is clipped and training is the unclipped update to the last bit."""
+    models = []
+    for clip in (False, True):  # one after the other: construction seeds the global generators
+        model = make(cls, learning_rate=3e-3, clip_target_q=clip)
+        fill_terminal(model, np.array([1.0, -0.5]))
+        model.train(gradient_steps=20, batch_size=32)
+        models.append(model)
+    assert models[1].logger.name_to_value["train/target_clipped_fraction"] == 0.0
+    for plain, clipped in zip(models[0].critic.parameters(), models[1].critic.parameters()):
+        assert th.equal(plain, clipped)
+
+
+@pytest.mark.parametrize("reload", [False, True])
+def test_a_diverged_target_critic_is_clamped_to_the_return_range(reload: bool, tmp_path) -> None:
+    """MADDPG (no entropy bonus) on one transition that goes on, with rewards 1 and -2 at gamma = 0.9: the
+    returns lie in [1, 10] and [-20, -2]. A target critic pushed far above them gives targets clamped to 10
+    and -2 (and, saved and loaded, the model keeps its range); without the clamp they follow the critic."""
+    targets = {}
+    for clip in (False, True):
+        model = make(MADDPG, learning_rate=0.0, clip_target_q=clip)
+        fill_terminal(model, np.array([1.0, -2.0]), n=1, done=False)
+        model.train(gradient_steps=1, batch_size=8)
+        if reload:
+            model = reloaded(model, tmp_path)
+        with th.no_grad():
+            for parameter in model.critic_target.parameters():
+                parameter.add_(10.0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # the divergence warning of the pushed critic
+            model.train(gradient_steps=1, batch_size=8)
+        logged = model.logger.name_to_value
+        targets[clip] = [logged[f"train/target_q_uav_{m}"] for m in range(2)]
+    assert targets[True] == pytest.approx([10.0, -2.0], rel=1e-6)
+    assert logged["train/target_clipped_fraction"] == 1.0
+    assert min(targets[False]) > 100.0
+
+
+def test_clip_target_q_rejects_what_has_no_return_range() -> None:
+    with pytest.raises(ValueError, match=r"clip_target_q.*gamma"):
+        make(HMCD, clip_target_q=True, gamma=1.0)
+    with pytest.raises(ValueError, match="clip_target_q"):
+        make(HMCD, clip_target_q="yes")
