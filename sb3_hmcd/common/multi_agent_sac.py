@@ -42,7 +42,8 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     ``info["agent_rewards"]``). One gradient step, for all agents at once:
 
     - soft target (eq. 23): ``y_m = r^m + gamma (1 - d) [min_j Qbar_{m,j}(s', a') - alpha_m log pi_m(a'_m | s')]``
-      with ``a'`` drawn from the target actors (or the actors when ``target_actor=False``);
+      with ``a'`` drawn from the target actors (or the actors when ``target_actor=False``), clamped into the
+      range of returns the sampled rewards allow when ``clip_target_q`` is set;
     - critic loss (eq. 24): ``sum_m sum_j 1/2 E[(Q_{m,j}(s, a) - y_m)^2]``;
     - actor loss (eq. 25): ``sum_m E[alpha_m log pi_m(a_m | s) - min_j Q_{m,j}(s, a_hat^(m))]``, where
       ``a_hat^(m)`` is the buffer's joint action with agent ``m``'s block replaced by its fresh action;
