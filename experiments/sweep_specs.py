@@ -62,17 +62,17 @@ ABLATION: dict[str, Variant] = {
     "random": ("random", {}, {}),
 }
 # The study ran with eq. 21's penalties at the box's faces and between UAVs, spelled out like the other open
-# choices, and with eq. 29's zeta ramped over the whole run (HMCD's variants, below).
+# choices, and with eq. 29's zeta ramped over the whole run and eq. 23's targets unclamped (HMCD's variants, below).
 _POLAR = {"horizontal_action": "polar", **PENALTY, **SEPARATION_PENALTY}
 _CARTESIAN = {"horizontal_action": "cartesian", **PENALTY, **SEPARATION_PENALTY}
-_WHOLE_RUN_RAMP = {"velocity_transition_fraction": 1.0}
+_HMCD_BEFORE_THE_STUDY = {"velocity_transition_fraction": 1.0, "clip_target_q": False}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
 _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
 #: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
-#: variant spelling out the action frame, hidden sizes and eq. 29's ramp so that it does not depend on the
-#: defaults.
+#: variant spelling out the action frame, hidden sizes, eq. 29's ramp and eq. 23's clamp so that it does not
+#: depend on the defaults.
 _LEARNING_AB: dict[str, Variant] = {
     "hmcd_paper": ("hmcd", _POLAR, _NET256),
     "hmcd_no_vt": ("hmcd", _POLAR, {**_NET256, "velocity_transition": False}),
@@ -129,7 +129,7 @@ _LEARNING_AB: dict[str, Variant] = {
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),
 }
 LEARNING_AB: dict[str, Variant] = {
-    label: (algo, scenario, {**_WHOLE_RUN_RAMP, **params} if algo == "hmcd" else params)
+    label: (algo, scenario, {**_HMCD_BEFORE_THE_STUDY, **params} if algo == "hmcd" else params)
     for label, (algo, scenario, params) in _LEARNING_AB.items()
 }
 

@@ -58,7 +58,9 @@ EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
 VALUES_WHEN_ADDED: dict[str, Any] = {"separation_constraint": "penalty"}
 #: Zoo-config keys added after result files began to record their resolved hyperparameters, by algorithm,
 #: with the value the learner took before: a recorded configuration without the key was trained under it.
-HYPERPARAMS_WHEN_ADDED: dict[str, dict[str, Any]] = {"hmcd": {"velocity_transition_fraction": 1.0}}
+HYPERPARAMS_WHEN_ADDED: dict[str, dict[str, Any]] = {
+    "hmcd": {"velocity_transition_fraction": 1.0, "clip_target_q": False},
+}
 
 
 @dataclass(frozen=True)

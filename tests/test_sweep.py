@@ -386,6 +386,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
     hmcd = [s for s in learners if s.algo == "hmcd"]
     assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1, 0.12}
+    assert [s.label for s in hmcd if s.hyperparams["clip_target_q"]] == ["hmcd_hold_clip_targets_50k"]
     assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
         "hmcd_geofence_hold",
         "sal_geofence_hold",
@@ -433,17 +434,20 @@ def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
     assert same_trial({**base, "hyperparams": resolved_hyperparams(spec)}, spec)
     # no record: the overrides over today's zoo config, with the keys added to it since at their earlier
     # values (HMCD's eq. 29 ramped over the whole run), so an old HMCD file is not today's HMCD trial ...
-    assert HYPERPARAMS_WHEN_ADDED["hmcd"] == {"velocity_transition_fraction": 1.0}
+    assert HYPERPARAMS_WHEN_ADDED["hmcd"] == {"velocity_transition_fraction": 1.0, "clip_target_q": False}
     assert resolved_hyperparams(spec)["velocity_transition_fraction"] == 0.12
     assert recorded_hyperparams(base)["velocity_transition_fraction"] == 1.0
     assert not same_trial(base, spec)
-    whole_run = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1}})
-    assert same_trial(base, whole_run)  # ... but the trial that spells the earlier value out
-    # a recorded configuration without the key trained under the earlier value too; one with it, under its own
+    earlier = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1, "clip_target_q": False}})
+    assert same_trial(base, earlier)  # ... but the trial that spells the earlier values out
+    # a recorded configuration without a key trained under its earlier value too; one with it, under its own
     recorded = {**resolved_hyperparams(spec)}
     del recorded["velocity_transition_fraction"]
     without_key = {**base, "hyperparams": recorded}
+    whole_run = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1}})
     assert same_trial(without_key, whole_run) and not same_trial(without_key, spec)
+    del recorded["clip_target_q"]  # recorded before either key: both at their earlier values
+    assert same_trial(without_key, earlier) and not same_trial(without_key, whole_run)
     masac = EXPERIMENTS["convergence"].specs([0], 1000, algos=["masac"])[0]
     masac_file = {"spec": json.loads(json.dumps(vars(masac))), "scenario": resolved_scenario(masac.env_kwargs)}
     assert same_trial(masac_file, masac)  # nothing added to masac.yml since: as before

@@ -25,6 +25,8 @@ StarRisUvaa-v0:
                                # slot as [256, 256] at 6,000 slots, 3.7-5x cheaper per gradient step)
   velocity_transition_fraction: 0.12  # choice: eq. 29's zeta reaches 1 after 12% of the run, not all of it;
                                # with the separation hold the whole-run ramp diverges the critics (docs/learning.md)
+  clip_target_q: true          # choice: eq. 23's targets clamped into the range of returns the sampled rewards
+                               # allow; at 50,000 slots +31.5 [+12.6, +50.0] over the unclamped update (docs/learning.md)
   callback:
     - sb3_hmcd.callbacks.DomainMetricsCallback   # rollout/rate_mbps, energy_kj, qos_rate, ... per episode
     - sb3_hmcd.callbacks.OptionalWandbCallback   # wandb's WandbCallback when --track is on, else nothing
