@@ -47,9 +47,10 @@ REDUCED = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 def test_hmcd_beats_the_scripted_references_and_random_on_a_reduced_star_ris_scenario() -> None:
     """After 4,000 slots HMCD's deterministic policy earns more than flying to the STAR-RIS and holding there
     (``toward_ris``, the best scripted reference; mean over three seeds), and more than hovering at full
-    excitation and than Random on every seed, on the same evaluation episodes. (Measured when this test was
-    last changed, on the default geofence: HMCD 66.4, 63.5, 64.4 for seeds 0, 1, 2; toward_ris 54.7, hover
-    25.0.)"""
+    excitation and than Random on every seed, on the same evaluation episodes. HMCD clamps its targets as
+    ``zoo_configs/hmcd.yml`` does (``clip_target_q``). (Measured when this test was last changed, on the
+    default geofence and separation hold: HMCD 71.2, 68.3, 64.5 for seeds 0, 1, 2, the same with and without
+    the clamp, since no target leaves the range of returns in 4,000 slots here; toward_ris 54.7, hover 25.0.)"""
     star_ris_uvaa = pytest.importorskip("star_ris_uvaa")
     from star_ris_uvaa.scripted import make_scripted_policy
 
@@ -59,7 +60,13 @@ def test_hmcd_beats_the_scripted_references_and_random_on_a_reduced_star_ris_sce
     trained, random = [], []
     for seed in SEEDS:
         model = HMCD(
-            "MlpPolicy", make_env(), seed=seed, learning_starts=200, batch_size=64, policy_kwargs={"net_arch": [64, 64]}
+            "MlpPolicy",
+            make_env(),
+            seed=seed,
+            learning_starts=200,
+            batch_size=64,
+            policy_kwargs={"net_arch": [64, 64]},
+            clip_target_q=True,
         )
         model.learn(4_000)
         trained.append(evaluate(model, make_env, 0))
