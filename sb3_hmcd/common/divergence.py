@@ -7,9 +7,10 @@ log ``train/q_bound_ratio``, the largest ``|mean Q_m| (1 - gamma) / (R_m + H_m)`
 ``R_m`` and ``H_m`` the largest values seen in the sampled minibatches so far, and warn once when it
 passes :data:`DIVERGENCE_RATIO`. A healthy run stays below 1.
 
-The same bound can also stop the feedback before it starts: with ``clip_target_q`` the learners keep each
-agent's signed range of the rewards and bonuses they have sampled (:func:`widen_return_range`) and clamp
-the soft targets of eq. 23 into the range of discounted returns it allows (:func:`clamp_to_return_range`).
+The learners keep those maxima as each agent's signed range of the sampled rewards and bonuses
+(:func:`widen_return_range`, saved with the model). The same range can also stop the feedback before it
+starts: with ``clip_target_q`` the soft targets of eq. 23 are clamped into the range of discounted returns
+it allows (:func:`clamp_to_return_range`).
 A target outside that range comes from the critic's extrapolation alone: every return that the sampled
 transitions can make lies inside it.
 """

@@ -390,7 +390,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
 
         next_actor = self.actor_target if self.actor_target is not None else self.actor
         stats: dict[str, list[th.Tensor]] = defaultdict(list)
-        bounds: dict[str, list[th.Tensor]] = defaultdict(list)  # per-slot |r| and |alpha log pi|, for the check
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             rewards = self.reward_scale * self._agent_rewards(replay_data)  # (B, N)
@@ -405,14 +404,13 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             with th.no_grad():  # eq. 23, each agent with its own reward
                 next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
                 next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
-                bounds["reward"].append(rewards.abs().amax(dim=0))
                 bonus = None if next_log_prob is None else ent_coef * next_log_prob
+                # One range serves both the divergence check and clip_target_q's clamp.
+                widen_return_range(self.return_range, rewards, bonus)
                 if bonus is not None:
                     next_q = next_q - bonus
-                    bounds["bonus"].append(bonus.abs().amax(dim=0))
                 target_q = rewards + (1 - replay_data.dones) * discounts * next_q
                 if self.clip_target_q:
-                    widen_return_range(self.return_range, rewards, bonus)
                     unclipped, target_q = target_q, clamp_to_return_range(target_q, self.return_range, self.gamma)
                     stats["target_clipped_fraction"].append((target_q != unclipped).float().mean(dim=0))
 
@@ -456,11 +454,8 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         means = {name: self._record_per_agent(name, values) for name, values in stats.items()}
         if gradient_steps > 0:
-            ratio = self._divergence.update(
-                th.stack(bounds["reward"]).amax(dim=0).cpu().numpy(),
-                th.stack(bounds["bonus"]).amax(dim=0).cpu().numpy() if bounds["bonus"] else None,
-                means["q_value"],
-            )
+            seen = self.return_range.cpu().numpy()
+            ratio = self._divergence.update(np.abs(seen[:2]).max(axis=0), seen[2], means["q_value"])
             self.logger.record("train/q_bound_ratio", float(ratio.max()))
 
     def _record_per_agent(self, name: str, values: list[th.Tensor]) -> np.ndarray:
