@@ -16,6 +16,9 @@ from experiments.trial import TrialSpec, git_commit, same_trial
 
 #: A trial's result file name.
 RESULT = "result.json"
+#: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
+#: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
+EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
 
 
 def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
@@ -40,6 +43,21 @@ def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> 
     ]
 
 
+def command_key(settings: Mapping[str, Any]) -> Any:
+    """``settings`` (a summary's command) with the :data:`EXECUTION_OPTIONS` and their values left out of its
+    ``argv``: what decides the trials a command runs. Settings without an ``argv`` are their own key."""
+    if not isinstance(settings.get("argv"), list):
+        return json.dumps(settings, sort_keys=True)
+    words = iter(settings["argv"])
+    kept: list[str] = []
+    for word in words:
+        if word in EXECUTION_OPTIONS:
+            next(words, None)  # each takes one value
+        elif word.split("=", 1)[0] not in EXECUTION_OPTIONS:
+            kept.append(word)
+    return json.dumps({**settings, "argv": kept}, sort_keys=True)
+
+
 def sweep_summary(
     results: Path, experiment: str, specs: Sequence[TrialSpec], tune_experiment: str, settings: Mapping[str, Any] | None
 ) -> dict[str, Any]:
@@ -48,7 +66,8 @@ def sweep_summary(
     ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
     result file under ``<results>/<experiment>/``, so that the summary written by the last of several
     commands (say, the learners and then the references) describes all of them, as the report does.
-    ``commands`` lists the settings of each command that wrote the summary, oldest first.
+    ``commands`` lists the settings of each command that wrote the summary, oldest first; a command that
+    differs from an earlier one only in where and how it ran (:data:`EXECUTION_OPTIONS`) replaces it.
     """
     from experiments.stats import summarise_results
 
@@ -60,7 +79,8 @@ def sweep_summary(
         except (json.JSONDecodeError, AttributeError):
             print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
     settings = dict(settings or {})
-    commands = [command for command in commands if command != settings] + [settings]
+    key = command_key(settings)
+    commands = [command for command in commands if command_key(command) != key] + [settings]
     files = sorted(folder.glob("*/seed_*/result.json"))
     found = {id(spec): result_path(results, experiment, spec) for spec in specs}
     return {

@@ -169,6 +169,18 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     assert summary["result_files"] == 6 and set(summary["statistics"]) == {"hmcd", "random"}  # ... the folder's
     assert summary["statistics"]["hmcd"]["episode_reward"]["mean"] == pytest.approx(300.0, rel=0.05)
     assert summary["commands"] == [learners_settings, references_settings]
+    # the learners' command run again elsewhere (other workers and storage) replaces its first entry
+    elsewhere = {"argv": ["convergence", "--workers", "2", "--algos", "hmcd", "--storage=/scratch/tune"]}
+    (tmp_path / "convergence" / "summary.json").write_text(json.dumps(summary))
+    rerun = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", elsewhere)
+    assert rerun["commands"] == [references_settings, elsewhere]
+    other_seeds = {"argv": ["convergence", "--algos", "hmcd", "--seeds", "3"], "seeds": [3]}
+    (tmp_path / "convergence" / "summary.json").write_text(json.dumps(rerun))
+    assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", other_seeds)["commands"] == [
+        references_settings,
+        elsewhere,
+        other_seeds,
+    ]
     (tmp_path / "convergence" / "summary.json").write_text("{half-written")  # an unreadable summary
     assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/c", {})["commands"] == [{}]
 
