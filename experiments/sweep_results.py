@@ -19,6 +19,8 @@ RESULT = "result.json"
 #: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
 EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
+#: The same for the flags without a value.
+EXECUTION_FLAGS = frozenset({"--replace"})
 
 
 def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
@@ -44,8 +46,9 @@ def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> 
 
 
 def command_key(settings: Mapping[str, Any]) -> Any:
-    """``settings`` (a summary's command) with the :data:`EXECUTION_OPTIONS` and their values left out of its
-    ``argv``: what decides the trials a command runs. Settings without an ``argv`` are their own key."""
+    """``settings`` (a summary's command) with the :data:`EXECUTION_OPTIONS` and their values and the
+    :data:`EXECUTION_FLAGS` left out of its ``argv``: what decides the trials a command runs. Settings without
+    an ``argv`` are their own key."""
     if not isinstance(settings.get("argv"), list):
         return json.dumps(settings, sort_keys=True)
     words = iter(settings["argv"])
@@ -53,7 +56,7 @@ def command_key(settings: Mapping[str, Any]) -> Any:
     for word in words:
         if word in EXECUTION_OPTIONS:
             next(words, None)  # each takes one value
-        elif word.split("=", 1)[0] not in EXECUTION_OPTIONS:
+        elif word not in EXECUTION_FLAGS and word.split("=", 1)[0] not in EXECUTION_OPTIONS:
             kept.append(word)
     return json.dumps({**settings, "argv": kept}, sort_keys=True)
 

@@ -170,7 +170,7 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     assert summary["statistics"]["hmcd"]["episode_reward"]["mean"] == pytest.approx(300.0, rel=0.05)
     assert summary["commands"] == [learners_settings, references_settings]
     # the learners' command run again elsewhere (other workers and storage) replaces its first entry
-    elsewhere = {"argv": ["convergence", "--workers", "2", "--algos", "hmcd", "--storage=/scratch/tune"]}
+    elsewhere = {"argv": ["convergence", "--workers", "2", "--algos", "hmcd", "--storage=/scratch/tune", "--replace"]}
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(summary))
     rerun = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", elsewhere)
     assert rerun["commands"] == [references_settings, elsewhere]
