@@ -45,7 +45,7 @@ def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> 
     ]
 
 
-def command_key(settings: Mapping[str, Any]) -> Any:
+def command_key(settings: Mapping[str, Any]) -> str:
     """``settings`` (a summary's command) with the :data:`EXECUTION_OPTIONS` and their values and the
     :data:`EXECUTION_FLAGS` left out of its ``argv``: what decides the trials a command runs. Settings without
     an ``argv`` are their own key."""
@@ -70,7 +70,7 @@ def sweep_summary(
     result file under ``<results>/<experiment>/``, so that the summary written by the last of several
     commands (say, the learners and then the references) describes all of them, as the report does.
     ``commands`` lists the settings of each command that wrote the summary, oldest first; a command that
-    differs from an earlier one only in where and how it ran (:data:`EXECUTION_OPTIONS`) replaces it.
+    differs from an earlier one only in where and how it ran (:func:`command_key`) replaces it.
     """
     from experiments.stats import summarise_results
 

@@ -467,3 +467,11 @@ def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
     assert not same_trial({**base, "hyperparams": changed}, spec)
     reference = EXPERIMENTS["convergence"].specs([0], 1000, algos=["toward_ris"])[0]
     assert resolved_hyperparams(reference) == {}
+
+
+def test_the_summary_s_execution_options_are_options_of_the_sweep_command() -> None:
+    from experiments.sweep_results import EXECUTION_FLAGS, EXECUTION_OPTIONS
+
+    actions = {option: action for action in sweep.build_parser()._actions for option in action.option_strings}
+    assert all(actions[option].nargs is None and actions[option].const is None for option in EXECUTION_OPTIONS)
+    assert all(actions[flag].nargs == 0 for flag in EXECUTION_FLAGS)  # store_true: no value to skip
