@@ -133,3 +133,26 @@ def test_learner_benchmark_prints_every_learner_with_consistent_rates() -> None:
         assert float(updates_per_s) == pytest.approx(1e3 / float(median_ms), rel=0.01)
     assert float(rows["SAC"][3]) == 1.0
     assert "HMCD / SAC =" in out
+
+
+def _run_sweep_benchmark(*flags: str) -> subprocess.CompletedProcess[str]:
+    command = [sys.executable, "-m", "benchmarks.bench_sweep", *flags]
+    return subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=Path(run_all.__file__).parents[1])
+
+
+def test_sweep_benchmark_rejects_a_non_positive_worker_count() -> None:
+    """A bad flag fails before any Ray start, naming the flags."""
+    completed = _run_sweep_benchmark("--workers", "0", "2")
+    assert completed.returncode == 2 and "--workers" in completed.stderr and "must be positive" in completed.stderr
+
+
+@pytest.mark.slow
+def test_sweep_benchmark_compares_worker_counts_on_identical_results() -> None:
+    """benchmarks/bench_sweep.py end to end: a 2-trial sweep with 1 and 2 workers, the same rewards, a ratio."""
+    completed = _run_sweep_benchmark("--seeds", "2", "--timesteps", "40", "--checkpoint-every", "20", "--repeats", "1")
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    lines = completed.stdout.splitlines()
+    assert any(line.startswith("1 worker(s): median") and "speed-up 1.00x" in line for line in lines)
+    speed_up = next(line for line in lines if line.startswith("2 worker(s): median")).split("speed-up ")[1]
+    assert float(speed_up.split("x")[0]) > 0
+    assert "every run gave the same rewards" in completed.stdout
