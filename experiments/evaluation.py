@@ -25,13 +25,17 @@ import star_ris_uvaa
 from sb3_hmcd.callbacks import EpisodeMetrics
 from star_ris_uvaa.episode import EpisodeRecorder
 
-#: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds).
+#: Env seeds of the final comparison (shared by every policy; disjoint from training and EvalCallback seeds):
+#: the tuning episodes, on which defaults are chosen ...
 EVAL_SEED_BASE = 100_000
+#: ... and the first env seed of the held-out episodes, on which results are reported (docs/statistics.md).
+HELD_OUT_EVAL_SEED_BASE = 200_000
 
 
-def eval_seeds(n_episodes: int) -> list[int]:
-    """The env seeds of every evaluation (shared by all policies; disjoint from training seeds)."""
-    return [EVAL_SEED_BASE + i for i in range(n_episodes)]
+def eval_seeds(n_episodes: int, start: int = EVAL_SEED_BASE) -> list[int]:
+    """The env seeds of every evaluation (shared by all policies; disjoint from training seeds), from
+    ``start`` on (:data:`EVAL_SEED_BASE`: the tuning episodes; :data:`HELD_OUT_EVAL_SEED_BASE`: held out)."""
+    return [start + i for i in range(n_episodes)]
 
 
 def evaluate(

@@ -7,7 +7,9 @@
 2. Evaluates the trained policy (deterministic), RandomAgent and the scripted references ``hover`` and
    ``toward_ris`` (:mod:`star_ris_uvaa.scripted`) on the same env seeds.
 3. Prints a table (sum rate, energy, reward), the difference of HMCD's episode reward to each other policy
-   with a 95% bootstrap CI (paired by evaluation seed), writes ``results.json``, a learning-curve PNG and
+   with a 95% bootstrap CI paired by evaluation episode (the CI covers this one trained model's evaluation
+   episodes, not another training run: a claim about HMCD needs several training seeds, see
+   ``python -m experiments.sweep``), writes ``results.json``, a learning-curve PNG and
    a top-view trajectory PNG, and prints where everything went.
 
 Usage: ``python -m experiments.main_job [--timesteps 20000] [--eval-episodes 5] [--seed 0]
@@ -122,8 +124,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for name, difference in differences.items():
         print(
             f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
-            f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by seed)"
+            f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by evaluation episode)"
         )
+    print(
+        f"These CIs cover this one trained model's {len(seeds)} evaluation episodes, not another training run; "
+        "a claim about HMCD needs several training seeds (python -m experiments.sweep convergence)."
+    )
 
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
     config = env.config  # type: ignore[attr-defined]

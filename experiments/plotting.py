@@ -286,7 +286,7 @@ def plot_profiles(
     title: str = "Performance profiles",
     colours: Mapping[str, str] | None = None,
 ) -> Path:
-    """rliable performance profiles: fraction of runs x episodes with a score above tau, with CI bands.
+    """rliable performance profiles: fraction of runs (seeds) with a score above tau, with CI bands.
 
     :param profiles: :func:`experiments.stats.performance_profiles`'s dict (``tau``, ``profiles``).
     :param path: PNG to write.
@@ -300,7 +300,7 @@ def plot_profiles(
         axis.plot(tau, curve["profile"], color=colour, lw=2, label=label)
         axis.fill_between(tau, curve["low"], curve["high"], color=colour, alpha=0.2, lw=0)
     axis.set_xlabel(xlabel)
-    axis.set_ylabel("fraction of runs with score > tau")
+    axis.set_ylabel("fraction of seeds with mean score > tau")
     axis.set_ylim(-0.02, 1.02)
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8, loc="best")

@@ -32,8 +32,9 @@ from typing import Any
 import numpy as np
 
 import star_ris_uvaa
-from experiments import claims, stats
+from experiments import claims, stats, verdicts
 from experiments.algorithms import UNTRAINED
+from experiments.evaluation import EVAL_SEED_BASE
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
 from experiments.trial import (
@@ -47,6 +48,11 @@ from experiments.trial import (
 from star_ris_uvaa.physics.geometry import close_pairs, pairwise_distances
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The heading of each evaluation set's table (docs/statistics.md, "Tuning and reporting seeds").
+EVALUATION_SET_TITLES = {
+    claims.HELD_OUT: "Held-out seeds (evaluation episodes never used to choose a default)",
+    claims.TUNING: "Tuning seeds (evaluation episodes from 100000, on which the defaults were chosen)",
+}
 #: Episodes of the trailing moving average of the training curves.
 WINDOW = 5
 PANELS = {
@@ -282,7 +288,7 @@ def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[P
             )
         )
     scores = {c.label: c.scores("episode_reward") for c in configs if experiment.key is None}
-    if len(scores) >= 2 and len({s.shape[1] for s in scores.values()}) == 1:
+    if len(scores) >= 2:
         profiles = stats.performance_profiles(scores, reps=1000)
         paths.append(plot_profiles(profiles, folder / f"{name}_profiles.png", title=f"{title}: performance profiles"))
     return paths
@@ -332,6 +338,7 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
             int(spec["eval_every"]) if trained else 0,
             int(first.get("checkpoint_every") or 0) if trained else 0,
             int(spec["eval_episodes"]),
+            int(spec.get("eval_seed_start", EVAL_SEED_BASE)),
             _env_flags(name, config),
             _param_flags(name, config) if trained else "",
             seeds,
@@ -341,12 +348,13 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
         tokens.extend([token] if token not in tokens else [])
         values.update([config.value] if config.value is not None else [])
     lines = []
-    for (timesteps, every, checkpoint, episodes, env, params, seeds), (tokens, values) in groups.items():
+    for (timesteps, every, checkpoint, episodes, start, env, params, seeds), (tokens, values) in groups.items():
         line = f"python -m experiments.sweep {name} --algos {' '.join(tokens)} --seeds {' '.join(map(str, seeds))}"
         line += f" --values {' '.join(f'{v:g}' for v in sorted(values))}" if values else ""
         line += f" --timesteps {timesteps} --eval-every {every}" if timesteps else ""
         line += f" --checkpoint-every {checkpoint}" if checkpoint else ""
         line += f" --eval-episodes {episodes}" if episodes != 10 else ""
+        line += f" --eval-seed-start {start}" if start != EVAL_SEED_BASE else ""
         lines.append(line + (f" --env {env}" if env else "") + (f" --param {params}" if params else ""))
     return lines
 
@@ -355,26 +363,37 @@ def _cell(value: Mapping[str, float], key: str = "mean") -> str:
     return f"{value[key]:.2f} [{value[f'{key}_low']:.2f}, {value[f'{key}_high']:.2f}]"
 
 
+def _t_cell(value: Mapping[str, float]) -> str:
+    if np.isnan(value["t_low"]):
+        return "-"
+    return f"[{value['t_low']:.2f}, {value['t_high']:.2f}]"
+
+
 def _short(commit: str) -> str:
     return commit[:10] + ("+dirty" if commit.endswith("+dirty") else "")
 
 
 def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
-    """Markdown rows: one per configuration."""
+    """Markdown rows: one per configuration, every statistic over its n seeds."""
     lines = [
-        "| configuration | value | seeds | slots | reward IQM [95% CI] | reward mean [95% CI] | sum rate Mbit/s "
-        "| energy kJ | train s/run | commit |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| configuration | value | n seeds | slots | reward mean [bootstrap 95% CI] | reward t-interval | "
+        "reward per seed | reward IQM [95% CI] | sum rate Mbit/s | energy kJ | convergence gate | train s/run | "
+        "commit |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    gate_of = {gate.label: gate for gate in claims.gates(configs, configs)}
     for c in configs:
+        gate = gate_of.get(c.label)
+        gate_cell = "-" if gate is None else "pass" if gate.passed else verdicts.failures(gate)
         reward, rate, energy = (c.interval(metric) for metric in ("episode_reward", "rate_mbps", "energy_kj"))
         seconds = np.mean([float(r.get("train_seconds", 0.0)) for r in c.results])
         commits = ", ".join(sorted({_short(str(r.get("commit", "unknown"))) for r in c.results}))
         value = "-" if c.value is None else f"{c.value:g}"
+        per_seed = ", ".join(f"{v:.1f}" for v in reward["values"])
         lines.append(
-            f"| {c.label} | {value} | {len(c.results)} | {int(c.results[0]['spec']['timesteps']):,} | "
-            f"{_cell(reward, 'iqm')} | {_cell(reward)} | {_cell(rate)} | {_cell(energy)} | {seconds:.0f} | "
-            f"{commits} |"
+            f"| {c.label} | {value} | {reward['n']} | {int(c.results[0]['spec']['timesteps']):,} | "
+            f"{_cell(reward)} | {_t_cell(reward)} | {per_seed} | {_cell(reward, 'iqm')} | {_cell(rate)} | "
+            f"{_cell(energy)} | {gate_cell} | {seconds:.0f} | {commits} |"
         )
     return lines
 
@@ -382,8 +401,10 @@ def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
 def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
     """Write ``docs/results.md`` and ``docs/figures/*.png`` from the result files; return what was written."""
     results = load_results(results_root)
-    configs_of = {name: claims.configurations(name, items) for name, items in results.items()}
-    rows = claims.all_claims(configs_of)
+    sets = {name: claims.evaluation_sets(items) for name, items in results.items()}
+    reported = {name: next(iter(found)) for name, found in sets.items()}  # held-out when there are any
+    configs_of = {name: claims.configurations(name, sets[name][reported[name]]) for name in results}
+    rows = claims.all_claims(configs_of, reported)
     written: dict[str, Any] = {"markdown": str(docs / "results.md"), "figures": {}, "claims": [vars(r) for r in rows]}
     total = sum(len(v) for v in results.values())
     try:
@@ -397,28 +418,40 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         f"`{shown}/` ({total} trials; one `result.json` per trial, written by `python -m experiments.sweep`). "
         "Do not edit by hand: rerun the command.",
         "",
-        "Statistics: per configuration, the scores form a (seeds x evaluation episodes) matrix, the episodes "
-        "being the env seeds 100000.. that every policy is evaluated on; IQM is the interquartile mean of all "
-        "entries, and the 95% CIs are rliable's stratified percentile bootstrap over seeds "
-        f"({stats.REPS:,} resamples, seeded). Differences and relative gains resample the two configurations' "
-        "seeds independently. With one seed a CI collapses to its point estimate. Rewards are the final "
-        "deterministic evaluation's team episode rewards (eq. 21).",
+        "Statistics ([docs/statistics.md](statistics.md)): the unit of evidence is the training seed (one "
+        "independent training run). Each seed's evaluation episodes (the env seeds 100000.. that every policy "
+        "is evaluated on) are averaged within it, and every point estimate and 95% CI is over those per-seed "
+        "scores: rliable's percentile bootstrap over seeds "
+        f"({stats.REPS:,} resamples, seeded) and, beside it, Student's t-interval; n is the number of seeds. "
+        "Differences and relative gains resample the two configurations' seeds independently and give Welch's "
+        "t-interval (delta method for a gain) and p-value. The CIs are conditional on the fixed evaluation "
+        "episodes; Random's seed is its action seed, and the scripted references are deterministic, so their "
+        "CI is a point. Rewards are the final deterministic evaluation's team episode rewards (eq. 21).",
         "",
         "## Claims of Sec. VI-C",
         "",
-        "Verdicts: *reproduced* (the effect holds with CIs excluding zero, or the claimed percentage lies in "
-        "the CI), *contradicted* (the opposite holds with a CI excluding zero), *not reproduced at this "
-        "budget* (neither), *not run* (no result files). Budgets: seeds x training slots per run; the paper "
-        f"trains {claims.PAPER_BUDGET:,} slots. "
+        "Verdict rules ([docs/statistics.md](statistics.md)): a claim about trained policies is judged only "
+        f"from configurations with at least {stats.MIN_SEEDS} seeds (else *too few seeds*) that pass the "
+        "convergence gate: over the last 20% of the run the mean evaluation curve changes by less than the "
+        "half-width of its last point's t-interval, and the mean final reward is above the strongest scripted "
+        "reference run beside it (else *not converged at this budget*). Past the gate, an effect's decision "
+        "interval is the union of its bootstrap CI and its t-interval: *reproduced* when it excludes zero in "
+        "the claimed direction and contains the claimed size; *contradicted* when it excludes the claimed size "
+        "(or, for a direction alone, lies wholly on the other side of zero); *inconclusive* otherwise; *not "
+        "run*: no result files. Budgets: seeds x training slots per run; the paper trains N_E = "
+        f"{claims.PAPER_BUDGET_EPISODES:,} episodes (its episode length is not given; this project's episodes "
+        "have 100 slots). "
         "Readings of the paper's wording: rewards are final evaluation rewards; *speed* is the area under the "
         "training curve (the mean training-episode reward over the run); HMCD *best* in energy means the "
-        "lowest energy; the N_M and N_S claims, which depend on the direct path, are checked on the default "
+        "lowest energy; the energy growth with N_M holds for any policy and is judged from the scripted "
+        "references; the N_M and N_S claims, which depend on the direct path, are checked on the default "
         "scenario and with `direct_blockage_db=10` (experiments `*_blocked`); an N_S gain is measured from "
         "the smallest to the largest N_S run (60 -> 100 at the defaults).",
         "",
-        "| claim (paper) | scenario | measured (95% CI) | budget | verdict |",
-        "|---|---|---|---|---|",
-        *(f"| {r.claim} | {r.scenario} | {r.measured} | {r.budget} | **{r.verdict}** |" for r in rows),
+        "| claim (paper) | scenario | measured: value [bootstrap 95% CI], t [t-interval], p | budget | "
+        "convergence gate | verdict |",
+        "|---|---|---|---|---|---|",
+        *(f"| {r.claim} | {r.scenario} | {r.measured} | {r.budget} | {r.gate} | **{r.verdict}** |" for r in rows),
     ]
     figures_dir = docs / "figures"
     for name, experiment in EXPERIMENTS.items():
@@ -431,16 +464,23 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         hours = sum(float(r.get("total_seconds", 0.0)) for r in results[name]) / 3600
         lines += [
             f"{len(results[name])} trials, code {', '.join(commits)}, {hours:.2f} CPU hours in all. "
-            f"Scenario (apart from the swept values): {claims.scenario_label(name, configs)}.",
-            "",
-            *experiment_table(configs),
-            "",
-            "The commands that made these files (rerunning one skips its finished trials):",
-            "",
-            "```",
-            *commands(name, configs),
-            "```",
+            f"Scenario (apart from the swept values): {claims.scenario_label(name, configs)}. "
+            f"Claims and figures use the {reported[name]} seeds.",
         ]
+        for set_name, items in sets[name].items():
+            shown_configs = configs if set_name == reported[name] else claims.configurations(name, items)
+            lines += [
+                "",
+                f"{EVALUATION_SET_TITLES[set_name]} ({len(items)} trials):",
+                "",
+                *experiment_table(shown_configs),
+                "",
+                "The commands that made these files (rerunning one skips its finished trials):",
+                "",
+                "```",
+                *commands(name, shown_configs),
+                "```",
+            ]
         paths = figures(name, configs, figures_dir)
         if name.startswith("convergence"):
             drawn, table = approach(name, configs, figures_dir)
@@ -464,6 +504,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     counts: dict[str, int] = {}
     for row in written["claims"]:
         counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
+    counts = {verdict: counts[verdict] for verdict in verdicts.VERDICTS if verdict in counts}
     print(
         f"wrote {written['markdown']} ({', '.join(f'{n} {v}' for v, n in counts.items())}) and "
         f"{sum(len(v) for v in written['figures'].values())} figures"

@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import parse_overrides
+from experiments.evaluation import EVAL_SEED_BASE
 from experiments.sweep_results import RESULT, finished, other_trials, result_path, sweep_summary
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
@@ -395,6 +396,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--env", nargs="*", default=[], metavar="KEY=VALUE", help="ScenarioConfig overrides")
     parser.add_argument("--param", nargs="*", default=[], metavar="KEY=VALUE", help="zoo hyperparameter overrides")
     parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument(
+        "--eval-seed-start",
+        type=int,
+        default=EVAL_SEED_BASE,
+        help="first env seed of the evaluation episodes (100000: tuning; 200000: held out)",
+    )
     parser.add_argument("--eval-every", type=int, help="slots between curve evaluations (default: a tenth)")
     parser.add_argument("--workers", type=int, help="local CPUs = trials at once (default: all cores)")
     parser.add_argument("--address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
@@ -427,6 +434,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             params=params,
             eval_episodes=args.eval_episodes,
             eval_every=args.eval_every,
+            eval_seed_start=args.eval_seed_start,
         )
     except ValueError as error:
         raise SystemExit(str(error)) from error
@@ -437,6 +445,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "env_kwargs": env_kwargs,
         "params": params,
         "eval_episodes": args.eval_episodes,
+        "eval_seed_start": args.eval_seed_start,
         "checkpoint_every": args.checkpoint_every,
     }
     return run_sweep(

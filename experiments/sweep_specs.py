@@ -33,6 +33,7 @@ from typing import Any
 
 import star_ris_uvaa
 from experiments.algorithms import SWEEP_ALGOS, UNTRAINED
+from experiments.evaluation import EVAL_SEED_BASE
 from experiments.trial import TrialSpec
 
 #: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
@@ -211,11 +212,13 @@ class Experiment:
         params: Mapping[str, Any] | None = None,
         eval_episodes: int = 10,
         eval_every: int | None = None,
+        eval_seed_start: int = EVAL_SEED_BASE,
     ) -> list[TrialSpec]:
         """The trials: every configuration x every seed (untrained policies get ``timesteps = 0``).
 
         :param eval_every: slots between learning-curve evaluations; None: a tenth of the budget (a
             multiple of the episode length), 0: none.
+        :param eval_seed_start: first env seed of the evaluation episodes (:class:`TrialSpec`).
         """
         rows = self.configurations(list(values or self.values), list(algos or self.algos), env_kwargs or {})
         specs = []
@@ -234,6 +237,7 @@ class Experiment:
                         eval_episodes,
                         every if trained else 0,
                         label,
+                        eval_seed_start,
                     )
                 )
         return specs

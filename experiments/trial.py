@@ -39,7 +39,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 import star_ris_uvaa
 from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
 from experiments.cli import parse_overrides
-from experiments.evaluation import COLUMNS, eval_seeds, evaluate
+from experiments.evaluation import COLUMNS, EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
@@ -73,9 +73,12 @@ class TrialSpec:
     :param timesteps: training budget (slots); ignored for untrained policies.
     :param env_kwargs: :class:`~star_ris_uvaa.ScenarioConfig` overrides (the swept scenario value).
     :param hyperparams: overrides of the zoo config (rl_zoo3's ``-params``).
-    :param eval_episodes: episodes of the final deterministic evaluation (seeds ``100000 ..``).
+    :param eval_episodes: episodes of the final deterministic evaluation (env seeds from
+        ``eval_seed_start``); the learning curve's evaluations use the first three of them.
     :param eval_every: slots between learning-curve evaluations (0: none).
     :param label: name of the configuration in tables (default: the algorithm and its overrides).
+    :param eval_seed_start: first env seed of the evaluation episodes: 100000, the tuning episodes (the
+        default), or 200000, the held-out episodes results are reported on (docs/statistics.md).
     """
 
     algo: str
@@ -86,6 +89,7 @@ class TrialSpec:
     eval_episodes: int = 10
     eval_every: int = 0
     label: str = ""
+    eval_seed_start: int = EVAL_SEED_BASE
 
     def __post_init__(self) -> None:
         known = tuple(ALGORITHMS)
@@ -93,6 +97,8 @@ class TrialSpec:
             raise ValueError(f"TrialSpec.algo must be one of {sorted(known)}, got {self.algo!r}")
         if self.timesteps < 0 or self.eval_episodes < 1 or self.eval_every < 0:
             raise ValueError("TrialSpec needs timesteps >= 0, eval_episodes >= 1 and eval_every >= 0")
+        if self.eval_seed_start < 0:
+            raise ValueError(f"TrialSpec.eval_seed_start must be >= 0, got {self.eval_seed_start}")
         if not self.label:
             extra = ",".join(f"{k}={v}" for k, v in {**self.hyperparams, **self.env_kwargs}.items())
             object.__setattr__(self, "label", self.algo + (f"[{extra}]" if extra else ""))
@@ -171,7 +177,7 @@ def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
     :func:`recorded_hyperparams`), so that ``{}`` and the default spelled out are the same trial, and a
     changed default (of the scenario or of a zoo config) is not."""
     wanted = json.loads(json.dumps(asdict(spec)))
-    stored = dict(result.get("spec") or {})
+    stored = {"eval_seed_start": EVAL_SEED_BASE, **(result.get("spec") or {})}  # files from before the field
     overrides = ("env_kwargs", "hyperparams")
     if any(stored.get(key) != value for key, value in wanted.items() if key not in overrides):
         return False
@@ -346,7 +352,7 @@ def run_trial(
     horizon = spec.horizon
     if checkpoint_every < 0 or checkpoint_every % horizon:
         raise ValueError(f"checkpoint_every={checkpoint_every} must be a multiple of the episode length {horizon}")
-    seeds = eval_seeds(spec.eval_episodes)
+    seeds = eval_seeds(spec.eval_episodes, spec.eval_seed_start)
     env_kwargs = dict(spec.env_kwargs)
     metrics = DomainMetricsCallback(keep_history=True)
 
@@ -433,6 +439,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timesteps", type=int, default=6000)
     parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument(
+        "--eval-seed-start",
+        type=int,
+        default=EVAL_SEED_BASE,
+        help="first env seed of the evaluation episodes (100000: tuning; 200000: held out)",
+    )
     parser.add_argument("--eval-every", type=int, default=0, help="slots between learning-curve evaluations")
     parser.add_argument("--param", nargs="*", default=[], help="zoo hyperparameter overrides key=value")
     parser.add_argument("--env", nargs="*", default=[], help="ScenarioConfig overrides key=value")
@@ -453,6 +465,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         args.eval_episodes,
         args.eval_every,
         args.label,
+        args.eval_seed_start,
     )
     result = run_trial(
         spec,

@@ -23,16 +23,36 @@ from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scena
 Truth = Callable[[str, "float | None"], Mapping[str, float]]
 
 
+#: Periodic evaluations per run in the synthetic ``curve``.
+CURVE_POINTS = 10
+
+
+def evaluation_curve(spec: Any, final: float, rng: np.random.Generator, rising: bool) -> list[dict[str, float]]:
+    """The periodic evaluations: a curve that has flattened at ``final`` over the last half of the run, or,
+    with ``rising``, one that climbs linearly to it; each run offset by 2 % of ``final`` (the seed-to-seed
+    spread) plus 0.2 % noise per evaluation."""
+    steps = np.linspace(spec.timesteps / CURVE_POINTS, spec.timesteps, CURVE_POINTS)
+    shape = steps / spec.timesteps if rising else np.minimum(1.0, 2.0 * steps / spec.timesteps)
+    offset = 0.02 * abs(final) * rng.standard_normal()
+    values = final * shape + offset + 0.002 * abs(final) * rng.standard_normal(CURVE_POINTS)
+    return [{"timesteps": float(t), "episode_reward": float(v)} for t, v in zip(steps, values)]
+
+
 def result_file(
-    spec: Any, truth: Mapping[str, float], rng: np.random.Generator, noise: float | Mapping[str, float]
+    spec: Any,
+    truth: Mapping[str, float],
+    rng: np.random.Generator,
+    noise: float | Mapping[str, float],
+    rising: bool = False,
 ) -> dict[str, Any]:
     """One synthetic result: ``episodes`` around ``truth`` (relative noise, per metric where a mapping; 0
-    gives exact values), a training history rising linearly to the final reward."""
+    gives exact values), a training history rising linearly to the final reward, and an evaluation curve
+    (:func:`evaluation_curve`) for a trained spec."""
     spread = noise if isinstance(noise, Mapping) else dict.fromkeys(truth, noise)
     episodes = []
     for index in range(spec.eval_episodes):
         row = {
-            "seed": 100_000 + index,
+            "seed": spec.eval_seed_start + index,
             "qos_rate": 0.8,
             "rate_k_mbps": 1.0,
             "rate_j_mbps": 0.5,
@@ -64,7 +84,7 @@ def result_file(
         "hyperparams": resolved_hyperparams(spec),
         "episodes": episodes,
         "summary": {key: float(np.mean([e[key] for e in episodes])) for key in EPISODE_KEYS},
-        "curve": [],
+        "curve": evaluation_curve(spec, final, rng, rising) if spec.timesteps else [],
         "tracks": {"seed": 100_000, "uav_positions": uavs.tolist(), "user_positions": users.tolist()},
         "history": history,
         "train_seconds": 12.5,
@@ -80,18 +100,23 @@ def write_experiment(
     root: Path,
     name: str,
     truth: Truth,
-    seeds: Sequence[int] = (0, 1, 2),
+    seeds: Sequence[int] = (0, 1, 2, 3, 4),
     timesteps: int = 1000,
     eval_episodes: int = 4,
     noise: float | Mapping[str, float] = 0.02,
+    rising: Sequence[str] = (),
     **spec_kwargs: Any,
 ) -> list[Path]:
-    """Write the result files of experiment ``name`` under ``root``; return their paths."""
+    """Write the result files of experiment ``name`` under ``root``; return their paths.
+
+    :param rising: labels whose evaluation curves still climb at the end (they fail the convergence gate).
+    """
     experiment = EXPERIMENTS[name]
     rng = np.random.default_rng(len(name))
     paths = []
     for spec in experiment.specs(seeds, timesteps, eval_episodes=eval_episodes, **spec_kwargs):
         path = result_path(root, name, spec)
-        write_json_atomically(path, result_file(spec, truth(spec.algo, experiment.value_of(spec)), rng, noise))
+        values = truth(spec.algo, experiment.value_of(spec))
+        write_json_atomically(path, result_file(spec, values, rng, noise, rising=spec.label in rising))
         paths.append(path)
     return paths

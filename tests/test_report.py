@@ -1,9 +1,12 @@
 """docs/results.md and its figures rebuilt from fixture result files (experiments.report, experiments.claims).
 
-The fixtures (tests/result_fixtures.py) are synthetic result files in the sweep's layout whose true means
-are chosen so that each verdict occurs: the paper's convergence ranking and reward gains hold exactly,
-the default-scenario N_M trends hold, the weak-direct-path N_M data contradict the rate claims, Random's
-N_S gain is 20 % instead of the claimed 66.7 %, and several experiments are absent ("not run").
+The fixtures (tests/result_fixtures.py) are synthetic result files in the sweep's layout (5 seeds, evaluation
+curves flat over the second half of each run, every learner above the scripted ``toward_ris``) whose true
+means are chosen so that each verdict occurs: the paper's convergence ranking and reward gains hold
+exactly, the default-scenario N_M trends hold, the weak-direct-path N_M data contradict the rate claims,
+HMCD's energy there equals MASAC's (inconclusive), Random's N_S gain is 20 % instead of the claimed 66.7 %
+(contradicted), ``convergence_penalty`` has no scripted reference (its learners cannot pass the gate), and
+several experiments are absent ("not run").
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 import pytest
 from result_fixtures import write_experiment
 
-from experiments import claims, paper, report, stats
+from experiments import claims, paper, report, stats, verdicts
 
 REWARDS = {
     "hmcd": 225.0,
@@ -25,10 +28,11 @@ REWARDS = {
     "sal": 50.0,
     "random": 20.0,
     "hover": 30.0,
-    "toward_ris": 300.0,
+    "toward_ris": 40.0,
 }
 BASE_RATE = {"hmcd": 3.0, "masac": 2.8, "maddpg": 2.6, "sal": 2.4, "random": 2.0, "hover": 2.2, "toward_ris": 4.0}
 ENERGY = {"hmcd": 10.0, "masac": 11.0, "maddpg": 12.0, "sal": 13.0, "random": 14.0, "hover": 9.0, "toward_ris": 9.5}
+ENERGY_CLAIM = "Total UAV energy grows with N_M (any policy: judged from the scripted references)"
 RIS_GAINS = {**claims.RIS_GAINS, "random": 0.20, "hover": 0.10, "toward_ris": 0.15}
 
 
@@ -78,35 +82,35 @@ def rebuilt(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], P
     return written, docs
 
 
-def verdicts(written: dict[str, Any]) -> dict[tuple[str, str], str]:
+def verdicts_of(written: dict[str, Any]) -> dict[tuple[str, str], str]:
     return {(row["claim"], row["scenario"]): row["verdict"] for row in written["claims"]}
 
 
 def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any], Path]) -> None:
-    found = verdicts(rebuilt[0])
+    found = verdicts_of(rebuilt[0])
     default, blocked = "default", "direct_blockage_db=10"
     penalties = "area_constraint=penalty, separation_constraint=penalty"
     expected = {
-        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", default): claims.REPRODUCED,
-        ("HMCD converges fastest (area under the training curve)", default): claims.REPRODUCED,
-        ("HMCD reward +125% vs MASAC", default): claims.REPRODUCED,
-        ("HMCD reward +200% vs MADDPG", default): claims.REPRODUCED,
-        ("Sum rate grows with N_M (every algorithm)", default): claims.REPRODUCED,
-        ("Total UAV energy grows with N_M (every algorithm)", default): claims.REPRODUCED,
-        ("HMCD has the highest sum rate at every N_M", default): claims.REPRODUCED,
-        ("HMCD has the lowest energy at every N_M", default): claims.REPRODUCED,
-        ("Sum rate grows with N_M (every algorithm)", blocked): claims.CONTRADICTED,
-        ("Total UAV energy grows with N_M (every algorithm)", blocked): claims.REPRODUCED,
-        ("HMCD has the highest sum rate at every N_M", blocked): claims.CONTRADICTED,
-        ("HMCD has the lowest energy at every N_M", blocked): claims.NOT_AT_BUDGET,
-        ("HMCD sum rate +39.3% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
-        ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): claims.REPRODUCED,
-        ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): claims.NOT_AT_BUDGET,
-        ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): claims.NOT_RUN,
-        ("HMCD reward +125% vs MASAC", penalties): claims.NOT_RUN,
-        ("HMCD reward +125% vs MASAC", "separation_constraint=penalty"): claims.NOT_RUN,  # no result files
-        # HMCD > Random holds, but a ranking of five with three not run is not reproduced
-        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", penalties): (claims.NOT_AT_BUDGET),
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", default): verdicts.REPRODUCED,
+        ("HMCD converges fastest (area under the training curve)", default): verdicts.REPRODUCED,
+        ("HMCD reward +125% vs MASAC", default): verdicts.REPRODUCED,
+        ("HMCD reward +200% vs MADDPG", default): verdicts.REPRODUCED,
+        ("Sum rate grows with N_M (every algorithm)", default): verdicts.REPRODUCED,
+        (ENERGY_CLAIM, default): verdicts.REPRODUCED,
+        ("HMCD has the highest sum rate at every N_M", default): verdicts.REPRODUCED,
+        ("HMCD has the lowest energy at every N_M", default): verdicts.REPRODUCED,
+        ("Sum rate grows with N_M (every algorithm)", blocked): verdicts.CONTRADICTED,
+        (ENERGY_CLAIM, blocked): verdicts.REPRODUCED,
+        ("HMCD has the highest sum rate at every N_M", blocked): verdicts.CONTRADICTED,
+        ("HMCD has the lowest energy at every N_M", blocked): verdicts.INCONCLUSIVE,
+        ("HMCD sum rate +39.3% from 60 to 100 STAR-RIS elements", default): verdicts.REPRODUCED,
+        ("SAL sum rate +30.0% from 60 to 100 STAR-RIS elements", default): verdicts.REPRODUCED,
+        ("Random sum rate +66.7% from 60 to 100 STAR-RIS elements", default): verdicts.CONTRADICTED,
+        ("MADDPG sum rate +34.7% from 60 to 100 STAR-RIS elements", blocked): verdicts.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", penalties): verdicts.NOT_RUN,
+        ("HMCD reward +125% vs MASAC", "separation_constraint=penalty"): verdicts.NOT_RUN,  # no result files
+        # no scripted reference was run beside HMCD: it cannot pass the gate
+        ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", penalties): verdicts.NOT_CONVERGED,
     }
     assert {key: found.get(key) for key in expected} == expected
     assert len(found) == 3 * 4 + 2 * 4 + 2 * 5
@@ -115,16 +119,20 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
 def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:
     written, docs = rebuilt
     text = (docs / "results.md").read_text()
-    assert "| claim (paper) | scenario | measured (95% CI) | budget | verdict |" in text
-    assert "3 seeds x 1,000 slots, 4 eval. episodes (paper: 300,000 slots)" in text
+    assert (
+        "| claim (paper) | scenario | measured: value [bootstrap 95% CI], t [t-interval], p | budget | "
+        "convergence gate | verdict |"
+    ) in text
+    assert "5 seeds x 1,000 slots, 4 eval. episodes (paper: 3,000 episodes); tuning seeds | 4 of 4 pass | **reproduced** |" in text
     assert "measured order HMCD > MASAC > MADDPG > SAL > Random" in text
     assert "HMCD reward +125% vs MASAC | default | +125.0% [+125.0, +125.0]" in text
     assert "N_S 60 -> 100: +39.3% [+39.3, +39.3]" in text and "N_M 4 -> 16: HMCD +" in text
     assert "N_M 4: MASAC - HMCD 0.00 [0.00, 0.00]" in text  # lower is better: the rival's excess
-    assert "3 seeds, untrained, 4 eval. episodes" in text
+    assert "5 seeds, untrained, 4 eval. episodes" in text
     for absent in ("lr", "gamma", "ris_size_blocked"):
         assert f"not run (no result files under `{docs.parent / 'results'}/{absent}/`)" in text
-    assert "| hmcd_N_M=16 | 16 | 3 | 1,000 |" in text and "0123456789abcdef" in text
+    assert "| hmcd_N_M=16 | 16 | 5 | 1,000 |" in text and "0123456789abcdef" in text
+    assert "| no scripted reference run |" in text  # convergence_penalty's HMCD: no reference beside it
     names = (
         "convergence",
         "convergence_profiles",
@@ -150,8 +158,8 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
     # the fixture's two UAVs fly from (1500 | 1510, 1400, 75) to (1500 | 1510, 1449, 61), 5.1 m per slot, and end
     # 1 m from the y face toward the STAR-RIS at (1500, 1500, 20): mean distances 114.35 -> 65.82 m
     # they are still flying at the end (drift = speed), 10 m apart
-    assert "| hmcd | 3 | 114.3 -> 65.8 | 5.1 / 5.1 | 2.0 of 2 | 10.0 | 0.0 | 0 (0) |" in text
-    assert "(figures/convergence_approach.png)" in text and "| random | 3 |" not in text.split("Where the")[1][:400]
+    assert "| hmcd | 5 | 114.3 -> 65.8 | 5.1 / 5.1 | 2.0 of 2 | 10.0 | 0.0 | 0 (0) |" in text
+    assert "(figures/convergence_approach.png)" in text and "| random | 5 |" not in text.split("Where the")[1][:400]
 
 
 def test_the_report_is_reproducible(rebuilt: tuple[dict[str, Any], Path], tmp_path: Path) -> None:
@@ -165,7 +173,7 @@ def test_the_report_is_reproducible(rebuilt: tuple[dict[str, Any], Path], tmp_pa
 
 def test_without_result_files_every_claim_is_not_run(tmp_path: Path) -> None:
     written = report.build_report(tmp_path / "results", tmp_path / "docs")
-    assert {row["verdict"] for row in written["claims"]} == {claims.NOT_RUN}
+    assert {row["verdict"] for row in written["claims"]} == {verdicts.NOT_RUN}
     text = (tmp_path / "docs" / "results.md").read_text()
     assert text.count("not run (no result files") == len(report.EXPERIMENTS)
     assert not (tmp_path / "docs" / "figures").exists()
@@ -173,11 +181,64 @@ def test_without_result_files_every_claim_is_not_run(tmp_path: Path) -> None:
 
 def test_a_claim_on_every_algorithm_is_not_reproduced_by_some_of_them(tmp_path: Path) -> None:
     """uav_count with only Random run: its growth with N_M does not make "every algorithm" reproduced."""
-    write_experiment(tmp_path / "results", "uav_count", uav_count, seeds=(0, 1), algos=["random"], values=[4, 16])
+    write_experiment(tmp_path / "results", "uav_count", uav_count, algos=["random"], values=[4, 16])
     written = report.build_report(tmp_path / "results", tmp_path / "docs")
     rows = {row["claim"]: row for row in written["claims"] if row["scenario"] == "default"}
     row = rows["Sum rate grows with N_M (every algorithm)"]
-    assert row["verdict"] == claims.NOT_AT_BUDGET and "not run: HMCD" in row["measured"]
+    assert row["verdict"] == verdicts.INCONCLUSIVE and "not run: HMCD" in row["measured"]
+
+
+def _convergence_rows(root: Path, **kwargs: Any) -> dict[str, claims.ClaimRow]:
+    write_experiment(root, "convergence", kwargs.pop("truth", convergence), **kwargs)
+    configs = claims.configurations("convergence", report.load_results(root)["convergence"])
+    return {row.claim: row for row in claims.convergence_claims(configs)}
+
+
+def test_a_claim_waits_for_runs_that_converged(tmp_path: Path) -> None:
+    """The +125% claim holds exactly in the data, but HMCD's evaluation curve still climbs at the end: the
+    verdict is "not converged at this budget", and the gate cell says which configuration failed and why."""
+    row = _convergence_rows(tmp_path, rising=["hmcd"])["HMCD reward +125% vs MASAC"]
+    assert row.verdict == verdicts.NOT_CONVERGED
+    assert row.gate.startswith("1 of 2 pass; hmcd: still changing (+")
+
+
+def test_a_claim_needs_five_seeds_of_each_configuration(tmp_path: Path) -> None:
+    rows = _convergence_rows(tmp_path, seeds=(0, 1, 2))
+    assert {row.verdict for row in rows.values()} == {verdicts.TOO_FEW_SEEDS}
+    assert "hmcd: n=3 < 5" in rows["HMCD reward +125% vs MASAC"].gate
+
+
+def test_a_learner_below_the_strongest_scripted_reference_has_not_learned(tmp_path: Path) -> None:
+    """toward_ris at 150 passes MASAC (100), MADDPG and SAL: every claim that rests on them waits; HMCD's
+    gate (225 > 150) still passes."""
+
+    def strong_reference(algo: str, value: float | None) -> dict[str, float]:
+        return {**convergence(algo, value), **({"episode_reward": 150.0} if algo == "toward_ris" else {})}
+
+    rows = _convergence_rows(tmp_path, truth=strong_reference, noise=0.0)
+    row = rows["HMCD reward +125% vs MASAC"]
+    assert row.verdict == verdicts.NOT_CONVERGED
+    assert row.gate == "1 of 2 pass; masac: not above toward_ris (100.0 <= 150.0)"
+
+
+def test_held_out_seeds_are_reported_and_tuning_seeds_shown_apart(tmp_path: Path) -> None:
+    """Tuning runs (seeds 0-2 on the episodes from 100000) and held-out runs (seeds 100-104 on the episodes
+    from 200000) of one experiment: the claims rest on the held-out runs alone, and each set has its own
+    table and the command that remakes it."""
+    write_experiment(tmp_path / "results", "convergence", convergence, seeds=(0, 1, 2))
+    write_experiment(tmp_path / "results", "convergence", convergence, seeds=range(100, 105), eval_seed_start=200_000)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("MPLBACKEND", "Agg")
+        patch.setattr(stats, "REPS", 200)
+        written = report.build_report(tmp_path / "results", tmp_path / "docs")
+    rows = {(row["claim"], row["scenario"]): row for row in written["claims"]}
+    row = rows[("HMCD reward +125% vs MASAC", "default")]
+    assert row["verdict"] == verdicts.REPRODUCED and row["budget"].endswith("; held-out seeds")
+    text = (tmp_path / "docs" / "results.md").read_text()
+    assert "Claims and figures use the held-out seeds." in text
+    assert f"{report.EVALUATION_SET_TITLES['held-out']} (35 trials):" in text
+    assert f"{report.EVALUATION_SET_TITLES['tuning']} (21 trials):" in text
+    assert "--seeds 100 101 102 103 104 --timesteps 1000 --eval-every 100 --eval-episodes 4 --eval-seed-start 200000" in text
 
 
 def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
@@ -195,8 +256,8 @@ def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
 def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path) -> None:
     """The scenario label comes from the result files: today's default, a fixed override, or, for a file that
     predates recorded scenarios, the default of its time (eq. 21's penalty), listed apart when mixed."""
-    write_experiment(tmp_path, "convergence", convergence, algos=["hmcd", "random"])
-    write_experiment(tmp_path, "uav_count_blocked", uav_count_blocked, algos=["random"])
+    write_experiment(tmp_path, "convergence", convergence, seeds=(0, 1, 2), algos=["hmcd", "random"])
+    write_experiment(tmp_path, "uav_count_blocked", uav_count_blocked, seeds=(0, 1, 2), algos=["random"])
     configs = {name: claims.configurations(name, items) for name, items in report.load_results(tmp_path).items()}
     assert claims.scenario_label("convergence", configs["convergence"]) == "default"
     assert claims.scenario_label("uav_count_blocked", configs["uav_count_blocked"]) == "direct_blockage_db=10"
@@ -223,7 +284,7 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
 def test_the_commands_spell_out_a_zoo_value_that_has_changed_since_the_files(tmp_path: Path) -> None:
     """A file trained before a zoo config gained a key (HMCD's eq. 29 ramp, ``velocity_transition_fraction``)
     is remade by the command that sets the earlier value with ``--param``; today's files need no flag."""
-    write_experiment(tmp_path, "convergence", convergence, algos=["hmcd", "masac"])
+    write_experiment(tmp_path, "convergence", convergence, seeds=(0, 1, 2), algos=["hmcd", "masac"])
     configs = claims.configurations("convergence", report.load_results(tmp_path)["convergence"])
     hmcd = next(c for c in configs if c.algo == "hmcd")
     plain = "python -m experiments.sweep convergence --algos hmcd masac --seeds 0 1 2 --timesteps 1000 --eval-every 100"

@@ -1,27 +1,32 @@
-"""experiments.stats (rliable) against scipy on synthetic data.
+"""experiments.stats against scipy, against theory, and on the committed case where the unit matters.
 
-The point estimates must agree exactly (IQM = scipy's 25 % trimmed mean). The CIs are Monte-Carlo
-estimates of the same percentile-bootstrap quantiles, drawn from independent generators here, so they
-agree up to Monte-Carlo error. With B resamples, the 2.5 % quantile of a bootstrap distribution of
-spread s_b is estimated with a std of sqrt(0.025 * 0.975 / B) / phi(1.96) * s_b = 0.019 s_b for
-B = 20,000, and the difference of two independent estimates has a std of 0.027 s_b. The data below have
-s_b <= 0.25 (the mean of 20 unit normals: 0.22; the gain of two means: about 0.25), so the tolerance,
-0.03 on each bound, is at least 4.5 of those standard deviations, and 3-5 % of the CI widths.
+The t-intervals and Welch's test are closed forms: they must equal scipy's to float precision. The
+bootstrap CIs are Monte-Carlo estimates of the same percentile-bootstrap quantiles as scipy's, drawn from
+independent generators, so they agree up to Monte-Carlo error: with B resamples the 2.5 % quantile of a
+bootstrap distribution of spread s_b has a std of sqrt(0.025 * 0.975 / B) / phi(1.96) * s_b = 0.019 s_b for
+B = 20,000, and the difference of two independent estimates a std of 0.027 s_b. The data below have
+s_b <= 0.25, so the tolerance, 0.03 on each bound, is at least 4.5 of those standard deviations.
+
+Coverage: over K simulated experiments a 95 % interval's coverage is binomial, std sqrt(0.95 * 0.05 / K)
+= 0.0049 for K = 2,000; the tolerance 0.02 is four of those.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import scipy.stats
-from rliable import metrics
+from rliable import library, metrics
 
 from experiments import stats
 
 REPS = 20_000
 TOLERANCE = 0.03
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def scipy_ci(samples: tuple[np.ndarray, ...], statistic: Any) -> tuple[float, float]:
@@ -51,37 +56,78 @@ def test_iqm_is_the_25_percent_trimmed_mean(rng: np.random.Generator) -> None:
     for size in (1, 2, 3, 4, 9, 35):  # the direct IQM is rliable's aggregate_iqm
         values = rng.normal(size=size)
         assert stats.iqm(values) == pytest.approx(float(metrics.aggregate_iqm(values)), rel=1e-12)
-    result = stats.interval(scores, reps=100)
-    assert result["iqm"] == pytest.approx(stats.iqm(scores), rel=1e-12)
-    assert result["mean"] == pytest.approx(float(scores.mean()), rel=1e-12)
-    assert (result["runs"], result["tasks"]) == (7, 5)
 
 
-def test_one_task_ci_matches_scipy_bootstrap(rng: np.random.Generator) -> None:
-    scores = rng.normal(0.0, 1.0, size=20)
-    result = stats.interval(scores, reps=REPS, seed=3)
+def test_the_seed_is_the_unit_episodes_are_averaged_within_it(rng: np.random.Generator) -> None:
+    """Seeds far apart, episodes close to their seed's mean: the interval is over the 4 seed means (n = 4),
+    equal to scipy's t-interval of them, and much wider than the old computation that passed the (seeds x
+    episodes) matrix to rliable as (runs x tasks), resampling seeds within each episode."""
+    seed_effect = np.array([-30.0, -5.0, 10.0, 40.0])
+    scores = 400.0 + seed_effect[:, None] + rng.normal(0.0, 2.0, size=(4, 10))
+    result = stats.interval(scores, reps=REPS)
+    means = scores.mean(axis=1)
+    assert result["n"] == 4 and result["values"] == pytest.approx(means.tolist(), rel=1e-12)
+    assert result["mean"] == pytest.approx(means.mean(), rel=1e-12)
+    assert result["std"] == pytest.approx(float(np.std(means, ddof=1)), rel=1e-12)
+    low, high = scipy.stats.ttest_1samp(means, 0.0).confidence_interval(0.95)
+    assert (result["t_low"], result["t_high"]) == pytest.approx((low, high), rel=1e-12)
+    with stats._seeded(0):
+        _, old = library.get_interval_estimates({"x": scores}, lambda x: np.array([np.mean(x)]), reps=2000)
+    old_width = float(old["x"][1, 0] - old["x"][0, 0])
+    assert result["t_high"] - result["t_low"] > 5 * old_width
+    assert result["mean_high"] - result["mean_low"] > 2 * old_width
+
+
+def test_the_bootstrap_over_seeds_matches_scipy(rng: np.random.Generator) -> None:
+    units = rng.normal(0.0, 1.0, size=20)
+    result = stats.interval(units, reps=REPS, seed=3)
     for key, statistic in (("mean", pooled_mean), ("iqm", pooled_iqm)):
-        low, high = scipy_ci((scores,), statistic)
+        low, high = scipy_ci((units,), statistic)
         assert result[f"{key}_low"] == pytest.approx(low, abs=TOLERANCE)
         assert result[f"{key}_high"] == pytest.approx(high, abs=TOLERANCE)
         assert high - low > 0.6
 
 
-def test_stratified_ci_resamples_runs_within_each_task_as_scipy_does_per_sample(rng: np.random.Generator) -> None:
-    """rliable's stratified bootstrap = scipy's multi-sample bootstrap, one sample (stratum) per task column."""
-    scores = rng.normal(0.0, 1.0, size=(12, 3)) + np.array([0.0, 5.0, -3.0])
-    result = stats.interval(scores, reps=REPS, seed=4)
-    columns = tuple(scores[:, task] for task in range(scores.shape[1]))
-    for key, statistic in (("mean", pooled_mean), ("iqm", pooled_iqm)):
-        low, high = scipy_ci(columns, statistic)
-        assert result[f"{key}_low"] == pytest.approx(low, abs=TOLERANCE)
-        assert result[f"{key}_high"] == pytest.approx(high, abs=TOLERANCE)
-    # an iid bootstrap over all 36 values would be wider: the task offsets are not resampled
-    iid_low, iid_high = scipy_ci((scores.ravel(),), pooled_mean)
-    assert result["mean_high"] - result["mean_low"] < 0.8 * (iid_high - iid_low)
+def test_the_committed_hmcd_runs_give_the_interval_over_their_three_seeds() -> None:
+    """The known case: HMCD's three 50,000-slot seeds (results/convergence) score 411.06, 409.34 and 393.71;
+    their t-interval is [380.96, 428.45] (the interval over episodes-as-tasks was [397.9, 411.2])."""
+    files = sorted((ROOT / "results" / "convergence" / "hmcd").glob("seed_*/result.json"))
+    results = [json.loads(path.read_text()) for path in files]
+    result = stats.interval(stats.units(results, "episode_reward"))
+    assert result["n"] == 3
+    assert result["values"] == pytest.approx([411.0594, 409.3416, 393.7124], abs=1e-3)
+    assert (result["t_low"], result["t_high"]) == pytest.approx((380.961, 428.448), abs=1e-3)
 
 
-def test_relative_gain_ci_matches_scipy_two_sample_bootstrap(rng: np.random.Generator) -> None:
+def test_welch_matches_scipy_and_the_gain_interval_covers(rng: np.random.Generator) -> None:
+    a, b = rng.normal(3.0, 1.0, size=6), rng.normal(2.0, 0.5, size=5)
+    test = stats.welch(a, b)
+    reference = scipy.stats.ttest_ind(a, b, equal_var=False)
+    assert test["p"] == pytest.approx(float(reference.pvalue), rel=1e-10)
+    ci = reference.confidence_interval(0.95)
+    assert (test["low"], test["high"]) == pytest.approx((ci.low, ci.high), rel=1e-10)
+    result = stats.difference_interval(a, b, stats.absolute_difference, reps=200)
+    assert (result["t_low"], result["t_high"]) == pytest.approx((ci.low, ci.high), rel=1e-10)
+    assert result["p"] == pytest.approx(float(reference.pvalue), rel=1e-10)
+    assert (result["n_a"], result["n_b"]) == (6, 5)
+
+
+def test_t_intervals_cover_at_their_level(rng: np.random.Generator) -> None:
+    """5 seeds whose means spread with sd 10 around 400 (plus 10 episodes of sd 30 each): the t-interval of
+    the mean covers 400 in 95 % of 2,000 experiments; the delta-method gain interval of two such
+    configurations (true gain 0.1) covers it in about 95 % too (it is approximate: tolerance 0.03)."""
+    experiments = 2000
+    seeds = 400.0 + rng.normal(0.0, 10.0, size=(experiments, 5))
+    scores = seeds[:, :, None] + rng.normal(0.0, 30.0, size=(experiments, 5, 10))
+    means = scores.mean(axis=2)
+    covered = [low <= 400.0 <= high for low, high in (stats.t_interval(row) for row in means)]
+    assert np.mean(covered) == pytest.approx(0.95, abs=0.02)
+    other = 440.0 + rng.normal(0.0, 10.0, size=(experiments, 5))
+    gains = [stats.gain_t_interval(x, y) for x, y in zip(other, seeds)]
+    assert np.mean([low <= 0.1 <= high for low, high in gains]) == pytest.approx(0.95, abs=0.03)
+
+
+def test_relative_gain_bootstrap_matches_scipy_two_sample_bootstrap(rng: np.random.Generator) -> None:
     a, b = rng.normal(3.0, 1.0, size=15), rng.normal(2.0, 1.0, size=10)
     result = stats.difference_interval(a, b, reps=REPS)
     assert result["value"] == pytest.approx(a.mean() / b.mean() - 1.0, rel=1e-12)
@@ -90,9 +136,9 @@ def test_relative_gain_ci_matches_scipy_two_sample_bootstrap(rng: np.random.Gene
         return (np.mean(x, axis=axis) - np.mean(y, axis=axis)) / np.abs(np.mean(y, axis=axis))
 
     low, high = scipy_ci((a, b), gain)
-    # the gain's bootstrap spread is about 0.25, a ratio's std; 0.03 is still over 4 MC standard deviations
     assert result["low"] == pytest.approx(low, abs=TOLERANCE)
     assert result["high"] == pytest.approx(high, abs=TOLERANCE)
+    assert result["t_low"] < result["value"] < result["t_high"]
 
 
 def test_bootstrap_is_seeded_and_leaves_the_global_generator_alone(rng: np.random.Generator) -> None:
@@ -104,12 +150,33 @@ def test_bootstrap_is_seeded_and_leaves_the_global_generator_alone(rng: np.rando
     assert stats.interval(scores, reps=200, seed=1) != first
     after = np.random.get_state()  # noqa: NPY002
     assert all(np.array_equal(x, y) for x, y in zip(state, after))
-    single = stats.interval(scores[:1], reps=200)  # one seed: nothing to resample
-    assert single["mean_low"] == single["mean"] == single["mean_high"]
+    single = stats.interval(scores[:1], reps=200)  # one seed: nothing to resample, no t-interval
+    assert single["mean_low"] == single["mean"] == single["mean_high"] and single["n"] == 1
+    assert np.isnan(single["t_low"]) and np.isnan(single["t_high"])
 
 
-def test_performance_profile_is_the_fraction_above_each_threshold(rng: np.random.Generator) -> None:
-    scores = {"a": rng.normal(0.0, 1.0, size=(5, 4)), "b": rng.normal(1.0, 1.0, size=(5, 4))}
+def test_bad_scores_are_refused() -> None:
+    with pytest.raises(ValueError, match="no scores"):
+        stats.interval(np.zeros(0))
+    with pytest.raises(ValueError, match="finite"):
+        stats.interval(np.array([1.0, np.nan, 2.0]))
+    with pytest.raises(ValueError, match="shape"):
+        stats.interval(np.zeros((2, 2, 2)))
+    with pytest.raises(ValueError, match="unit must be one of"):
+        stats.units([], "episode_reward", unit="episodes")
+
+
+def test_units_are_seeds_or_episodes() -> None:
+    results = [
+        {"episodes": [{"seed": 1, "r": 1.0}, {"seed": 2, "r": 3.0}, {"seed": 3, "r": 5.0}]},
+        {"episodes": [{"seed": 2, "r": 7.0}, {"seed": 1, "r": 5.0}]},  # env seed 3 missing: cut everywhere
+    ]
+    np.testing.assert_allclose(stats.units(results, "r"), [2.0, 6.0])
+    np.testing.assert_allclose(stats.units(results, "r", unit="episode"), [3.0, 5.0])
+
+
+def test_performance_profile_is_the_fraction_of_seeds_above_each_threshold(rng: np.random.Generator) -> None:
+    scores = {"a": rng.normal(0.0, 1.0, size=8), "b": rng.normal(1.0, 1.0, size=8)}
     result = stats.performance_profiles(scores, n_taus=11, reps=200)
     taus = np.asarray(result["tau"])
     assert taus[0] == min(v.min() for v in scores.values()) and taus[-1] == max(v.max() for v in scores.values())

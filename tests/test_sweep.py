@@ -158,9 +158,9 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     def truth(algo: str, value: float | None) -> dict[str, float]:
         return {"episode_reward": {"hmcd": 300.0, "random": 150.0}[algo], "rate_mbps": 4.0, "energy_kj": 120.0}
 
-    write_experiment(tmp_path, "convergence", truth, algos=["hmcd"])  # the learners' command
+    write_experiment(tmp_path, "convergence", truth, seeds=(0, 1, 2), algos=["hmcd"])  # the learners' command
     references = EXPERIMENTS["convergence"].specs([0, 1, 2], 1000, eval_episodes=4, algos=["random"])
-    write_experiment(tmp_path, "convergence", truth, algos=["random"])
+    write_experiment(tmp_path, "convergence", truth, seeds=(0, 1, 2), algos=["random"])
     learners_settings, references_settings = {"argv": ["convergence", "--algos", "hmcd"]}, {"argv": ["random"]}
     first = sweep.sweep_summary(tmp_path, "convergence", references[:1], "tune/a", learners_settings)
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(first))

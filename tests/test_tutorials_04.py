@@ -27,8 +27,9 @@ EXPECTED = [
     "python -m experiments.sweep convergence --quick --seeds 0 1 --algos hmcd random hover --workers 2",
     "hmcd_seed0: finished, evaluation reward",
     "convergence: 6/6 trials finished",
-    "hmcd                     2 x 10",
+    "hmcd" + " " * 18 + "2 ",  # n seeds
     "HMCD vs Random, relative gain of the mean reward:",
+    ", Welch p = ",
     "30 claims, 1 checked by these result files:",
     "| Convergence ranking (final reward)",
     "## convergence (Fig. 2(c))",
@@ -67,7 +68,7 @@ def _check_output(text: str, parent: Path) -> None:
     assert (folder / "docs" / "results.md").is_file() and (folder / "docs" / "figures" / "convergence.png").is_file()
     assert load_episode(folder / "episodes" / "episode_0000.npz").n_slots == 20
     assert re.search(
-        r"\| Convergence ranking .*\| \*\*(contradicted|reproduced|not reproduced at this budget)\*\* \|", text
+        r"\| Convergence ranking .*\| \*\*too few seeds\*\* \|", text  # two seeds: not judged
     )
 
 

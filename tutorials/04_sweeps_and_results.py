@@ -134,26 +134,27 @@ print("trials:", [(t["run_name"], t["status"]) for t in summary["trials"]])
 #
 # ## 3. Aggregate with `experiments.stats`
 #
-# A configuration's scores are a (seeds x evaluation episodes) matrix; the point estimates are the
-# interquartile mean (IQM) and the mean, the 95 % CIs rliable's stratified bootstrap over seeds (seeded,
-# so the same files give the same numbers). With two seeds the CIs are wide; the scripted `hover` policy
-# is deterministic, so its CI collapses.
+# The unit of evidence is the training seed: each seed's evaluation episodes are averaged within it, and
+# the point estimates (mean, interquartile mean) and 95 % CIs are over those per-seed scores: rliable's
+# bootstrap over seeds (seeded, so the same files give the same numbers) and Student's t-interval beside
+# it. With two seeds the intervals are wide (the t-interval with one degree of freedom very wide); the
+# scripted `hover` policy is deterministic, so its seeds agree and its CI collapses. Differences give
+# Welch's p-value.
 
 # %%
 results = report.load_results(RESULTS)["convergence"]
 scores = {}
-print(f"{'configuration':<14} {'seeds x episodes':>16} {'reward IQM [95% CI]':>26} {'reward mean [95% CI]':>26}")
+print(f"{'configuration':<14} {'n seeds':>8} {'reward mean [bootstrap CI]':>28} {'t-interval':>20}")
 for label, items in stats.group_results(results).items():
-    scores[label] = stats.score_matrix(items, "episode_reward")
+    scores[label] = stats.units(items, "episode_reward")
     ci = stats.interval(scores[label])
-    shape = f"{ci['runs']} x {ci['tasks']}"
-    iqm = f"{ci['iqm']:.2f} [{ci['iqm_low']:.2f}, {ci['iqm_high']:.2f}]"
     mean = f"{ci['mean']:.2f} [{ci['mean_low']:.2f}, {ci['mean_high']:.2f}]"
-    print(f"{label:<14} {shape:>16} {iqm:>26} {mean:>26}")
+    t_interval = f"[{ci['t_low']:.2f}, {ci['t_high']:.2f}]"
+    print(f"{label:<14} {ci['n']:>8} {mean:>28} {t_interval:>20}")
 gain = stats.difference_interval(scores["hmcd"], scores["random"])
 print(
     "HMCD vs Random, relative gain of the mean reward:",
-    f"{gain['value']:+.1%} [{gain['low']:+.1%}, {gain['high']:+.1%}]",
+    f"{gain['value']:+.1%} [{gain['low']:+.1%}, {gain['high']:+.1%}], Welch p = {gain['p']:.2g}",
 )
 
 # %% [markdown]
@@ -163,16 +164,18 @@ print(
 # function is `experiments.report.build_report`) writes `DOCS/results.md`: the paper's Sec. VI-C claims
 # beside the measured values and a verdict, then one table per experiment ("not run" where there are no
 # result files), and the figures under `DOCS/figures/`. Only the convergence ranking can be checked with
-# these three configurations; the other claims need MASAC, MADDPG, SAL or the other experiments. After
-# 100 training slots (the paper trains 300,000) HMCD is barely trained and may well score below Random,
-# so the verdict may read *contradicted*: the budget column says why.
+# these three configurations; the other claims need MASAC, MADDPG, SAL or the other experiments. A claim
+# is judged only from at least five seeds per configuration whose learners pass the convergence gate
+# (their evaluation curve has flattened, and they beat the strongest scripted reference): with two seeds
+# of 100 training slots the verdict reads *too few seeds*, and the gate column says what else is missing.
 
 # %%
 written = paper.main(["report", "--results", str(RESULTS), "--docs", str(DOCS)])
 claims = [row for row in written["claims"] if row["verdict"] != "not run"]
 print(f"{len(written['claims'])} claims, {len(claims)} checked by these result files:")
 for row in claims:
-    print(f"| {row['claim']} | {row['scenario']} | {row['measured']} | {row['budget']} | **{row['verdict']}** |")
+    cells = [row["claim"], row["scenario"], row["measured"], row["budget"], row["gate"], f"**{row['verdict']}**"]
+    print("| " + " | ".join(cells) + " |")
 lines = Path(written["markdown"]).read_text().splitlines()
 section = lines[lines.index("## convergence (Fig. 2(c))") :]
 print("\n".join(section[: section.index("", 4)]))  # the heading, the trial count and the table
