@@ -36,6 +36,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from .physics.constants import GRAVITY_MPS2
+
 __all__ = ["FORMAT_VERSION", "Episode", "EpisodeRecorder", "RecordEpisode", "SceneGeometry", "load_episode"]
 
 FORMAT_VERSION = 1
@@ -149,6 +151,26 @@ class Episode:
     @property
     def n_uavs(self) -> int:
         return int(self.uav_positions.shape[1])
+
+    def energy_terms(self) -> dict[str, np.ndarray] | None:
+        """Eq. 15's three terms of every UAV and slot, from the recorded positions, shape ``(T, N)`` each (J).
+
+        ``potential`` is ``m g (z - z_prev)``, ``kinetic`` is ``m (vbar^2 - vbar_prev^2) / 2`` with ``vbar`` the
+        3D speed of the slot's displacement (0 before the first slot), and ``propulsion`` (``P(v) dl``) is
+        ``energy_j`` less the two. The first two are negative where a UAV descends or slows down; a slot whose
+        sum of them outweighs ``P(v) dl`` has a negative energy. None without the scenario's
+        ``uav_mass_kg`` and ``slot_s`` in ``metadata["config"]``.
+        """
+        config = self.metadata.get("config") or {}
+        if "uav_mass_kg" not in config:
+            return None
+        mass, dt = float(config["uav_mass_kg"]), float(self.geometry.slot_s)
+        moved = np.diff(self.uav_positions, axis=0)
+        speed = np.linalg.norm(moved, axis=2) / dt
+        previous = np.vstack([np.zeros((1, self.n_uavs)), speed[:-1]])
+        kinetic = 0.5 * mass * (speed**2 - previous**2)
+        potential = mass * GRAVITY_MPS2 * moved[:, :, 2]
+        return {"propulsion": self.energy_j - kinetic - potential, "kinetic": kinetic, "potential": potential}
 
     def save(self, path: str | Path) -> Path:
         """Write the episode to ``path`` (``.npz`` is appended when missing); returns the path written."""

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 
 from .episode import SceneGeometry
+from .extras import require
+from .render_layout import HEADER, FrameAxes, free_spot
 
 __all__ = ["FRAME_SIZE", "RENDER_FPS", "RENDER_MODES", "SceneFrame", "SceneRenderer", "SceneView", "check_render_mode"]
 
@@ -36,7 +38,8 @@ FRAME_SIZE = (640, 512)
 _WHITE, _GREY, _DARK = (255, 255, 255), (150, 150, 150), (40, 40, 40)
 _BLUE, _ORANGE, _GOLD = (31, 119, 180), (255, 127, 14), (214, 162, 0)
 _LIGHT_BLUE, _LIGHT_ORANGE, _BOX = (222, 235, 247), (254, 230, 206), (245, 245, 245)
-_HEADER = 44
+#: Half size (px) of a UAV disc and of a user square.
+_MARKER = 5
 
 
 def check_render_mode(render_mode: str | None) -> str | None:
@@ -60,39 +63,6 @@ class SceneFrame:
     reflection_split: float | None = None
 
 
-class _Axes:
-    """World (m) to pixel maps of the two panels."""
-
-    def __init__(self, geometry: SceneGeometry, size: tuple[int, int]) -> None:
-        width, height = size
-        regions = np.asarray(geometry.user_regions, dtype=float)
-        low, high, ris = np.asarray(geometry.area_low), np.asarray(geometry.area_high), np.asarray(geometry.ris_center)
-        xs = [low[0], high[0], ris[0], *regions[:, :, 0].ravel()]
-        ys = [low[1], high[1], ris[1], *regions[:, :, 1].ravel()]
-        pad_x, pad_y = 0.06 * (max(xs) - min(xs)), 0.04 * (max(ys) - min(ys))
-        self.x = (min(xs) - pad_x, max(xs) + pad_x)
-        self.y = (min(ys) - pad_y, max(ys) + pad_y)
-        self.z = (-0.08 * max(high[2], ris[2]), 1.12 * max(high[2], ris[2]))
-        span_y, span_x, span_z = (b - a for a, b in (self.y, self.x, self.z))
-        margin, gap = 12, 20
-        self.scale = min((width - 2 * margin) / span_y, (height - _HEADER - margin - gap) / (span_x + span_z))
-        self.left = (width - self.scale * span_y) / 2
-        self.top_panel = (_HEADER, _HEADER + self.scale * span_x)
-        self.side_panel = (self.top_panel[1] + gap, self.top_panel[1] + gap + self.scale * span_z)
-
-    def u(self, y: Any) -> Any:
-        """Horizontal pixel of world y (both panels)."""
-        return self.left + (np.asarray(y) - self.y[0]) * self.scale
-
-    def top(self, x: Any, y: Any) -> tuple[Any, Any]:
-        """Pixel of world (x, y) in the top view."""
-        return self.u(y), self.top_panel[1] - (np.asarray(x) - self.x[0]) * self.scale
-
-    def side(self, y: Any, z: Any) -> tuple[Any, Any]:
-        """Pixel of world (y, z) in the side view."""
-        return self.u(y), self.side_panel[1] - (np.asarray(z) - self.z[0]) * self.scale
-
-
 class _GlyphText:
     """Text from cached glyph masks: one Pillow ``paste`` per string (FreeType layout per frame is slower
     than a whole slot of the simulator). No kerning, which a status line does not need."""
@@ -106,18 +76,19 @@ class _GlyphText:
     def _glyph(self, char: str) -> np.ndarray:
         glyph = self._glyphs.get(char)
         if glyph is None:
-            from PIL import Image, ImageDraw
-
+            image_module, draw_module = require("PIL.Image", "render"), require("PIL.ImageDraw", "render")
             width = max(1, round(self.font.getlength(char)))
-            image = Image.new("L", (width, self.height), 0)
-            ImageDraw.Draw(image).text((0, 0), char, fill=255, font=self.font)
+            image = image_module.new("L", (width, self.height), 0)
+            draw_module.Draw(image).text((0, 0), char, fill=255, font=self.font)
             glyph = self._glyphs[char] = np.asarray(image)
         return glyph
 
-    def paste(self, image: Any, xy: tuple[float, float], text: str, colour: tuple[int, int, int]) -> None:
-        from PIL import Image
+    def width(self, text: str) -> int:
+        """Width of ``text`` in pixels."""
+        return sum(self._glyph(c).shape[1] for c in text)
 
-        mask = Image.fromarray(np.ascontiguousarray(np.concatenate([self._glyph(c) for c in text], axis=1)))
+    def paste(self, image: Any, xy: tuple[float, float], text: str, colour: tuple[int, int, int]) -> None:
+        mask = require("PIL.Image", "render").fromarray(np.ascontiguousarray(np.concatenate([self._glyph(c) for c in text], axis=1)))
         image.paste(colour, (round(xy[0]), round(xy[1])), mask)
 
 
@@ -131,7 +102,7 @@ class SceneRenderer:
 
     def __init__(self, geometry: SceneGeometry, n_uavs: int, size: tuple[int, int] = FRAME_SIZE) -> None:
         self.geometry, self.n_uavs, self.size = geometry, n_uavs, size
-        self._axes = _Axes(geometry, size)
+        self._axes = FrameAxes(geometry, size)
         self._background: Any = None
         self._fonts: Any = None
         self._text: Any = None
@@ -141,25 +112,23 @@ class SceneRenderer:
 
     def _font(self, index: int) -> Any:
         if self._fonts is None:
-            from PIL import ImageFont
-
+            fonts = require("PIL.ImageFont", "render")
             try:
-                self._fonts = (ImageFont.load_default(size=15), ImageFont.load_default(size=12))
+                self._fonts = tuple(fonts.load_default(size=size) for size in (15, 12, 10))
             except TypeError:  # Pillow without FreeType: the bitmap font, one size
-                self._fonts = (ImageFont.load_default(),) * 2
+                self._fonts = (fonts.load_default(),) * 3
         return self._fonts[index]
 
     def _glyph_text(self, index: int) -> _GlyphText:
         if self._text is None:
-            self._text = (_GlyphText(self._font(0)), _GlyphText(self._font(1)))
+            self._text = tuple(_GlyphText(self._font(i)) for i in range(3))
         return self._text[index]
 
     def _draw_background(self) -> Any:
-        from PIL import Image, ImageDraw
-
+        """The static part: boxes, regions, ground, the STAR-RIS plane, panel titles, ticks, scale bar, legend."""
         g, a = self.geometry, self._axes
-        image = Image.new("RGB", self.size, _WHITE)
-        draw = ImageDraw.Draw(image)
+        image = require("PIL.Image", "render").new("RGB", self.size, _WHITE)
+        draw = require("PIL.ImageDraw", "render").Draw(image)
         (u0, v0), (u1, v1) = a.top(g.area_low[0], g.area_low[1]), a.top(g.area_high[0], g.area_high[1])
         (s0, w0), (s1, w1) = a.side(g.area_low[1], g.area_low[2]), a.side(g.area_high[1], g.area_high[2])
         boxes = ([min(u0, u1), min(v0, v1), max(u0, u1), max(v0, v1)], [s0, min(w0, w1), s1, max(w0, w1)])
@@ -177,11 +146,56 @@ class SceneRenderer:
         ris_u = a.u(g.ris_center[1])
         draw.line([ris_u, a.top_panel[0], ris_u, a.top_panel[1]], fill=(225, 225, 225), width=1)
         draw.line([ris_u, a.side_panel[0], ris_u, ground], fill=(225, 225, 225), width=1)
-        small = self._font(1)
-        draw.text((a.u(a.y[0]) + 2, a.top_panel[0] + 2), "top view (x up, y right)", fill=_GREY, font=small)
-        draw.text((a.u(a.y[0]) + 2, a.side_panel[0] + 2), "side view (z up, y right)", fill=_GREY, font=small)
-        draw.text((ris_u + 4, a.top_panel[0] + 2), "STAR-RIS plane", fill=_GREY, font=small)
+        small = self._glyph_text(1)
+        for panel, name in ((a.top_panel, "top view: x (m) up, y (m) right"), (a.side_panel, "side view: z (m) up")):
+            small.paste(image, (a.u(a.y[0]), panel[0] - small.height), name, _GREY)
+        label = "STAR-RIS plane"
+        small.paste(image, (min(ris_u + 4, self.size[0] - small.width(label) - 2), a.top_panel[0] - small.height), label, _GREY)
+        self._draw_ticks(image, draw)
+        self._draw_footer(image, draw)
         return image
+
+    def _draw_ticks(self, image: Any, draw: Any) -> None:
+        """Tick marks and labels (m): y under the side view, x left of the top view, z left of the side view."""
+        a, tiny = self._axes, self._glyph_text(2)
+        left = a.u(a.y[0])
+        ticks = a.ticks()
+        for value, u in ticks["y"]:
+            draw.line([u, a.side_panel[1], u, a.side_panel[1] + 3], fill=_DARK)
+            text = f"{value:g}"
+            tiny.paste(image, (u - tiny.width(text) / 2, a.tick_row), text, _DARK)
+        for name in ("x", "z"):
+            for value, v in ticks[name]:
+                draw.line([left - 3, v, left, v], fill=_DARK)
+                text = f"{value:g}"
+                tiny.paste(image, (left - 5 - tiny.width(text), v - tiny.height / 2), text, _DARK)
+
+    def _draw_footer(self, image: Any, draw: Any) -> None:
+        """The metre scale bar, then a legend of the markers and beams."""
+        a, tiny = self._axes, self._glyph_text(2)
+        u0, u1, v, metres = a.scale_bar()
+        draw.line([u0, v, u1, v], fill=_DARK, width=2)
+        for u in (u0, u1):
+            draw.line([u, v - 4, u, v + 4], fill=_DARK, width=1)
+        text = f"{metres:g} m"
+        tiny.paste(image, (u1 + 5, v - tiny.height / 2), text, _DARK)
+        u = u1 + 5 + tiny.width(text) + 18
+        r = _MARKER - 1
+        entries = (
+            ("disc", (60, 160, 60), "UAV (darker: larger I_m)"),
+            ("square", _BLUE, "K: reflected"),
+            ("square", _ORANGE, "J: transmitted"),
+            ("line", _GOLD, "beam"),
+        )
+        for shape, colour, name in entries:
+            if shape == "disc":
+                draw.ellipse([u, v - r, u + 2 * r, v + r], fill=colour, outline=_DARK)
+            elif shape == "square":
+                draw.rectangle([u, v - r, u + 2 * r, v + r], fill=colour, outline=_DARK)
+            else:
+                draw.line([u, v, u + 2 * r, v], fill=colour, width=3)
+            tiny.paste(image, (u + 2 * r + 4, v - tiny.height / 2), name, _DARK)
+            u += 2 * r + 4 + tiny.width(name) + 14
 
     def pixels(self, position: Any) -> tuple[tuple[int, int], tuple[int, int]]:
         """Where the world point ``(x, y, z)`` (m) appears: ``(column, row)`` in the top and in the side view."""
@@ -189,15 +203,39 @@ class SceneRenderer:
         (u0, v0), (u1, v1) = self._axes.top(x, y), self._axes.side(y, z)
         return (round(u0), round(v0)), (round(u1), round(v1))
 
+    @property
+    def axes(self) -> FrameAxes:
+        """The world-to-pixel maps, ticks and scale bar of the frames."""
+        return self._axes
+
+    def boxes(self, scene: SceneFrame) -> dict[str, np.ndarray]:
+        """Pixel boxes (left, top, right, bottom) of ``scene``'s markers (UAVs and users in both views and the
+        STAR-RIS bars, ``(M, 4)``) and of the user labels K, J (top then side view, ``(4, 4)``), placed beside
+        their squares where no marker is."""
+        a, g = self._axes, self.geometry
+        uavs, users = np.asarray(scene.uav_positions, dtype=float), np.asarray(scene.user_positions, dtype=float)
+        centres = np.concatenate(
+            [np.column_stack(a.top(uavs[:, 0], uavs[:, 1])), np.column_stack(a.side(uavs[:, 1], uavs[:, 2]))]
+        )
+        user_top = np.column_stack(a.top(users[:, 0], users[:, 1]))
+        user_side = np.column_stack(a.side(users[:, 1], np.zeros(len(users))))
+        centres = np.concatenate([centres, user_top, user_side])
+        markers = np.column_stack([centres - _MARKER, centres + _MARKER])
+        markers = np.concatenate([markers, self._ris_boxes()])
+        text = self._glyph_text(1)
+        labels = [
+            free_spot((u, v), (text.width(name), text.height), markers)
+            for (u, v), name in zip(np.concatenate([user_top, user_side]), "KJKJ")
+        ]
+        return {"markers": markers, "labels": np.array(labels)}
+
     def frame(self, scene: SceneFrame) -> np.ndarray:
         """The frame of ``scene``, shape ``(height, width, 3)``, uint8."""
-        from PIL import ImageDraw
-
         if self._background is None:
             self._background = self._draw_background()
         g, a = self.geometry, self._axes
         image = self._background.copy()
-        draw = ImageDraw.Draw(image)
+        draw = require("PIL.ImageDraw", "render").Draw(image)
         uavs, users = np.asarray(scene.uav_positions, dtype=float), np.asarray(scene.user_positions, dtype=float)
         split = 0.5 if scene.reflection_split is None else float(np.clip(scene.reflection_split, 0.0, 1.0))
         ris = np.asarray(g.ris_center, dtype=float)
@@ -213,29 +251,39 @@ class SceneRenderer:
                 draw.line([*hub, *project(*point)], fill=colour, width=max(1, round(1 + 7 * share)))
         self._draw_ris(draw, split)
         weights = np.ones(len(uavs)) if scene.excitation is None else np.nan_to_num(scene.excitation, nan=1.0)
+        r = _MARKER
         for (x, y, z), weight in zip(uavs, weights):
             shade = int(200 - 170 * float(np.clip(weight, 0.0, 1.0)))
             fill = (shade, 150 + shade // 4, shade)
             for u, v in (a.top(x, y), a.side(y, z)):
-                draw.ellipse([u - 5, v - 5, u + 5, v + 5], fill=fill, outline=_DARK)
-        for (x, y), colour, name in zip(users, (_BLUE, _ORANGE), "KJ"):
+                draw.ellipse([u - r, v - r, u + r, v + r], fill=fill, outline=_DARK)
+        for (x, y), colour in zip(users, (_BLUE, _ORANGE)):
             for u, v in (a.top(x, y), a.side(y, 0.0)):
-                draw.rectangle([u - 5, v - 5, u + 5, v + 5], fill=colour, outline=_DARK)
-                self._glyph_text(1).paste(image, (u + 7, v - 8), name, colour)
+                draw.rectangle([u - r, v - r, u + r, v + r], fill=colour, outline=_DARK)
+        for box, name, colour in zip(self.boxes(scene)["labels"], "KJKJ", (_BLUE, _ORANGE) * 2):
+            draw.rectangle([box[0] - 1, box[1], box[2], box[3] - 1], fill=_WHITE)
+            self._glyph_text(1).paste(image, (box[0], box[1]), name, colour)
         self._draw_header(image, scene, split)
         return np.asarray(image)
+
+    def _ris_extent(self) -> tuple[float, tuple[tuple[float, float], tuple[float, float]]]:
+        """Column of the STAR-RIS bars and their (top, bottom) rows in the top and the side view (px)."""
+        g, a = self.geometry, self._axes
+        ris = g.ris_center
+        half_w, half_h = max(g.ris_size[0] / 2, 12.0 / a.scale), max(g.ris_size[1] / 2, 12.0 / a.scale)
+        top = (float(a.top(ris[0] + half_w, 0)[1]), float(a.top(ris[0] - half_w, 0)[1]))
+        side = (float(a.side(0, ris[2] + half_h)[1]), float(a.side(0, ris[2] - half_h)[1]))
+        return float(a.u(ris[1])), (top, side)
+
+    def _ris_boxes(self) -> np.ndarray:
+        u, rows = self._ris_extent()
+        return np.array([[u - 7, v0, u + 6, v1] for v0, v1 in rows])
 
     def _draw_ris(self, draw: Any, split: float) -> None:
         """The STAR-RIS as a bar (at least 24 px long): its reflecting face (toward K) filled in proportion to
         ``a^R``, its transmitting face (toward J) to ``a^T = 1 - a^R``."""
-        g, a = self.geometry, self._axes
-        ris = g.ris_center
-        half_w, half_h = max(g.ris_size[0] / 2, 12.0 / a.scale), max(g.ris_size[1] / 2, 12.0 / a.scale)
-        u = a.u(ris[1])
-        for v0, v1 in (
-            (a.top(ris[0] + half_w, 0)[1], a.top(ris[0] - half_w, 0)[1]),
-            (a.side(0, ris[2] + half_h)[1], a.side(0, ris[2] - half_h)[1]),
-        ):
+        u, rows = self._ris_extent()
+        for v0, v1 in rows:
             draw.rectangle([u - 7, v0, u + 6, v1], fill=_WHITE, outline=_DARK)
             draw.rectangle([u - 6, v1 - (v1 - v0) * split, u - 1, v1], fill=_BLUE)
             draw.rectangle([u, v1 - (v1 - v0) * (1.0 - split), u + 5, v1], fill=_ORANGE)
@@ -259,8 +307,7 @@ class SceneRenderer:
 
 
 def _interactive_backend() -> bool:
-    import matplotlib
-
+    matplotlib = require("matplotlib", "render")
     backend = str(matplotlib.get_backend()).lower()
     try:
         from matplotlib.backends import BackendFilter, backend_registry
@@ -327,7 +374,7 @@ class SceneView:
         return None
 
     def _show(self, frame: np.ndarray) -> None:
-        import matplotlib.pyplot as plt
+        plt = require("matplotlib.pyplot", "render")
 
         if not _interactive_backend():
             if not self._warned:
