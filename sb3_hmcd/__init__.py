@@ -4,6 +4,8 @@
 registration (:mod:`sb3_hmcd.zoo`), the experiments and the benchmarks read it.
 """
 
+from importlib import metadata
+
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
@@ -14,7 +16,10 @@ from sb3_hmcd.masac import MASAC
 from sb3_hmcd.random_agent import RandomAgent
 from sb3_hmcd.sal import SAL
 
-__version__ = "0.1.0"
+try:
+    __version__ = metadata.version("sb3-hmcd")
+except metadata.PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"
 
 #: Algorithm name (rl_zoo3's ``--algo``, lower case) -> class.
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {

@@ -264,3 +264,38 @@ def test_licence_citation_and_changelog_agree_with_the_metadata() -> None:
     assert paper["title"] == PAPER_TITLE and paper["authors"][0]["family-names"] == "Liang"
     changelog = (ROOT / "CHANGELOG.md").read_text()
     assert "## [Unreleased]" in changelog and f"## [{root['version']}]" in changelog
+
+
+def test_both_packages_carry_their_pyproject_version() -> None:
+    import sb3_hmcd
+    import star_ris_uvaa
+
+    root = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    envs = tomllib.loads((ROOT / "envs" / "pyproject.toml").read_text())["project"]["version"]
+    assert sb3_hmcd.__version__ == root
+    assert star_ris_uvaa.__version__ == envs == root
+
+
+def test_the_gymnasium_env_follows_the_conventions() -> None:
+    """``metadata["name"]`` is the id; the episode length is ``horizon`` (the env truncates), and a
+    ``max_episode_steps`` that would disagree with it is refused at ``make``, naming the fix."""
+    import gymnasium
+    import numpy as np
+
+    import star_ris_uvaa
+
+    assert star_ris_uvaa.StarRisUvaaEnv.metadata["name"] == star_ris_uvaa.ENV_ID == "StarRisUvaa-v0"
+    assert gymnasium.spec(star_ris_uvaa.ENV_ID).max_episode_steps is None
+    tiny = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3}
+    for kwargs in ({"horizon": 7}, {"horizon": 7, "max_episode_steps": 7}):
+        env = gymnasium.make(star_ris_uvaa.ENV_ID, **tiny, **kwargs)
+        env.reset(seed=0)
+        truncated, steps = False, 0
+        while not truncated:
+            _, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            steps += 1
+            assert not terminated
+        assert steps == 7, kwargs
+    with pytest.raises(ValueError, match=r"max_episode_steps=200: .* horizon=100 .* pass horizon=200"):
+        gymnasium.make(star_ris_uvaa.ENV_ID, max_episode_steps=200)
+    assert gymnasium.make(star_ris_uvaa.ENV_ID, **tiny, max_episode_steps=-1).spec.max_episode_steps is None

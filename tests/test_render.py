@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import pickle
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -277,3 +278,82 @@ def test_render_benchmark_reports_the_ratio(capsys: pytest.CaptureFixture[str]) 
     assert result["frames_per_env_step"] == pytest.approx(result["frames_per_s"] / result["env_steps_per_s"])
     assert 0.0 < result["frames_share_of_recording"] < 1.0
     assert "frames per env step" in capsys.readouterr().out
+
+
+def _dark(pixels: np.ndarray) -> np.ndarray:
+    return pixels.reshape(-1, 3).astype(int).sum(axis=1) < 3 * 120
+
+
+def test_the_scale_bar_is_as_long_as_its_metres() -> None:
+    renderer = _renderer()
+    frame = renderer.frame(_scene())
+    left, right, row, metres = renderer.axes.scale_bar()
+    ris = np.asarray(renderer.geometry.ris_center)
+    (u0, _), _ = renderer.pixels(ris)
+    (u1, _), _ = renderer.pixels(ris + np.array([0.0, metres, 0.0]))
+    assert right - left == pytest.approx(u1 - u0, abs=1.0)  # the bar is `metres` long on the map's own scale
+    assert 40 <= right - left <= 160
+    bar = frame[round(row), round(left) + 2 : round(right) - 1]
+    assert _dark(bar).all(), "the bar is drawn"
+    white = np.full_like(bar, 255)
+    assert np.any(bar != white)
+
+
+def test_ticks_are_where_their_metres_are() -> None:
+    renderer = _renderer()
+    frame = renderer.frame(_scene())
+    axes, ticks = renderer.axes, renderer.axes.ticks()
+    assert len(ticks["y"]) >= 3 and len(ticks["x"]) >= 3 and len(ticks["z"]) >= 3
+    ground = renderer.geometry.area_low
+    for value, column in ticks["y"]:
+        assert column == pytest.approx(renderer.pixels((ground[0], value, 0.0))[1][0], abs=0.5)
+        row = round(axes.side_panel[1])
+        below = frame[row + 1 : row + 4, round(column) - 1 : round(column) + 2]
+        assert _dark(below).any(), value
+    for value, row in ticks["x"]:
+        assert row == pytest.approx(renderer.pixels((value, axes.y[0], 0.0))[0][1], abs=0.5)
+    for value, row in ticks["z"]:
+        assert row == pytest.approx(renderer.pixels((0.0, axes.y[0], value))[1][1], abs=0.5)
+        mark = frame[round(row) - 1 : round(row) + 2, round(axes.u(axes.y[0])) - 3 : round(axes.u(axes.y[0]))]
+        assert _dark(mark).any(), value
+    steps = np.diff([v for v, _ in ticks["y"]])
+    assert np.allclose(steps, steps[0])
+
+
+def test_labels_are_never_under_a_marker() -> None:
+    renderer = _renderer()
+    users = np.array([[1500.0, 1450.0], [1500.0, 1560.0]])
+    # a UAV right where K's label would go first (to the right of its square, in the top view)
+    (u, _), _ = renderer.pixels((users[0, 0], users[0, 1], 0.0))
+    crowd = [users[0, 0], users[0, 1] + 14.0 / renderer.axes.scale, 70.0]
+    scene = _scene(uav_positions=np.array([crowd, [1530.0, 1430.0, 85.0]]), user_positions=users)
+    boxes = renderer.boxes(scene)
+    assert boxes["labels"].shape == (4, 4)
+    for label in boxes["labels"]:
+        assert not _overlap(label, boxes["markers"]).any(), (label, boxes["markers"])
+    assert boxes["labels"][0][0] < u, "K's label moved off the UAV to another side"
+    frame = renderer.frame(scene)
+    left, top, right, bottom = np.round(boxes["labels"][0]).astype(int)
+    patch = frame[top:bottom, left:right].reshape(-1, 3).astype(int)
+    assert np.sum((patch[:, 2] > 150) & (patch[:, 0] < 100)) > 3, "the blue K is drawn in its box"
+
+
+def _overlap(box: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    return (boxes[:, 0] < box[2]) & (box[0] < boxes[:, 2]) & (boxes[:, 1] < box[3]) & (box[1] < boxes[:, 3])
+
+
+def test_the_footer_has_a_legend() -> None:
+    renderer = _renderer()
+    frame = renderer.frame(_scene())
+    _, right, row, _ = renderer.axes.scale_bar()
+    strip = frame[round(row) - 5 : round(row) + 6, round(right) + 40 :].reshape(-1, 3).astype(int)
+    assert np.sum((strip[:, 2] > 150) & (strip[:, 0] < 80)) > 20  # the blue square of K
+    assert np.sum((strip[:, 0] > 200) & (strip[:, 2] < 80)) > 20  # the orange square of J
+
+
+def test_a_missing_pillow_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    for module in ("PIL", "PIL.Image", "PIL.ImageDraw", "PIL.ImageFont"):
+        monkeypatch.setitem(sys.modules, module, None)
+    with pytest.raises(ModuleNotFoundError, match=r'pip install "\./envs\[render\]"') as error:
+        _renderer().frame(_scene())
+    assert "no module named 'PIL'" in str(error.value) and error.value.name.startswith("PIL")

@@ -20,7 +20,9 @@ import pytest
 
 import star_ris_uvaa
 from star_ris_uvaa.episode import FORMAT_VERSION, Episode, EpisodeRecorder, RecordEpisode, SceneGeometry
-from star_ris_uvaa.view import DIV_ID, episode_figure, write_episode_html
+from star_ris_uvaa.physics.energy import RotorcraftParameters, propulsion_power
+from star_ris_uvaa.scripted import make_scripted_policy
+from star_ris_uvaa.view import DIV_ID, episode_figure, episodes_figure, main, write_episode_html, write_episodes_html
 
 TINY: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 12}
 CHROMIUM = Path("/usr/bin/chromium")
@@ -36,13 +38,16 @@ CHROMIUM_ARGS = [
 ]
 
 
-def _record(folder: Path, seed: int = 0, **scenario: Any) -> Path:
-    env = RecordEpisode(gymnasium.make(star_ris_uvaa.ENV_ID, **{**TINY, **scenario}), folder, label="random")
+def _record(folder: Path, seed: int = 0, policy: str = "random", **scenario: Any) -> Path:
+    """One episode of ``policy`` (``"random"`` or a scripted policy's name) saved in ``folder``."""
+    env = RecordEpisode(gymnasium.make(star_ris_uvaa.ENV_ID, **{**TINY, **scenario}), folder, policy, label=policy)
+    scripted = None if policy == "random" else make_scripted_policy(policy, env)
     env.action_space.seed(seed)
-    env.reset(seed=seed)
+    observation, _ = env.reset(seed=seed)
     done = False
     while not done:
-        *_, terminated, truncated, _ = env.step(env.action_space.sample())
+        action = env.action_space.sample() if scripted is None else scripted.predict(observation)[0]
+        observation, _, terminated, truncated, _ = env.step(action)
         done = terminated or truncated
     (path,) = env.saved
     return path
@@ -51,6 +56,12 @@ def _record(folder: Path, seed: int = 0, **scenario: Any) -> Path:
 @pytest.fixture(scope="module")
 def episode_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _record(tmp_path_factory.mktemp("episodes"))
+
+
+@pytest.fixture(scope="module")
+def scripted_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The same seed as :func:`episode_file`, flown by the scripted ``toward_ris`` policy."""
+    return _record(tmp_path_factory.mktemp("scripted"), policy="toward_ris")
 
 
 def test_record_episode_saves_what_the_env_did(tmp_path: Path) -> None:
@@ -144,7 +155,7 @@ def test_the_figure_has_a_frame_and_a_slider_step_per_slot(episode_file: Path) -
     assert [frame.name for frame in figure.frames] == [str(t) for t in range(episode.n_slots + 1)]
     steps = figure.layout.sliders[0].steps
     assert [list(step.args[0]) for step in steps] == [[str(t)] for t in range(episode.n_slots + 1)]
-    uavs_index = figure.layout.meta["dynamic_traces"][0]
+    uavs_index = figure.layout.meta["episodes"][0]["scene"][0]
     for t in (0, 5, episode.n_slots):
         frame = figure.frames[t]
         uavs = frame.data[frame.traces.index(uavs_index)]
@@ -181,6 +192,127 @@ def test_view_command_writes_a_standalone_page(tmp_path: Path, episode_file: Pat
     assert len(html) > 1_000_000  # plotly.js itself
 
 
+def test_energy_terms_are_eq_15_from_the_recorded_positions(episode_file: Path) -> None:
+    """propulsion = P(v) dl with v the recorded horizontal speed; a slot is negative exactly where the descent
+    and slow-down terms outweigh it."""
+    episode = Episode.load(episode_file)
+    terms = episode.energy_terms()
+    assert terms is not None
+    dt = episode.geometry.slot_s
+    horizontal = np.linalg.norm(np.diff(episode.uav_positions, axis=0)[:, :, :2], axis=2) / dt
+    expected = propulsion_power(horizontal, RotorcraftParameters()) * dt
+    np.testing.assert_allclose(terms["propulsion"], expected, rtol=1e-9)
+    assert np.all(terms["propulsion"] > 0)
+    negative = episode.energy_j < 0
+    assert negative.any(), "a random episode has descending or slowing UAVs"
+    np.testing.assert_array_equal(negative, terms["kinetic"] + terms["potential"] < -terms["propulsion"])
+    assert np.all(terms["kinetic"][negative] + terms["potential"][negative] < 0)
+    without_mass = Episode(**{**vars(episode), "metadata": {}})
+    assert without_mass.energy_terms() is None
+
+
+def test_tracks_are_coloured_per_uav_and_show_the_excitation(episode_file: Path) -> None:
+    episode = Episode.load(episode_file)
+    figure = episode_figure(episode)
+    tracks = [trace for trace in figure.data if str(trace.name).startswith("UAV ") and trace.type == "scatter3d"]
+    assert [t.name for t in tracks] == [f"UAV {m}" for m in range(episode.n_uavs)]
+    assert len({t.line.color for t in tracks}) == episode.n_uavs
+    for m, track in enumerate(tracks):
+        sizes = np.asarray(track.marker.size)[1:]
+        order = np.argsort(episode.excitation[:, m])
+        assert np.all(np.diff(sizes[order]) >= 0) and sizes.max() > sizes.min()  # larger I_m, larger marker
+        data = np.asarray(track.customdata, dtype=object)
+        np.testing.assert_allclose(data[1:, 1].astype(float), episode.excitation[:, m])
+        np.testing.assert_allclose(data[1:, 2].astype(float), episode.energy_j[:, m])
+        assert "kinetic" in track.hovertemplate and "potential" in track.hovertemplate
+    (excitation_map,) = [trace for trace in figure.data if trace.type == "heatmap"]
+    np.testing.assert_array_equal(np.asarray(excitation_map.z), episode.excitation.T)
+
+
+def test_the_energy_plot_says_why_it_can_be_negative(episode_file: Path) -> None:
+    episode = Episode.load(episode_file)
+    figure = episode_figure(episode)
+    (energy,) = [trace for trace in figure.data if trace.name == "energy"]
+    terms = episode.energy_terms()
+    assert terms is not None
+    data = np.asarray(energy.customdata, dtype=float)
+    np.testing.assert_allclose(data[:, :3].sum(axis=1), episode.energy_j.sum(axis=1) / 1e3, rtol=1e-9)
+    np.testing.assert_allclose(data[:, 2], terms["potential"].sum(axis=1) / 1e3)
+    np.testing.assert_array_equal(data[:, 3], (episode.energy_j < 0).sum(axis=1))
+    (note,) = [a for a in figure.layout.annotations if a.hovertext]
+    assert "descent" in note.hovertext and "slow-down" in note.hovertext and "P(v) dl" in note.hovertext
+
+
+def test_the_split_has_a_colour_scale(episode_file: Path) -> None:
+    figure = episode_figure(Episode.load(episode_file))
+    (split,) = [trace for trace in figure.data if trace.name == "split"]
+    assert split.marker.showscale and split.marker.cmin == 0.0 and split.marker.cmax == 1.0
+    assert split.marker.colorbar.title.text == "a^R"
+    assert [c[1] for c in split.marker.colorscale] == ["#ff7f0e", "#1f77b4"]  # the STAR-RIS surface colours
+
+
+def test_several_episodes_are_shown_side_by_side(episode_file: Path, scripted_file: Path) -> None:
+    random, scripted = Episode.load(episode_file), Episode.load(scripted_file)
+    figure = episodes_figure([random, scripted], names=["random", "toward_ris"])
+    entries = figure.layout.meta["episodes"]
+    assert [e["name"] for e in entries] == ["random", "toward_ris"]
+    scenes = {figure.data[e["scene"][0]].scene for e in entries}
+    assert scenes == {"scene", "scene2"}
+    for t in (0, 7, random.n_slots):
+        frame = figure.frames[t]
+        for entry, episode in zip(entries, (random, scripted)):
+            uavs = frame.data[frame.traces.index(entry["scene"][0])]
+            np.testing.assert_allclose(np.column_stack([uavs.x, uavs.y, uavs.z]), episode.uav_positions[t])
+    shorter = Episode(**{**vars(scripted), **_first_slots(scripted, 5)})
+    clamped = episodes_figure([random, shorter])
+    last = clamped.frames[-1]
+    uavs = last.data[last.traces.index(clamped.layout.meta["episodes"][1]["scene"][0])]
+    np.testing.assert_allclose(np.column_stack([uavs.x, uavs.y, uavs.z]), shorter.uav_positions[5])
+    with pytest.raises(ValueError, match="names: 1 names for 2 episodes"):
+        episodes_figure([random, scripted], names=["only one"])
+
+
+def _first_slots(episode: Episode, n: int) -> dict[str, Any]:
+    slots = ("rate_bps", "rate_k_bps", "rate_j_bps", "energy_j", "reflection_split", "rewards", "excitation", "qos_met")
+    cut = {name: getattr(episode, name)[:n] for name in slots}
+    return {**cut, "uav_positions": episode.uav_positions[: n + 1], "user_positions": episode.user_positions[: n + 1]}
+
+
+def test_the_command_compares_episodes_and_shares_plotly_js(
+    tmp_path: Path, episode_file: Path, scripted_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = main([str(episode_file), str(scripted_file), "--out", str(tmp_path / "cmp.html"), "--plotlyjs", "directory"])
+    assert out == tmp_path / "cmp.html" and "2 episode(s)" in capsys.readouterr().out
+    html = out.read_text()
+    assert 'src="plotly.min.js"' in html and len(html) < 1_000_000
+    assert (tmp_path / "plotly.min.js").stat().st_size > 1_000_000
+    assert episode_file.name in html and scripted_file.name in html  # the default names
+    cdn = write_episodes_html([episode_file], tmp_path / "cdn.html", plotlyjs="cdn").read_text()
+    assert "cdn.plot.ly" in cdn and len(cdn) < 1_000_000
+    with pytest.raises(ValueError, match="plotlyjs must be one of"):
+        write_episodes_html([episode_file], tmp_path / "x.html", plotlyjs="web")
+    with pytest.raises(SystemExit):
+        main([str(episode_file), str(scripted_file)])
+    assert "several episodes: name the page with --out" in capsys.readouterr().err
+
+
+def test_the_help_is_plain_text() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "star_ris_uvaa.view", "--help"], capture_output=True, text=True, timeout=60, check=True
+    )
+    assert "--plotlyjs {inline,directory,cdn}" in result.stdout
+    assert 'pip install "./envs[view]"' in result.stdout
+    for markup in ("``", ":mod:", ":func:", ":class:"):
+        assert markup not in result.stdout, markup
+
+
+def test_a_missing_plotly_names_the_extra(monkeypatch: pytest.MonkeyPatch, episode_file: Path) -> None:
+    for module in ("plotly", "plotly.graph_objects", "plotly.colors", "plotly.subplots"):
+        monkeypatch.setitem(sys.modules, module, None)
+    with pytest.raises(ModuleNotFoundError, match=r'the HTML episode viewer .* pip install "\./envs\[view\]"'):
+        episode_figure(Episode.load(episode_file))
+
+
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     if not CHROMIUM.is_file() and shutil.which("chromium") is None:
@@ -193,7 +325,7 @@ def browser() -> Iterator[Any]:
             executable_path=executable,
             args=CHROMIUM_ARGS,
             headless=True,
-            viewport={"width": 1400, "height": 800},
+            viewport={"width": 1400, "height": 1250},
         )
         yield context
         context.close()
@@ -201,15 +333,26 @@ def browser() -> Iterator[Any]:
 
 SHOWN = """() => {
     const gd = document.getElementById("episode");
-    const [uavs, , , , , , sumRateNow] = gd.layout.meta.dynamic_traces.map((i) => gd._fullData[i]);
-    return {active: gd._fullLayout.sliders[0].active, title: gd._fullLayout.title.text,
-            uavs: [Array.from(uavs.x), Array.from(uavs.y), Array.from(uavs.z)], marker: Array.from(sumRateNow.x)};
+    return gd.layout.meta.episodes.map((entry) => {
+        const uavs = gd._fullData[entry.scene[0]], sumRateNow = gd._fullData[entry.now[0]];
+        return {uavs: [Array.from(uavs.x), Array.from(uavs.y), Array.from(uavs.z)], marker: Array.from(sumRateNow.x),
+                scene: uavs.scene, active: gd._fullLayout.sliders[0].active, title: gd._fullLayout.title.text};
+    });
+}"""
+BOXES = """() => {
+    const box = (element) => { const r = element.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+    const root = document.getElementById("episode");
+    return {grip: box(root.querySelector(".slider-grip-rect")),
+            buttons: Array.from(root.querySelectorAll(".updatemenu-button")).map(box),
+            colourbars: Array.from(root.querySelectorAll(".colorbar .cbtitle")).map((e) => e.textContent)};
 }"""
 
 
-def test_the_page_replays_the_episode_in_chromium(browser: Any, tmp_path: Path, episode_file: Path) -> None:
-    episode = Episode.load(episode_file)
-    page_file = write_episode_html(episode, tmp_path / "episode.html", title="browser test")
+def _intersect(a: list[float], b: list[float]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _open(browser: Any, page_file: Path) -> tuple[Any, list[str]]:
     page = browser.new_page()
     messages: list[str] = []
     page.on("console", lambda message: messages.append(f"{message.type}: {message.text}"))
@@ -217,18 +360,33 @@ def test_the_page_replays_the_episode_in_chromium(browser: Any, tmp_path: Path, 
     page.goto(page_file.as_uri())
     page.wait_for_selector(f"#{DIV_ID} .slider-rail-rect", timeout=30_000)
     page.wait_for_timeout(500)
-    before = page.evaluate(SHOWN)
+    return page, messages
+
+
+def _click_slot(page: Any, slot: int, n_slots: int) -> None:
+    rail = page.locator(f"#{DIV_ID} .slider-rail-rect").bounding_box()
+    page.mouse.click(rail["x"] + rail["width"] * slot / n_slots, rail["y"] + rail["height"] / 2)
+    page.wait_for_function(f"() => document.getElementById('{DIV_ID}')._fullLayout.sliders[0].active === {slot}")
+    page.wait_for_timeout(500)
+
+
+def test_the_page_replays_the_episode_in_chromium(browser: Any, tmp_path: Path, episode_file: Path) -> None:
+    episode = Episode.load(episode_file)
+    page_file = write_episode_html(episode, tmp_path / "episode.html", title="browser test")
+    page, messages = _open(browser, page_file)
+    (before,) = page.evaluate(SHOWN)
     assert before["active"] == 0 and before["title"].startswith(f"slot 0 / {episode.n_slots}")
     assert before["marker"] == []
     np.testing.assert_allclose(np.transpose(before["uavs"]), episode.uav_positions[0])
+    boxes = page.evaluate(BOXES)
+    assert len(boxes["buttons"]) == 2
+    assert not any(_intersect(boxes["grip"], button) for button in boxes["buttons"]), boxes  # slot 0: handle free
+    assert "a^R" in boxes["colourbars"] and "I_m" in boxes["colourbars"]
     page.screenshot(path=str(tmp_path / "slot_0.png"))
 
-    rail = page.locator(f"#{DIV_ID} .slider-rail-rect").bounding_box()
     target = 8
-    page.mouse.click(rail["x"] + rail["width"] * target / episode.n_slots, rail["y"] + rail["height"] / 2)
-    page.wait_for_function(f"() => document.getElementById('{DIV_ID}')._fullLayout.sliders[0].active === {target}")
-    page.wait_for_timeout(500)
-    after = page.evaluate(SHOWN)
+    _click_slot(page, target, episode.n_slots)
+    (after,) = page.evaluate(SHOWN)
     assert after["title"].startswith(f"slot {target} / {episode.n_slots}: sum rate")
     assert after["marker"] == [target]
     np.testing.assert_allclose(np.transpose(after["uavs"]), episode.uav_positions[target])
@@ -236,6 +394,29 @@ def test_the_page_replays_the_episode_in_chromium(browser: Any, tmp_path: Path, 
     page.screenshot(path=str(screenshot))
     assert screenshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and screenshot.stat().st_size > 20_000
     assert screenshot.read_bytes() != (tmp_path / "slot_0.png").read_bytes()
+    errors = [m for m in messages if m.startswith(("error", "pageerror"))]
+    assert not errors, errors
+    page.close()
+
+
+def test_two_episodes_replay_side_by_side_in_chromium(
+    browser: Any, tmp_path: Path, episode_file: Path, scripted_file: Path
+) -> None:
+    episodes = [Episode.load(episode_file), Episode.load(scripted_file)]
+    page_file = write_episodes_html(episodes, tmp_path / "cmp.html", names=["random", "toward_ris"])
+    page, messages = _open(browser, page_file)
+    shown = page.evaluate(SHOWN)
+    assert [s["scene"] for s in shown] == ["scene", "scene2"]
+    assert page.locator(f"#{DIV_ID} .gl-container").count() >= 1
+    for entry, episode in zip(shown, episodes):
+        np.testing.assert_allclose(np.transpose(entry["uavs"]), episode.uav_positions[0])
+    _click_slot(page, 8, episodes[0].n_slots)
+    for entry, episode in zip(page.evaluate(SHOWN), episodes):
+        assert entry["marker"] == [8]
+        np.testing.assert_allclose(np.transpose(entry["uavs"]), episode.uav_positions[8])
+    assert not np.allclose(episodes[0].uav_positions[8], episodes[1].uav_positions[8])  # two policies, two swarms
+    boxes = page.evaluate(BOXES)
+    assert not any(_intersect(boxes["grip"], button) for button in boxes["buttons"]), boxes
     errors = [m for m in messages if m.startswith(("error", "pageerror"))]
     assert not errors, errors
     page.close()

@@ -113,7 +113,10 @@ model = HMCD(
 )
 callback = DomainMetricsCallback()
 model.learn(TIMESTEPS, callback=callback)
-print(f"{len(callback.history)} training episodes; last: {callback.history[-1] if callback.history else None}")
+last = dict(callback.history[-1]) if callback.history else {}
+# the callback's `out_of_bounds` counts the moves the geofence clipped: the UAVs themselves stay in the box
+last["clipped_moves"] = last.pop("out_of_bounds", 0)
+print(f"{len(callback.history)} training episodes; last: {last}")
 
 # %% [markdown]
 # ## 4. Evaluate against the random baseline

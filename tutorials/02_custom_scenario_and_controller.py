@@ -193,6 +193,8 @@ for name in ["atso", "cophase", "fixed", "random", "maxmin"]:
 # `render_mode="rgb_array"` gives a frame per slot (what `RecordVideo` records); `RecordEpisode` saves
 # the episode, and `write_episode_html` (or `python -m star_ris_uvaa.view FILE.npz`) turns it into a
 # self-contained interactive page: 3D tracks, the STAR-RIS split, a slot slider and the rate plots.
+# Several files make one page that shows them side by side (two controllers or policies on the same seed):
+# `python -m star_ris_uvaa.view a.npz b.npz --out compare.html` (`--plotlyjs directory` keeps pages small).
 
 # %%
 env = RecordEpisode(

@@ -8,9 +8,9 @@ takes the :class:`ScenarioConfig` fields and ``render_mode`` (None, ``"rgb_array
 
 from __future__ import annotations
 
+from importlib import metadata
 from typing import Any
 
-import gymnasium
 from pettingzoo import AECEnv
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
@@ -18,10 +18,34 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 from .centralised import StarRisUvaaEnv
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
+from .registration import register
 
-__all__ = ["ENV_ID", "ScenarioConfig", "StarRisUvaaEnv", "StarRisUvaaParallelEnv", "env", "parallel_env", "raw_env"]
+__all__ = [
+    "ENV_ID",
+    "ScenarioConfig",
+    "StarRisUvaaEnv",
+    "StarRisUvaaParallelEnv",
+    "__version__",
+    "env",
+    "parallel_env",
+    "raw_env",
+]
 
-ENV_ID = "StarRisUvaa-v0"
+#: The Gymnasium id of :class:`StarRisUvaaEnv` (its ``metadata["name"]``); versions in docs/config.md.
+ENV_ID: str = StarRisUvaaEnv.metadata["name"]
+
+
+def _version() -> str:
+    """The installed distribution's version: ``star-ris-uvaa`` (``envs/``) or ``sb3-hmcd`` (the repository)."""
+    for distribution in ("star-ris-uvaa", "sb3-hmcd"):
+        try:
+            return metadata.version(distribution)
+        except metadata.PackageNotFoundError:
+            continue
+    return "0+unknown"
+
+
+__version__ = _version()
 
 
 def parallel_env(**config: Any) -> StarRisUvaaParallelEnv:
@@ -39,5 +63,4 @@ def env(**config: Any) -> AECEnv:
     return OrderEnforcingWrapper(raw_env(**config))
 
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="star_ris_uvaa.centralised:StarRisUvaaEnv")
+register(ENV_ID)

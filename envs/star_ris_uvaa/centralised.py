@@ -41,8 +41,20 @@ processes can share a folder); ``python -m star_ris_uvaa.view FILE`` turns a fil
 ``--env-kwargs record_episodes:"'episodes'"`` (``python -m sb3_hmcd.enjoy``) record what they run.
 ``recorded_episodes`` lists the files written.
 
-Everything else (physics, starting state, episode end, arguments) is as in
-:mod:`star_ris_uvaa.parallel_env`; any :class:`~star_ris_uvaa.config.ScenarioConfig` field is a keyword.
+## Episode End
+An episode is ``horizon`` slots (a ScenarioConfig field, default 100) and the env truncates it itself:
+``spec.max_episode_steps`` is None, ``gym.make("StarRisUvaa-v0", horizon=200)`` plays 200 slots, and
+``gym.make(..., max_episode_steps=K)`` is refused unless ``K == horizon`` (:mod:`star_ris_uvaa.registration`).
+
+## Version History
+- v0 (star-ris-uvaa 0.1.0, the first release): the dynamics of this release, whose defaults are the
+  geofence (``area_constraint="geofence"``), the separation hold (``separation_constraint="hold"``) and
+  Cartesian horizontal actions (``horizontal_action="cartesian"``); the paper's literal variants are
+  ScenarioConfig fields. Changes before 0.1.0 were not released and keep v0. From 0.1.0 on, a change of
+  the default dynamics, observations, actions or rewards gets a new id (``StarRisUvaa-v1``).
+
+Everything else (physics, starting state, arguments) is as in :mod:`star_ris_uvaa.parallel_env`; any
+:class:`~star_ris_uvaa.config.ScenarioConfig` field is a keyword.
 """
 
 from __future__ import annotations
@@ -64,7 +76,7 @@ from .validation import checked_seed, real_array
 class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
     """Centralised Gymnasium env over :class:`StarRisUvaaParallelEnv` (registered as ``StarRisUvaa-v0``)."""
 
-    metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}  # noqa: RUF012 (an instance attribute in gymnasium)
+    metadata = {"name": "StarRisUvaa-v0", "render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}  # noqa: RUF012 (an instance attribute in gymnasium)
     agent_action_dim = 4
 
     def __init__(

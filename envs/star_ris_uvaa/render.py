@@ -25,7 +25,7 @@ import numpy as np
 
 from .episode import SceneGeometry
 from .extras import require
-from .render_layout import HEADER, FrameAxes, free_spot
+from .render_layout import FrameAxes, free_spot
 
 __all__ = ["FRAME_SIZE", "RENDER_FPS", "RENDER_MODES", "SceneFrame", "SceneRenderer", "SceneView", "check_render_mode"]
 
@@ -88,7 +88,8 @@ class _GlyphText:
         return sum(self._glyph(c).shape[1] for c in text)
 
     def paste(self, image: Any, xy: tuple[float, float], text: str, colour: tuple[int, int, int]) -> None:
-        mask = require("PIL.Image", "render").fromarray(np.ascontiguousarray(np.concatenate([self._glyph(c) for c in text], axis=1)))
+        glyphs = np.ascontiguousarray(np.concatenate([self._glyph(c) for c in text], axis=1))
+        mask = require("PIL.Image", "render").fromarray(glyphs)
         image.paste(colour, (round(xy[0]), round(xy[1])), mask)
 
 
@@ -150,7 +151,8 @@ class SceneRenderer:
         for panel, name in ((a.top_panel, "top view: x (m) up, y (m) right"), (a.side_panel, "side view: z (m) up")):
             small.paste(image, (a.u(a.y[0]), panel[0] - small.height), name, _GREY)
         label = "STAR-RIS plane"
-        small.paste(image, (min(ris_u + 4, self.size[0] - small.width(label) - 2), a.top_panel[0] - small.height), label, _GREY)
+        where = (min(ris_u + 4, self.size[0] - small.width(label) - 2), a.top_panel[0] - small.height)
+        small.paste(image, where, label, _GREY)
         self._draw_ticks(image, draw)
         self._draw_footer(image, draw)
         return image
@@ -212,7 +214,7 @@ class SceneRenderer:
         """Pixel boxes (left, top, right, bottom) of ``scene``'s markers (UAVs and users in both views and the
         STAR-RIS bars, ``(M, 4)``) and of the user labels K, J (top then side view, ``(4, 4)``), placed beside
         their squares where no marker is."""
-        a, g = self._axes, self.geometry
+        a = self._axes
         uavs, users = np.asarray(scene.uav_positions, dtype=float), np.asarray(scene.user_positions, dtype=float)
         centres = np.concatenate(
             [np.column_stack(a.top(uavs[:, 0], uavs[:, 1])), np.column_stack(a.side(uavs[:, 1], uavs[:, 2]))]

@@ -38,12 +38,10 @@ def nice_step(span: float, pixels: float, min_gap_px: float) -> float:
 def overlaps(box: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     """Which of ``boxes`` (``(M, 4)``: left, top, right, bottom in px) intersect ``box`` (``(4,)``)."""
     boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
-    return (
-        (boxes[:, 0] < box[2]) & (box[0] < boxes[:, 2]) & (boxes[:, 1] < box[3]) & (box[1] < boxes[:, 3])
-    )
+    return (boxes[:, 0] < box[2]) & (box[0] < boxes[:, 2]) & (boxes[:, 1] < box[3]) & (box[1] < boxes[:, 3])
 
 
-def free_spot(anchor: tuple[float, float], size: tuple[float, float], taken: np.ndarray, gap: float = 7.0) -> np.ndarray:
+def free_spot(anchor: tuple[float, float], size: tuple[float, float], taken: np.ndarray, gap: float = 7.0) -> Any:
     """A box of ``size`` (w, h px) beside the marker at ``anchor`` (right, left, above, below, then the diagonals)
     that intersects none of ``taken`` (``(M, 4)``); the first candidate if every one does."""
     (u, v), (w, h) = anchor, size

@@ -72,7 +72,8 @@ def _energy_hover(episode: Episode) -> tuple[np.ndarray, str]:
     if terms is None:
         data = np.column_stack([np.zeros((episode.n_slots, 3)), negative])
     else:
-        data = np.column_stack([terms[k].sum(axis=1) / 1e3 for k in ("propulsion", "kinetic", "potential")] + [negative])
+        sums = [terms[k].sum(axis=1) / 1e3 for k in ("propulsion", "kinetic", "potential")]
+        data = np.column_stack([*sums, negative])
         template += " = P(v)dl %{customdata[0]:.2f} + kinetic %{customdata[1]:+.2f} + potential %{customdata[2]:+.2f}"
     template += f"<br>%{{customdata[3]}} of {episode.n_uavs} UAVs below 0 (a descent or a slow-down, eq. 15)"
     return data, template
@@ -109,7 +110,8 @@ class _Layout:
 
 def _names(episodes: Sequence[Episode], names: Sequence[str] | None) -> list[str]:
     if names is None:
-        names = [str(e.metadata.get("label") or e.metadata.get("policy") or f"episode {i}") for i, e in enumerate(episodes)]
+        meta = [e.metadata for e in episodes]
+        names = [str(m.get("label") or m.get("policy") or f"episode {i}") for i, m in enumerate(meta)]
     if len(names) != len(episodes):
         raise ValueError(f"names: {len(names)} names for {len(episodes)} episodes")
     return list(names)
@@ -122,10 +124,9 @@ def _title(scenes: Sequence[EpisodeScene], t: int, n_slots: int) -> str:
     parts = []
     for scene in scenes:
         ep, i = scene.episode, scene.slot(t) - 1
-        text = (
-            f"sum rate {ep.rate_bps[i] / 1e6:.3f} Mbit/s (K {ep.rate_k_bps[i] / 1e6:.3f}, J {ep.rate_j_bps[i] / 1e6:.3f}), "
-            f"energy {ep.energy_j[i].sum() / 1e3:.2f} kJ, a^R = {ep.reflection_split[i]:.2f}"
-        )
+        rates = f"sum rate {ep.rate_bps[i] / 1e6:.3f} Mbit/s (K {ep.rate_k_bps[i] / 1e6:.3f}, "
+        rates += f"J {ep.rate_j_bps[i] / 1e6:.3f})"
+        text = f"{rates}, energy {ep.energy_j[i].sum() / 1e3:.2f} kJ, a^R = {ep.reflection_split[i]:.2f}"
         parts.append(text if len(scenes) == 1 else f"{scene.label[:24]}: {text}")
     return f"slot {t} / {n_slots}: " + "<br>".join(parts)
 
@@ -180,14 +181,15 @@ def _now_style(layout: _Layout, n_uavs: int) -> list[tuple[dict[str, int], dict[
     """Cell and style of an episode's current-slot markers: one per series, then the line on its I_m map."""
     now = {"mode": "markers", "showlegend": False, "hoverinfo": "skip"}
     marker = {"size": 10, "color": "#d62728", "symbol": "diamond"}
-    styles = [(layout.cell(*SERIES_PANEL[name]), {**now, "name": f"{name} now", "marker": marker}) for name in SERIES_PANEL]
+    styles = [(layout.cell(*SERIES_PANEL[s]), {**now, "name": f"{s} now", "marker": marker}) for s in SERIES_PANEL]
     line = {"mode": "lines", "showlegend": False, "hoverinfo": "skip", "line": {"color": "#d62728", "width": 2}}
     return [*styles, ({"row": 4}, {**line, "name": "I_m now", "y": [-0.5, n_uavs - 0.5]})]
 
 
 def _now_state(scene: EpisodeScene, t: int) -> list[dict[str, Any]]:
     t = scene.slot(t)
-    states = [{"x": [t] if t > 0 else [], "y": [float(v[t - 1])] if t > 0 else []} for v in _series(scene.episode).values()]
+    series = _series(scene.episode).values()
+    states = [{"x": [t] if t > 0 else [], "y": [float(v[t - 1])] if t > 0 else []} for v in series]
     return [*states, {"x": [t, t]}]
 
 
@@ -253,7 +255,9 @@ def episodes_figure(
         return data
 
     figure.frames = [
-        go.Frame(name=str(t), data=frame_data(t), traces=indices, layout={"title": {"text": _title(scenes, t, n_slots)}})
+        go.Frame(
+            name=str(t), data=frame_data(t), traces=indices, layout={"title": {"text": _title(scenes, t, n_slots)}}
+        )
         for t in range(n_slots + 1)
     ]
     _finish_layout(figure, layout, scenes, n_slots, slot, title)

@@ -74,13 +74,14 @@ def _ris_outline(geometry: SceneGeometry) -> tuple[list[float], ...]:
 
 def scene_ranges(episodes: Sequence[Episode]) -> tuple[tuple[float, float], ...]:
     """Axis ranges (m) shared by the scenes: every box, region, STAR-RIS and position, plus a margin."""
-    points = []
+    points: list[np.ndarray] = []
     for episode in episodes:
         g = episode.geometry
         regions = np.asarray(g.user_regions, dtype=float).reshape(-1, 2)
         users = episode.user_positions.reshape(-1, 2)
         points += [episode.uav_positions.reshape(-1, 3), np.column_stack([users, np.zeros(len(users))])]
-        points += [np.column_stack([regions, np.zeros(len(regions))]), [g.area_low, g.area_high, g.ris_center]]
+        corners = np.array([g.area_low, g.area_high, g.ris_center], dtype=float)
+        points += [np.column_stack([regions, np.zeros(len(regions))]), corners]
     stacked = np.concatenate(points)
     low, high = stacked.min(axis=0), stacked.max(axis=0)
     low[2] = 0.0
@@ -99,10 +100,10 @@ def _track_data(episode: Episode) -> tuple[np.ndarray, str]:
     template = "slot %{customdata[0]}<br>I_m %{customdata[1]:.2f}<br>E %{customdata[2]:.0f} J"
     if terms is not None:
         data[1:, :, 3], data[1:, :, 4], data[1:, :, 5] = terms["propulsion"], terms["kinetic"], terms["potential"]
-        template += (
-            " = P(v)dl %{customdata[3]:.0f} + kinetic %{customdata[4]:+.0f} + potential %{customdata[5]:+.0f} J"
-        )
-    return np.where(np.isfinite(data), data, None), template
+        template += " = P(v)dl %{customdata[3]:.0f} + kinetic %{customdata[4]:+.0f} + potential %{customdata[5]:+.0f} J"
+    hover = data.astype(object)
+    hover[~np.isfinite(data)] = None
+    return hover, template
 
 
 class EpisodeScene:
