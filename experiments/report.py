@@ -23,7 +23,6 @@ The bootstrap is seeded, so the same result files give the same document.
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -32,7 +31,7 @@ from typing import Any
 import numpy as np
 
 import star_ris_uvaa
-from experiments import claims, stats
+from experiments import claims, result_files, stats
 from experiments.algorithms import UNTRAINED
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep, plot_trajectories
 from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
@@ -61,13 +60,15 @@ PANELS = {
 
 
 def load_results(root: Path) -> dict[str, list[dict[str, Any]]]:
-    """Experiment name -> its result files (parsed), for every experiment folder under ``root``."""
-    found: dict[str, list[dict[str, Any]]] = {}
-    for name in EXPERIMENTS:
-        files = sorted((root / name).glob("*/seed_*/result.json"))
-        if files:
-            found[name] = [json.loads(path.read_text()) for path in files]
-    return found
+    """Experiment name -> its result files (parsed and checked: :mod:`experiments.result_files`), for every
+    experiment folder under ``root``.
+
+    :raises SystemExit: listing every damaged, foreign, duplicated or inconsistent file, each with its problem.
+    """
+    try:
+        return result_files.load_experiments(root, EXPERIMENTS)
+    except result_files.ResultFileError as error:
+        raise SystemExit(f"the report reads only whole, consistent result files; fix or remove:\n{error}") from error
 
 
 def _curves(configs: Sequence[claims.Config]) -> dict[str, dict[str, Any]]:

@@ -44,7 +44,10 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import parse_overrides
-from experiments.sweep_results import RESULT, finished, other_trials, result_path, sweep_summary
+from experiments.result_files import parse_result
+from experiments.sweep_checks import preflight
+from experiments.sweep_results import RESULT, result_path, scan_trials, sweep_summary
+from experiments.sweep_storage import check_owner, recover_results, sign_owner
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
 
@@ -229,7 +232,7 @@ def copy_result(checkpoint: Any, results: Path, experiment: str) -> Path | None:
     if info.type.name != "File":
         return None
     with checkpoint.filesystem.open_input_stream(path) as stream:
-        result = json.loads(stream.read().decode())
+        result = parse_result(stream.read(), Path(path))
     target = result_path(results, experiment, spec_from_json(result["spec"]))
     write_json_atomically(target, result)
     return target
@@ -275,6 +278,7 @@ def run_sweep(
     settings: Mapping[str, Any] | None = None,
     on_tuner: Callable[[Any], None] | None = None,
     replace: bool = False,
+    trust_storage: bool = False,
 ) -> dict[str, Any]:
     """Run ``specs`` as Tune trials (resuming this sweep's Tune experiment if it exists); write the summary.
 
@@ -290,18 +294,31 @@ def run_sweep(
     :param settings: the command's settings, written to the summary.
     :param replace: retrain and replace result files of other trials found at the specs' paths (otherwise
         they stop the sweep before it starts, with their paths).
-    :return: the summary (also written to ``<results>/<experiment>/summary.json``).
+    :param trust_storage: restore a Tune experiment without checking that this user wrote it
+        (:func:`experiments.sweep_storage.check_owner`).
+    :return: the summary (also written to ``<results>/<experiment>/summary.json``); a trial that did not
+        finish has the status ``failed`` (Tune gave up on it) or ``missing``.
+    :raises SystemExit: for anything :func:`experiments.sweep_checks.preflight` finds, before Ray starts.
     """
     for variable, value in TUNE_ENV.items():
         os.environ.setdefault(variable, value)
     from ray import tune
 
     start = time.perf_counter()
-    for spec in specs:
-        if checkpoint_every % spec.horizon:
-            raise SystemExit(f"--checkpoint-every {checkpoint_every} is not a multiple of the horizon {spec.horizon}")
     results = results.resolve()
-    others = other_trials(results, experiment, specs)
+    storage = storage or str((ROOT / "runs" / "tune").resolve())
+    if "://" not in storage:
+        storage = str(Path(storage).resolve())
+    preflight(
+        specs,
+        results,
+        experiment,
+        storage,
+        checkpoint_every=checkpoint_every,
+        workers=workers,
+        max_failures=max_failures,
+    )
+    todo, others = scan_trials(results, experiment, specs)
     if others and not replace:
         listed = "\n  ".join(str(path) for path in others[:5]) + ("\n  ..." if len(others) > 5 else "")
         raise SystemExit(
@@ -309,20 +326,19 @@ def run_sweep(
             f"hyperparameters under the same label):\n  {listed}\nkeep them with --name <folder> or --results "
             "<root>, or retrain and replace them with --replace"
         )
-    storage = storage or str((ROOT / "runs" / "tune").resolve())
-    if "://" not in storage:
-        storage = str(Path(storage).resolve())
     name = f"{experiment}-{fingerprint(specs)}"
+    path = f"{storage.rstrip('/')}/{name}"
+    failed: list[str] = []
     started = init_ray(address, workers)
     try:
         resources = tune.with_resources(trainable, {"cpu": 1})
-        path = f"{storage.rstrip('/')}/{name}"
         tuner: tune.Tuner | None = None
         if tune.Tuner.can_restore(path):
+            check_owner(path, trust_storage)
             print(f"resuming the sweep {path}", flush=True)
+            recover_results(path, results, experiment, specs)
             tuner = tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)
         else:
-            todo = [spec for spec in specs if not finished(results, experiment, spec)]
             print(
                 f"{experiment}: {len(specs)} trials, {len(specs) - len(todo)} already in {results}; "
                 f"Tune experiment {path}",
@@ -350,6 +366,8 @@ def run_sweep(
                 if todo
                 else None
             )
+            if tuner is not None:
+                sign_owner(path)
         if tuner is not None:
             if on_tuner is not None:
                 on_tuner(tuner)
@@ -358,18 +376,24 @@ def run_sweep(
                 outcome = grid[index]
                 if outcome.checkpoint is not None:
                     copy_result(outcome.checkpoint, results, experiment)
+                if outcome.error is not None:
+                    failed.append(spec_from_json(outcome.config["spec"]).run_name)
+            recover_results(path, results, experiment, specs)
     finally:
         if started:
             import ray
 
             ray.shutdown()
-    summary = sweep_summary(results, experiment, specs, f"{storage.rstrip('/')}/{name}", settings)
+    summary = sweep_summary(results, experiment, specs, path, settings)
     summary["wall_seconds"] = time.perf_counter() - start
-    missing = [t["run_name"] for t in summary["trials"] if t["status"] == "missing"]
+    for trial in summary["trials"]:
+        if trial["status"] == "missing" and trial["run_name"] in failed:
+            trial["status"] = "failed"
+    unfinished = [t["run_name"] for t in summary["trials"] if t["status"] != "finished"]
     write_json_atomically(results / experiment / "summary.json", summary)
     print(
-        f"{experiment}: {len(specs) - len(missing)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
-        + (f"; missing {missing}" if missing else "")
+        f"{experiment}: {len(specs) - len(unfinished)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
+        + (f"; not finished: {unfinished} (failed: {sorted(set(failed) & set(unfinished))})" if unfinished else "")
         + f"\nsummary: {results / experiment / 'summary.json'}"
     )
     return summary
@@ -404,12 +428,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--results", type=Path, default=Path("results"), help="root of the result files")
     parser.add_argument("--name", help="results folder (default: the experiment)")
     parser.add_argument("--replace", action="store_true", help="retrain and replace result files of other trials")
+    parser.add_argument(
+        "--trust-storage",
+        action="store_true",
+        help="restore a Tune experiment of --storage without checking that you wrote it (docs/reliability.md)",
+    )
     parser.add_argument("--wandb-project", help="also log every trial to this wandb project")
     parser.add_argument("--quick", action="store_true", help="tiny scenario and budget (tests)")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """The command line; exits with status 1 (after writing the summary) when any trial did not finish."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     experiment = EXPERIMENTS[args.experiment]
@@ -439,7 +469,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "eval_episodes": args.eval_episodes,
         "checkpoint_every": args.checkpoint_every,
     }
-    return run_sweep(
+    summary = run_sweep(
         args.name or args.experiment,
         specs,
         results=args.results,
@@ -451,7 +481,12 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         wandb_project=args.wandb_project,
         settings=settings,
         replace=args.replace,
+        trust_storage=args.trust_storage,
     )
+    unfinished = [t["run_name"] for t in summary["trials"] if t["status"] != "finished"]
+    if unfinished:
+        raise SystemExit(f"{len(unfinished)} of {len(summary['trials'])} trials did not finish: {unfinished}")
+    return summary
 
 
 if __name__ == "__main__":

@@ -2,7 +2,10 @@
 
 ``<results>/<experiment>/<label>/seed_<s>/result.json`` per trial (:func:`result_path`); a file there of
 another trial (other scenario or hyperparameters under the same label) is never replaced silently
-(:func:`other_trials`); ``<results>/<experiment>/summary.json`` is :func:`sweep_summary`'s.
+(:func:`other_trials`); ``<results>/<experiment>/summary.json`` is :func:`sweep_summary`'s. Every file is
+read through :mod:`experiments.result_files`: a damaged one at a trial's path counts as not there (the trial
+runs again and replaces it, with a warning), and the summary's statistics leave out each file that fails its
+checks, listing it under ``skipped_result_files``.
 """
 
 from __future__ import annotations
@@ -12,10 +15,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from experiments.result_files import RESULT, ResultFileError, load_experiment, read_result, warn
 from experiments.trial import TrialSpec, git_commit, same_trial
 
-#: A trial's result file name.
-RESULT = "result.json"
 #: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
 EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
@@ -28,21 +30,45 @@ def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
     return results / experiment / spec.label / f"seed_{spec.seed}" / RESULT
 
 
+def stored_result(path: Path) -> dict[str, Any] | None:
+    """The checked result file at ``path``; None when there is none, or when it is damaged (with a warning:
+    the trial counts as not run, and its new result replaces the file)."""
+    if not path.is_file():
+        return None
+    try:
+        return read_result(path)
+    except ResultFileError as error:
+        warn(error.problems, "the trial counts as not run and its new result will replace the file")
+        return None
+
+
+def scan_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> tuple[list[TrialSpec], list[Path]]:
+    """Each spec's result file, read once: the specs still to run (no valid file of exactly that spec), and
+    the valid files at the specs' paths that are of other trials (say, made with other ``--env`` or
+    ``--param`` overrides, which do not enter the label, or before a default changed)."""
+    todo, others = [], []
+    for spec in specs:
+        path = result_path(results, experiment, spec)
+        result = stored_result(path)
+        if result is None or not same_trial(result, spec):
+            todo.append(spec)
+            if result is not None:
+                others.append(path)
+    return todo, others
+
+
 def finished(results: Path, experiment: str, spec: TrialSpec) -> bool:
-    """Whether a result file of exactly this spec is already in the results tree."""
-    path = result_path(results, experiment, spec)
-    return path.is_file() and same_trial(json.loads(path.read_text()), spec)
+    """Whether a valid result file of exactly this spec is already in the results tree."""
+    return not scan_trials(results, experiment, [spec])[0]
 
 
 def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> list[Path]:
-    """The result files at the specs' paths that are of other trials (say, made with other ``--env`` or
-    ``--param`` overrides, which do not enter the label, or before a default changed)."""
-    paths = [result_path(results, experiment, spec) for spec in specs]
-    return [
-        path
-        for spec, path in zip(specs, paths, strict=True)
-        if path.is_file() and not finished(results, experiment, spec)
-    ]
+    """The valid result files at the specs' paths that are of other trials (:func:`scan_trials`)."""
+    return scan_trials(results, experiment, specs)[1]
+
+
+def _is_result_of(result: Mapping[str, Any] | None, spec: TrialSpec) -> bool:
+    return result is not None and same_trial(result, spec)
 
 
 def command_key(settings: Mapping[str, Any]) -> str:
@@ -79,12 +105,13 @@ def sweep_summary(
     if (folder / "summary.json").is_file():
         try:
             commands = list(json.loads((folder / "summary.json").read_text()).get("commands", []))
-        except (json.JSONDecodeError, AttributeError):
+        except (OSError, ValueError, AttributeError, TypeError):
             print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
     settings = dict(settings or {})
     key = command_key(settings)
     commands = [command for command in commands if command_key(command) != key] + [settings]
-    files = sorted(folder.glob("*/seed_*/result.json"))
+    loaded = load_experiment(folder, experiment, strict=False)
+    valid = dict(loaded.files)
     found = {id(spec): result_path(results, experiment, spec) for spec in specs}
     return {
         "experiment": experiment,
@@ -98,10 +125,11 @@ def sweep_summary(
                 "label": spec.label,
                 "seed": spec.seed,
                 "result": str(found[id(spec)].relative_to(folder)),
-                "status": "finished" if found[id(spec)].is_file() else "missing",
+                "status": "finished" if _is_result_of(valid.get(found[id(spec)]), spec) else "missing",
             }
             for spec in specs
         ],
-        "result_files": len(files),
-        "statistics": summarise_results(experiment, [json.loads(path.read_text()) for path in files]),
+        "result_files": len(loaded.results),
+        "skipped_result_files": [{"path": str(path), "problem": problem} for path, problem in loaded.problems],
+        "statistics": summarise_results(experiment, loaded.results),
     }

@@ -26,7 +26,7 @@ from typing import Any
 import pytest
 from result_fixtures import write_experiment
 
-from experiments import sweep
+from experiments import sweep, sweep_results
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
     EARLIER_DEFAULTS,
@@ -113,7 +113,7 @@ def test_sweep_paths_names_and_defaults() -> None:
     assert sweep.spec_from_json(json.loads(json.dumps(vars(specs[0]) | {}))) == specs[0]
     assert sweep.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
     assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
-    with pytest.raises(SystemExit, match="not a multiple of the horizon 20"):
+    with pytest.raises(SystemExit, match="not a multiple >= 0 of the horizon 20"):
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
 
 
@@ -126,8 +126,8 @@ def test_a_result_file_of_another_trial_stops_the_sweep_unless_replace(tmp_path:
     (made,) = write_experiment(tmp_path, "convergence", truth, seeds=(0,), algos=["hmcd"])
     same = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"])
     other = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"], params={"tau": 0.01})
-    assert sweep.other_trials(tmp_path, "convergence", same) == []
-    assert sweep.other_trials(tmp_path, "convergence", other) == [made]
+    assert sweep_results.other_trials(tmp_path, "convergence", same) == []
+    assert sweep_results.other_trials(tmp_path, "convergence", other) == [made]
     before = made.read_text()
     with pytest.raises(SystemExit, match=r"(?s)1 result file.*hmcd/seed_0/result.json.*--name.*--replace"):
         sweep.run_sweep("convergence", other, results=tmp_path, storage=str(tmp_path / "tune"))
