@@ -329,12 +329,12 @@ def run_sweep(
     name = f"{experiment}-{fingerprint(specs)}"
     path = f"{storage.rstrip('/')}/{name}"
     failed: list[str] = []
+    check_owner(path, trust_storage)  # before Ray starts: a planted tuner.pkl is never unpickled
     started = init_ray(address, workers)
     try:
         resources = tune.with_resources(trainable, {"cpu": 1})
         tuner: tune.Tuner | None = None
         if tune.Tuner.can_restore(path):
-            check_owner(path, trust_storage)
             print(f"resuming the sweep {path}", flush=True)
             recover_results(path, results, experiment, specs)
             tuner = tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)

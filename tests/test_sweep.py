@@ -66,9 +66,10 @@ def quick_specs(seeds: tuple[int, ...], timesteps: int, algos: tuple[str, ...] =
 
 
 @pytest.fixture(autouse=True)
-def _offline(monkeypatch: pytest.MonkeyPatch) -> None:
+def _offline(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("WANDB_MODE", "offline")
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("SB3_HMCD_SWEEP_KEY", str(tmp_path / "sweep.key"))  # the storage signing key
 
 
 # --------------------------------------------------------------------------- registry
@@ -231,11 +232,16 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     assert (
         reports[-1]["finished"] == 1 and reports[-1]["final_episode_reward"] == reference["summary"]["episode_reward"]
     )
-    # the same command again: the Tune experiment is found finished, no trial runs again
+    # the same command again: the Tune experiment is found finished, no trial runs again; a result file lost
+    # or damaged since is recovered from its trial's final Tune checkpoint
     digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")}
+    lost, damaged = (sweep.result_path(results, "convergence", spec) for spec in specs[:2])
+    lost.unlink()
+    damaged.write_bytes(damaged.read_bytes()[:3000])
     sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)
     again = capsys.readouterr().out
     assert "resuming the sweep" in again and "running" not in again
+    assert f"recovered {lost} from the Tune checkpoint" in again and f"recovered {damaged} from" in again
     assert {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")} == digests
 
 

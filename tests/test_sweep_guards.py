@@ -1,0 +1,124 @@
+"""What the sweep refuses before Ray starts (bad ``--param``, unwritable folders, Tune storage it did not
+write), and its exit status. No trial trains here: each refusal comes in about a second, before ``ray.init``."""
+
+from __future__ import annotations
+
+import json
+import pickle
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from experiments import sweep, sweep_storage
+from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
+
+QUICK = ["convergence", "--quick", "--algos", "hmcd", "--seeds", "0"]
+
+
+@pytest.fixture(autouse=True)
+def _no_ray(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """Ray must not start in these tests; the signing key is the test's own."""
+
+    def refuse(*args: Any, **kwargs: Any) -> bool:
+        raise AssertionError("Ray was started")
+
+    monkeypatch.setattr(sweep, "init_ray", refuse)
+    monkeypatch.setenv(sweep_storage.KEY_VARIABLE, str(tmp_path / "key"))
+
+
+def run(tmp_path: Path, *extra: str) -> Any:
+    return sweep.main([*QUICK, "--results", str(tmp_path / "results"), "--storage", str(tmp_path / "tune"), *extra])
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--param", "nonsense_key=1"], r"hmcd \(hmcd, --param .*nonsense_key=1\): TypeError: .*'nonsense_key'"),
+        (["--param", "batch_size=-5"], r"hmcd \(hmcd, --param .*batch_size=-5.*\): ValueError: `batch_size` must be >= 1"),
+        (["--param", "gamma=1.5"], "`gamma` must lie in \\[0, 1\\], got 1.5"),
+        (["--param", "warmup_policy='nope'"], "warmup_policy must name a scripted policy"),
+        (["--workers", "0"], "--workers must be >= 1, got 0"),
+        (["--max-failures", "-1"], "--max-failures must be >= 0, got -1"),
+        (["--checkpoint-every", "30"], "--checkpoint-every 30 is not a multiple >= 0 of the horizon 20"),
+    ],
+)
+def test_bad_settings_stop_the_sweep_before_ray_starts(tmp_path: Path, flags: list[str], message: str) -> None:
+    with pytest.raises(SystemExit, match=f"(?s)the sweep did not start:.*{message}"):
+        run(tmp_path, *flags)
+    assert not (tmp_path / "tune").exists() or not any((tmp_path / "tune").iterdir())
+
+
+def test_an_unwritable_results_folder_stops_the_sweep_before_training(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(SystemExit, match=f"--results {blocker}/convergence is not writable"):
+        sweep.main([*QUICK, "--results", str(blocker), "--storage", str(tmp_path / "tune")])
+    with pytest.raises(SystemExit, match=f"--storage {blocker}/tune is not writable"):
+        sweep.main([*QUICK, "--results", str(tmp_path / "results"), "--storage", str(blocker / "tune")])
+
+
+def test_the_command_exits_non_zero_when_a_trial_did_not_finish(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    statuses = {"hmcd_seed0": "failed", "hmcd_seed1": "finished", "hmcd_seed2": "missing"}
+
+    def fake(*args: Any, **kwargs: Any) -> dict[str, Any]:
+        return {"trials": [{"run_name": name, "status": status} for name, status in statuses.items()]}
+
+    monkeypatch.setattr(sweep, "run_sweep", fake)
+    with pytest.raises(SystemExit, match=r"^2 of 3 trials did not finish: \['hmcd_seed0', 'hmcd_seed2'\]$"):
+        run(tmp_path)
+    statuses["hmcd_seed0"] = statuses["hmcd_seed2"] = "finished"
+    assert run(tmp_path)["trials"][0]["status"] == "finished"
+
+
+class Planted:
+    """A pickle that, when loaded, writes a marker file (what a stranger's ``tuner.pkl`` could do)."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Path.write_text, (self.marker, "code ran"))
+
+
+def experiment_path(tmp_path: Path) -> Path:
+    specs = EXPERIMENTS["convergence"].specs(
+        [0], 100, algos=["hmcd"], env_kwargs=QUICK_SCENARIO, params=QUICK_PARAMS, eval_episodes=10
+    )
+    return tmp_path / "tune" / f"convergence-{sweep.fingerprint(specs)}"
+
+
+def test_a_planted_tuner_pkl_is_never_unpickled(tmp_path: Path) -> None:
+    folder = experiment_path(tmp_path)
+    folder.mkdir(parents=True)
+    marker = tmp_path / "marker"
+    (folder / "tuner.pkl").write_bytes(pickle.dumps(Planted(marker)))
+    assert not marker.exists()
+    with pytest.raises(SystemExit, match=f"{folder}/tuner.pkl: no sweep_owner.json beside it.*--trust-storage"):
+        run(tmp_path)
+    # a record copied from one of your own sweeps does not sign another tuner.pkl
+    (folder / "sweep_owner.json").write_text(json.dumps({"hmac_sha256": "0" * 64, "user": "someone"}))
+    with pytest.raises(SystemExit, match="was not signed with your key .* or the file changed since"):
+        run(tmp_path)
+    assert not marker.exists()
+
+
+def test_a_signed_tune_experiment_is_accepted_and_a_changed_one_refused(tmp_path: Path) -> None:
+    folder = tmp_path / "tune" / "exp"
+    folder.mkdir(parents=True)
+    (folder / "tuner.pkl").write_bytes(pickle.dumps({"tuner": "state"}))
+    sweep_storage.sign_owner(str(folder))
+    sweep_storage.check_owner(str(folder))  # passes: written and signed by this user
+    record = json.loads((folder / "sweep_owner.json").read_text())
+    assert record["signed"] == "tuner.pkl" and len(record["hmac_sha256"]) == 64
+    assert oct((tmp_path / "key").stat().st_mode & 0o777) == "0o600"
+    (folder / "tuner.pkl").write_bytes(pickle.dumps({"tuner": "changed"}))
+    with pytest.raises(SystemExit, match="or the file changed since"):
+        sweep_storage.check_owner(str(folder))
+    sweep_storage.check_owner(str(folder), trust=True)  # the documented way round, with a warning
+    (tmp_path / "key").write_bytes(b"another user's key" * 2)
+    (folder / "tuner.pkl").write_bytes(pickle.dumps({"tuner": "state"}))
+    with pytest.raises(SystemExit, match="was not signed with your key"):
+        sweep_storage.check_owner(str(folder))
