@@ -6,8 +6,12 @@ each atomically (:func:`~sb3_hmcd.common.model_files.atomic_file`), then a manif
 ``<model stem>.manifest.json`` with the size and SHA-256 of both files. The manifest is the commit record:
 a kill at any moment leaves either a complete, listed pair or no manifest for that checkpoint.
 
-:func:`read_pair` checks a checkpoint against its manifest (a truncated or replaced file is named);
-:func:`newest_complete_pair` picks the newest complete checkpoint of a run folder and says what it skipped;
+:func:`read_pair` checks a checkpoint against its manifest (a truncated or replaced file is named; in a
+folder of this version, one with manifests, a checkpoint without its manifest was never completed and is
+refused); :func:`newest_complete_pair` picks the newest checkpoint of a run folder that passes every check,
+SHA-256 included, and says what it skipped and why (so a damaged newest checkpoint falls back to the one
+before). :class:`PairedCheckpointCallback` saves at the end of the rollout in which the step count reached
+the checkpoint, after SB3 stored that step's transition: a checkpoint at step N holds N transitions.
 :func:`attach_replay_buffer` loads the pair's buffer into the resumed model, checked against the model's
 agent count, spaces and step count, at the configured capacity. Folders of older versions (no manifest)
 pair by file name and are checked when loaded.
@@ -144,12 +148,18 @@ def read_pair(model_path: str | os.PathLike[str], verify_digest: bool = True) ->
     """The checkpoint of ``model_path``, checked against its manifest when it has one.
 
     :param verify_digest: also compare the files' SHA-256 (reads them); sizes are always compared.
-    :raises CheckpointError: for a file that is missing, truncated or changed since the checkpoint.
+    :raises CheckpointError: for a file that is missing, truncated or changed since the checkpoint, and for a
+        checkpoint without its manifest in a folder that has manifests (its save was interrupted).
     """
     path = Path(model_path)
     manifest = manifest_path(path)
-    if not manifest.is_file():  # an older version's checkpoint: pair by file name
-        buffer = replay_buffer_path(path)
+    if not manifest.is_file():
+        if any(path.parent.glob(f"*{MANIFEST_SUFFIX}")):
+            raise CheckpointError(
+                f"{path}: no manifest {manifest.name}, but this folder's checkpoints have one: its save was "
+                "interrupted before the manifest (the commit record) was written, so it is not a complete checkpoint"
+            )
+        buffer = replay_buffer_path(path)  # an older version's checkpoint: pair by file name
         return Pair(path, buffer if buffer.is_file() else None, None, None)
     try:
         record = json.loads(manifest.read_text())
@@ -193,7 +203,7 @@ def newest_complete_pair(folder: str | os.PathLike[str], need_replay_buffer: boo
             skipped.append(f"{path.name}: {error}")
     for _, _, path in sorted(candidates, key=lambda item: (item[0], item[1]), reverse=True):
         try:
-            pair = read_pair(path, verify_digest=False)
+            pair = read_pair(path, verify_digest=True)
         except CheckpointError as error:
             skipped.append(str(error))
             continue
@@ -216,7 +226,7 @@ def _steps_mismatch(model: Any, buffer: Any) -> str | None:
         return None
     if buffer.full:  # an older version's buffer: only a filling one can be checked by its count
         return None
-    stored = buffer.pos * buffer.n_envs  # SB3 checkpoints before storing the step's own transitions
+    stored = buffer.pos * buffer.n_envs  # older checkpoints were taken before the step's own transitions
     if not model.num_timesteps - buffer.n_envs <= stored <= model.num_timesteps:
         return f"it holds {stored} transitions, the model was saved at step {model.num_timesteps}"
     return None
@@ -272,14 +282,26 @@ def attach_replay_buffer(model: Any, pair: Pair, allow_missing: bool = False, tr
 
 class PairedCheckpointCallback(CheckpointCallback):
     """SB3's ``CheckpointCallback`` (same arguments and file names), writing each checkpoint with
-    :func:`save_pair`: buffer, model and manifest, each atomically."""
+    :func:`save_pair`: buffer, model and manifest, each atomically.
+
+    SB3 calls ``on_step`` after a step and before it stores that step's transition; the checkpoint is taken
+    at the end of that rollout instead (with ``train_freq=1``, right after the transition is stored, before
+    the gradient step), so that a checkpoint at step N holds all N transitions.
+    """
+
+    _due = False
 
     def _on_step(self) -> bool:
         if self.n_calls % self.save_freq == 0:
+            self._due = True
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._due:
+            self._due = False
             vec_normalize = self.model.get_vec_normalize_env()
             if self.save_vecnormalize and vec_normalize is not None:
                 vec_normalize.save(self._checkpoint_path("vecnormalize_", extension="pkl"))
             pair = save_pair(self.model, self._checkpoint_path(extension="zip"), self.save_replay_buffer)
             if self.verbose >= 2:
                 print(f"Saving checkpoint {pair.model} (replay buffer: {pair.replay_buffer})")
-        return True

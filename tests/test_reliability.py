@@ -163,7 +163,8 @@ def test_sigkill_while_a_checkpoint_buffer_is_written_then_resume_from_the_folde
     resumed = HMCD.load(tmp_path / RUNS / "StarRisUvaa-v0_2" / "StarRisUvaa-v0.zip")
     assert resumed.num_timesteps == 40
     resumed.load_replay_buffer(tmp_path / RUNS / "StarRisUvaa-v0_2" / "replay_buffer.pkl")
-    assert resumed.replay_buffer.size() == 19 + 20 and resumed.replay_buffer.buffer_size == 1_000_000
+    # the step-20 checkpoint holds its 20 transitions, the resumed run added 20
+    assert resumed.replay_buffer.size() == 20 + 20 and resumed.replay_buffer.buffer_size == 1_000_000
 
 
 def test_truncated_buffers_are_named_and_the_folder_resumes_from_the_newest_complete_pair(run_copy: Path) -> None:
@@ -196,7 +197,8 @@ def test_resume_without_a_buffer_is_an_error_unless_asked_for(run_copy: Path, ca
     (run_copy / "rl_model_replay_buffer_20_steps.pkl").unlink()
     with pytest.raises(CheckpointError, match=r"rl_model_replay_buffer_20_steps\.pkl: missing, but .*manifest"):
         _resume("-i", str(run_copy / "rl_model_20_steps.zip"))
-    (run_copy / "rl_model_20_steps.manifest.json").unlink()  # an older version's checkpoint without a buffer
+    for manifest in run_copy.glob("*.manifest.json"):
+        manifest.unlink()  # an older version's checkpoint without a buffer
     with pytest.raises(CheckpointError, match=r"no replay buffer was saved with this model.*--resume-without-buffer"):
         _resume("-i", str(run_copy / "rl_model_20_steps.zip"))
     assert _runs(Path.cwd()) == [run_copy.name]
@@ -320,7 +322,8 @@ def test_resuming_from_a_damaged_model_leaves_no_run_folder(run_copy: Path) -> N
     _truncate(run_copy / "rl_model_40_steps.zip")
     with pytest.raises(CheckpointError, match=r"rl_model_40_steps\.zip: \d+ bytes, but"):
         _resume("-i", str(run_copy / "rl_model_40_steps.zip"))
-    (run_copy / "rl_model_40_steps.manifest.json").unlink()
+    for manifest in run_copy.glob("*.manifest.json"):
+        manifest.unlink()  # an older version's folder: the model itself is checked
     with pytest.raises(ModelFileError, match=r"rl_model_40_steps\.zip: not a zip archive"):
         _resume("-i", str(run_copy / "rl_model_40_steps.zip"))
     assert _runs(Path.cwd()) == [run_copy.name]
@@ -388,6 +391,40 @@ def test_read_pair_verifies_the_manifest(run_copy: Path) -> None:
     (run_copy / "rl_model_40_steps.manifest.json").write_text("{")
     with pytest.raises(CheckpointError, match="damaged manifest"):
         read_pair(run_copy / "rl_model_40_steps.zip")
+
+
+def test_a_checkpoint_at_step_n_holds_n_transitions(finished_run: Path) -> None:
+    for steps in (20, 40):
+        model = HMCD.load(finished_run / f"rl_model_{steps}_steps.zip")
+        model.load_replay_buffer(finished_run / f"rl_model_replay_buffer_{steps}_steps.pkl")
+        assert model.num_timesteps == steps and model.replay_buffer.size() == steps
+        assert model.replay_buffer.saved_at_timesteps == steps
+
+
+def test_a_changed_newest_buffer_falls_back_to_the_previous_checkpoint(run_copy: Path, capsys: Any) -> None:
+    """A same-size bit flip passes the size check; the SHA-256 check skips that checkpoint, with its reason."""
+    for name in ("replay_buffer.pkl", "rl_model_replay_buffer_40_steps.pkl"):
+        data = bytearray((run_copy / name).read_bytes())
+        data[len(data) // 2] ^= 0xFF
+        (run_copy / name).write_bytes(bytes(data))
+    pair, skipped = newest_complete_pair(run_copy)
+    assert pair.model.name == "rl_model_20_steps.zip"
+    assert len(skipped) == 2 and all("SHA-256 mismatch" in reason for reason in skipped)
+    _resume("-i", str(run_copy))
+    printed = capsys.readouterr().out
+    assert "Skipping " in printed and "rl_model_replay_buffer_40_steps.pkl: its content differs" in printed
+    assert HMCD.load(RUNS / "StarRisUvaa-v0_2" / "StarRisUvaa-v0.zip").num_timesteps == 30
+
+
+def test_a_checkpoint_without_its_manifest_is_never_used(run_copy: Path) -> None:
+    """A save killed before its manifest (the commit record) leaves a model and buffer that look whole."""
+    (run_copy / "rl_model_40_steps.manifest.json").unlink()
+    (run_copy / "StarRisUvaa-v0.manifest.json").unlink()
+    with pytest.raises(CheckpointError, match=r"rl_model_40_steps\.zip: no manifest .*interrupted"):
+        _resume("-i", str(run_copy / "rl_model_40_steps.zip"))
+    pair, skipped = newest_complete_pair(run_copy)
+    assert pair.model.name == "rl_model_20_steps.zip" and len(skipped) == 2
+    assert all("no manifest" in reason for reason in skipped)
 
 
 # --------------------------------------------------------------------------- no code from data
