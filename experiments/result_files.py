@@ -88,7 +88,8 @@ def _spec(data: Mapping[str, Any]) -> TrialSpec:
         if not isinstance(stored.get(key), kind) or isinstance(stored.get(key), bool):
             raise _Invalid(f"spec.{key} is {stored.get(key)!r}, not a {kind.__name__}")
     try:
-        spec = TrialSpec(**{key: dict(v) if isinstance(v, Mapping) else v for key, v in stored.items()})
+        fields: dict[str, Any] = {key: dict(v) if isinstance(v, Mapping) else v for key, v in stored.items()}
+        spec = TrialSpec(**fields)
     except (TypeError, ValueError) as error:
         raise _Invalid(f"spec is not a trial spec ({error})") from error
     if spec.seed < 0:
@@ -165,7 +166,7 @@ def parse_result(raw: bytes, path: Path) -> dict[str, Any]:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as error:
-            cut = " (truncated?)" if error.pos >= len(text.rstrip()) else ""
+            cut = " (truncated?)" if error.pos >= len(text.rstrip()) - 1 else ""
             raise _Invalid(f"not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}{cut}") from error
         _check_result(data)
     except _Invalid as problem:

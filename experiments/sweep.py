@@ -47,8 +47,8 @@ from experiments.cli import parse_overrides
 from experiments.result_files import parse_result
 from experiments.sweep_checks import preflight
 from experiments.sweep_results import RESULT, result_path, scan_trials, sweep_summary
-from experiments.sweep_storage import check_owner, recover_results, sign_owner
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
+from experiments.sweep_storage import check_owner, recover_results, sign_owner
 from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -376,7 +376,7 @@ def run_sweep(
                 outcome = grid[index]
                 if outcome.checkpoint is not None:
                     copy_result(outcome.checkpoint, results, experiment)
-                if outcome.error is not None:
+                if outcome.error is not None and outcome.config:
                     failed.append(spec_from_json(outcome.config["spec"]).run_name)
             recover_results(path, results, experiment, specs)
     finally:

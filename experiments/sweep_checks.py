@@ -40,9 +40,8 @@ def _learner_problem(spec: TrialSpec) -> str | None:
             if warmup not in SCRIPTED_POLICIES:
                 return f"warmup_policy must name a scripted policy {sorted(SCRIPTED_POLICIES)}, got {warmup!r}"
             kwargs["warmup_policy"] = make_scripted_policy(warmup, env)
-        model: Any = algorithm_class(spec.algo)(
-            policy, env, seed=spec.seed, device="cpu", verbose=0, _init_setup_model=False, **kwargs
-        )
+        cls: Any = algorithm_class(spec.algo)
+        model = cls(policy, env, seed=spec.seed, device="cpu", verbose=0, _init_setup_model=False, **kwargs)
         check = getattr(model, "_check_hyperparameters", None)
         if check is not None:
             check()

@@ -121,8 +121,8 @@ def check_owner(experiment_path: str, trust: bool = False) -> None:
         raise SystemExit(f"{experiment_path}/{OWNER_RECORD}: damaged ({error}); {hint}") from error
     if not hmac.compare_digest(signed, _signature(data)):
         raise SystemExit(
-            f"{where}: its {OWNER_RECORD} was not signed with your key ({KEY_VARIABLE} or ~/.config/sb3_hmcd/sweep.key), "
-            f"or the file changed since (recorded user {record.get('user')!r}); {hint}"
+            f"{where}: its {OWNER_RECORD} was not signed with your key ({KEY_VARIABLE} or "
+            f"~/.config/sb3_hmcd/sweep.key), or the file changed since (recorded user {record.get('user')!r}); {hint}"
         )
 
 
@@ -173,4 +173,3 @@ def recover_results(experiment_path: str, results: Path, experiment: str, specs:
         print(f"recovered {target} from the Tune checkpoint {path}", flush=True)
         written.append(target)
     return written
-

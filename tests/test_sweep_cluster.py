@@ -3,9 +3,10 @@
 A Ray head and a second Ray node are started as separate ``ray start`` processes on this machine, each with
 its own ports and temp folder and one CPU, as two machines would be; the sweep joins them with
 ``--address``. Once a trial running on the second node has checkpointed, every process of that node is
-SIGKILLed (its process group, raylet and agents, and the workers they started). The trial must restart from its checkpoint on the
-head and both trials must end with the result files of uninterrupted runs. Every process started here is
-killed by process group at the end (never ``ray stop``, which would stop other Ray instances too).
+SIGKILLed (its process group, raylet and agents, and the workers they started). The trial must restart
+from its checkpoint on the head and both trials must end with the result files of uninterrupted runs. Every
+process started here is killed at the end, by node (never ``ray stop``, which would stop other Ray
+instances too).
 """
 
 from __future__ import annotations
@@ -151,9 +152,9 @@ def test_a_sweep_survives_losing_a_node_mid_trial(tmp_path: Path, cluster: dict[
     )
     storage, results = tmp_path / "tune", tmp_path / "results"
     env = dict(os.environ, SB3_HMCD_SWEEP_KEY=str(tmp_path / "key"), WANDB_MODE="offline")
+    where = ["--address", cluster["address"], "--storage", str(storage), "--results", str(results)]
     driver = subprocess.Popen(
-        [sys.executable, "-m", "experiments.sweep", *SWEEP, "--address", cluster["address"]]
-        + ["--storage", str(storage), "--results", str(results)],
+        [sys.executable, "-m", "experiments.sweep", *SWEEP, *where],
         cwd=ROOT,
         env=env,
         stdout=open(tmp_path / "log", "wb"),  # noqa: SIM115

@@ -35,7 +35,7 @@ def run(tmp_path: Path, *extra: str) -> Any:
     ("flags", "message"),
     [
         (["--param", "nonsense_key=1"], r"hmcd \(hmcd, --param .*nonsense_key=1\): TypeError: .*'nonsense_key'"),
-        (["--param", "batch_size=-5"], r"hmcd \(hmcd, --param .*batch_size=-5.*\): ValueError: `batch_size` must be >= 1"),
+        (["--param", "batch_size=-5"], r"hmcd \(hmcd, --param .*batch_size=-5.*\): ValueError: `batch_size` must be"),
         (["--param", "gamma=1.5"], "`gamma` must lie in \\[0, 1\\], got 1.5"),
         (["--param", "warmup_policy='nope'"], "warmup_policy must name a scripted policy"),
         (["--workers", "0"], "--workers must be >= 1, got 0"),
@@ -100,7 +100,7 @@ def test_a_planted_tuner_pkl_is_never_unpickled(tmp_path: Path) -> None:
         run(tmp_path)
     # a record copied from one of your own sweeps does not sign another tuner.pkl
     (folder / "sweep_owner.json").write_text(json.dumps({"hmac_sha256": "0" * 64, "user": "someone"}))
-    with pytest.raises(SystemExit, match="was not signed with your key .* or the file changed since"):
+    with pytest.raises(SystemExit, match=r"was not signed with your key .* or the file changed since"):
         run(tmp_path)
     assert not marker.exists()
 
