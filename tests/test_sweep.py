@@ -26,7 +26,7 @@ from typing import Any
 import pytest
 from result_fixtures import write_experiment
 
-from experiments import sweep
+from experiments import sweep, sweep_results
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
     EARLIER_DEFAULTS,
@@ -66,9 +66,10 @@ def quick_specs(seeds: tuple[int, ...], timesteps: int, algos: tuple[str, ...] =
 
 
 @pytest.fixture(autouse=True)
-def _offline(monkeypatch: pytest.MonkeyPatch) -> None:
+def _offline(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("WANDB_MODE", "offline")
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("SB3_HMCD_SWEEP_KEY", str(tmp_path / "sweep.key"))  # the storage signing key
 
 
 # --------------------------------------------------------------------------- registry
@@ -113,7 +114,7 @@ def test_sweep_paths_names_and_defaults() -> None:
     assert sweep.spec_from_json(json.loads(json.dumps(vars(specs[0]) | {}))) == specs[0]
     assert sweep.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
     assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
-    with pytest.raises(SystemExit, match="not a multiple of the horizon 20"):
+    with pytest.raises(SystemExit, match="not a multiple >= 0 of the horizon 20"):
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
 
 
@@ -126,8 +127,8 @@ def test_a_result_file_of_another_trial_stops_the_sweep_unless_replace(tmp_path:
     (made,) = write_experiment(tmp_path, "convergence", truth, seeds=(0,), algos=["hmcd"])
     same = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"])
     other = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"], params={"tau": 0.01})
-    assert sweep.other_trials(tmp_path, "convergence", same) == []
-    assert sweep.other_trials(tmp_path, "convergence", other) == [made]
+    assert sweep_results.other_trials(tmp_path, "convergence", same) == []
+    assert sweep_results.other_trials(tmp_path, "convergence", other) == [made]
     before = made.read_text()
     with pytest.raises(SystemExit, match=r"(?s)1 result file.*hmcd/seed_0/result.json.*--name.*--replace"):
         sweep.run_sweep("convergence", other, results=tmp_path, storage=str(tmp_path / "tune"))
@@ -231,11 +232,16 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     assert (
         reports[-1]["finished"] == 1 and reports[-1]["final_episode_reward"] == reference["summary"]["episode_reward"]
     )
-    # the same command again: the Tune experiment is found finished, no trial runs again
+    # the same command again: the Tune experiment is found finished, no trial runs again; a result file lost
+    # or damaged since is recovered from its trial's final Tune checkpoint
     digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")}
+    lost, damaged = (sweep.result_path(results, "convergence", spec) for spec in specs[:2])
+    lost.unlink()
+    damaged.write_bytes(damaged.read_bytes()[:3000])
     sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)
     again = capsys.readouterr().out
     assert "resuming the sweep" in again and "running" not in again
+    assert f"recovered {lost} from the Tune checkpoint" in again and f"recovered {damaged} from" in again
     assert {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")} == digests
 
 
