@@ -83,14 +83,18 @@ def test_gymnasium_make_applies_the_config_and_spaces() -> None:
 def test_parallel_env_spaces_and_agents(small_scenario: dict[str, Any]) -> None:
     env = star_ris_uvaa.parallel_env(**small_scenario)
     assert env.possible_agents == ["uav_0", "uav_1", "uav_2"] and env.agents == []
-    low, high = env.action_space("uav_1").low, env.action_space("uav_1").high
     config = env.config
-    np.testing.assert_allclose(
-        low, [0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], rtol=1e-6
-    )
-    np.testing.assert_allclose(
-        high, [1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], rtol=1e-6
-    )
+    v_max, w_max = config.max_horizontal_speed_mps, config.max_vertical_speed_mps
+    # The config's default frame is Cartesian: (I, v_x, v_y, omega) in physical units.
+    assert config.horizontal_action == "cartesian" and not env.normalised_actions
+    np.testing.assert_allclose(env.action_space("uav_1").low, [0.0, -v_max, -v_max, -w_max], rtol=1e-6)
+    np.testing.assert_allclose(env.action_space("uav_1").high, [1.0, v_max, v_max, w_max], rtol=1e-6)
+    polar = star_ris_uvaa.parallel_env(horizontal_action="polar", **small_scenario).action_space("uav_2")
+    np.testing.assert_allclose(polar.low, [0.0, config.min_horizontal_speed_mps, -np.pi, -w_max], rtol=1e-6)
+    np.testing.assert_allclose(polar.high, [1.0, v_max, np.pi, w_max], rtol=1e-6)
+    for frame in ("polar", "cartesian"):
+        normalised = star_ris_uvaa.parallel_env(normalised_actions=True, horizontal_action=frame, **small_scenario)
+        assert normalised.action_space("uav_0") == gymnasium.spaces.Box(-1.0, 1.0, (4,), np.float32)
     assert env.observation_space("uav_2").shape == (13,)
     observations, infos = env.reset(seed=3)
     assert env.agents == env.possible_agents and set(observations) == set(infos) == set(env.agents)
@@ -130,18 +134,32 @@ def test_reset_without_seed_continues_the_generator(small_scenario: dict[str, An
     assert not np.array_equal(observation, first[0][0])
 
 
-def test_parallel_and_centralised_envs_agree(small_scenario: dict[str, Any]) -> None:
-    central = star_ris_uvaa.StarRisUvaaEnv(**small_scenario)
-    parallel = star_ris_uvaa.parallel_env(**small_scenario)
+def _parallel_actions(central: star_ris_uvaa.StarRisUvaaEnv, action: np.ndarray, normalised: bool) -> np.ndarray:
+    """The per-UAV actions ``(N, 4)`` of the parallel view that fly what ``action`` flies in ``central``."""
+    blocks = action.reshape(central.n_agents, 4)
+    if normalised:
+        return blocks
+    physical = central.to_physical(action)
+    if central.config.horizontal_action == "cartesian":  # (I, v_x, v_y, omega) with v = v_max a
+        physical[:, 1:3] = central.config.max_horizontal_speed_mps * np.clip(blocks[:, 1:3], -1.0, 1.0)
+    return physical
+
+
+@pytest.mark.parametrize("frame", ["cartesian", "polar"])
+@pytest.mark.parametrize("normalised", [False, True], ids=["physical", "normalised"])
+def test_parallel_and_centralised_envs_agree(small_scenario: dict[str, Any], frame: str, normalised: bool) -> None:
+    central = star_ris_uvaa.StarRisUvaaEnv(horizontal_action=frame, **small_scenario)
+    parallel = star_ris_uvaa.parallel_env(horizontal_action=frame, normalised_actions=normalised, **small_scenario)
     obs_c, _ = central.reset(seed=4)
     obs_p, _ = parallel.reset(seed=4)
     np.testing.assert_array_equal(obs_c, obs_p["uav_0"])
     rng = np.random.default_rng(0)
     for _ in range(10):
-        action = rng.uniform(-1, 1, central.action_space.shape)
-        physical = central.to_physical(action)
+        action = rng.uniform(-1.1, 1.1, central.action_space.shape)
+        per_uav = _parallel_actions(central, action, normalised)
+        np.testing.assert_array_equal(parallel.to_physical(per_uav), central.to_physical(action))
         obs_c, reward_c, _, trunc_c, info_c = central.step(action)
-        obs_p, rewards_p, _, truncs_p, infos_p = parallel.step({f"uav_{m}": physical[m] for m in range(3)})
+        obs_p, rewards_p, _, truncs_p, infos_p = parallel.step({f"uav_{m}": per_uav[m] for m in range(3)})
         np.testing.assert_array_equal(obs_c, obs_p["uav_1"])
         np.testing.assert_allclose([rewards_p[f"uav_{m}"] for m in range(3)], info_c["agent_rewards"], rtol=0)
         assert reward_c == pytest.approx(np.mean(list(rewards_p.values())), rel=1e-12)
@@ -229,7 +247,7 @@ def test_bad_action_shapes_and_missing_agents_raise(small_scenario: dict[str, An
     parallel.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions missing for agents \['uav_2'\]"):
         parallel.step({"uav_0": np.zeros(4), "uav_1": np.zeros(4)})
-    with pytest.raises(ValueError, match=r"actions must have shape \(3, 4\)"):
+    with pytest.raises(ValueError, match=r"action of uav_0 must have shape \(4,\), got shape \(5,\)"):
         parallel.step({a: np.zeros(5) for a in parallel.agents})
 
 

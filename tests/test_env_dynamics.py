@@ -256,6 +256,7 @@ def test_uavs_are_clipped_to_the_area_flagged_and_penalised_when_leaving(fast_pa
         horizon=20,
         area_constraint=area_constraint,
         separation_constraint="penalty",  # the three fly together into the corner
+        horizontal_action="polar",  # the physical (speed, heading) of eq. 19
     )
     config = env.config
     low, high = area(config)
@@ -303,6 +304,7 @@ def test_collisions_below_dmin_are_flagged_and_penalised_with_growing_weights(fa
         penalty_epsilon=0.3,
         penalty_ramp_slots=6,
         separation_constraint="penalty",
+        horizontal_action="polar",  # _move_towards gives eq. 19's (speed, heading)
     )
     config = env.config
     _, infos = env.reset(seed=8)
@@ -338,7 +340,13 @@ def test_the_separation_hold_stops_a_uav_short_of_a_collision_and_bills_it_as_ho
     D_min: that move is refused (it stays, ``info["separation_held"]``), no collision is flagged or penalised,
     and its slot energy is eq. 15 at zero speed (hover power, the kinetic energy it loses, no climb)."""
     env = star_ris_uvaa.parallel_env(
-        fast_path=fast_path, n_uavs=3, ris_rows=2, ris_cols=3, horizon=30, separation_constraint="hold"
+        fast_path=fast_path,
+        n_uavs=3,
+        ris_rows=2,
+        ris_cols=3,
+        horizon=30,
+        separation_constraint="hold",
+        horizontal_action="polar",  # _move_towards gives eq. 19's (speed, heading)
     )
     config = env.config
     _, infos = env.reset(seed=8)

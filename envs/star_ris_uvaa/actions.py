@@ -1,15 +1,20 @@
-"""The UAV action of eq. 19: physical bounds, and the normalised ``[-1, 1]`` joint action of the learners.
+"""The UAV action of eq. 19: physical bounds, and the normalised ``[-1, 1]`` actions of the learners.
 
 Physically each UAV ``m`` picks ``(I_m, v_m, phi_m, omega_m)``: excitation weight, horizontal speed (m/s),
-heading (rad, from +x) and vertical speed (m/s); that is what the simulator core and the PettingZoo view
-take. The centralised view's joint action is agent-major, four components in ``[-1, 1]`` per UAV, read in
-one of two frames (``horizontal_action``):
+heading (rad, from +x) and vertical speed (m/s); that is what the simulator core takes. The centralised
+view's joint action is agent-major, four components in ``[-1, 1]`` per UAV, read in one of two frames
+(``horizontal_action``):
 
 - ``"polar"`` (eq. 19 as written): ``(I, v, phi, omega)``, each mapped affinely onto its bounds, e.g.
   ``v = v_min + (a + 1) / 2 (v_max - v_min)``.
 - ``"cartesian"``: ``(I, v_x, v_y, omega)`` with ``(v_x, v_y) = v_max (a_1, a_2)``; the horizontal speed is
   ``|(v_x, v_y)|`` clipped to ``[v_min, v_max]`` and the heading ``atan2(v_y, v_x)``. Hovering is the
   centre of the action box instead of a corner, and there is no wrap-around at ``phi = +-pi``.
+
+The PettingZoo views (:func:`agent_action_bounds`, :func:`agent_actions_to_physical`) take one UAV's action
+either in the same normalised block (``normalised_actions=True``) or in physical units in the same frame:
+``(I, v, phi, omega)`` (polar, eq. 19 itself) or ``(I, v_x, v_y, omega)`` with ``v_x, v_y`` in
+``[-v_max, v_max]`` m/s (Cartesian; speed and heading taken as above).
 """
 
 from __future__ import annotations
@@ -18,28 +23,84 @@ import numpy as np
 
 from .config import ScenarioConfig
 
-__all__ = ["normalised_to_physical", "physical_action_bounds", "physical_to_normalised"]
+__all__ = [
+    "agent_action_bounds",
+    "agent_actions_to_physical",
+    "normalised_to_physical",
+    "physical_action_bounds",
+    "physical_to_normalised",
+]
+
+
+def _uav_bounds(config: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
+    """One UAV's physical action bounds of eq. 19, each shape ``(4,)``."""
+    low = np.array([0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps])
+    high = np.array([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps])
+    return low, high
 
 
 def physical_action_bounds(config: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     """Per-UAV physical action bounds of eq. 19, each shape ``(N, 4)``: (``I_m``, horizontal speed (m/s),
     heading (rad), vertical speed (m/s))."""
+    low, high = _uav_bounds(config)
     n = config.n_uavs
-    low = np.tile([0.0, config.min_horizontal_speed_mps, -np.pi, -config.max_vertical_speed_mps], (n, 1))
-    high = np.tile([1.0, config.max_horizontal_speed_mps, np.pi, config.max_vertical_speed_mps], (n, 1))
-    return low, high
+    return np.tile(low, (n, 1)), np.tile(high, (n, 1))
 
 
 def normalised_to_physical(actions: np.ndarray, config: ScenarioConfig) -> np.ndarray:
     """Normalised per-UAV actions ``(..., N, 4)`` in ``[-1, 1]`` (clipped first) to physical ``(..., N, 4)``."""
-    low, high = physical_action_bounds(config)
+    low, high = _uav_bounds(config)
     scaled = np.clip(np.asarray(actions, dtype=float), -1.0, 1.0)
     physical = low + (scaled + 1.0) * 0.5 * (high - low)
     if config.horizontal_action == "cartesian":
         v_max = config.max_horizontal_speed_mps
-        vx, vy = v_max * scaled[..., 1], v_max * scaled[..., 2]
-        physical[..., 1] = np.clip(np.hypot(vx, vy), config.min_horizontal_speed_mps, v_max)
-        physical[..., 2] = np.arctan2(vy, vx)
+        _fly_velocity(physical, v_max * scaled[..., 1], v_max * scaled[..., 2], config)
+    return physical
+
+
+def _fly_velocity(physical: np.ndarray, vx: np.ndarray, vy: np.ndarray, config: ScenarioConfig) -> None:
+    """Write the speed ``|(v_x, v_y)|`` (clipped to ``[v_min, v_max]``) and heading ``atan2(v_y, v_x)`` of the
+    horizontal velocity ``(vx, vy)`` (m/s, each shape ``(...)``) into ``physical[..., 1:3]`` (shape ``(..., 4)``)."""
+    speed = np.minimum(np.hypot(vx, vy), config.max_horizontal_speed_mps)
+    np.maximum(speed, config.min_horizontal_speed_mps, out=physical[..., 1])  # np.clip, without its overhead
+    physical[..., 2] = np.arctan2(vy, vx)
+
+
+def agent_action_bounds(config: ScenarioConfig, normalised: bool) -> tuple[np.ndarray, np.ndarray]:
+    """One UAV's action bounds in the PettingZoo views, each shape ``(4,)``.
+
+    :param config: the scenario (its ``horizontal_action`` frame and speed bounds).
+    :param normalised: ``[-1, 1]`` in every component (the centralised view's per-UAV block); otherwise
+        physical: ``(I, v (m/s), phi (rad), omega (m/s))`` in the polar frame, ``(I, v_x (m/s), v_y (m/s),
+        omega (m/s))`` with ``|v_x|, |v_y| <= v_max`` in the Cartesian one.
+    """
+    if normalised:
+        return -np.ones(4), np.ones(4)
+    low, high = _uav_bounds(config)
+    if config.horizontal_action == "cartesian":
+        v_max = config.max_horizontal_speed_mps
+        low[1:3], high[1:3] = -v_max, v_max
+    return low, high
+
+
+def agent_actions_to_physical(actions: np.ndarray, config: ScenarioConfig, normalised: bool) -> np.ndarray:
+    """Per-UAV actions of the PettingZoo views, shape ``(N, 4)`` (finite), to physical ``(I, v, phi, omega)``.
+
+    :param actions: in the frame of :func:`agent_action_bounds`; finite out-of-range values are clipped (here
+        the Cartesian velocity components, by the simulator the rest).
+    :param config: the scenario.
+    :param normalised: whether ``actions`` are normalised to ``[-1, 1]``.
+    :return: shape ``(N, 4)``; in the physical polar frame ``actions`` itself.
+    """
+    if normalised:
+        return normalised_to_physical(actions, config)
+    if config.horizontal_action == "polar":
+        return actions
+    v_max = config.max_horizontal_speed_mps
+    physical = np.array(actions, dtype=float)
+    velocity = np.minimum(physical[:, 1:3], v_max)
+    np.maximum(velocity, -v_max, out=velocity)
+    _fly_velocity(physical, velocity[:, 0], velocity[:, 1], config)
     return physical
 
 
@@ -49,7 +110,7 @@ def physical_to_normalised(physical: np.ndarray, config: ScenarioConfig) -> np.n
     The inverse of :func:`normalised_to_physical` inside the bounds (in the Cartesian frame, speeds up to
     ``v_max`` in any heading).
     """
-    low, high = physical_action_bounds(config)
+    low, high = _uav_bounds(config)
     clipped = np.clip(np.asarray(physical, dtype=float), low, high)
     normalised = 2.0 * (clipped - low) / (high - low) - 1.0
     if config.horizontal_action == "cartesian":

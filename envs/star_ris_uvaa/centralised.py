@@ -75,7 +75,9 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
         **overrides: Any,
     ) -> None:
         self.render_mode = check_render_mode(render_mode)
-        self.parallel_env = StarRisUvaaParallelEnv(config, **overrides)
+        # Through ScenarioConfig.replace, so that a keyword of the PettingZoo view alone (normalised_actions) is
+        # refused as an unknown field rather than handed on to it.
+        self.parallel_env = StarRisUvaaParallelEnv((config or ScenarioConfig()).replace(**overrides))
         self.config = self.parallel_env.config
         self._simulator = self.parallel_env.simulator
         n = self.config.n_uavs
