@@ -44,8 +44,9 @@ and penalised).
 
 ## Arguments
 Any field of :class:`star_ris_uvaa.config.ScenarioConfig` as a keyword, or ``config=``;
-``normalised_actions`` (default False: physical actions, see above); and ``render_mode``: None (default), ``"rgb_array"`` (``render()`` returns a frame of the scene, see
-:mod:`star_ris_uvaa.render`) or ``"human"`` (a window, updated by ``reset`` and ``step``).
+``normalised_actions`` (default False: physical actions, see above); and ``render_mode``: None (default),
+``"rgb_array"`` (``render()`` returns a frame of the scene, see :mod:`star_ris_uvaa.render`) or ``"human"``
+(a window, updated by ``reset`` and ``step``).
 
 ## State
 ``state()`` is the global state of eq. 18 (every UAV observes it), in ``state_space``
