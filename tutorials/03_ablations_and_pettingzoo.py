@@ -108,8 +108,9 @@ for name, options in VARIANTS.items():
 #
 # `pettingzoo_env_to_vec_env_v1` makes a vector env whose entries are the UAVs (same observation and
 # action spaces); `concat_vec_envs_v1(..., base_class="stable_baselines3")` gives it SB3's `VecEnv`
-# interface. The actions are the parallel env's physical ones (excitation, speed in m/s, heading in
-# rad, climb in m/s); each entry's reward is that UAV's reward of eq. 21.
+# interface. The actions are the parallel env's physical ones in the config's frame (`horizontal_action`,
+# Cartesian by default: excitation, velocity `(v_x, v_y)` in m/s, climb in m/s; `normalised_actions=True`
+# gives the centralised view's `[-1, 1]` block instead); each entry's reward is that UAV's reward of eq. 21.
 
 # %%
 parallel = star_ris_uvaa.parallel_env(**TINY)
@@ -121,7 +122,7 @@ set_random_seed(0)  # torch and numpy, as SB3's seed= would
 shared = SAC("MlpPolicy", vec, learning_starts=min(100, TIMESTEPS // 2), batch_size=64, verbose=0)
 shared.learn(TIMESTEPS)  # TIMESTEPS vector steps: TIMESTEPS slots, one transition per UAV each
 
-# The shared policy flies every UAV of the centralised env: its physical actions are mapped back to [-1, 1].
+# The shared policy flies every UAV of the centralised env (same frame): its actions are mapped to [-1, 1].
 low, high = parallel.action_space("uav_0").low, parallel.action_space("uav_0").high
 
 

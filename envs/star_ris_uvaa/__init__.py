@@ -3,7 +3,9 @@
 ``import star_ris_uvaa`` registers ``StarRisUvaa-v0`` (the centralised env) with Gymnasium;
 ``star_ris_uvaa.parallel_env(**config)`` builds the PettingZoo ``ParallelEnv`` and ``env(**config)`` /
 ``raw_env(**config)`` its AEC view (agents act in turn, the slot runs after the last one). Every factory
-takes the :class:`ScenarioConfig` fields and ``render_mode`` (None, ``"rgb_array"``, ``"human"``).
+takes the :class:`ScenarioConfig` fields and ``render_mode`` (None, ``"rgb_array"``, ``"human"``); the
+PettingZoo ones also ``normalised_actions`` (per-UAV actions in ``[-1, 1]`` instead of physical units, see
+:mod:`star_ris_uvaa.parallel_env`).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ ENV_ID = "StarRisUvaa-v0"
 
 
 def parallel_env(**config: Any) -> StarRisUvaaParallelEnv:
-    """The PettingZoo ``ParallelEnv``; keywords are :class:`ScenarioConfig` fields and ``render_mode``."""
+    """The PettingZoo ``ParallelEnv``; keywords are :class:`ScenarioConfig` fields, ``render_mode`` and
+    ``normalised_actions``."""
     return StarRisUvaaParallelEnv(**config)
 
 

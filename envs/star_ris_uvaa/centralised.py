@@ -2,10 +2,11 @@
 
 ## Action Space
 ``Box(-1, 1, (4 N,), float32)``, agent-major: UAV ``m`` owns ``[4m : 4m + 4]`` = (``I_m``, horizontal
-speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the per-UAV bounds of
-:class:`~star_ris_uvaa.parallel_env.StarRisUvaaParallelEnv` (e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``);
-with ``horizontal_action="cartesian"`` the middle two are ``(v_x, v_y) / v_max`` instead
-(:mod:`star_ris_uvaa.actions`).
+speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the per-UAV bounds of eq. 19
+(:func:`~star_ris_uvaa.actions.physical_action_bounds`, e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``)
+with ``horizontal_action="polar"``; with ``"cartesian"`` (the default) the middle two are ``(v_x, v_y) / v_max``
+instead (:mod:`star_ris_uvaa.actions`). The PettingZoo views with ``normalised_actions=True`` take each
+UAV's block of this action.
 
 ## Observation Space
 The normalised global state of eq. 18, ``Box(-1, 1, (3 N + 4,), float32)``:

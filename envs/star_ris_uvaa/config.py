@@ -61,8 +61,8 @@ class ScenarioConfig:
     max_horizontal_speed_mps: float = _f(20.0, "m/s", 0.0, 100.0)  # * above v_mr = 18.3 m/s
     min_horizontal_speed_mps: float = _f(0.0, "m/s", 0.0, 100.0)
     max_vertical_speed_mps: float = _f(5.0, "m/s", 0.0, 50.0)  # *
-    # * frame of the centralised view's normalised horizontal action: (v_x, v_y), or (speed, heading) as written
-    # in eq. 19 ("polar"); docs/modelling.md sec. 8
+    # * frame of every view's horizontal action: (v_x, v_y), or (speed, heading) as written in eq. 19 ("polar");
+    # docs/modelling.md sec. 8
     horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
     # * how 17c-17e hold: the flight controller's geofence clips a move leaving the box and eq. 21 does not
     # penalise it ("geofence"), or the move is clipped and also penalised by eq. 21 as O_m = 1 ("penalty");
