@@ -194,10 +194,15 @@ class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
         """Each agent's own observation array (a row of one copy) and own info dict (with its own nested dicts);
         the arrays in the info dicts, shared, are made read-only."""
         agents = self.agents
-        nested = [key for key, value in info.items() if isinstance(value, dict)]
-        for value in [*info.values(), *(item for key in nested for item in info[key].values())]:
-            if isinstance(value, np.ndarray):
+        nested = []
+        for key, value in info.items():
+            if type(value) is np.ndarray:
                 value.setflags(write=False)
+            elif type(value) is dict:
+                nested.append(key)
+                for item in value.values():
+                    if type(item) is np.ndarray:
+                        item.setflags(write=False)
         infos = {}
         for agent in agents:
             own = info.copy()
