@@ -13,8 +13,9 @@
    a top-view trajectory PNG, and prints where everything went.
 
 Usage: ``python -m experiments.main_job [--timesteps 20000] [--eval-episodes 5] [--seed 0]
-[--out outputs/main_job] [--track] [key=value ...]`` where each ``key=value`` overrides a
-:class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``).
+[--out outputs/main_job] [--track] [--preset paper] [key=value ...]`` where each ``key=value`` overrides a
+:class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``) and ``--preset paper`` runs the paper's
+modelling and learner choices as written (``StarRisUvaaPaper-v0`` and its zoo-config section).
 """
 
 from __future__ import annotations
@@ -37,18 +38,29 @@ from sb3_hmcd import HMCD, RandomAgent
 from sb3_hmcd import train as zoo_train
 from star_ris_uvaa.scripted import make_scripted_policy
 
+#: The env id (and so the zoo-config section) each preset trains on.
+PRESET_ENV_IDS = {"default": star_ris_uvaa.ENV_ID, "paper": star_ris_uvaa.PAPER_ENV_ID}
 #: Training budget of ``make train`` (slots); sized for about 10 minutes on 2 CPU cores (see docs/training.md).
 DEFAULT_TIMESTEPS = 20_000
 CONFIG = zoo_train.CONFIG_DIR / "hmcd.yml"
 
 
 def train_hmcd(
-    out: Path, timesteps: int, seed: int, env_kwargs: dict[str, Any], threads: int, track: bool = False
+    out: Path,
+    timesteps: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    threads: int,
+    track: bool = False,
+    env_id: str = star_ris_uvaa.ENV_ID,
 ) -> tuple[Path, float]:
-    """Train through :func:`sb3_hmcd.train.main` (rl_zoo3's loop); return the run folder and the wall time (s)."""
+    """Train through :func:`sb3_hmcd.train.main` (rl_zoo3's loop) on ``env_id`` (its zoo-config section);
+    return the run folder and the wall time (s)."""
     args = [
         "--algo",
         "hmcd",
+        "--env",
+        env_id,
         "--conf-file",
         str(CONFIG),
         "-n",
@@ -76,7 +88,7 @@ def train_hmcd(
     start = time.perf_counter()
     zoo_train.main(args)
     elapsed = time.perf_counter() - start
-    runs = sorted((out / "logs" / "hmcd").glob(f"{star_ris_uvaa.ENV_ID}_*"), key=lambda p: int(p.name.split("_")[-1]))
+    runs = sorted((out / "logs" / "hmcd").glob(f"{env_id}_*"), key=lambda p: int(p.name.split("_")[-1]))
     return runs[-1], elapsed
 
 
@@ -95,20 +107,27 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--out", type=Path, default=Path("outputs/main_job"))
     parser.add_argument("--threads", type=int, default=1, help="torch threads (see docs/training.md)")
     parser.add_argument("--track", action="store_true", help="also track the run in wandb (offline by default)")
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESET_ENV_IDS),
+        default="default",
+        help="'paper': the paper's modelling and learner choices as written (docs/modelling.md)",
+    )
     parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
     args = parser.parse_args(argv)
-    env_kwargs = parse_overrides(args.overrides)
+    env_id = PRESET_ENV_IDS[args.preset]
+    env_kwargs = {**star_ris_uvaa.preset_scenario(args.preset), **parse_overrides(args.overrides)}
     out: Path = args.out
 
     print(
-        f"== main job: HMCD on {star_ris_uvaa.ENV_ID} {env_kwargs or '(default scenario)'}, "
+        f"== main job: HMCD on {env_id} {env_kwargs or '(default scenario)'}, "
         f"{args.timesteps} training slots (paper: 300000), seed {args.seed} =="
     )
-    run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track)
+    run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track, env_id)
     print(f"trained in {train_seconds:.0f} s ({args.timesteps / train_seconds:.1f} slots/s); run folder {run}")
 
     seeds = eval_seeds(args.eval_episodes)
-    hmcd = HMCD.load(run / f"{star_ris_uvaa.ENV_ID}.zip", device="cpu")
+    hmcd = HMCD.load(run / f"{env_id}.zip", device="cpu")
     reference_env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
     policies: dict[str, Any] = {
         "HMCD": hmcd,

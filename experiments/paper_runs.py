@@ -113,14 +113,16 @@ def safe_value(text: str, namespace: Mapping[str, Any], what: str) -> Any:
     return value(tree.body)
 
 
-def read_zoo_config(algo: str, config_dir: Path = CONFIG_DIR) -> dict[str, Any]:
-    """The raw ``StarRisUvaa-v0`` entry of ``<config_dir>/<algo>.yml`` (``yaml.safe_load``, as rl_zoo3)."""
+def read_zoo_config(algo: str, config_dir: Path = CONFIG_DIR, env_id: str = star_ris_uvaa.ENV_ID) -> dict[str, Any]:
+    """The raw ``env_id`` entry of ``<config_dir>/<algo>.yml`` (``yaml.safe_load``, as rl_zoo3)."""
     known = [name for name, algorithm in ALGORITHMS.items() if algorithm.class_name is not None]
     if algo not in known:
         raise ValueError(f"unknown algorithm {algo!r}; choose from {sorted(known)}")
     with open(config_dir / f"{algo}.yml") as handle:
         entries = yaml.safe_load(handle)
-    return dict(entries[star_ris_uvaa.ENV_ID])
+    if env_id not in entries:
+        raise ValueError(f"{config_dir / f'{algo}.yml'} has no section for {env_id!r}")
+    return dict(entries[env_id])
 
 
 def paper_timesteps(algo: str, config_dir: Path = CONFIG_DIR) -> int:

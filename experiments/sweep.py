@@ -3,7 +3,8 @@
 Usage::
 
     python -m experiments.sweep EXPERIMENT --seeds 0 1 2 --timesteps N [--values ...] [--algos ...]
-        [--env key=value ...] [--param key=value ...] [--eval-episodes 10] [--eval-every N]
+        [--env key=value ...] [--param key=value ...] [--preset paper] [--eval-episodes 10] [--eval-every N]
+        [--eval-seed-start 100000]
         [--workers K] [--address ADDRESS] [--storage PATH_OR_URI] [--checkpoint-every K]
         [--max-failures 3] [--results results] [--wandb-project NAME] [--quick]
 
@@ -39,12 +40,13 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 from experiments.cli import parse_overrides
 from experiments.evaluation import EVAL_SEED_BASE
+from experiments.presets import PRESET_ENV_IDS
 from experiments.result_files import parse_result
 from experiments.sweep_checks import preflight
 from experiments.sweep_results import RESULT, result_path, scan_trials, sweep_summary
@@ -419,6 +421,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--algos", nargs="+", help="algorithms (ablation: variant labels)")
     parser.add_argument("--env", nargs="*", default=[], metavar="KEY=VALUE", help="ScenarioConfig overrides")
     parser.add_argument("--param", nargs="*", default=[], metavar="KEY=VALUE", help="zoo hyperparameter overrides")
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESET_ENV_IDS),
+        help="'paper': the paper's modelling and learner choices as written (results go to <experiment>_paper)",
+    )
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument(
         "--eval-seed-start",
@@ -450,6 +457,10 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     experiment = EXPERIMENTS[args.experiment]
+    name = args.name or args.experiment
+    if args.preset is not None and args.preset != experiment.preset:
+        experiment = replace(experiment, preset=args.preset)
+        name = args.name or f"{args.experiment}_{args.preset}"
     env_kwargs = {**(QUICK_SCENARIO if args.quick else {}), **parse_overrides(args.env)}
     params = {**(QUICK_PARAMS if args.quick else {}), **parse_overrides(args.param)}
     timesteps = args.timesteps if args.timesteps is not None else (QUICK_TIMESTEPS if args.quick else 6000)
@@ -479,7 +490,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "checkpoint_every": args.checkpoint_every,
     }
     summary = run_sweep(
-        args.name or args.experiment,
+        name,
         specs,
         results=args.results,
         storage=args.storage,

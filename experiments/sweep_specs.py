@@ -11,7 +11,9 @@ experiment                 paper         configurations
 =========================  ============  ===================================================================
 ``convergence``            Fig. 2(c)     HMCD, MASAC, MADDPG, SAL trained; Random, hover, toward_ris evaluated
 ``convergence_no_hold``    Fig. 2(c)     ``convergence`` with 17f left to eq. 21's collision penalty (no hold)
-``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalties alone, as the paper writes it
+``convergence_paper``      Fig. 2(c)     ``convergence`` with the paper as written (``preset="paper"``: polar
+                                         actions, eq. 21's penalties, one critic, eq. 29 over the run, no clamp)
+``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalties (Cartesian actions, twin critics)
 ``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
 ``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
 ``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
@@ -34,6 +36,7 @@ from typing import Any
 import star_ris_uvaa
 from experiments.algorithms import SWEEP_ALGOS, UNTRAINED
 from experiments.evaluation import EVAL_SEED_BASE
+from experiments.presets import check_preset, preset_hyperparams, preset_scenario
 from experiments.trial import TrialSpec
 
 #: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
@@ -155,6 +158,9 @@ class Experiment:
     :param env_kwargs: scenario fields fixed by the experiment (the ``*_blocked`` variants).
     :param variants: label -> (algorithm, scenario overrides, hyperparameter overrides), for experiments
         whose configurations are named variants rather than a swept value (``ablation``, ``learning_ab``).
+    :param preset: ``default`` or ``paper`` (:mod:`experiments.presets`): the scenario and, per learner, the
+        zoo-config values every configuration starts from (the experiment's own fields and the command's
+        ``--env`` / ``--param`` override them).
     """
 
     name: str
@@ -166,12 +172,16 @@ class Experiment:
     algos: tuple[str, ...] = SWEEP_ALGOS
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     variants: Mapping[str, Variant] = field(default_factory=dict)
+    preset: str = "default"
+
+    def __post_init__(self) -> None:
+        check_preset(self.preset)
 
     def configurations(
         self, values: Sequence[float], algos: Sequence[str], env_kwargs: Mapping[str, Any]
     ) -> list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]]:
         """``(label, algo, env overrides, hyperparameter overrides, value)`` of every configuration."""
-        env = {**env_kwargs, **self.env_kwargs}
+        env = {**preset_scenario(self.preset), **env_kwargs, **self.env_kwargs}
         if self.variants:
             unknown = sorted(set(algos) - self.variants.keys())
             if unknown:
@@ -233,7 +243,7 @@ class Experiment:
                         int(seed),
                         timesteps if trained else 0,
                         dict(scenario),
-                        {**(params or {}), **extra} if trained else {},
+                        {**preset_hyperparams(self.preset, algo), **(params or {}), **extra} if trained else {},
                         eval_episodes,
                         every if trained else 0,
                         label,
@@ -254,9 +264,10 @@ class Experiment:
 
 
 #: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
-CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_no_hold", "convergence_penalty")
+CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_paper", "convergence_no_hold", "convergence_penalty")
 EXPERIMENTS: dict[str, Experiment] = {
     "convergence": Experiment("convergence", "Fig. 2(c)"),
+    "convergence_paper": Experiment("convergence_paper", "Fig. 2(c)", preset="paper"),
     "convergence_no_hold": Experiment("convergence_no_hold", "Fig. 2(c)", env_kwargs=SEPARATION_PENALTY),
     "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
     "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),

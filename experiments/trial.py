@@ -41,6 +41,7 @@ from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
 from experiments.cli import parse_overrides
 from experiments.evaluation import COLUMNS, EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
+from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
@@ -448,6 +449,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--eval-every", type=int, default=0, help="slots between learning-curve evaluations")
     parser.add_argument("--param", nargs="*", default=[], help="zoo hyperparameter overrides key=value")
     parser.add_argument("--env", nargs="*", default=[], help="ScenarioConfig overrides key=value")
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESET_ENV_IDS),
+        default="default",
+        help="'paper': the paper's modelling and learner choices as written (--env / --param override it)",
+    )
     parser.add_argument("--label", default="")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--checkpoint-every", type=int, default=0, help="slots between checkpoints (0: none)")
@@ -460,8 +467,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         args.algo,
         args.seed,
         args.timesteps,
-        parse_overrides(args.env),
-        parse_overrides(args.param),
+        {**preset_scenario(args.preset), **parse_overrides(args.env)},
+        {**preset_hyperparams(args.preset, args.algo), **parse_overrides(args.param)},
         args.eval_episodes,
         args.eval_every,
         args.label,

@@ -71,9 +71,21 @@ def test_samplers_give_constructor_keywords(name: str) -> None:
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yml")), ids=lambda p: p.name)
 def test_configs_build_their_algorithm(path: Path) -> None:
-    """Every config is keyed by the env id and its values construct the algorithm of its name."""
+    """Every config is keyed by the env ids (the defaults, and the paper as written) and its values construct
+    the algorithm of its name; the paper's section differs only in the critics and HMCD's two deviations."""
     config = yaml.safe_load(path.read_text())
-    assert list(config) == [star_ris_uvaa.ENV_ID]
+    assert list(config) == [star_ris_uvaa.ENV_ID, star_ris_uvaa.PAPER_ENV_ID]
+    paper = {
+        key: value
+        for key, value in config[star_ris_uvaa.PAPER_ENV_ID].items()
+        if config[star_ris_uvaa.ENV_ID][key] != value
+    }
+    expected = (
+        {"policy_kwargs": "dict(net_arch=[64, 64], n_critics=1)"} if path.stem in ("hmcd", "masac", "sal") else {}
+    )
+    if path.stem == "hmcd":
+        expected |= {"velocity_transition_fraction": 1.0, "clip_target_q": False}
+    assert paper == expected
     hyperparams = dict(config[star_ris_uvaa.ENV_ID])
     callbacks = hyperparams.pop("callback")
     assert callbacks == ["sb3_hmcd.callbacks.DomainMetricsCallback", "sb3_hmcd.callbacks.OptionalWandbCallback"]

@@ -9,7 +9,7 @@
 # Short CPU smoke variant (small scenario, a few hundred steps), the same file with overrides:
 #   python -m sb3_hmcd.train --algo sal --conf-file zoo_configs/sal.yml -n 400 --eval-freq 200 \
 #     --env-kwargs n_uavs:2 ris_rows:2 ris_cols:3 horizon:20 -params learning_starts:100 batch_size:64
-StarRisUvaa-v0:
+StarRisUvaa-v0: &defaults
   n_timesteps: 300000          # paper: N_E = 3000 episodes x 100 slots (REF sec. 1: 1 s slots, horizon 100)
   policy: MlpPolicy            # sb3_hmcd policy alias (per-UAV actors and local critics)
   learning_rate: !!float 7e-4  # paper: "learning rate 0.0007"
@@ -21,8 +21,14 @@ StarRisUvaa-v0:
   learning_starts: 1000        # choice: 10 episodes of random actions before the first update
   train_freq: 1                # paper Algorithm 2: updates after every slot
   gradient_steps: 1            # paper Algorithm 2: N_U update(s) per slot; N_U is not given, 1 here
-  policy_kwargs: "dict(net_arch=[64, 64])"  # choice: hidden sizes not in the paper; docs/results.md (as good per
-                               # slot as [256, 256] at 6,000 slots, 3.7-5x cheaper per gradient step)
+  policy_kwargs: "dict(net_arch=[64, 64])"  # choice: hidden sizes not in the paper (docs/learning.md)
   callback:
     - sb3_hmcd.callbacks.DomainMetricsCallback   # rollout/rate_mbps, energy_kj, qos_rate, ... per episode
     - sb3_hmcd.callbacks.OptionalWandbCallback   # wandb's WandbCallback when --track is on, else nothing
+
+# The paper as written: `python -m sb3_hmcd.train --algo sal --env StarRisUvaaPaper-v0`. That env id sets
+# eq. 19's polar actions and eq. 21's penalties (star_ris_uvaa.PAPER_SCENARIO); this section sets the
+# learner's text values over the defaults above (docs/modelling.md, "The paper as written").
+StarRisUvaaPaper-v0:
+  <<: *defaults                # the section above, with the paper's values below
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=1)"  # paper: one critic per agent (eqs. 23-24)

@@ -1,6 +1,7 @@
 """STAR-RIS-assisted UAV virtual antenna array simulator (Gymnasium and PettingZoo).
 
-``import star_ris_uvaa`` registers ``StarRisUvaa-v0`` (the centralised env) with Gymnasium;
+``import star_ris_uvaa`` registers ``StarRisUvaa-v0`` (the centralised env) with Gymnasium, and
+``StarRisUvaaPaper-v0``, the same env with the paper's modelling as written (:mod:`star_ris_uvaa.presets`);
 ``star_ris_uvaa.parallel_env(**config)`` builds the PettingZoo ``ParallelEnv`` and ``env(**config)`` /
 ``raw_env(**config)`` its AEC view (agents act in turn, the slot runs after the last one). Every factory
 takes the :class:`ScenarioConfig` fields and ``render_mode`` (None, ``"rgb_array"``, ``"human"``); the
@@ -20,16 +21,21 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 from .centralised import StarRisUvaaEnv
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
+from .presets import PAPER_ENV_ID, PAPER_SCENARIO, PRESETS, preset_scenario
 from .registration import register
 
 __all__ = [
     "ENV_ID",
+    "PAPER_ENV_ID",
+    "PAPER_SCENARIO",
+    "PRESETS",
     "ScenarioConfig",
     "StarRisUvaaEnv",
     "StarRisUvaaParallelEnv",
     "__version__",
     "env",
     "parallel_env",
+    "preset_scenario",
     "raw_env",
 ]
 
@@ -67,3 +73,4 @@ def env(**config: Any) -> AECEnv:
 
 
 register(ENV_ID)
+register(PAPER_ENV_ID, PAPER_SCENARIO)

@@ -38,9 +38,15 @@ class HorizonCheck(gymnasium.Wrapper, RecordConstructorArgs):
             )
 
 
-def register(env_id: str) -> None:
-    """Register ``env_id`` (the centralised env) with Gymnasium, with :class:`HorizonCheck` around it."""
+def register(env_id: str, kwargs: dict[str, Any] | None = None) -> None:
+    """Register ``env_id`` (the centralised env, made with ``kwargs``: scenario overrides that the caller's
+    own keywords override) with Gymnasium, with :class:`HorizonCheck` around it."""
     if env_id in gymnasium.registry:
         return
     check = WrapperSpec("HorizonCheck", f"{__name__}:HorizonCheck", kwargs={})
-    gymnasium.register(id=env_id, entry_point="star_ris_uvaa.centralised:StarRisUvaaEnv", additional_wrappers=(check,))
+    gymnasium.register(
+        id=env_id,
+        entry_point="star_ris_uvaa.centralised:StarRisUvaaEnv",
+        kwargs=dict(kwargs or {}),
+        additional_wrappers=(check,),
+    )
