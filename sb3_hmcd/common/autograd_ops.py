@@ -4,6 +4,10 @@ On a CPU the per-agent networks are bound by passes over their ``(K, batch, widt
 and by the count of small operations more than by FLOPs. Each function here computes what a few
 plain torch operations would, with fewer passes or fewer operations in its backward pass;
 ``tests/test_algo_fused_ops.py`` checks each against the plain definition with ``gradcheck``.
+
+Under ``torch.compile`` (:func:`torch.compiler.is_compiling`) each function runs its plain definition
+instead: inductor fuses those operations itself, and Dynamo cannot trace an autograd function that
+overwrites its input in place.
 """
 
 from __future__ import annotations
@@ -57,7 +61,13 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     :param bias: Biases, shape ``(K, 1, 1)``, or ``None``.
     :return: Outputs, shape ``(K, B, 1)``.
     """
+    if th.compiler.is_compiling():
+        return _affine(x, weight, bias)
     return _ScalarOutput.apply(x, weight, bias)
+
+
+def _affine(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+    return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
 
 
 class _ReluLinear(th.autograd.Function):
@@ -105,6 +115,8 @@ def relu_linear(pre_activation: th.Tensor, weight: th.Tensor, bias: th.Tensor | 
     :param bias: Biases, shape ``(K, 1, F)``, or ``None``.
     :return: Outputs, shape ``(K, B, F)``.
     """
+    if th.compiler.is_compiling():
+        return _affine(th.relu(pre_activation), weight, bias)
     return _ReluLinear.apply(pre_activation, weight, bias)[0]
 
 
@@ -161,6 +173,10 @@ def shared_input_products(
     :param relu_input: Apply ReLU to ``hidden`` first, in place (``hidden`` holds pre-activations).
     :return: ``(K, B, F)`` and ``(C, M * B, D)`` (group ``c``'s members stacked along the rows).
     """
+    if th.compiler.is_compiling():
+        if relu_input:
+            hidden = th.relu(hidden)
+        return th.bmm(hidden, weight), th.bmm(hidden.reshape(side_weight.shape[0], -1, hidden.shape[2]), side_weight)
     outputs = _SharedInputProducts.apply(hidden, weight, side_weight, relu_input)
     return outputs[0], outputs[1]
 
@@ -218,4 +234,19 @@ def masked_attention_mix(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
     :return: ``abar``, shape ``(C * M, B, d)`` (member ``c * M + m``), and the weights (not
         differentiable), shape ``(B, C * M, M)``.
     """
+    if th.compiler.is_compiling():
+        return _masked_attention_mix_plain(queries, actions, mask)
     return _MaskedAttentionMix.apply(queries, actions, mask)
+
+
+def _masked_attention_mix_plain(
+    queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
+) -> tuple[th.Tensor, th.Tensor]:
+    """:func:`masked_attention_mix` in plain differentiable operations (what ``torch.compile`` traces)."""
+    n_groups, _, dim = queries.shape
+    batch, n_agents = actions.shape[0], mask.shape[0]
+    per_agent = actions.reshape(batch, n_agents, dim)
+    rows = queries.reshape(n_groups, n_agents, batch, dim).permute(2, 0, 1, 3).reshape(batch, -1, dim)
+    scores = th.bmm(rows, per_agent.transpose(1, 2)).view(batch, n_groups, n_agents, n_agents)
+    weights = th.softmax(scores.masked_fill(mask, float("-inf")), dim=3).view(batch, n_groups * n_agents, n_agents)
+    return th.bmm(weights, per_agent).permute(1, 0, 2), weights.detach()

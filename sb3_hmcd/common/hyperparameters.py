@@ -49,6 +49,8 @@ def check_hyperparameters(model: Any) -> None:
         raise ValueError(f"`clip_target_q` must be True or False, got {model.clip_target_q!r}.")
     if model.clip_target_q and not model.gamma < 1.0:
         raise ValueError(f"`clip_target_q` needs `gamma` < 1 (no return range exists), got {model.gamma}.")
+    if not isinstance(getattr(model, "compile_networks", False), bool):
+        raise ValueError(f"`compile_networks` must be True or False, got {model.compile_networks!r}.")
     check_warmup(model.warmup_policy, model.warmup_noise_std)
     if not 0.0 < model.velocity_transition_fraction <= 1.0:
         fraction = model.velocity_transition_fraction

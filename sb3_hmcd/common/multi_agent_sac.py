@@ -15,6 +15,7 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_hmcd.common.allocator import keep_freed_cpu_memory
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
+from sb3_hmcd.common.compile import compile_modules
 from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.divergence import (
     DivergenceMonitor,
@@ -118,6 +119,11 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     :param warmup_noise_std: Standard deviation of the Gaussian noise added to ``warmup_policy``'s normalised
         actions (clipped to ``[-1, 1]``), so that the warm-up also tries actions near the policy's. The
         warm-up policy flies its own speeds (eq. 29 guides only the learner's policy).
+    :param compile_networks: Run the actors' and critics' networks through ``torch.compile`` (inductor;
+        :mod:`sb3_hmcd.common.compile`): compiled once per process when first called, again after a load,
+        and eager with a warning where it cannot compile. The learned result differs from the eager one by
+        float rounding only. ``False`` (the default) runs them eagerly: on the CPUs measured so far the
+        compiled networks were not faster (docs/performance.md).
     :param _init_setup_model: Whether to build the networks at construction.
     """
 
@@ -170,6 +176,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         clip_target_q: bool = False,
         warmup_policy: Any = None,
         warmup_noise_std: float = 0.0,
+        compile_networks: bool = False,
         _init_setup_model: bool = True,
     ):
         super().__init__(
@@ -212,6 +219,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.clip_target_q = clip_target_q
         self.warmup_policy = warmup_policy
         self.warmup_noise_std = warmup_noise_std
+        self.compile_networks = compile_networks
         self.actor_target = None
         if _init_setup_model:
             self._setup_model()
@@ -318,6 +326,9 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             self.ent_coef_tensor = self.ent_coef_tensor.repeat(n_agents)
         self._divergence = DivergenceMonitor(self.gamma)
         self.return_range = empty_return_range(n_agents, self.device)
+        if self.compile_networks:
+            networks = {"actor": self.actor, "actor_target": self.actor_target, "critic": self.critic}
+            compile_modules({**networks, "critic_target": self.critic_target}, self.device)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts, variables = super()._get_torch_save_params()
