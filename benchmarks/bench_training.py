@@ -1,7 +1,12 @@
-"""Training throughput of HMCD on ``StarRisUvaa-v0`` (env step + ATSO + one gradient step per slot).
+"""Training throughput on ``StarRisUvaa-v0`` (env step + ATSO + rollout hooks + one gradient step per slot).
 
-Each thread count runs in a fresh process (torch's thread pool cannot be resized reliably once used):
-a warm-up (300 slots: 200 random, then learning), then the timed slots.
+The command line times HMCD per torch thread count, each in a fresh process (torch's thread pool cannot be
+resized reliably once used): a warm-up (300 slots: 200 random, then learning), then the timed slots.
+
+The suite's ``training`` section (:func:`training_section`) times every learner of
+:data:`benchmarks.bench_learner.LEARNERS` with its shipped zoo configuration (``zoo_configs/<algo>.yml``)
+beside Stable-Baselines3's SAC with the same hyperparameters on the same joint sizes, in one process,
+interleaved round by round; the ratio of each round is taken against SAC's rate in the same round.
 
 Usage::
 
@@ -12,9 +17,16 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
+from typing import Any
+
+ZOO_CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: Keys of the multi-agent learners' zoo files that SB3's SAC does not take.
+MULTI_AGENT_KEYS = ("velocity_transition_fraction", "clip_target_q", "velocity_transition", "attention")
 
 
 def run_one(threads: int, slots: int, warmup: int = 300) -> float:
@@ -34,6 +46,78 @@ def run_one(threads: int, slots: int, warmup: int = 300) -> float:
     start = time.perf_counter()
     model.learn(slots, reset_num_timesteps=False)
     return slots / (time.perf_counter() - start)
+
+
+def shipped_model(name: str, threads: int) -> Any:
+    """``name`` (``"SAC"`` or a learner's class name) on the default scenario with the shipped zoo
+    configuration; SAC takes HMCD's file without the multi-agent keys."""
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    import star_ris_uvaa
+
+    from .bench_ab import zoo_hyperparameters
+    from .bench_learner import LEARNERS
+
+    algo = "hmcd" if name == "SAC" else name.lower()
+    hyperparameters = zoo_hyperparameters(ZOO_CONFIGS / f"{algo}.yml")
+    if name == "SAC":
+        for key in MULTI_AGENT_KEYS:
+            hyperparameters.pop(key, None)
+    cls = SAC if name == "SAC" else LEARNERS[name]
+    return cls("MlpPolicy", gym.make(star_ris_uvaa.ENV_ID), seed=0, **hyperparameters)
+
+
+def training_section(names: list[str], slots: int, rounds: int, warmup: int, threads: int) -> dict[str, Any]:
+    """
+    Training slots per second (wall and process CPU) of SAC and ``names`` at the shipped configurations.
+
+    :param names: Learner class names (see :data:`benchmarks.bench_learner.LEARNERS`).
+    :param slots: Timed slots per learner and round.
+    :param rounds: Interleaved rounds; the median is the headline.
+    :param warmup: Untimed learning slots after each configuration's ``learning_starts``.
+    :param threads: ``torch.set_num_threads``.
+    """
+    import torch as th
+
+    th.set_num_threads(threads)
+    models, errors, hidden = {}, {}, {}
+    for name in ["SAC", *names]:
+        try:
+            model = shipped_model(name, threads)
+            model.learn(model.learning_starts + warmup)
+            models[name] = model
+            hidden[name] = model.policy_kwargs.get("net_arch")
+        except Exception as error:  # an unfinished algorithm must not sink the whole suite
+            errors[name] = f"{type(error).__name__}: {error}"
+    cpu: dict[str, list[float]] = {name: [] for name in models}
+    wall: dict[str, list[float]] = {name: [] for name in models}
+    order = list(models)
+    for index in range(rounds):
+        for name in order[index % len(order) :] + order[: index % len(order)]:
+            start, start_cpu = time.perf_counter(), time.process_time()
+            models[name].learn(slots, reset_num_timesteps=False)
+            wall[name].append(slots / (time.perf_counter() - start))
+            cpu[name].append(slots / (time.process_time() - start_cpu))
+    learners: dict[str, Any] = {}
+    for name in models:
+        entry: dict[str, Any] = {
+            "net_arch": hidden[name],
+            "slots_per_s": statistics.median(wall[name]),
+            "slots_per_cpu_s": statistics.median(cpu[name]),
+            "repeats_slots_per_s": wall[name],
+        }
+        if "SAC" in models:
+            entry["x_sac_rate"] = statistics.median(r / s for r, s in zip(wall[name], wall["SAC"]))
+        learners[name] = entry
+    return {
+        "status": "ok" if "HMCD" in learners else "error",
+        "slots_per_round": slots,
+        "rounds": rounds,
+        "torch_threads": th.get_num_threads(),
+        "learners": learners,
+        "errors": errors,
+    }
 
 
 def main() -> None:

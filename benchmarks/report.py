@@ -131,6 +131,8 @@ def render(results: dict[str, Any]) -> str:
     for key, title in (
         ("learner", "Learner gradient step"),
         ("flops", "FLOPs of one gradient step"),
+        ("learner_shipped", "Learner gradient step at the shipped hidden size"),
+        ("training", "Training slots at the shipped configurations"),
         ("learner_scaling", "Learner step over N_M"),
         ("scaling", "Env step scaling"),
         ("memory", "Memory of a short training run"),
@@ -142,7 +144,20 @@ def render(results: dict[str, Any]) -> str:
 
 
 def _section(key: str, sec: dict[str, Any]) -> list[str]:
-    if key == "learner":
+    if key == "training":
+        rows = [
+            [name, str(r["net_arch"]), r["slots_per_s"], r["slots_per_cpu_s"], r.get("x_sac_rate")]
+            for name, r in sec["learners"].items()
+        ]
+        lines = [
+            f"Default scenario, zoo configuration of each learner (SAC: HMCD's without the multi-agent keys), torch "
+            f"threads {sec['torch_threads']}, median of {sec['rounds']} interleaved rounds x "
+            f"{sec['slots_per_round']} slots (env step, rollout hooks, one gradient step each).",
+            "",
+            *_table(["learner", "net_arch", "slots/s", "slots per CPU-s", "rate / SAC's (median of rounds)"], rows),
+        ]
+        return [*lines, f"Errors: {sec['errors']}", ""] if sec["errors"] else lines
+    if key in ("learner", "learner_shipped"):
         if sec.get("format") == "text":
             return ["```", sec["output"].rstrip(), "```", ""]
         rows = [[name, r["ms_per_step"], r.get("x_sac")] for name, r in sec["learners"].items()]

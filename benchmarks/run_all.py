@@ -25,7 +25,20 @@ from typing import Any
 from .common import env_steps_per_second, load_average, machine_info
 
 SCHEMA_VERSION = 1
-SECTIONS = ("env", "breakdown", "atso", "naive", "learner", "flops", "learner_scaling", "scaling", "memory", "parallel")
+SECTIONS = (
+    "env",
+    "breakdown",
+    "atso",
+    "naive",
+    "learner",
+    "flops",
+    "learner_shipped",
+    "training",
+    "learner_scaling",
+    "scaling",
+    "memory",
+    "parallel",
+)
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 FULL_PLAN: dict[str, Any] = {
@@ -45,6 +58,11 @@ FULL_PLAN: dict[str, Any] = {
     "learner_rounds": 9,
     "learner_warmup": 20,
     "torch_threads": 2,
+    "shipped_hidden": 64,
+    "shipped_threads": 1,
+    "training_slots": 100,
+    "training_rounds": 5,
+    "training_warmup": 20,
     "learner_scaling_n": [4, 8, 16, 32],
     "learner_scaling_rounds": 5,
     "learner_scaling_steps": 3,
@@ -75,6 +93,9 @@ QUICK_PLAN: dict[str, Any] = {
     "learner_steps": 3,
     "learner_rounds": 2,
     "learner_warmup": 2,
+    "training_slots": 20,
+    "training_rounds": 1,
+    "training_warmup": 2,
     "learner_scaling_n": [4, 8],
     "learner_scaling_rounds": 1,
     "learner_scaling_steps": 2,
@@ -162,8 +183,29 @@ def _run_section(name: str, plan: dict[str, Any], base: dict[str, Any], done: di
         if env is None:
             env = env_steps_per_second({**base, "ris_controller": "atso"}, p["env_steps"], p["env_repeats"])
         return bench_env.naive_section(base, env["us_per_step"], p["naive_repeats"])
-    if name in ("learner", "flops", "learner_scaling"):
+    if name == "training":
+        from . import bench_learner, bench_training
+
+        return bench_training.training_section(
+            list(bench_learner.LEARNERS),
+            p["training_slots"],
+            p["training_rounds"],
+            p["training_warmup"],
+            p["shipped_threads"],
+        )
+    if name in ("learner", "flops", "learner_scaling", "learner_shipped"):
         from . import bench_learner  # torch and the algorithms: only for these sections
+
+        if name == "learner_shipped":
+            return bench_learner.learner_section(
+                p["learner_n_agents"],
+                p["shipped_hidden"],
+                p["learner_batch"],
+                p["learner_steps"],
+                p["learner_rounds"],
+                p["learner_warmup"],
+                p["shipped_threads"],
+            )
 
         if name == "learner_scaling":
             return bench_learner.learner_scaling_section(

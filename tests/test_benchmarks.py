@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks import run_all
+from benchmarks.report import _section as report_section
 from benchmarks.report import render
 
 TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
@@ -156,3 +157,46 @@ def test_sweep_benchmark_compares_worker_counts_on_identical_results() -> None:
     speed_up = next(line for line in lines if line.startswith("2 worker(s): median")).split("speed-up ")[1]
     assert float(speed_up.split("x")[0]) > 0
     assert "every run gave the same rewards" in completed.stdout
+
+
+def test_training_section_times_every_learner_at_its_shipped_configuration() -> None:
+    """The suite's training section: SAC and every learner, with the zoo files' hidden sizes, and rates > 0."""
+    from benchmarks import bench_learner, bench_training
+
+    section = bench_training.training_section(list(bench_learner.LEARNERS), 2, 1, 1, 1)
+    assert section["status"] == "ok" and section["errors"] == {}
+    assert set(section["learners"]) == {"SAC", *bench_learner.LEARNERS}
+    for entry in section["learners"].values():
+        assert entry["net_arch"] == [64, 64]  # what zoo_configs/*.yml ship
+        assert entry["slots_per_s"] > 0 and entry["slots_per_cpu_s"] > 0
+    assert section["learners"]["SAC"]["x_sac_rate"] == 1.0
+    table = "\n".join(report_section("training", section))
+    assert all(f"| {name} | [64, 64] |" in table for name in section["learners"])
+
+
+def _run_ab(*flags: str) -> subprocess.CompletedProcess[str]:
+    command = [sys.executable, "-m", "benchmarks.bench_ab", *flags]
+    return subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=Path(run_all.__file__).parents[1])
+
+
+def test_ab_benchmark_rejects_bad_flags() -> None:
+    """bench_ab needs a baseline tree and positive counts, and says so before starting any run."""
+    assert "--baseline-tree is required" in _run_ab("--algo", "hmcd").stderr
+    completed = _run_ab("--baseline-tree", ".", "--slots", "0")
+    assert completed.returncode == 2 and "--slots and --repeats must be positive" in completed.stderr
+    completed = _run_ab("--baseline-tree", ".", "--candidate-params", "no_equals_sign")
+    assert completed.returncode != 0 and "is not KEY=VALUE" in completed.stderr
+
+
+def test_ab_benchmark_compares_two_trees_in_fresh_processes() -> None:
+    """bench_ab end to end on this tree twice (tiny budget): both trees measured, a ratio printed."""
+    small = ["learning_starts=256", "buffer_size=1000"]
+    completed = _run_ab(
+        "--baseline-tree", ".", "--algo", "masac", "--slots", "2", "--warmup", "0", "--repeats", "2",
+        "--baseline-params", *small, "--candidate-params", *small,
+    )  # fmt: skip
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    lines = completed.stdout.splitlines()
+    assert sum(line.startswith("repeat ") for line in lines) == 4
+    assert any(line.startswith("old: slots/CPU-s median") for line in lines)
+    assert "new / old slots per CPU-second: median" in completed.stdout

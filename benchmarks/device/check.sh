@@ -6,7 +6,9 @@
 #   bash benchmarks/device/check.sh    # there, from the repository root, .whl/ carried along
 #
 # Writes its reports to $OUT (default /tmp/device-check): environment.txt, cuda_tests.txt,
-# learner_cuda.txt, learner_cpu.txt. Not yet run on a GPU; the CPU dry run (DEVICE=cpu) took 35 s here.
+# learner_cuda.txt, learner_cpu.txt, learner_shipped_$DEVICE.txt (hidden 64, the zoo configs' size) and
+# compiled_$DEVICE.txt (compile_networks=True against eager training slots, benchmarks/bench_ab.py, needs
+# PyYAML). Not yet run on a GPU.
 set -uo pipefail
 OUT=${OUT:-/tmp/device-check}
 DEVICE=${DEVICE:-cuda}
@@ -36,4 +38,12 @@ status=0
 # One gradient step of each learner, then the same on this machine's CPU for the ratio.
 "$PYTHON" benchmarks/bench_learner.py --device "$DEVICE" --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_$DEVICE.txt" || status=1
 "$PYTHON" benchmarks/bench_learner.py --device cpu --threads 0 --rounds 3 --steps 5 --warmup 5 2>&1 | tee "$OUT/learner_cpu.txt" || status=1
+# The zoo configs' hidden size, and the compiled networks against eager ones in training slots on this device.
+"$PYTHON" benchmarks/bench_learner.py --device "$DEVICE" --hidden 64 --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_shipped_$DEVICE.txt" || status=1
+if "$PYTHON" -c "import yaml" 2>/dev/null; then
+  "$PYTHON" -m benchmarks.bench_ab --algo hmcd --baseline-tree . --slots "${AB_SLOTS:-200}" --warmup 20 --repeats 1 \
+    --baseline-params device="'$DEVICE'" --candidate-params device="'$DEVICE'" compile_networks=True 2>&1 | tee "$OUT/compiled_$DEVICE.txt" || status=1
+else
+  echo "no PyYAML: bench_ab (the compiled path) skipped" | tee "$OUT/compiled_$DEVICE.txt"
+fi
 exit $status
