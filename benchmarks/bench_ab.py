@@ -52,7 +52,7 @@ def zoo_hyperparameters(config_file: Path) -> dict[str, Any]:
 def _literal_call(text: str) -> dict[str, Any]:
     """``dict(a=1, b=[2])`` as written in the zoo files, read without ``eval``."""
     node = ast.parse(text, mode="eval").body
-    if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args):
+    if not isinstance(node, ast.Call) or not isinstance(node.func, ast.Name) or node.func.id != "dict" or node.args:
         raise ValueError(f"policy_kwargs {text!r} is not of the form dict(key=literal, ...)")
     return {keyword.arg: ast.literal_eval(keyword.value) for keyword in node.keywords if keyword.arg}
 

@@ -119,3 +119,23 @@ def test_a_failing_compile_falls_back_to_eager_once_with_a_warning(monkeypatch) 
 def test_compile_networks_must_be_a_bool() -> None:
     with pytest.raises(ValueError, match="compile_networks"):
         HMCD("MlpPolicy", make_toy_env(n_uavs=2), compile_networks="yes")
+
+
+def test_the_plain_attention_mix_that_compile_traces_matches_the_hand_written_one() -> None:
+    from sb3_hmcd.common.autograd_ops import _masked_attention_mix_plain, masked_attention_mix
+
+    gen = th.Generator().manual_seed(0)
+    n_groups, n_agents, batch, dim = 2, 3, 5, 4
+    queries = th.randn(n_groups, n_agents * batch, dim, generator=gen, dtype=th.float64, requires_grad=True)
+    actions = th.randn(batch, n_agents * dim, generator=gen, dtype=th.float64, requires_grad=True)
+    mask = th.eye(n_agents, dtype=th.bool)
+    outputs, gradients = [], []
+    for mix in (masked_attention_mix, _masked_attention_mix_plain):
+        mixed, weights = mix(queries, actions, mask)
+        (mixed * th.arange(mixed.numel(), dtype=th.float64).reshape(mixed.shape)).sum().backward()
+        outputs.append((mixed.detach(), weights))
+        gradients.append((queries.grad.clone(), actions.grad.clone()))
+        queries.grad, actions.grad = None, None
+    for a, b in [*zip(*outputs), *zip(*gradients)]:
+        assert th.allclose(a, b, atol=1e-12)
+    assert float(outputs[0][1].view(batch, n_groups, n_agents, n_agents).diagonal(dim1=2, dim2=3).abs().max()) == 0.0

@@ -239,9 +239,7 @@ def masked_attention_mix(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
     return _MaskedAttentionMix.apply(queries, actions, mask)
 
 
-def _masked_attention_mix_plain(
-    queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
-) -> tuple[th.Tensor, th.Tensor]:
+def _masked_attention_mix_plain(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
     """:func:`masked_attention_mix` in plain differentiable operations (what ``torch.compile`` traces)."""
     n_groups, _, dim = queries.shape
     batch, n_agents = actions.shape[0], mask.shape[0]

@@ -458,7 +458,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
 
             if gradient_step % self.target_update_interval == 0:  # eq. 26
                 for online, target in self._soft_update_pairs:
-                    polyak_update(online, target, self.tau)
+                    soft_update(online, target, self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
         self._n_updates += gradient_steps
@@ -481,6 +481,18 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
 
 #: Policy keywords of models saved before the layout was passed as one object (dropped on load).
 LEGACY_POLICY_KEYS = ("n_agents", "observation_layout", "critic_type", "deterministic_actor")
+
+
+def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:
+    """
+    SB3's :func:`~stable_baselines3.common.utils.polyak_update` (``target = (1 - tau) target + tau online``, the
+    same two operations per element, so the same bits) as two multi-tensor operations instead of two per tensor.
+    """
+    if len(online) != len(target):
+        raise ValueError(f"soft update of {len(target)} target tensors from {len(online)} online ones")
+    with th.no_grad():
+        th._foreach_mul_(target, 1 - tau)
+        th._foreach_add_(target, online, alpha=tau)
 
 
 def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:

@@ -292,6 +292,12 @@ class MultiAgentPolicy(SACPolicy):
         )
         return data
 
+    def set_training_mode(self, mode: bool) -> None:
+        """SB3's ``set_training_mode``, skipped when the policy is already in ``mode`` (SB3 calls it twice per
+        slot; walking the module trees costs more than the small networks' forward pass in a rollout)."""
+        if self.training != mode:
+            super().set_training_mode(mode)
+
     def _actor_local_obs_indices(self) -> list[list[int]] | None:
         return self.local_obs_indices() if self.local_observations else None
 
