@@ -48,7 +48,7 @@ def run_one(threads: int, slots: int, warmup: int = 300) -> float:
     return slots / (time.perf_counter() - start)
 
 
-def shipped_model(name: str, threads: int) -> Any:
+def shipped_model(name: str) -> Any:
     """``name`` (``"SAC"`` or a learner's class name) on the default scenario with the shipped zoo
     configuration; SAC takes HMCD's file without the multi-agent keys."""
     import gymnasium as gym
@@ -84,7 +84,7 @@ def training_section(names: list[str], slots: int, rounds: int, warmup: int, thr
     models, errors, hidden = {}, {}, {}
     for name in ["SAC", *names]:
         try:
-            model = shipped_model(name, threads)
+            model = shipped_model(name)
             model.learn(model.learning_starts + warmup)
             models[name] = model
             hidden[name] = model.policy_kwargs.get("net_arch")
