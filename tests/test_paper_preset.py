@@ -95,10 +95,9 @@ def test_the_sweep_and_the_trial_take_the_preset(tmp_path: Path, capsys: pytest.
     with pytest.raises(SystemExit):
         sweep.build_parser().parse_args(["convergence", "--preset", "papers"])
     assert "argument --preset: invalid choice: 'papers'" in capsys.readouterr().err
-    result = trial.main(
-        ["--algo", "toward_ris", "--preset", "paper", "--timesteps", "0", "--eval-episodes", "1", "--out", "t"]
-        + ["--env", *(f"{k}={v}" for k, v in TINY.items())]
-    )
+    tiny = [f"{k}={v}" for k, v in TINY.items()]
+    args = ["--algo", "toward_ris", "--preset", "paper", "--timesteps", "0", "--eval-episodes", "1", "--out", "t"]
+    result = trial.main([*args, "--env", *tiny])
     recorded = json.loads((tmp_path / "t" / "result.json").read_text())
     assert recorded["scenario"]["area_constraint"] == "penalty" == result["scenario"]["separation_constraint"]
 
@@ -108,6 +107,6 @@ def test_the_main_job_trains_the_paper_preset(tmp_path: Path, capsys: pytest.Cap
     overrides = [f"{k}={v}" for k, v in TINY.items()]
     main_job.main(["--preset", "paper", "--timesteps", "40", "--eval-episodes", "1", "--out", str(out), *overrides])
     printed = capsys.readouterr().out
-    assert f"HMCD on {star_ris_uvaa.PAPER_ENV_ID} {({**preset_scenario('paper'), **TINY})}" in printed
+    assert f"HMCD on {star_ris_uvaa.PAPER_ENV_ID} { ({**preset_scenario('paper'), **TINY}) }" in printed
     results = json.loads((out / "results.json").read_text())
     assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}

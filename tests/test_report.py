@@ -123,7 +123,8 @@ def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any
         "| claim (paper) | scenario | measured: value [bootstrap 95% CI], t [t-interval], p | budget | "
         "convergence gate | verdict |"
     ) in text
-    assert "5 seeds x 1,000 slots, 4 eval. episodes (paper: 3,000 episodes); tuning seeds | 4 of 4 pass | **reproduced** |" in text
+    budget = "5 seeds x 1,000 slots, 4 eval. episodes (paper: 3,000 episodes); tuning seeds"
+    assert f"{budget} | 4 of 4 pass | **reproduced** |" in text
     assert "measured order HMCD > MASAC > MADDPG > SAL > Random" in text
     assert "HMCD reward +125% vs MASAC | default | +125.0% [+125.0, +125.0]" in text
     assert "N_S 60 -> 100: +39.3% [+39.3, +39.3]" in text and "N_M 4 -> 16: HMCD +" in text
@@ -238,7 +239,8 @@ def test_held_out_seeds_are_reported_and_tuning_seeds_shown_apart(tmp_path: Path
     assert "Claims and figures use the held-out seeds." in text
     assert f"{report.EVALUATION_SET_TITLES['held-out']} (35 trials):" in text
     assert f"{report.EVALUATION_SET_TITLES['tuning']} (21 trials):" in text
-    assert "--seeds 100 101 102 103 104 --timesteps 1000 --eval-every 100 --eval-episodes 4 --eval-seed-start 200000" in text
+    flags = "--timesteps 1000 --eval-every 100 --eval-episodes 4 --eval-seed-start 200000"
+    assert f"--seeds 100 101 102 103 104 {flags}" in text
 
 
 def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:

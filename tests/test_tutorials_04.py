@@ -68,7 +68,8 @@ def _check_output(text: str, parent: Path) -> None:
     assert (folder / "docs" / "results.md").is_file() and (folder / "docs" / "figures" / "convergence.png").is_file()
     assert load_episode(folder / "episodes" / "episode_0000.npz").n_slots == 20
     assert re.search(
-        r"\| Convergence ranking .*\| \*\*too few seeds\*\* \|", text  # two seeds: not judged
+        r"\| Convergence ranking .*\| \*\*too few seeds\*\* \|",
+        text,  # two seeds: not judged
     )
 
 
