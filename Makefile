@@ -40,6 +40,7 @@ episode: $(VENV)/.installed
 # docs/results.md and docs/figures/ from the sweep's result files under results/ (no training).
 report: $(VENV)/.installed
 	$(PY) -m experiments.paper report
+	$(PY) -m experiments.headline
 
 test: $(STAMP)
 	$(PY) -m ruff check .
