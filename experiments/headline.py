@@ -85,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     updated = replace_block(text, headline(args.results))
     if args.check:
         if updated != text:
-            print(f"{args.readme}: the headline table differs from the result files; run python -m experiments.headline")
+            print(f"{args.readme}: the headline table is not the result files'; run python -m experiments.headline")
             return 1
         return 0
     args.readme.write_text(updated)

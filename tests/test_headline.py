@@ -34,7 +34,8 @@ def test_the_table_comes_from_held_out_files_when_there_are_any(tmp_path: Path) 
 def test_the_block_needs_its_markers(tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text(f"# title\n{headline.START}\nold\n{headline.END}\nrest\n")
-    assert headline.replace_block(readme.read_text(), "new") == f"# title\n{headline.START}\nnew\n{headline.END}\nrest\n"
+    expected = f"# title\n{headline.START}\nnew\n{headline.END}\nrest\n"
+    assert headline.replace_block(readme.read_text(), "new") == expected
     with pytest.raises(ValueError, match="needs the markers"):
         headline.replace_block("# no markers\n", "new")
     assert headline.main(["--readme", str(readme), "--results", str(tmp_path / "none"), "--check"]) == 1
