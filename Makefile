@@ -37,9 +37,9 @@ train: $(VENV)/.installed
 episode: $(VENV)/.installed
 	$(PY) -m experiments.one_episode
 
-# docs/results.md and docs/figures/ from the sweep's result files under results/ (no training).
+# docs/results.md, docs/figures/ and the README's headline table from the result files under results/ (no training).
 report: $(VENV)/.installed
-	$(PY) -m experiments.paper report
+	$(PY) -m experiments.paper report --docs docs
 	$(PY) -m experiments.headline
 
 test: $(STAMP)

@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from experiments.cli import plain_text
+
 
 def _max_rss_bytes() -> int:
     """Peak resident set size of this process (bytes).
@@ -67,7 +69,7 @@ def memory_section(timesteps: int, buffer_size: int, learning_starts: int, timeo
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=plain_text(__doc__))
     parser.add_argument("--timesteps", type=int, default=1500)
     parser.add_argument("--buffer-size", type=int, default=100_000)
     parser.add_argument("--learning-starts", type=int, default=500)

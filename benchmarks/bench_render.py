@@ -32,7 +32,7 @@ import numpy as np
 
 import star_ris_uvaa
 from benchmarks.common import load_average
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 
 
 def _actions(env: gym.Env, count: int, seed: int = 0) -> np.ndarray:
@@ -107,7 +107,9 @@ def run(overrides: dict[str, Any], steps: int, repeats: int) -> dict[str, Any]:
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=400, help="slots (and frames) per repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")

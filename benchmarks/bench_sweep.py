@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from experiments.cli import plain_text
+
 from .common import load_average
 
 EXPERIMENT = "convergence"
@@ -55,7 +57,9 @@ def run_once(workers: int, seeds: int, timesteps: int, checkpoint_every: int) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="local worker counts to compare")
     parser.add_argument("--repeats", type=int, default=2, help="runs per worker count (alternating)")
     parser.add_argument("--seeds", type=int, default=4, help="trials per sweep (HMCD, seeds 0..N-1)")

@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from experiments.cli import plain_text
+
 ZOO_CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"
 #: Keys of the multi-agent learners' zoo files that SB3's SAC does not take.
 MULTI_AGENT_KEYS = ("velocity_transition_fraction", "clip_target_q", "velocity_transition", "attention")
@@ -121,7 +123,9 @@ def training_section(names: list[str], slots: int, rounds: int, warmup: int, thr
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="torch thread counts, one run each")
     parser.add_argument("--slots", type=int, default=400, help="timed slots per run")
     parser.add_argument("--warmup", type=int, default=300, help="untimed slots per run (two thirds random)")

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from experiments.cli import plain_text
+
 from .common import env_steps_per_second, load_average, machine_info
 
 SCHEMA_VERSION = 1
@@ -356,7 +358,9 @@ def write(results: dict[str, Any], out_dir: Path = RESULTS_DIR) -> tuple[Path, P
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="smoke version (about a minute)")
     parser.add_argument("--sections", nargs="+", default=list(SECTIONS), choices=SECTIONS)
     parser.add_argument("--out", type=Path, default=RESULTS_DIR, help="output folder")

@@ -8,7 +8,24 @@ Every command that takes scenario or hyperparameter overrides (``python -m exper
 from __future__ import annotations
 
 import ast
+import re
 from typing import Any
+
+#: reST markup in docstrings: a role with its target (``:func:`x```, ``:class:`~a.B```), double backticks.
+_ROLE = re.compile(r":[a-z]+:`~?([^`<]*?)(?:\s*<[^>]*>)?`")
+_LITERAL = re.compile(r"``([^`]*)``")
+
+
+def plain_text(doc: str | None) -> str:
+    """A module docstring as a command's ``--help`` shows it: reST roles and double backticks removed
+    (``:func:`~experiments.stats.interval``` -> ``interval``, ````--seeds```` -> ``--seeds``) and a literal
+    block's ``::`` shown as ``:``."""
+
+    def role(match: re.Match[str]) -> str:
+        target = match.group(1)
+        return target.rsplit(".", 1)[-1] if match.group(0).startswith(":") and "`~" in match.group(0) else target
+
+    return _LITERAL.sub(r"\1", _ROLE.sub(role, doc or "")).replace("::\n", ":\n")
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:

@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import eval_seeds, evaluate
 from experiments.plotting import plot_landscape
 from star_ris_uvaa.scripted import HOLD_MODES, TowardRisPolicy
@@ -127,7 +127,9 @@ def format_grid(rows: Sequence[dict[str, float]], key: str = "episode_reward") -
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--y", type=float, nargs="+", default=list(DEFAULT_Y), help="anchor y values (m)")
     parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_Z), help="anchor altitudes (m)")
     parser.add_argument("--x", type=float, default=1500.0, help="anchor x (m)")

@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import eval_seeds, evaluate, format_table, paired_difference, summarise
 from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent
@@ -100,7 +100,9 @@ def read_episodes(path: Path) -> dict[str, list[float]]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS, help="training budget (slots)")
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from star_ris_uvaa.episode import EpisodeRecorder
 
 
@@ -52,7 +52,9 @@ def run_episode(seed: int = 0, *, save: str | Path | None = None, **config: Any)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--save", type=Path, help="write the episode to this .npz file")
     parser.add_argument("--html", type=Path, help="write the episode's interactive 3D viewer to this .html file")

@@ -13,9 +13,9 @@ command            figure       what it runs and plots
 ``trajectory``     Fig. 6       3D and top view of one evaluation episode (``--model PATH``, or HMCD
                                 trained briefly), and the episode's interactive viewer
                                 ``trajectory.html`` (its data: ``episode_seed<seed>.npz``)
-``report``         all          no training: rebuilds ``docs/results.md`` (the Sec. VI-C claims beside
-                                the measured values) and its figures from the sweep's result files
-                                (:mod:`experiments.report`, ``--results results --docs docs``)
+``report``         all          no training: rebuilds ``results.md`` (the Sec. VI-C claims beside the
+                                measured values) and its figures from the sweep's result files into
+                                ``--docs`` (default ``outputs/report``; ``make report`` writes ``docs/``)
 =================  ===========  ==========================================================================
 
 The figures draw 95 % confidence intervals over seeds (rliable's stratified bootstrap,
@@ -56,7 +56,7 @@ from typing import Any
 import torch as th
 
 from experiments.algorithms import PAPER_ALGOS
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from experiments.figures import FIGURES, run_figure
 from experiments.paper_figures import Settings
 from experiments.paper_runs import paper_timesteps
@@ -92,12 +92,16 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--quick", action="store_true", help="tiny smoke setting (tests): 3 UAVs, 2 x 3 RIS, 100 slots")
     common.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
     parser = argparse.ArgumentParser(
-        prog="python -m experiments.paper", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m experiments.paper",
+        description=plain_text(__doc__),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     commands = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
     report = commands.add_parser("report", help="rebuild docs/results.md and its figures from result files")
     report.add_argument("--results", type=Path, help="root of the result files (default: results/)")
-    report.add_argument("--docs", type=Path, help="where results.md and figures/ go (default: docs/)")
+    report.add_argument(
+        "--docs", type=Path, help="where results.md and figures/ go (default outputs/report; make report: docs/)"
+    )
     for name, figure in FIGURES.items():
         sub = commands.add_parser(name, parents=[common], help=figure.help, description=figure.help)
         if figure.takes_model:

@@ -44,7 +44,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import PRESET_ENV_IDS
 from experiments.result_files import parse_result
@@ -412,7 +412,9 @@ def _trial_dirname(trial: Any) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m experiments.sweep", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m experiments.sweep",
+        description=plain_text(__doc__),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("experiment", choices=sorted(EXPERIMENTS))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])

@@ -38,7 +38,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 import star_ris_uvaa
 from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
-from experiments.cli import parse_overrides
+from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import COLUMNS, EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
@@ -435,7 +435,9 @@ def run_trial(
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--algo", required=True, help=f"learner or one of {list(UNTRAINED)}")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timesteps", type=int, default=6000)
