@@ -25,6 +25,7 @@ Interval = tuple[float, float]
 
 ATSO_OBJECTIVES = ("sum_rate", "paper_power")
 STEERING_MODES = ("ris", "none")
+ARRAY_MODELS = ("far_field", "exact")
 INFEASIBLE_REWARDS = ("replace", "add")
 HORIZONTAL_ACTIONS = ("polar", "cartesian")
 AREA_CONSTRAINTS = ("penalty", "geofence")
@@ -73,6 +74,9 @@ class ScenarioConfig:
     # it was for the slot, and eq. 21 sees no collision ("hold"); docs/modelling.md sec. 6
     separation_constraint: str = _f("hold", "-", choices=SEPARATION_CONSTRAINTS)
     steering: str = _f("ris", "-", choices=STEERING_MODES)  # * docs/modelling.md sec. 3
+    # * the UVAA's radiation: eq. 3's far-field array factor ("far_field", the paper), or each UAV's own spherical
+    # wave to the STAR-RIS and to each user, steering co-phased at the STAR-RIS ("exact"); docs/modelling.md sec. 3
+    array_model: str = _f("far_field", "-", choices=ARRAY_MODELS)
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import ScenarioConfig
-from .physics import array, channels, rate, ris
+from .physics import array, channels, nearfield, rate, ris
 from .physics.energy import max_endurance_speed, max_range_speed, propulsion_power
 from .physics.geometry import displacement
 from .ris_control import RisConfiguration, RisController, RisProblem
@@ -90,36 +90,24 @@ class Scenario:
         :param rng: draws the slot's small-scale fading (``2 (2 + 2 N_S)`` normals), then the controller's.
         """
         config = self.config
-        k = self.wavenumber
         users = np.column_stack([user_positions, np.zeros(2)])
         centre = uav_positions.mean(axis=0)
-        relative = uav_positions - centre
         # Directions from the UVAA centre to the RIS and the two users (AoDs of eqs. 4, 6, 7).
         uvaa_dirs, uvaa_dist = displacement(centre, np.vstack([self.ris_center, users]))
-        steer = config.steering == "ris"
-        phases = array.steering_phases(relative, uvaa_dirs[0], k) if steer else np.zeros(self.n_uavs)
-        excitations = array.element_excitations(currents, phases)
-        af = array.array_factor(excitations, relative, uvaa_dirs, k)
-        integral = array.normalising_integral_closed_form(excitations, relative, k)
         # Directions from the RIS to the UVAA centre and the users (AoA of eq. 5, AoDs of eq. 9).
         ris_dirs, ris_dist = displacement(self.ris_center, np.vstack([centre, users]))
-        responses = ris.upa_response(
-            ris_dirs,
-            config.ris_rows,
-            config.ris_cols,
-            self.ris_spacing,
-            self.ris_spacing,
-            RIS_ROW_AXIS,
-            RIS_COL_AXIS,
-            k,
-        )
+        responses = self._upa(ris_dirs)
+        if config.array_model == "exact":
+            excitations, af_users, uvaa_ris = self._exact_uvaa_links(uav_positions, centre, currents, users, uvaa_dist)
+        else:
+            excitations, af_users, uvaa_ris = self._far_field_uvaa_links(
+                uav_positions - centre, currents, uvaa_dirs, uvaa_dist, responses[0]
+            )
+        integral = array.normalising_integral_closed_form(excitations, uav_positions - centre, self.wavenumber)
         n_elements = config.n_ris_elements
         fading = channels.sample_complex_gaussian(rng, (2 + 2 * n_elements,))
-        uvaa_ris = channels.uvaa_ris_channel(
-            af[0], uvaa_dist[0], self.reference_gain, responses[0], config.path_loss_exponent_uav_ris
-        )
         direct = channels.uvaa_user_channel(
-            af[1:],
+            af_users,
             uvaa_dist[1:],
             self.reference_gain,
             config.path_loss_exponent_direct,
@@ -144,3 +132,72 @@ class Scenario:
         gains = rate.beamforming_gains(received, integral, config.array_efficiency)
         rates = rate.user_rates(gains, config.transmit_power_w, self.noise_power, config.bandwidth_hz)
         return RadioSlot(rates, gains, ris_config, problem, integral)
+
+    def _upa(self, directions: np.ndarray) -> np.ndarray:
+        """The STAR-RIS's UPA response (eqs. 5, 9) toward each of ``directions`` (unit vectors from the RIS,
+        shape ``(D, 3)``): complex shape ``(D, N_S)``."""
+        config = self.config
+        return ris.upa_response(
+            directions,
+            config.ris_rows,
+            config.ris_cols,
+            self.ris_spacing,
+            self.ris_spacing,
+            RIS_ROW_AXIS,
+            RIS_COL_AXIS,
+            self.wavenumber,
+        )
+
+    def _far_field_uvaa_links(
+        self,
+        relative: np.ndarray,
+        currents: np.ndarray,
+        uvaa_dirs: np.ndarray,
+        uvaa_dist: np.ndarray,
+        ris_response: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eqs. 3-4 (``array_model="far_field"``): excitations ``(N,)``, ``AF`` toward the two users ``(2,)``
+        and ``h_MS`` ``(N_S,)``, from the UAVs' positions relative to their centre ``(N, 3)`` (m), the unit
+        vectors and distances from the centre to the RIS and the users ``(3, 3)``, ``(3,)`` (m) and the UPA
+        response toward the centre ``(N_S,)``."""
+        config, k = self.config, self.wavenumber
+        steer = config.steering == "ris"
+        phases = array.steering_phases(relative, uvaa_dirs[0], k) if steer else np.zeros(self.n_uavs)
+        excitations = array.element_excitations(currents, phases)
+        af = array.array_factor(excitations, relative, uvaa_dirs, k)
+        uvaa_ris = channels.uvaa_ris_channel(
+            af[0], uvaa_dist[0], self.reference_gain, ris_response, config.path_loss_exponent_uav_ris
+        )
+        return excitations, af[1:], uvaa_ris
+
+    def _exact_uvaa_links(
+        self,
+        uav_positions: np.ndarray,
+        centre: np.ndarray,
+        currents: np.ndarray,
+        users: np.ndarray,
+        uvaa_dist: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The exact model (``array_model="exact"``, :mod:`.physics.nearfield`): excitations ``(N,)``, the
+        exact array factor toward the two users ``(2,)`` and ``h_MS`` ``(N_S,)``, from the UAV positions
+        ``(N, 3)``, their centre ``(3,)``, the users ``(2, 3)`` (m) and the centre's distances to the RIS and
+        the users ``(3,)`` (m)."""
+        config, k = self.config, self.wavenumber
+        if config.steering == "ris":
+            phases = nearfield.exact_steering_phases(uav_positions, self.ris_center, centre, k)
+        else:
+            phases = np.zeros(self.n_uavs)
+        excitations = array.element_excitations(currents, phases)
+        receivers = np.vstack([self.ris_center, users])
+        exponents = np.array([config.path_loss_exponent_uav_ris] + 2 * [config.path_loss_exponent_direct])
+        terms = nearfield.path_terms(uav_positions, receivers, centre, k, exponents)
+        af_users = terms[1:] @ excitations
+        to_uavs, _ = displacement(self.ris_center, uav_positions)
+        uvaa_ris = nearfield.exact_uvaa_ris_channel(
+            terms[0] * excitations,
+            float(uvaa_dist[0]),
+            self.reference_gain,
+            self._upa(to_uavs),
+            config.path_loss_exponent_uav_ris,
+        )
+        return excitations, af_users, uvaa_ris

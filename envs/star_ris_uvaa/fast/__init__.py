@@ -8,6 +8,8 @@ references, for the whole slot at once:
   (indices generated from one tuple of names each), and :class:`~.layout.FastSlot`, which packs a scenario
 - :mod:`.slot`         one slot up to and after the STAR-RIS controller; reference: :mod:`star_ris_uvaa.physics`,
   :mod:`star_ris_uvaa.scenario`, :mod:`star_ris_uvaa.reward`
+- :mod:`.uvaa`         the UVAA's links under either ``array_model`` and the normalising integral; reference:
+  :mod:`star_ris_uvaa.physics.array`, :mod:`star_ris_uvaa.physics.nearfield`
 - :mod:`.controllers`  the STAR-RIS controllers' kernels (ATSO's sweep, co-phasing); reference: their
   controller's ``configure`` in :mod:`star_ris_uvaa.ris_control`, which declares the kernel with ``kernel()``
 

@@ -74,6 +74,7 @@ PARAM_FIELDS: Fields = (
     ("P_PENALTY_ADDS", 1),  # 1.0: eq. 21's penalties are added to the first case (infeasible_reward='add')
     ("P_GEOFENCE", 1),  # 1.0: a move clipped to the box is not penalised by eq. 21 (area_constraint='geofence')
     ("P_HOLD_SEP", 1),  # 1.0: the flight controller holds 17f (separation_constraint='hold')
+    ("P_EXACT_ARRAY", 1),  # 1.0: each UAV's own spherical wave (array_model='exact'); 0.0: eq. 3's far field
 )
 """The constant parameter vector (see :attr:`FastSlot.params`)."""
 
@@ -199,6 +200,7 @@ class FastSlot:
             "P_PENALTY_ADDS": 1.0 if config.infeasible_reward == "add" else 0.0,
             "P_GEOFENCE": 1.0 if config.area_constraint == "geofence" else 0.0,
             "P_HOLD_SEP": 1.0 if config.separation_constraint == "hold" else 0.0,
+            "P_EXACT_ARRAY": 1.0 if config.array_model == "exact" else 0.0,
             "P_AREA_LO": scenario.area_low,
             "P_AREA_HI": scenario.area_high,
             "P_RIS_C": scenario.ris_center,

@@ -3,8 +3,8 @@
 :func:`slot_before_ris` runs everything up to the STAR-RIS controller: the UAVs' move (clipped to
 the area, constraints 17c-17e), the slot energy (eqs. 14-15), the separation hold and collisions (17f),
 all from :mod:`.flight`, then the users' Gauss-Markov step, the UVAA geometry, steering, array factor
-(eq. 3) and its closed-form normalising integral (denominator of eqs. 11-12), the UPA responses (eqs. 5,
-9), the three link types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
+(eq. 3, or the exact model of ``array_model="exact"``) and its closed-form normalising integral
+(denominator of eqs. 11-12), all from :mod:`.uvaa`, the UPA responses (eqs. 5, 9), the three link types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
 :func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
 (eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
 
@@ -32,12 +32,11 @@ from .layout import (
     P_BANDWIDTH,
     P_BLOCKAGE,
     P_BOUND_W,
-    P_COL_AX,
     P_DT,
     P_ENERGY_SCALE,
     P_ENERGY_W,
+    P_EXACT_ARRAY,
     P_EXP_D,
-    P_EXP_MS,
     P_EXP_SU,
     P_GAIN_NUM,
     P_GEOFENCE,
@@ -61,9 +60,7 @@ from .layout import (
     P_REF,
     P_RHO,
     P_RIS_C,
-    P_ROW_AX,
     P_SNR_NUM,
-    P_SPACING,
     ROW_EARNS,
     ROW_ENERGY,
     ROW_SPEED,
@@ -74,6 +71,7 @@ from .layout import (
     U_POS,
     U_SPEED,
 )
+from .uvaa import direction_to, exact_links, far_field_links, normalising_integral, unit_phasor, upa
 
 __all__ = [
     "N_ROWS",
@@ -85,23 +83,6 @@ __all__ = [
     "slot_after_ris",
     "slot_before_ris",
 ]
-
-
-@numba.njit(cache=True)
-def _unit(angle: float) -> complex:
-    """``exp(j angle)`` (numpy's complex exp of a zero real part returns exactly ``cos + j sin``)."""
-    return complex(math.cos(angle), math.sin(angle))
-
-
-@numba.njit(cache=True)
-def _direction(origin: np.ndarray, target: np.ndarray, unit: np.ndarray) -> float:
-    """:func:`~star_ris_uvaa.physics.geometry.displacement` for one target: writes the unit vector, returns the
-    distance (m)."""
-    d0, d1, d2 = target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]
-    distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    safe = distance if distance > 0.0 else 1.0
-    unit[0], unit[1], unit[2] = d0 / safe, d1 / safe, d2 / safe
-    return distance
 
 
 @numba.njit(cache=True)
@@ -175,22 +156,6 @@ def _reward_terms_before_ris(
 
 
 @numba.njit(cache=True)
-def _upa(direction: np.ndarray, rows: int, cols: int, params: np.ndarray, out: np.ndarray) -> None:
-    """UPA response of eqs. 5 and 9 (physics.ris.upa_response): row factor (x) column factor."""
-    row_axis, col_axis = params[P_ROW_AX : P_ROW_AX + 3], params[P_COL_AX : P_COL_AX + 3]
-    cos_row = direction[0] * row_axis[0] + direction[1] * row_axis[1] + direction[2] * row_axis[2]
-    cos_col = direction[0] * col_axis[0] + direction[1] * col_axis[1] + direction[2] * col_axis[2]
-    step = -params[P_K] * params[P_SPACING]
-    col_factor = np.empty(cols, dtype=np.complex128)
-    for q in range(cols):
-        col_factor[q] = _unit(step * (cos_col * q))
-    for r in range(rows):
-        row_factor = _unit(step * (cos_row * r))
-        for q in range(cols):
-            out[r * cols + q] = row_factor * col_factor[q]
-
-
-@numba.njit(cache=True)
 def _channels(
     positions: np.ndarray,
     currents: np.ndarray,
@@ -205,7 +170,6 @@ def _channels(
 ) -> tuple[float, float]:
     """Eqs. 3-12 of one slot up to the controller (scenario.Scenario.radio_slot); returns ``(snr_scale, integral)``."""
     n = positions.shape[0]
-    k = params[P_K]
     centre = np.zeros(3)
     for m in range(n):
         for i in range(3):
@@ -216,63 +180,36 @@ def _channels(
     for m in range(n):
         for i in range(3):
             relative[m, i] = positions[m, i] - centre[i]
-    # Targets seen from the UVAA centre and from the RIS: the RIS / UVAA centre, user K, user J (z = 0).
-    ris_centre = params[P_RIS_C : P_RIS_C + 3]
+    # Targets seen from the UVAA centre: the RIS, user K, user J (z = 0); seen from the RIS: the UVAA centre, K, J.
     targets = np.zeros((3, 3))
+    targets[0, :] = params[P_RIS_C : P_RIS_C + 3]
     for u in range(2):
         targets[1 + u, 0], targets[1 + u, 1] = users[U_POS + 2 * u], users[U_POS + 2 * u + 1]
     uvaa_dirs, uvaa_dist = np.empty((3, 3)), np.empty(3)
     ris_dirs, ris_dist = np.empty((3, 3)), np.empty(3)
-    targets[0, :] = ris_centre
     for d in range(3):
-        uvaa_dist[d] = _direction(centre, targets[d], uvaa_dirs[d])
-    targets[0, :] = centre
-    for d in range(3):
-        ris_dist[d] = _direction(ris_centre, targets[d], ris_dirs[d])
-    # Excitations c_m = I_m exp(j Psi_m), Psi_m = -k u_RIS . p_m (docs/modelling.md sec. 3), and AF of eq. 3.
-    excitations = np.empty(n, dtype=np.complex128)
-    for m in range(n):
-        psi = 0.0
-        if steer:
-            psi = -k * (
-                relative[m, 0] * uvaa_dirs[0, 0] + relative[m, 1] * uvaa_dirs[0, 1] + relative[m, 2] * uvaa_dirs[0, 2]
-            )
-        excitations[m] = currents[m] * _unit(psi)
-    af = np.zeros(3, dtype=np.complex128)
-    for d in range(3):
-        for m in range(n):
-            phase = k * (
-                uvaa_dirs[d, 0] * relative[m, 0] + uvaa_dirs[d, 1] * relative[m, 1] + uvaa_dirs[d, 2] * relative[m, 2]
-            )
-            af[d] += _unit(phase) * excitations[m]
-    # Closed form of int int |AF|^2 sin th (docs/modelling.md sec. 3): 4 pi sum_mn Re(conj c_m c_n) sinc(k d_mn),
-    # with numpy's sinc, sin(pi x) / (pi x) at x = k d / pi.
-    total = 0.0
-    for m in range(n):
-        total += excitations[m].real ** 2 + excitations[m].imag ** 2
-        for q in range(m + 1, n):
-            d0 = relative[m, 0] - relative[q, 0]
-            d1 = relative[m, 1] - relative[q, 1]
-            d2 = relative[m, 2] - relative[q, 2]
-            x = k * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / np.pi
-            y = np.pi * (x if x != 0.0 else 1.0e-20)
-            product = excitations[m].real * excitations[q].real + excitations[m].imag * excitations[q].imag
-            total += 2.0 * product * (math.sin(y) / y)
-    integral = max(4.0 * np.pi * total, 0.0)
-    # Links: UVAA -> RIS LoS (eq. 4), UVAA -> users Rayleigh (eqs. 6-7), RIS -> users Rician (eqs. 8, 10).
-    rho = params[P_RHO]
+        uvaa_dist[d] = direction_to(centre, targets[d], uvaa_dirs[d])
+    ris_dist[0] = direction_to(targets[0], centre, ris_dirs[0])
+    for d in range(1, 3):
+        ris_dist[d] = direction_to(targets[0], targets[d], ris_dirs[d])
     n_s = rows * cols
     response = np.empty(n_s, dtype=np.complex128)
-    _upa(ris_dirs[0], rows, cols, params, response)
-    uvaa_ris_scale = af[0] * math.sqrt(rho * math.pow(max(uvaa_dist[0], MIN_LINK_DISTANCE_M), -params[P_EXP_MS]))
-    uvaa_ris = np.empty(n_s, dtype=np.complex128)
-    for s in range(n_s):
-        uvaa_ris[s] = uvaa_ris_scale * response[s]
+    excitations = np.empty(n, dtype=np.complex128)
+    af_users = np.empty(2, dtype=np.complex128)
+    uvaa_ris = np.empty(n_s, dtype=np.complex128)  # UVAA -> RIS LoS (eq. 4)
+    if params[P_EXACT_ARRAY] > 0.0:
+        exact_links(positions, currents, targets, uvaa_dist, rows, cols, steer, params, excitations, af_users, uvaa_ris)
+    else:
+        upa(ris_dirs[0], rows, cols, params, response)
+        far_field_links(relative, currents, uvaa_dirs, uvaa_dist, response, steer, params, excitations, af_users, uvaa_ris)
+    integral = normalising_integral(excitations, relative, params[P_K])
+    # Links: UVAA -> users Rayleigh (eqs. 6-7), RIS -> users Rician (eqs. 8, 10).
+    rho = params[P_RHO]
     for u in range(2):
         fading = complex(normals[4 + 2 * u] * math.sqrt(0.5), normals[5 + 2 * u] * math.sqrt(0.5))
         amplitude = math.sqrt(rho * math.pow(max(uvaa_dist[1 + u], MIN_LINK_DISTANCE_M), -params[P_EXP_D]))
-        direct[u] = af[1 + u] * amplitude * fading * params[P_BLOCKAGE]
-        _upa(ris_dirs[1 + u], rows, cols, params, response)
+        direct[u] = af_users[u] * amplitude * fading * params[P_BLOCKAGE]
+        upa(ris_dirs[1 + u], rows, cols, params, response)
         amplitude = math.sqrt(rho * math.pow(max(ris_dist[1 + u], MIN_LINK_DISTANCE_M), -params[P_EXP_SU]))
         offset = 8 + 2 * n_s * u
         for s in range(n_s):
@@ -387,8 +324,8 @@ def slot_after_ris(
     phases_ok, split_ok, split_sum = True, True, 0.0
     for s in range(n_s):
         a = split[s]
-        sum_k += cascade[0, s] * (math.sqrt(a) * _unit(phase_r[s]))  # Theta^R (eq. 1)
-        sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * _unit(phase_t[s]))  # Theta^T (eq. 2)
+        sum_k += cascade[0, s] * (math.sqrt(a) * unit_phasor(phase_r[s]))  # Theta^R (eq. 1)
+        sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * unit_phasor(phase_t[s]))  # Theta^T (eq. 2)
         phases_ok = phases_ok and 0.0 <= phase_r[s] < TWO_PI and 0.0 <= phase_t[s] < TWO_PI
         split_ok = split_ok and 0.0 <= a <= 1.0
         split_sum += a
