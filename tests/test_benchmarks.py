@@ -53,7 +53,7 @@ def test_quick_env_part_has_the_schema(results: dict) -> None:
     assert set(results["sections"]) == {"env", "breakdown", "atso", "naive", "scaling"}
     assert all(section["status"] == "ok" for section in results["sections"].values()), results["sections"]
     env = results["sections"]["env"]
-    for case in ("atso", "cophase", "fixed", "atso_reference_path"):
+    for case in ("atso", "cophase", "fixed", "atso_exact_array", "atso_reference_path"):
         rates = env[case]["steps_per_s"]
         assert rates["median"] > 0 and len(rates["repeats"]) == TINY_PLAN["env_repeats"]
     assert set(results["sections"]["breakdown"]["us_min"]) == set(results["sections"]["breakdown"]["us_median"])

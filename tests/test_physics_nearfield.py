@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 import star_ris_uvaa
+from benchmarks.array_models import gain_statistics, markdown
 from star_ris_uvaa import ScenarioConfig
 from star_ris_uvaa.physics import array, nearfield
 from star_ris_uvaa.physics.geometry import displacement
-from star_ris_uvaa.scenario import Scenario
 
 WAVELENGTH = 299_792_458.0 / 2.4e9
 K = 2.0 * np.pi / WAVELENGTH
@@ -125,35 +125,20 @@ def test_a_compact_swarm_far_away_has_the_far_field_gains(rng: np.random.Generat
     assert 0.05 < float(np.median(ratios)) < 0.2
 
 
-def test_the_default_geometry_differs_most_on_the_star_ris(rng: np.random.Generator) -> None:
+def test_the_default_geometry_differs_most_on_the_star_ris() -> None:
     """A full-excitation swarm spread over the default flight box: the far field puts the steered gain N on every
     STAR-RIS element; the exact model focuses it on the STAR-RIS centre (gain about N there too) and leaves the
     rest of the surface a fraction of it. Toward user K (a sidelobe in both models) the gains stay of order 1."""
-    config = ScenarioConfig()
-    scenario = Scenario(config)
-    n = config.n_uavs
-    element_gain, centre_gain, user_far, user_exact = [], [], [], []
-    for _ in range(100):
-        positions = scenario.area_low + rng.random((n, 3)) * (scenario.area_high - scenario.area_low)
-        user = np.array([rng.uniform(*config.user_k_area_x_m), rng.uniform(*config.user_k_area_y_m), 0.0])
-        centre = positions.mean(axis=0)
-        excitations = array.element_excitations(
-            np.ones(n), nearfield.exact_steering_phases(positions, scenario.ris_center, centre, K)
-        )
-        integral = array.normalising_integral_closed_form(excitations, positions - centre, K)
-        receivers = np.vstack([scenario.ris_center, user])
-        terms = nearfield.path_terms(positions, receivers, centre, K, np.array([2.0, 3.6]))
-        to_uavs, _ = displacement(scenario.ris_center, positions)
-        on_elements = (terms[0] * excitations) @ scenario._upa(to_uavs)
-        element_gain.append(4 * np.pi * float(np.mean(np.abs(on_elements) ** 2)) / integral)
-        centre_gain.append(4 * np.pi * abs(terms[0] @ excitations) ** 2 / integral)
-        far = _gains(positions, receivers)[0]
-        assert far[0] == pytest.approx(n, rel=0.05)  # the far field's steered gain on every element
-        user_far.append(far[1])
-        user_exact.append(4 * np.pi * abs(terms[1] @ excitations) ** 2 / integral)
-    assert np.mean(centre_gain) == pytest.approx(n, rel=0.1)
-    assert np.mean(element_gain) < n / 3
-    assert 0.5 < np.mean(user_exact) / np.mean(user_far) < 2.0
+    n = ScenarioConfig().n_uavs
+    gains = gain_statistics(draws=100, seed=3)
+    far, exact = gains["far_field"], gains["exact"]
+    assert far["ris_centre"]["mean"] == pytest.approx(n, rel=1e-3)  # steered: |AF|^2 = N^2, integral ~ 4 pi N
+    assert far["ris_elements"]["mean"] == pytest.approx(
+        far["ris_centre"]["mean"], rel=1e-12
+    )  # one plane wave: every element alike
+    assert exact["ris_centre"]["mean"] == pytest.approx(n, rel=0.1)
+    assert exact["ris_elements"]["mean"] < n / 3
+    assert 0.5 < exact["user_k"]["mean"] / far["user_k"]["mean"] < 2.0
 
 
 def test_the_ris_channel_of_one_direction_is_eq_4(rng: np.random.Generator) -> None:
@@ -169,7 +154,7 @@ def _episode(overrides: dict[str, Any], seed: int = 5, steps: int = 12) -> tuple
     env.reset(seed=seed)
     rates, rewards = [], []
     for action in actions:
-        _, reward, _, _, info = env.step(action)
+        info = env.step(action)[-1]
         rates.append([info["rate_k_bps"], info["rate_j_bps"]])
         rewards.append(info["agent_rewards"])
     state = env.unwrapped._simulator.rng.bit_generator.state  # type: ignore[attr-defined]
@@ -234,3 +219,9 @@ def test_the_array_model_is_an_env_option_and_is_checked() -> None:
     assert ScenarioConfig().array_model == "far_field"
     with pytest.raises(ValueError, match="array_model must be one of"):
         ScenarioConfig(array_model="near")
+
+
+def test_the_comparison_tables_name_both_models() -> None:
+    text = markdown(gain_statistics(draws=3), None, draws=3, episodes=0)
+    assert "| ris_elements |" in text and "`far_field`" in text and "`exact`" in text
+    assert "Sum rate" not in text

@@ -2,8 +2,9 @@
 
 ``Scenario`` precomputes everything that does not change within an episode (wavenumber, path-loss
 reference, noise, RIS axes, area boxes, the energy model's ``v_me``); ``radio_slot`` chains the
-physics kernels for one slot: geometry -> array factor and normalising integral -> UPA responses ->
-channels (fading drawn from ``rng``) -> the STAR-RIS controller -> gains and rates (eqs. 3-13).
+physics kernels for one slot: geometry -> array factor (eq. 3, or the exact model of
+``array_model="exact"``) and normalising integral -> UPA responses (``uvaa_links``) -> channels
+(fading drawn from ``rng``) -> the STAR-RIS controller -> gains and rates (eqs. 3-13).
 """
 
 from __future__ import annotations
@@ -40,6 +41,28 @@ class RadioSlot:
     ris: RisConfiguration
     problem: RisProblem
     normalising_integral: float
+
+
+@dataclass(frozen=True)
+class UvaaLinks:
+    """The UVAA's side of one slot (:meth:`Scenario.uvaa_links`).
+
+    :param excitations: ``c_m = I_m exp(j Psi_m)``, complex shape ``(N,)``.
+    :param af_users: array factor toward users K and J (eq. 3, or the exact model's), complex shape ``(2,)``.
+    :param uvaa_ris: ``h_MS`` (eq. 4), complex shape ``(N_S,)``.
+    :param integral: the normalising integral of eqs. 11-12.
+    :param uvaa_dist: distances from the UVAA centre to the RIS, user K and user J, shape ``(3,)`` (m).
+    :param ris_dist: distances from the RIS to the UVAA centre, user K and user J, shape ``(3,)`` (m).
+    :param responses: UPA responses toward the UVAA centre, user K and user J, shape ``(3, N_S)``.
+    """
+
+    excitations: np.ndarray
+    af_users: np.ndarray
+    uvaa_ris: np.ndarray
+    integral: float
+    uvaa_dist: np.ndarray
+    ris_dist: np.ndarray
+    responses: np.ndarray
 
 
 class Scenario:
@@ -90,39 +113,27 @@ class Scenario:
         :param rng: draws the slot's small-scale fading (``2 (2 + 2 N_S)`` normals), then the controller's.
         """
         config = self.config
-        users = np.column_stack([user_positions, np.zeros(2)])
-        centre = uav_positions.mean(axis=0)
-        # Directions from the UVAA centre to the RIS and the two users (AoDs of eqs. 4, 6, 7).
-        uvaa_dirs, uvaa_dist = displacement(centre, np.vstack([self.ris_center, users]))
-        # Directions from the RIS to the UVAA centre and the users (AoA of eq. 5, AoDs of eq. 9).
-        ris_dirs, ris_dist = displacement(self.ris_center, np.vstack([centre, users]))
-        responses = self._upa(ris_dirs)
-        if config.array_model == "exact":
-            excitations, af_users, uvaa_ris = self._exact_uvaa_links(uav_positions, centre, currents, users, uvaa_dist)
-        else:
-            excitations, af_users, uvaa_ris = self._far_field_uvaa_links(
-                uav_positions - centre, currents, uvaa_dirs, uvaa_dist, responses[0]
-            )
-        integral = array.normalising_integral_closed_form(excitations, uav_positions - centre, self.wavenumber)
+        links = self.uvaa_links(uav_positions, currents, user_positions)
+        integral = links.integral
         n_elements = config.n_ris_elements
         fading = channels.sample_complex_gaussian(rng, (2 + 2 * n_elements,))
         direct = channels.uvaa_user_channel(
-            af_users,
-            uvaa_dist[1:],
+            links.af_users,
+            links.uvaa_dist[1:],
             self.reference_gain,
             config.path_loss_exponent_direct,
             fading[:2],
             self.direct_blockage_db,
         )
         ris_users = channels.ris_user_channel(
-            ris_dist[1:],
+            links.ris_dist[1:],
             self.reference_gain,
             config.path_loss_exponent_ris_user,
             config.rician_factor,
-            responses[1:],
+            links.responses[1:],
             fading[2:].reshape(2, n_elements),
         )
-        cascade = rate.cascade_coefficients(uvaa_ris, ris_users)
+        cascade = rate.cascade_coefficients(links.uvaa_ris, ris_users)
         snr_scale = 0.0
         if integral > 0.0:
             snr_scale = self.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency / integral
@@ -133,7 +144,31 @@ class Scenario:
         rates = rate.user_rates(gains, config.transmit_power_w, self.noise_power, config.bandwidth_hz)
         return RadioSlot(rates, gains, ris_config, problem, integral)
 
-    def _upa(self, directions: np.ndarray) -> np.ndarray:
+    def uvaa_links(self, uav_positions: np.ndarray, currents: np.ndarray, user_positions: np.ndarray) -> UvaaLinks:
+        """The UVAA's side of one slot under ``config.array_model``: geometry, excitations, the array factor
+        toward the users, the UVAA to STAR-RIS channel and the normalising integral (eqs. 3-5, 11-12).
+
+        :param uav_positions: shape ``(N, 3)`` (m).
+        :param currents: excitation weights ``I_m`` in ``[0, 1]``, shape ``(N,)``.
+        :param user_positions: ``(x, y)`` of the K and J users, shape ``(2, 2)`` (m), at ground level.
+        """
+        users = np.column_stack([user_positions, np.zeros(2)])
+        centre = uav_positions.mean(axis=0)
+        # Directions from the UVAA centre to the RIS and the two users (AoDs of eqs. 4, 6, 7).
+        uvaa_dirs, uvaa_dist = displacement(centre, np.vstack([self.ris_center, users]))
+        # Directions from the RIS to the UVAA centre and the users (AoA of eq. 5, AoDs of eq. 9).
+        ris_dirs, ris_dist = displacement(self.ris_center, np.vstack([centre, users]))
+        responses = self.ris_response(ris_dirs)
+        if self.config.array_model == "exact":
+            excitations, af_users, uvaa_ris = self._exact_uvaa_links(uav_positions, centre, currents, users, uvaa_dist)
+        else:
+            excitations, af_users, uvaa_ris = self._far_field_uvaa_links(
+                uav_positions - centre, currents, uvaa_dirs, uvaa_dist, responses[0]
+            )
+        integral = array.normalising_integral_closed_form(excitations, uav_positions - centre, self.wavenumber)
+        return UvaaLinks(excitations, af_users, uvaa_ris, integral, uvaa_dist, ris_dist, responses)
+
+    def ris_response(self, directions: np.ndarray) -> np.ndarray:
         """The STAR-RIS's UPA response (eqs. 5, 9) toward each of ``directions`` (unit vectors from the RIS,
         shape ``(D, 3)``): complex shape ``(D, N_S)``."""
         config = self.config
@@ -197,7 +232,7 @@ class Scenario:
             terms[0] * excitations,
             float(uvaa_dist[0]),
             self.reference_gain,
-            self._upa(to_uavs),
+            self.ris_response(to_uavs),
             config.path_loss_exponent_uav_ris,
         )
         return excitations, af_users, uvaa_ris

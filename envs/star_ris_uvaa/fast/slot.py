@@ -4,7 +4,8 @@
 the area, constraints 17c-17e), the slot energy (eqs. 14-15), the separation hold and collisions (17f),
 all from :mod:`.flight`, then the users' Gauss-Markov step, the UVAA geometry, steering, array factor
 (eq. 3, or the exact model of ``array_model="exact"``) and its closed-form normalising integral
-(denominator of eqs. 11-12), all from :mod:`.uvaa`, the UPA responses (eqs. 5, 9), the three link types (eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
+(denominator of eqs. 11-12), all from :mod:`.uvaa`, the UPA responses (eqs. 5, 9), the three link types
+(eqs. 4, 6-8, 10), the RIS-independent reward terms of eq. 21 and the observation (eq. 18).
 :func:`slot_after_ris` takes the controller's coefficients (eqs. 1-2) to gains (eqs. 11-12), rates
 (eq. 13), the rate term and total of eq. 21 and the RIS constraints (17i-17k).
 
@@ -201,7 +202,9 @@ def _channels(
         exact_links(positions, currents, targets, uvaa_dist, rows, cols, steer, params, excitations, af_users, uvaa_ris)
     else:
         upa(ris_dirs[0], rows, cols, params, response)
-        far_field_links(relative, currents, uvaa_dirs, uvaa_dist, response, steer, params, excitations, af_users, uvaa_ris)
+        far_field_links(
+            relative, currents, uvaa_dirs, uvaa_dist, response, steer, params, excitations, af_users, uvaa_ris
+        )
     integral = normalising_integral(excitations, relative, params[P_K])
     # Links: UVAA -> users Rayleigh (eqs. 6-7), RIS -> users Rician (eqs. 8, 10).
     rho = params[P_RHO]
