@@ -51,9 +51,10 @@ def swarm_gains(scenario: Scenario, positions: np.ndarray, user_positions: np.nd
 
 
 def gain_statistics(draws: int, seed: int = 0, **overrides: Any) -> dict[str, dict[str, dict[str, float]]]:
-    """Mean and median of :func:`swarm_gains` over ``draws`` swarms and user positions (the same under both models).
+    """Mean and median of :func:`swarm_gains` over ``draws`` swarms and user positions (the same under both models),
+    and the correlation over the draws between the two models' gains.
 
-    :return: ``{model: {gain name: {"mean", "median"}}}``.
+    :return: ``{model: {gain name: {"mean", "median"}}}``; the exact model's entries also have ``"correlation"``.
     """
     scenarios = {model: Scenario(ScenarioConfig(array_model=model, **overrides)) for model in ARRAY_MODELS}
     config = scenarios[ARRAY_MODELS[0]].config
@@ -66,10 +67,16 @@ def gain_statistics(draws: int, seed: int = 0, **overrides: Any) -> dict[str, di
         for model, scenario in scenarios.items():
             for name, value in swarm_gains(scenario, positions, users).items():
                 found[model][name].append(value)
-    return {
+    out: dict[str, dict[str, dict[str, float]]] = {
         model: {name: {"mean": float(np.mean(v)), "median": float(np.median(v))} for name, v in gains.items()}
         for model, gains in found.items()
     }
+    far, exact = (found[model] for model in ARRAY_MODELS)
+    for name in GAIN_NAMES:  # do the two models rank the same placements alike? (nan where one barely varies)
+        varies = min(np.std(far[name]) / np.mean(far[name]), np.std(exact[name]) / np.mean(exact[name])) > 1e-3
+        correlation = float(np.corrcoef(far[name], exact[name])[0, 1]) if varies else float("nan")
+        out[ARRAY_MODELS[1]][name]["correlation"] = correlation
+    return out
 
 
 def rate_statistics(episodes: int) -> dict[str, dict[str, dict[str, float]]]:
@@ -84,7 +91,7 @@ def rate_statistics(episodes: int) -> dict[str, dict[str, dict[str, float]]]:
 
     out: dict[str, dict[str, dict[str, float]]] = {}
     for model in ARRAY_MODELS:
-        env_kwargs = {"array_model": model}
+        env_kwargs: dict[str, Any] = {"array_model": model}
         reference_env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
         policies = {
             "hover": make_scripted_policy("hover", reference_env),
@@ -108,14 +115,15 @@ def markdown(gains: dict[str, Any], rates: dict[str, Any] | None, draws: int, ep
     lines = [
         f"Gains of a full-excitation swarm, {draws} draws (mean / median):",
         "",
-        f"| gain | `{far}` | `{exact}` | ratio of means |",
-        "|---|---|---|---|",
+        f"| gain | `{far}` | `{exact}` | ratio of means | correlation over draws |",
+        "|---|---|---|---|---|",
     ]
     for name in GAIN_NAMES:
         a, b = gains[far][name], gains[exact][name]
+        correlation = "-" if np.isnan(b["correlation"]) else f"{b['correlation']:.2f}"
         lines.append(
             f"| {name} | {a['mean']:.2f} / {a['median']:.2f} | {b['mean']:.2f} / {b['median']:.2f} "
-            f"| {b['mean'] / a['mean']:.2f} |"
+            f"| {b['mean'] / a['mean']:.2f} | {correlation} |"
         )
     if rates is not None:
         lines += [

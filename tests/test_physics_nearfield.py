@@ -23,6 +23,12 @@ from star_ris_uvaa.physics.geometry import displacement
 
 WAVELENGTH = 299_792_458.0 / 2.4e9
 K = 2.0 * np.pi / WAVELENGTH
+COMPACT_DISTANT_BOX = {
+    "uav_area_x_m": (1499.8, 1500.2),
+    "uav_area_y_m": (1099.8, 1100.2),
+    "uav_altitude_m": (400.0, 400.4),
+}
+"""A flight box 0.4 m (3 wavelengths) wide, about 560 m from the STAR-RIS and the users."""
 
 
 def _phase(z: complex | np.ndarray) -> np.ndarray:
@@ -139,6 +145,15 @@ def test_the_default_geometry_differs_most_on_the_star_ris() -> None:
     assert exact["ris_centre"]["mean"] == pytest.approx(n, rel=0.1)
     assert exact["ris_elements"]["mean"] < n / 3
     assert 0.5 < exact["user_k"]["mean"] / far["user_k"]["mean"] < 2.0
+    # ... but placement by placement the far field does not predict the exact sidelobe level toward K.
+    assert abs(exact["user_k"]["correlation"]) < 0.5
+
+
+def test_a_compact_distant_swarm_has_the_far_field_gains_placement_by_placement() -> None:
+    gains = gain_statistics(draws=50, seed=4, n_uavs=3, min_separation_m=0.1, **COMPACT_DISTANT_BOX)
+    far, exact = gains["far_field"], gains["exact"]
+    assert exact["user_k"]["correlation"] > 0.99
+    assert exact["ris_elements"]["mean"] == pytest.approx(far["ris_elements"]["mean"], rel=0.01)
 
 
 def test_the_ris_channel_of_one_direction_is_eq_4(rng: np.random.Generator) -> None:
@@ -192,14 +207,7 @@ def test_one_uav_gives_the_same_episode_in_both_models(fast_path: bool) -> None:
 def test_a_compact_distant_swarm_gives_the_far_field_rates() -> None:
     """Three UAVs in a 0.4 m cube (3 wavelengths) about 560 m from the STAR-RIS and the users: per slot the sum
     rate is the far field's to 3e-3 (co-phasing controller, the same draws)."""
-    overrides = {
-        "n_uavs": 3,
-        "min_separation_m": 0.1,
-        "uav_area_x_m": (1499.8, 1500.2),
-        "uav_area_y_m": (1099.8, 1100.2),
-        "uav_altitude_m": (400.0, 400.4),
-        "ris_controller": "cophase",
-    }
+    overrides = {"n_uavs": 3, "min_separation_m": 0.1, "ris_controller": "cophase", **COMPACT_DISTANT_BOX}
     far = _episode({**overrides, "array_model": "far_field"})[0].sum(axis=1)
     exact = _episode({**overrides, "array_model": "exact"})[0].sum(axis=1)
     np.testing.assert_allclose(exact, far, rtol=3e-3)

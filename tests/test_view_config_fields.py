@@ -37,6 +37,7 @@ OTHER_VALUES: dict[str, Any] = {
     "area_constraint": "penalty",
     "separation_constraint": "penalty",
     "steering": "none",
+    "array_model": "exact",
     "ris_rows": 3,
     "ris_cols": 4,
     "ris_center_m": (1500.0, 1500.0, 25.0),
