@@ -26,6 +26,8 @@ RTOL, ATOL, OBS_ATOL = 1e-9, 1e-12, 1e-6
 CONFIGS: dict[str, dict[str, Any]] = {
     "defaults": {},
     "steering_none": {"steering": "none"},
+    "exact_array": {"array_model": "exact"},
+    "exact_array_steering_none": {"array_model": "exact", "steering": "none", "n_uavs": 3},
     "cophase": {"ris_controller": "cophase"},
     "random_controller": {"ris_controller": "random"},
     "fixed": {"ris_controller": "fixed"},

@@ -31,15 +31,6 @@ COMPACT_DISTANT_BOX = {
 """A flight box 0.4 m (3 wavelengths) wide, about 560 m from the STAR-RIS and the users."""
 
 
-def _phase(z: complex | np.ndarray) -> np.ndarray:
-    """Phase wrapped to ``(-pi, pi]``."""
-    return np.angle(z)
-
-
-def _wrapped(angle: np.ndarray | float) -> np.ndarray:
-    return np.angle(np.exp(1j * np.asarray(angle)))
-
-
 @pytest.mark.parametrize("distance", [0.7, 3.0, 40.0, 5000.0])
 @pytest.mark.parametrize("exponent", [2.0, 3.6])
 def test_two_uavs_on_a_line_phase_difference_is_k_times_path_difference(distance: float, exponent: float) -> None:
@@ -53,11 +44,10 @@ def test_two_uavs_on_a_line_phase_difference_is_k_times_path_difference(distance
     terms = nearfield.path_terms(positions, receivers, centre, K, exponent)  # (R, 2)
     lengths = np.linalg.norm(positions[None, :, :] - receivers[:, None, :], axis=-1)
     path_difference = lengths[:, 1] - lengths[:, 0]
+    ratio = terms[:, 1] / terms[:, 0]
+    np.testing.assert_allclose(ratio / np.abs(ratio), np.exp(-1j * K * path_difference), rtol=0, atol=1e-9)
     np.testing.assert_allclose(
-        _wrapped(_phase(terms[:, 1] / terms[:, 0])), _wrapped(-K * path_difference), rtol=0, atol=1e-9
-    )
-    np.testing.assert_allclose(
-        np.abs(terms[:, 1] / terms[:, 0]),
+        np.abs(ratio),
         (np.maximum(lengths[:, 0], 1.0) / np.maximum(lengths[:, 1], 1.0)) ** (exponent / 2),  # 1 m floor
         rtol=1e-12,
     )

@@ -8,8 +8,9 @@ Each layout is one tuple of ``(name, size)`` fields (:data:`PARAM_FIELDS`, :data
 :data:`USER_FIELDS`); the module constant ``name`` is the field's first index, generated from the tuple,
 and ``N_PARAMS``, ``N_ROWS``, ``N_USER`` the lengths. To add a constant, append a field to
 :data:`PARAM_FIELDS`, fill it in :class:`FastSlot` and read it in a kernel. numba freezes these globals
-into its on-disk cache of :mod:`.slot`, which it invalidates only when ``slot.py`` itself changes:
-after changing a layout, touch ``slot.py`` (or clear its ``__pycache__``).
+into the on-disk cache of each kernel module that reads them (:mod:`.slot`, :mod:`.flight`, :mod:`.uvaa`),
+which it invalidates only when that file itself changes: after changing a layout, touch those files (or clear
+their ``__pycache__``).
 """
 
 from __future__ import annotations
