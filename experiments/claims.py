@@ -405,7 +405,7 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
     """
     defaults = resolved_scenario({})
     results = [result for config in configs for result in config.results]
-    scenarios = [recorded_scenario(r) for r in results] or [resolved_scenario(EXPERIMENTS[name].env_kwargs)]
+    scenarios = [recorded_scenario(r) for r in results] or [resolved_scenario(EXPERIMENTS[name].scenario)]
     labels = {", ".join(scenario_differences(scenario, defaults)) or "default" for scenario in scenarios}
     return " | ".join(sorted(labels))
 

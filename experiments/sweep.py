@@ -47,13 +47,15 @@ from typing import Any
 from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import PRESET_ENV_IDS
-from experiments.result_files import parse_result
 from experiments.sweep_checks import preflight
-from experiments.sweep_results import RESULT, result_path, scan_trials, sweep_summary
+from experiments.sweep_progress import SweepProgress, copy_result, progress_callback, spec_from_json
+from experiments.sweep_results import RESULT, scan_trials, sweep_summary
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.sweep_storage import check_owner, recover_results, sign_owner
 from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
 
+#: Named here too: the Tune experiments that earlier sweeps stored pickled their callback as this module's.
+__all__ = ["SweepProgress", "build_parser", "main", "run_sweep", "spec_from_json", "trainable"]
 ROOT = Path(__file__).resolve().parent.parent
 #: Tune settings (environment defaults): its own console output off (this module prints one line per trial
 #: state change instead); the experiment state saved at least every 5 s, besides the snapshot that each
@@ -66,14 +68,6 @@ TUNE_ENV = {
 }
 #: Default number of checkpoints per trial when ``--checkpoint-every`` is not given.
 CHECKPOINTS_PER_TRIAL = 10
-
-
-def spec_from_json(data: Mapping[str, Any]) -> TrialSpec:
-    """A :class:`TrialSpec` from its ``asdict`` form (a Tune config or a result file's ``spec``)."""
-    fields: dict[str, Any] = {
-        key: (dict(value) if isinstance(value, Mapping) else value) for key, value in data.items()
-    }
-    return TrialSpec(**fields)
 
 
 def fingerprint(specs: Sequence[TrialSpec]) -> str:
@@ -151,94 +145,6 @@ def final_metrics(spec: TrialSpec, result: Mapping[str, Any]) -> dict[str, Any]:
     """The last report of a trial: its progress metrics and the final evaluation means."""
     metrics = progress_metrics(spec, spec.timesteps, result["history"], result["curve"])
     return {**metrics, **{f"final_{key}": value for key, value in result["summary"].items()}, "finished": 1}
-
-
-# --------------------------------------------------------------------------- driver-side progress
-class SweepProgress:
-    """Tune callback: one line per trial state change, a progress bar, result files copied as trials finish.
-
-    Built by :func:`progress_callback` (it subclasses ``ray.tune.Callback`` there, so that importing this
-    module does not import Ray). Counts come from Tune's trial list, so a restored sweep counts right.
-    """
-
-    def __init__(self, results: Path, experiment: str, total: int = 0, stream: Any = None) -> None:
-        self.results = results
-        self.experiment = experiment
-        self.total = total  # Tune creates the trials of a grid lazily: len(trials) grows as they start
-        self.stream = stream
-        self._bar: Any = None
-        self.copied: set[str] = set()
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {**self.__dict__, "_bar": None, "stream": None}  # Tune pickles its callbacks with the experiment
-
-    def _line(self, trials: Sequence[Any], trial: Any, text: str) -> None:
-        from tqdm import tqdm
-
-        done = sum(t.status in ("TERMINATED", "ERROR") for t in trials)
-        total = max(self.total, len(trials))
-        if self._bar is None:
-            self._bar = tqdm(
-                disable=None,  # drawn on a terminal only; the lines below are always written
-                total=total,
-                desc=self.experiment,
-                unit="trial",
-                file=self.stream or sys.stderr,
-                dynamic_ncols=True,
-                leave=True,
-            )
-        self._bar.total = total
-        self._bar.n = done
-        self._bar.refresh()
-        name = spec_from_json(trial.config["spec"]).run_name
-        stamp = time.strftime("%H:%M:%S")
-        self._bar.write(f"{stamp} [{done}/{total}] {name}: {text}", file=self.stream or sys.stdout)
-
-    def on_trial_start(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        self._line(trials, trial, "running")
-
-    def on_trial_restore(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        self._line(trials, trial, "restored from its checkpoint")
-
-    def on_trial_recover(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        self._line(trials, trial, f"failed ({trial.run_metadata.num_failures} so far), restarting from its checkpoint")
-
-    def on_trial_error(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        self._line(trials, trial, f"ERROR, gave up (see {trial.path})")
-
-    def on_trial_complete(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        metrics = trial.last_result or {}
-        reward = metrics.get("final_episode_reward")
-        self._line(trials, trial, "finished" + (f", evaluation reward {reward:.2f}" if reward is not None else ""))
-
-    def on_checkpoint(self, iteration: int, trials: Sequence[Any], trial: Any, checkpoint: Any, **info: Any) -> None:
-        copy_result(checkpoint, self.results, self.experiment)
-
-    def on_experiment_end(self, trials: Sequence[Any], **info: Any) -> None:
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
-
-
-def progress_callback(results: Path, experiment: str, total: int) -> Any:
-    """A ``ray.tune.Callback`` instance of :class:`SweepProgress`."""
-    from ray import tune
-
-    cls = type("SweepProgressCallback", (SweepProgress, tune.Callback), {})
-    return cls(results, experiment, total)
-
-
-def copy_result(checkpoint: Any, results: Path, experiment: str) -> Path | None:
-    """Copy a final checkpoint's ``result.json`` (local folder or URI) to the results tree; None if not final."""
-    path = f"{checkpoint.path.rstrip('/')}/{RESULT}"
-    info = checkpoint.filesystem.get_file_info(path)
-    if info.type.name != "File":
-        return None
-    with checkpoint.filesystem.open_input_stream(path) as stream:
-        result = parse_result(stream.read(), Path(path))
-    target = result_path(results, experiment, spec_from_json(result["spec"]))
-    write_json_atomically(target, result)
-    return target
 
 
 # --------------------------------------------------------------------------- the driver

@@ -177,11 +177,16 @@ class Experiment:
     def __post_init__(self) -> None:
         check_preset(self.preset)
 
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The scenario overrides every configuration starts from: the preset's, then the experiment's own."""
+        return {**preset_scenario(self.preset), **self.env_kwargs}
+
     def configurations(
         self, values: Sequence[float], algos: Sequence[str], env_kwargs: Mapping[str, Any]
     ) -> list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]]:
         """``(label, algo, env overrides, hyperparameter overrides, value)`` of every configuration."""
-        env = {**preset_scenario(self.preset), **env_kwargs, **self.env_kwargs}
+        env = {**preset_scenario(self.preset), **env_kwargs, **self.env_kwargs}  # the command's --env between
         if self.variants:
             unknown = sorted(set(algos) - self.variants.keys())
             if unknown:

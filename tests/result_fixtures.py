@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.sweep import result_path
+from experiments.sweep_results import result_path
 from experiments.sweep_specs import EXPERIMENTS
 from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scenario, write_json_atomically
 

@@ -113,7 +113,7 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", penalties): verdicts.NOT_CONVERGED,
     }
     assert {key: found.get(key) for key in expected} == expected
-    assert len(found) == 3 * 4 + 2 * 4 + 2 * 5
+    assert len(found) == 4 * 4 + 2 * 4 + 2 * 5  # four convergence experiments (convergence_paper among them)
 
 
 def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:

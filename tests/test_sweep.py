@@ -110,7 +110,8 @@ def test_every_experiment_builds_its_trials() -> None:
 def test_sweep_paths_names_and_defaults() -> None:
     specs = quick_specs((0, 1), 400)
     assert sweep.fingerprint(specs) == sweep.fingerprint(quick_specs((0, 1), 400)) != sweep.fingerprint(specs[:1])
-    assert sweep.result_path(Path("r"), "convergence", specs[1]) == Path("r/convergence/hmcd/seed_1/result.json")
+    expected = Path("r/convergence/hmcd/seed_1/result.json")
+    assert sweep_results.result_path(Path("r"), "convergence", specs[1]) == expected
     assert sweep.spec_from_json(json.loads(json.dumps(vars(specs[0]) | {}))) == specs[0]
     assert sweep.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
     assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
@@ -218,7 +219,7 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
         assert f"{spec.run_name}: running" in printed and f"{spec.run_name}: finished" in printed
     # same numbers as the trial run in this process, one learn call, no checkpoint
     reference = run_trial(specs[0])
-    swept = read(sweep.result_path(results, "convergence", specs[0]))
+    swept = read(sweep_results.result_path(results, "convergence", specs[0]))
     assert stable(swept) == stable(reference) and swept["checkpoint_every"] == 40
     assert swept["commit"] and swept["train_seconds"] > 0 and len(swept["curve"]) == 2
     assert summary["settings"] == {"note": "test"} and summary["wall_seconds"] > 0
@@ -235,7 +236,7 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     # the same command again: the Tune experiment is found finished, no trial runs again; a result file lost
     # or damaged since is recovered from its trial's final Tune checkpoint
     digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")}
-    lost, damaged = (sweep.result_path(results, "convergence", spec) for spec in specs[:2])
+    lost, damaged = (sweep_results.result_path(results, "convergence", spec) for spec in specs[:2])
     lost.unlink()
     damaged.write_bytes(damaged.read_bytes()[:3000])
     sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)

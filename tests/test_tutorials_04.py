@@ -30,7 +30,7 @@ EXPECTED = [
     "hmcd" + " " * 18 + "2 ",  # n seeds
     "HMCD vs Random, relative gain of the mean reward:",
     ", Welch p = ",
-    "30 claims, 1 checked by these result files:",
+    "34 claims, 1 checked by these result files:",
     "| Convergence ranking (final reward)",
     "## convergence (Fig. 2(c))",
     "| hover | - | 2 | 0 |",
