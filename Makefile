@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-dev
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install install-dev train episode report test test-slow lint typecheck bench device-wheels clean
+.PHONY: install install-dev train episode report test test-slow docs lint typecheck bench device-wheels clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -50,6 +50,12 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow --durations=15
 
+# The documentation site in docs/_build/html (docs/conf.py): pages, tutorials (not executed) and the API
+# reference, rebuilt from scratch; any warning, e.g. a broken cross-reference, fails it.
+docs: $(STAMP)
+	rm -rf docs/api/generated
+	MPLBACKEND=Agg $(PY) -m sphinx -b html -E -W --keep-going -j auto docs docs/_build/html
+
 lint: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
@@ -67,4 +73,4 @@ device-wheels: $(VENV)/bin/python
 		--platform manylinux_2_28_x86_64 --platform manylinux2014_x86_64 -d .whl $(DEVICE_WHEELS)
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache logs runs wandb outputs
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache logs runs wandb outputs docs/_build docs/api/generated

@@ -4,7 +4,7 @@
 algorithms of :mod:`sb3_hmcd` in the order of :data:`sb3_hmcd.zoo.ALGORITHM_NAMES` (the learners, then
 ``random``), then the scripted references of :data:`star_ris_uvaa.scripted.SCRIPTED_POLICIES` (``hover``,
 ``toward_ris``). Tables and figures take their labels and colours from it; the commands their choices and
-default orders (:data:`LEARNERS`, :data:`PAPER_ALGOS`, :data:`SWEEP_ALGOS`); :mod:`benchmarks.bench_learner`
+default orders (:data:`LEARNERS`, :data:`PAPER_ALGOS`, :data:`SWEEP_ALGOS`); ``benchmarks.bench_learner``
 the learners it times.
 
 An algorithm added to :data:`sb3_hmcd.zoo.ALGORITHM_NAMES` appears here as a learner labelled by its class

@@ -401,7 +401,7 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
 
     Read from its result files (:func:`experiments.trial.recorded_scenario`), so that files made before a
     default changed say so; with no files, from the experiment's fixed overrides. Files of different
-    scenarios in one experiment are listed apart, joined by `` | ``.
+    scenarios in one experiment are listed apart, joined by ``" | "``.
     """
     defaults = resolved_scenario({})
     results = [result for config in configs for result in config.results]

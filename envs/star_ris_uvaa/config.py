@@ -1,6 +1,6 @@
 """Scenario configuration: one frozen, validated dataclass with a unit on every field.
 
-Defaults follow the paper (Sec. VI-A) and, where it is silent, docs/modelling.md (marked *).
+Defaults follow the paper (Sec. VI-A) and, where it is silent, docs/modelling.md (marked ``*``).
 ``ScenarioConfig.from_kwargs(**kwargs)`` rejects unknown keys; every field is range-checked on
 construction, and errors name the field and its allowed range. Every range is bounded (coordinates
 within :data:`MAX_COORDINATE_M`, weights within :data:`MAX_WEIGHT`, ...), so that no accepted config
@@ -30,7 +30,7 @@ HORIZONTAL_ACTIONS = ("polar", "cartesian")
 AREA_CONSTRAINTS = ("penalty", "geofence")
 SEPARATION_CONSTRAINTS = ("penalty", "hold")
 
-#: Largest |coordinate| of an area, the STAR-RIS or the reference point (m): 1000 km.
+#: Largest ``|coordinate|`` of an area, the STAR-RIS or the reference point (m): 1000 km.
 MAX_COORDINATE_M = 1e6
 #: Highest UAV altitude (m).
 MAX_ALTITUDE_M = 1e4

@@ -182,7 +182,7 @@ class UvaaSimulator:
 
     def ris_configure(self) -> Configure:
         """What the fast path calls to configure the STAR-RIS: :func:`~.ris_control.slot_configure` of the
-        current :attr:`controller` (looked up again when the controller is replaced)."""
+        current ``controller`` (looked up again when the controller is replaced)."""
         cached = self._ris_configure_of
         if cached is None or cached[0] is not self.controller:
             cached = (self.controller, slot_configure(self.controller, self.config.fast_path))

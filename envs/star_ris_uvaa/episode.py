@@ -4,20 +4,20 @@ An :class:`Episode` holds the scene (:class:`SceneGeometry`: flight box, user re
 per-slot arrays; row 0 of the position arrays is the state after ``reset``, row ``t`` the state after
 slot ``t``:
 
-=====================  ==============  ======  ==================================================
-key                    shape           unit    content
-=====================  ==============  ======  ==================================================
-``uav_positions``      ``(T + 1, N, 3)``  m     UAV positions
-``user_positions``     ``(T + 1, 2, 2)``  m     (x, y) of user K then user J
-``rate_bps``           ``(T,)``        bit/s   sum rate of the slot
-``rate_k_bps``         ``(T,)``        bit/s   user K's rate (reflected side)
-``rate_j_bps``         ``(T,)``        bit/s   user J's rate (transmitted side)
-``energy_j``           ``(T, N)``      J       each UAV's propulsion energy of the slot
-``reflection_split``   ``(T,)``        -       mean STAR-RIS energy split ``a^R`` (``a^T = 1 - a^R``)
-``rewards``            ``(T, N)``      -       per-UAV rewards of eq. 21
-``excitation``         ``(T, N)``      -       excitation weights ``I_m`` (NaN where not recorded)
-``qos_met``            ``(T,)``        bool    both users above their QoS rate
-=====================  ==============  ======  ==================================================
+=====================  ==================  ======  ==================================================
+key                    shape               unit    content
+=====================  ==================  ======  ==================================================
+``uav_positions``      ``(T + 1, N, 3)``   m       UAV positions
+``user_positions``     ``(T + 1, 2, 2)``   m       (x, y) of user K then user J
+``rate_bps``           ``(T,)``            bit/s   sum rate of the slot
+``rate_k_bps``         ``(T,)``            bit/s   user K's rate (reflected side)
+``rate_j_bps``         ``(T,)``            bit/s   user J's rate (transmitted side)
+``energy_j``           ``(T, N)``          J       each UAV's propulsion energy of the slot
+``reflection_split``   ``(T,)``            -       mean STAR-RIS energy split ``a^R`` (``a^T = 1 - a^R``)
+``rewards``            ``(T, N)``          -       per-UAV rewards of eq. 21
+``excitation``         ``(T, N)``          -       excitation weights ``I_m`` (NaN where not recorded)
+``qos_met``            ``(T,)``            bool    both users above their QoS rate
+=====================  ==================  ======  ==================================================
 
 The file also stores ``format_version``, the geometry and free ``metadata`` (JSON: label, seed, the
 scenario's fields, ...). :class:`EpisodeRecorder` builds one from the envs' ``info`` dicts (any loop

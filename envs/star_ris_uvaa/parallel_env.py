@@ -73,7 +73,7 @@ from .validation import real_array
 
 
 class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
-    """PettingZoo parallel env; agents ``uav_0 .. uav_{N-1}``."""
+    """PettingZoo parallel env; agents ``uav_0`` to ``uav_{N-1}``."""
 
     metadata: ClassVar[dict[str, Any]] = {
         "name": "star_ris_uvaa_v0",

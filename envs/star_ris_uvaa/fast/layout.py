@@ -1,6 +1,6 @@
 """Layouts shared by the fast path's kernels (:mod:`.slot`) and the code that calls them.
 
-The scenario's constants travel to the kernels as one float vector (:attr:`FastSlot.params`, indices
+The scenario's constants travel to the kernels as one float vector (``FastSlot.params``, indices
 ``P_*``); each slot's per-UAV results come back as rows of one float block (``ROW_*``), and the users'
 state as one vector (``U_*``). :class:`FastSlot` packs a :class:`~star_ris_uvaa.scenario.Scenario` once.
 
@@ -75,7 +75,7 @@ PARAM_FIELDS: Fields = (
     ("P_GEOFENCE", 1),  # 1.0: a move clipped to the box is not penalised by eq. 21 (area_constraint='geofence')
     ("P_HOLD_SEP", 1),  # 1.0: the flight controller holds 17f (separation_constraint='hold')
 )
-"""The constant parameter vector (see :attr:`FastSlot.params`)."""
+"""The constant parameter vector (see ``FastSlot.params``)."""
 
 ROW_FIELDS: Fields = (
     ("ROW_TERMS", len(TERM_NAMES)),  # the reward terms in reward.TERM_NAMES order
@@ -141,7 +141,7 @@ def normals_per_slot(n_elements: int, n_users: int = 2) -> int:
 class FastSlot:
     """The constants of a scenario packed for the kernels, and the glue that calls them.
 
-    :param scenario: the configured scenario (its constants are packed once into :attr:`params`).
+    :param scenario: the configured scenario (its constants are packed once into ``params``).
     :param obs_mid: observation centre of eq. 18's normalisation, shape ``(3 N + 4,)``.
     :param obs_half: observation half-widths, shape ``(3 N + 4,)``.
     """
