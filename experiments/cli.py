@@ -17,9 +17,9 @@ _LITERAL = re.compile(r"``([^`]*)``")
 
 
 def plain_text(doc: str | None) -> str:
-    """A module docstring as a command's ``--help`` shows it: reST roles and double backticks removed
-    (``:func:`~experiments.stats.interval``` -> ``interval``, ````--seeds```` -> ``--seeds``) and a literal
-    block's ``::`` shown as ``:``."""
+    """A module docstring as a command's ``--help`` shows it: reST roles reduced to their target's name (with
+    a leading ``~``, its last part), double backticks removed, and a literal block's double colon shown as
+    one (tests/test_cli_help.py has examples)."""
 
     def role(match: re.Match[str]) -> str:
         target = match.group(1)

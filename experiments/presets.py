@@ -1,6 +1,6 @@
 """Named presets of the experiments: ``default`` (this project's choices) and ``paper`` (the paper as written).
 
-A preset is a scenario (:data:`star_ris_uvaa.PRESETS`) and, for each learner, the zoo-config section of the
+A preset is a scenario (:data:`star_ris_uvaa.presets.PRESETS`) and, for each learner, the zoo-config section of the
 preset's Gymnasium id (``StarRisUvaaPaper-v0`` in ``zoo_configs/<algo>.yml``). The zoo CLI reads that section
 itself (``--env StarRisUvaaPaper-v0``); the sweep, the single trial and the main job take ``--preset paper``
 and record the scenario and the learner values it sets as ordinary overrides in their result files.

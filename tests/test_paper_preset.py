@@ -17,6 +17,7 @@ from experiments.presets import preset_hyperparams, preset_scenario
 from experiments.sweep_specs import EXPERIMENTS
 from sb3_hmcd import HMCD
 from sb3_hmcd import train as zoo_train
+from star_ris_uvaa.presets import PAPER_SCENARIO
 
 #: The paper's learner values (Sec. VI-A and eqs. 23-24, 29) that the defaults change.
 PAPER_HMCD = {
@@ -45,8 +46,8 @@ def test_the_paper_env_id_is_the_env_with_eq_19_actions_and_eq_21_penalties() ->
         "penalty",
     )
     default = star_ris_uvaa.ScenarioConfig()
-    others = {k: v for k, v in vars(config).items() if k not in star_ris_uvaa.PAPER_SCENARIO}
-    assert others == {k: v for k, v in vars(default).items() if k not in star_ris_uvaa.PAPER_SCENARIO}
+    others = {k: v for k, v in vars(config).items() if k not in PAPER_SCENARIO}
+    assert others == {k: v for k, v in vars(default).items() if k not in PAPER_SCENARIO}
     overridden = gym.make(star_ris_uvaa.PAPER_ENV_ID, horizontal_action="cartesian").unwrapped
     assert overridden.config.horizontal_action == "cartesian"  # type: ignore[attr-defined]
     with pytest.raises(ValueError, match="unknown preset 'papers'; choose one of"):

@@ -10,7 +10,7 @@ StarRisUvaa-v0: &defaults
     - sb3_hmcd.callbacks.OptionalWandbCallback   # wandb's WandbCallback when --track is on, else nothing
 
 # The paper as written: `python -m sb3_hmcd.train --algo random --env StarRisUvaaPaper-v0`. That env id sets
-# eq. 19's polar actions and eq. 21's penalties (star_ris_uvaa.PAPER_SCENARIO); this section sets the
+# eq. 19's polar actions and eq. 21's penalties (star_ris_uvaa.presets.PAPER_SCENARIO); this section sets the
 # learner's text values over the defaults above (docs/modelling.md, "The paper as written").
 StarRisUvaaPaper-v0:
   <<: *defaults                # the section above, with the paper's values below

@@ -21,14 +21,12 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 from .centralised import StarRisUvaaEnv
 from .config import ScenarioConfig
 from .parallel_env import StarRisUvaaParallelEnv
-from .presets import PAPER_ENV_ID, PAPER_SCENARIO, PRESETS, preset_scenario
+from .presets import PAPER_ENV_ID, PAPER_SCENARIO, preset_scenario
 from .registration import register
 
 __all__ = [
     "ENV_ID",
     "PAPER_ENV_ID",
-    "PAPER_SCENARIO",
-    "PRESETS",
     "ScenarioConfig",
     "StarRisUvaaEnv",
     "StarRisUvaaParallelEnv",

@@ -1,8 +1,8 @@
 """Compiled UVAA radiation of one slot: the array's links to the STAR-RIS and the users under either array model.
 
-:func:`far_field_links` is eq. 3 with its steering (reference: :meth:`.Scenario._far_field_uvaa_links` and
+:func:`far_field_links` is eq. 3 with its steering (reference: ``Scenario._far_field_uvaa_links`` and
 :mod:`star_ris_uvaa.physics.array`), :func:`exact_links` the exact spherical-wave model (reference:
-:meth:`.Scenario._exact_uvaa_links` and :mod:`star_ris_uvaa.physics.nearfield`), :func:`normalising_integral`
+``Scenario._exact_uvaa_links`` and :mod:`star_ris_uvaa.physics.nearfield`), :func:`normalising_integral`
 the closed form of the denominator of eqs. 11-12 shared by both. Each mirrors its reference operation for
 operation; ``tests/test_fast_path.py`` and ``tests/test_physics_nearfield.py`` hold them together.
 """
