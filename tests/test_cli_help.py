@@ -51,3 +51,15 @@ def _bare_help(module: str) -> None:
         importlib.import_module(module).main()
     finally:
         sys.argv = argv
+
+
+def test_one_front_door_lists_and_runs_every_verb(capsys: pytest.CaptureFixture[str]) -> None:
+    from experiments import __main__ as front
+
+    assert front.main(["--help"]) == 0
+    printed = capsys.readouterr().out
+    assert all(f"  {verb}" in printed and module in printed for verb, module in front.VERBS.items())
+    for module in front.VERBS.values():
+        assert callable(importlib.import_module(module).main)
+    assert front.main(["nonsense"]) == 2 and "unknown verb 'nonsense'" in capsys.readouterr().err
+    assert front.main(["headline", "--check"]) == 0  # the verb runs its module's main with the rest
