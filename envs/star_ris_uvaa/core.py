@@ -16,6 +16,7 @@ import numpy as np
 
 from .actions import physical_action_bounds
 from .config import ScenarioConfig
+from .cost import warn_if_slow
 from .fast import slot as fast_slot
 from .fast.layout import ROW_ENERGY, ROW_SPEED, ROW_TERMS, ROW_TOTAL, U_DIR, U_MEAN_DIR, U_POS, U_SPEED, FastSlot
 from .physics.constants import TWO_PI
@@ -141,6 +142,7 @@ class UvaaSimulator:
     """
 
     def __init__(self, config: ScenarioConfig) -> None:
+        warn_if_slow(config)
         self.config = config
         self.scenario = Scenario(config)
         self.controller = make_controller(config)
