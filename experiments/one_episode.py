@@ -21,8 +21,9 @@ from star_ris_uvaa.episode import EpisodeRecorder
 
 
 def run_episode(seed: int = 0, *, save: str | Path | None = None, **config: Any) -> dict[str, Any]:
-    """One episode with uniform random joint actions; returns per-episode means (and, with ``save``, the
-    path of the saved episode as ``episode_file``)."""
+    """One episode with uniform random joint actions; returns the per-slot means, the episode's team reward
+    (``episode_reward``, the sum over its slots) and, with ``save``, the path of the saved episode as
+    ``episode_file``."""
     env = gym.make(star_ris_uvaa.ENV_ID, **config)
     recorder = EpisodeRecorder(env.unwrapped.config, label="random UAV actions", seed=seed)  # type: ignore[attr-defined]
     env.action_space.seed(seed)
@@ -45,6 +46,7 @@ def run_episode(seed: int = 0, *, save: str | Path | None = None, **config: Any)
     env.close()
     summary: dict[str, Any] = {name: float(np.mean(values)) for name, values in totals.items()}
     summary["slots"] = len(totals["rate"])
+    summary["episode_reward"] = float(np.sum(totals["reward"]))
     summary["terms"] = {name: float(np.mean(values)) for name, values in terms.items()}
     if save is not None:
         summary["episode_file"] = recorder.save(save)
@@ -68,7 +70,8 @@ def main(argv: list[str] | None = None) -> None:
         f"(K {summary['rate_k'] / 1e6:.3f}, J {summary['rate_j'] / 1e6:.3f})"
     )
     print(f"  mean UAV energy    {summary['energy']:8.1f} J per UAV per slot")
-    print(f"  mean team reward   {summary['reward']:8.3f}")
+    print(f"  team reward        {summary['episode_reward']:8.1f} per episode (the sum over its slots)")
+    print(f"  per slot           {summary['reward']:8.3f}, of which:")
     for name, value in summary["terms"].items():
         print(f"    {name:<22} {value:8.3f}")
     if save is not None:
