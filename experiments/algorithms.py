@@ -3,8 +3,8 @@
 :data:`ALGORITHMS` maps every policy name the experiments accept to an :class:`Algorithm`: first the
 algorithms of :mod:`sb3_hmcd` in the order of :data:`sb3_hmcd.zoo.ALGORITHM_NAMES` (the learners, then
 ``random``), then the scripted references of :data:`star_ris_uvaa.scripted.SCRIPTED_POLICIES` (``hover``,
-``toward_ris``). Tables and figures take their labels and colours from it; the commands their choices and
-default orders (:data:`LEARNERS`, :data:`PAPER_ALGOS`, :data:`SWEEP_ALGOS`); :mod:`benchmarks.bench_learner`
+``toward_ris``, ``best_scripted``). Tables and figures take their labels and colours from it; the commands their
+choices and default orders (:data:`LEARNERS`, :data:`PAPER_ALGOS`, :data:`SWEEP_ALGOS`); :mod:`benchmarks.bench_learner`
 the learners it times.
 
 An algorithm added to :data:`sb3_hmcd.zoo.ALGORITHM_NAMES` appears here as a learner labelled by its class
@@ -74,8 +74,12 @@ LEARNERS: tuple[str, ...] = tuple(name for name, algorithm in ALGORITHMS.items()
 UNTRAINED: tuple[str, ...] = (*SCRIPTED_POLICIES, RANDOM)
 #: The paper's five (the learners and Random): :mod:`experiments.paper`'s choices, the claims' ranking.
 PAPER_ALGOS: tuple[str, ...] = (*LEARNERS, RANDOM)
-#: The sweeps' default policies: the paper's five, then the scripted references.
-SWEEP_ALGOS: tuple[str, ...] = (*PAPER_ALGOS, *SCRIPTED_POLICIES)
+#: The strongest scripted reference: the parametrised family at its parameters found per scenario
+#: (:class:`star_ris_uvaa.scripted.BestScriptedPolicy`, ``python -m experiments.references``).
+BEST_SCRIPTED = "best_scripted"
+#: The sweeps' default policies: the paper's five, then the scripted references of the committed sweeps
+#: (``best_scripted`` runs where ``--algos`` names it).
+SWEEP_ALGOS: tuple[str, ...] = (*PAPER_ALGOS, *(name for name in SCRIPTED_POLICIES if name != BEST_SCRIPTED))
 
 
 def algorithm_class(name: str) -> type[BaseAlgorithm]:

@@ -43,6 +43,7 @@ from experiments.evaluation import COLUMNS, EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
+from star_ris_uvaa.episode import load_episode
 from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 
 #: Evaluation episodes of the learning curve (a subset of the final evaluation's seeds).
@@ -401,9 +402,11 @@ def run_trial(
                     if report is not None:
                         report(progress_metrics(spec, model.num_timesteps, metrics.history, curve.points), folder)
     train_seconds = earlier_seconds + time.perf_counter() - start
-    evaluated = evaluate(model, env_kwargs, seeds)
+    with tempfile.TemporaryDirectory(prefix="trial-episodes-") as recorded:
+        evaluated = evaluate(model, env_kwargs, seeds, record_folder=Path(recorded))
+        first = evaluated[0]
+        excitation = load_episode(first["episode_file"]).excitation
     episodes = episode_rows(evaluated)
-    first = evaluated[0]
     result = {
         "spec": asdict(spec),
         "label": spec.label,
@@ -412,11 +415,13 @@ def run_trial(
         "episodes": episodes,
         "summary": {key: float(np.mean([row[key] for row in episodes])) for key in EPISODE_KEYS},
         "curve": curve.points,
-        # The first evaluation episode's tracks (m, to the centimetre), for trajectory figures without retraining.
+        # The first evaluation episode's tracks (m, to the centimetre), for trajectory figures without retraining,
+        # and the excitation weights I_m flown in each slot, (slots, N), to the thousandth.
         "tracks": {
             "seed": int(first["seed"]),
             "uav_positions": np.round(first["uav_positions"], 2).tolist(),
             "user_positions": np.round(first["user_positions"], 2).tolist(),
+            "excitation": np.round(excitation, 3).tolist(),
         },
         "history": metrics.history,
         "train_seconds": train_seconds,

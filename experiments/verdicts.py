@@ -45,7 +45,7 @@ NOT_RUN = "not run"
 #: Every verdict, in the order the report counts them.
 VERDICTS = (REPRODUCED, CONTRADICTED, INCONCLUSIVE, NOT_CONVERGED, TOO_FEW_SEEDS, NOT_RUN)
 #: The scripted references a learner must pass (the strongest one run in the same experiment counts).
-REFERENCES = ("hover", "toward_ris")
+REFERENCES = ("hover", "toward_ris", "best_scripted")
 #: The trailing share of the run over which the evaluation curve must have flattened.
 PLATEAU_FRACTION = 0.2
 

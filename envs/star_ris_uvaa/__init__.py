@@ -19,16 +19,25 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from .centralised import StarRisUvaaEnv
 from .config import ScenarioConfig
+from .oracle import SlotOracle
 from .parallel_env import StarRisUvaaParallelEnv
 from .registration import register
+from .scripted import SCRIPTED_POLICIES, BestScriptedPolicy, FormationPolicy, make_scripted_policy
+from .scripted_family import FormationParameters
 
 __all__ = [
     "ENV_ID",
+    "SCRIPTED_POLICIES",
+    "BestScriptedPolicy",
+    "FormationParameters",
+    "FormationPolicy",
     "ScenarioConfig",
+    "SlotOracle",
     "StarRisUvaaEnv",
     "StarRisUvaaParallelEnv",
     "__version__",
     "env",
+    "make_scripted_policy",
     "parallel_env",
     "raw_env",
 ]

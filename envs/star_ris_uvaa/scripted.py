@@ -11,6 +11,10 @@ so every evaluation loop that runs a trained model or ``RandomAgent`` runs them 
   at most ``max_vertical_speed_mps``; it lands on its slot exactly (no overshoot, so it never leaves
   the box) and hovers there. Slots are assigned by the UAVs' order along the formation axis, so that
   straight paths do not cross.
+- :class:`~star_ris_uvaa.scripted_family.BestScriptedPolicy` (``"best_scripted"``): the strongest member
+  found of the parametrised family :class:`~star_ris_uvaa.scripted_family.FormationPolicy` (a compact line
+  formation whose axis keeps every UAV in phase toward the STAR-RIS and both observed users), at the
+  parameters searched for the scenario on the tuning episodes (docs/references.md).
 
 ``SCRIPTED_POLICIES`` maps the names to the classes; :func:`make_scripted_policy` builds one for an env.
 """
@@ -21,64 +25,24 @@ from typing import Any
 
 import numpy as np
 
-from .actions import physical_to_normalised
 from .config import ScenarioConfig
-from .core import observation_scaling
-from .scenario import Scenario
+from .scripted_base import ScriptedPolicy
+from .scripted_family import BestScriptedPolicy, FormationPolicy
 
 #: Distance (m) from its formation slot under which a UAV counts as arrived and hovers.
 ARRIVED_M = 0.01
 #: How :class:`TowardRisPolicy` holds its formation once arrived.
 HOLD_MODES = ("hover", "shuttle")
 
-__all__ = ["SCRIPTED_POLICIES", "HoverPolicy", "ScriptedPolicy", "TowardRisPolicy", "make_scripted_policy"]
-
-
-class ScriptedPolicy:
-    """Base class: a fixed rule from UAV positions (m) to physical actions, behind ``predict``.
-
-    :param config: the scenario the policy acts in (the env's ``config`` attribute).
-    """
-
-    #: Name used in comparison tables and by :func:`make_scripted_policy`.
-    name = "scripted"
-
-    def __init__(self, config: ScenarioConfig) -> None:
-        self.config = config
-        self.scenario = Scenario(config)
-        self.n_uavs = config.n_uavs
-        self._obs_mid, self._obs_half = observation_scaling(self.scenario)
-
-    def uav_positions(self, observation: np.ndarray) -> np.ndarray:
-        """UAV positions ``(..., N, 3)`` (m) from normalised observations ``(..., 3 N + 4)``."""
-        n = 3 * self.n_uavs
-        raw = self._obs_mid[:n] + np.asarray(observation, dtype=float)[..., :n] * self._obs_half[:n]
-        return raw.reshape(*raw.shape[:-1], self.n_uavs, 3)
-
-    def physical_actions(self, positions: np.ndarray) -> np.ndarray:
-        """Per-UAV physical actions ``(I_m, v_m, phi_m, omega_m)``, shape ``(N, 4)``, for positions ``(N, 3)`` (m)."""
-        raise NotImplementedError
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        """Joint normalised actions in ``[-1, 1]`` (shape ``(4 N,)``, or ``(n_envs, 4 N)`` for a batch).
-
-        :param observation: the centralised env's observation, shape ``(3 N + 4,)`` or ``(n_envs, 3 N + 4)``.
-        :param state: unused (no recurrent state); kept for the Stable-Baselines3 signature.
-        :param episode_start: unused.
-        :param deterministic: unused (the policy is deterministic).
-        :return: ``(action, None)``.
-        """
-        observation = np.asarray(observation, dtype=float)
-        batch = observation.reshape(-1, observation.shape[-1])
-        actions = np.stack([self.physical_actions(p) for p in self.uav_positions(batch)])
-        joint = physical_to_normalised(actions, self.config).reshape(batch.shape[0], -1).astype(np.float32)
-        return (joint[0] if observation.ndim == 1 else joint), None
+__all__ = [
+    "SCRIPTED_POLICIES",
+    "BestScriptedPolicy",
+    "FormationPolicy",
+    "HoverPolicy",
+    "ScriptedPolicy",
+    "TowardRisPolicy",
+    "make_scripted_policy",
+]
 
 
 class HoverPolicy(ScriptedPolicy):
@@ -173,7 +137,9 @@ class TowardRisPolicy(ScriptedPolicy):
         return actions
 
 
-SCRIPTED_POLICIES: dict[str, type[ScriptedPolicy]] = {cls.name: cls for cls in (HoverPolicy, TowardRisPolicy)}
+SCRIPTED_POLICIES: dict[str, type[ScriptedPolicy]] = {
+    cls.name: cls for cls in (HoverPolicy, TowardRisPolicy, BestScriptedPolicy)
+}
 
 
 def make_scripted_policy(name: str, env: Any, **kwargs: Any) -> ScriptedPolicy:
