@@ -203,36 +203,51 @@ def measure(name: str, episodes: int, folder: Path = RESULTS) -> dict[str, Any]:
     return result
 
 
+def _shares(result: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """Each reference's mean reward as a share of each oracle's (same episodes)."""
+    reward = {name: rows["mean"]["episode_reward"] for name, rows in result["references"].items()}
+    return {
+        oracle: {name: round(value / rows["mean"]["episode_reward"], 4) for name, value in reward.items()}
+        for oracle, rows in result["oracles"].items()
+    }
+
+
 def measure_oracles(
     name: str, episodes: int, controllers: Sequence[str], folder: Path = RESULTS, **options: Any
 ) -> dict[str, Any]:
-    """Both oracles with each STAR-RIS controller, and the references, on the same held-out episodes."""
+    """Both oracles with each STAR-RIS controller, and the references, on the same held-out episodes.
+
+    The file is rewritten after each oracle; an oracle already in it for the same episodes and options is not
+    run again (a killed run resumes).
+    """
     env_kwargs = SCENARIOS[name]
     seeds = eval_seeds(episodes, HELD_OUT_EVAL_SEED_BASE)
+    path = folder / f"oracle_{name}.json"
+    earlier = json.loads(path.read_text()) if path.exists() else {}
+    kept = earlier.get("options") == options and earlier.get("references", {}).get("hover", {}).get("seeds") == seeds
     result: dict[str, Any] = {"scenario": name, "env_kwargs": env_kwargs, "commit": git_commit(), "options": options}
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
     result["references"] = {
         reference: _rows(evaluate(make_scripted_policy(reference, env), env_kwargs, seeds))  # type: ignore[arg-type]
         for reference in REFERENCE_NAMES
     }
-    result["oracles"] = {}
+    result["oracles"] = dict(earlier.get("oracles", {})) if kept else {}
     for controller in controllers:
         for kind in ORACLE_KINDS:
+            label = f"{kind}_{controller}"
+            if label in result["oracles"]:
+                continue
             start = time.perf_counter()
             found = oracle_episodes({**env_kwargs, "ris_controller": controller}, seeds, kind, **options)
             rows = _rows(found)
             rows["seconds"] = round(time.perf_counter() - start, 1)
             rows["mean_excitation"] = round(float(np.mean([e["excitation"].mean() for e in found])), 4)
-            result["oracles"][f"{kind}_{controller}"] = rows
-            print(
-                f"{name}: oracle {kind} with {controller}: {rows['mean']['episode_reward']:.1f} ({rows['seconds']} s)"
-            )
-    reward = {n: r["mean"]["episode_reward"] for n, r in result["references"].items()}
-    result["shares"] = {
-        oracle: {n: round(value / rows["mean"]["episode_reward"], 4) for n, value in reward.items()}
-        for oracle, rows in result["oracles"].items()
-    }
-    write_json_atomically(folder / f"oracle_{name}.json", result)
+            result["oracles"][label] = rows
+            print(f"{name}: oracle {label}: {rows['mean']['episode_reward']:.1f} ({rows['seconds']} s)")
+            result["shares"] = _shares(result)
+            write_json_atomically(path, result)
+    result["shares"] = _shares(result)
+    write_json_atomically(path, result)
     return result
 
 
