@@ -16,9 +16,10 @@ deep copies of the env's simulator (constants shared, state copied):
 
 Candidates: the moves of the base :class:`~star_ris_uvaa.scripted_family.FormationPolicy` toward its line
 formation for the users' predicted positions, for their observed positions, for (``full`` only) their true
-next positions, and hovering in place, each at full excitation; then, for the best move, coordinate ascent
-over :data:`EXCITATION_GRID` per UAV (``passes`` sweeps over the UAVs, starting from full excitation and
-accepting only a strict improvement), so the chosen excitation never scores below full excitation.
+next positions, and, once the formation has formed, hovering in place, each at full excitation; then, for
+the best move, coordinate ascent over :data:`EXCITATION_GRID` per UAV (``passes`` sweeps over the UAVs,
+starting from full excitation and accepting only a strict improvement), so the chosen excitation never
+scores below full excitation.
 """
 
 from __future__ import annotations
@@ -179,9 +180,10 @@ class SlotOracle:
         for name, users in hypotheses.items():
             after = copy.deepcopy(memory)
             moves[name] = (self.base.formation_actions(positions, users, after), after)
-        hover = np.zeros((self.config.n_uavs, 4))
-        hover[:, 1] = self.config.min_horizontal_speed_mps
-        moves["hover"] = (hover, copy.deepcopy(memory))
+        if memory.formed:  # before, a greedy slot-by-slot score would keep a swarm from ever forming
+            hover = np.zeros((self.config.n_uavs, 4))
+            hover[:, 1] = self.config.min_horizontal_speed_mps
+            moves["hover"] = (hover, copy.deepcopy(memory))
         for physical, _ in moves.values():
             physical[:, 0] = 1.0
         return moves, observed, moved
