@@ -20,18 +20,26 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from .centralised import StarRisUvaaEnv
 from .config import ScenarioConfig
+from .oracle import SlotOracle
 from .parallel_env import StarRisUvaaParallelEnv
 from .presets import PAPER_ENV_ID, PAPER_SCENARIO, preset_scenario
 from .registration import register
+from .scripted import BestScriptedPolicy, FormationPolicy, make_scripted_policy
+from .scripted_family import FormationParameters
 
 __all__ = [
     "ENV_ID",
     "PAPER_ENV_ID",
+    "BestScriptedPolicy",
+    "FormationParameters",
+    "FormationPolicy",
     "ScenarioConfig",
+    "SlotOracle",
     "StarRisUvaaEnv",
     "StarRisUvaaParallelEnv",
     "__version__",
     "env",
+    "make_scripted_policy",
     "parallel_env",
     "preset_scenario",
     "raw_env",
