@@ -4,8 +4,8 @@
    the rl-zoo path, ``python -m sb3_hmcd.train --algo hmcd --conf-file zoo_configs/hmcd.yml`` with the
    paper's hyperparameters and a CPU-sized budget (``--timesteps``; the paper's is 300,000), a
    progress bar, periodic ``EvalCallback`` evaluations and TensorBoard logs.
-2. Evaluates the trained policy (deterministic), RandomAgent and the scripted references ``hover`` and
-   ``toward_ris`` (:mod:`star_ris_uvaa.scripted`) on the same env seeds.
+2. Evaluates the trained policy (deterministic), RandomAgent and the scripted references ``hover``,
+   ``toward_ris`` and ``best_scripted`` (:mod:`star_ris_uvaa.scripted`) on the same env seeds.
 3. Prints a table (sum rate, energy, reward), the difference of HMCD's episode reward to each other policy
    with a 95% bootstrap CI paired by evaluation episode (the CI covers this one trained model's evaluation
    episodes, not another training run: a claim about HMCD needs several training seeds, see
@@ -136,6 +136,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "RandomAgent": RandomAgent("MlpPolicy", reference_env, seed=args.seed),
         "hover": make_scripted_policy("hover", reference_env),
         "toward_ris": make_scripted_policy("toward_ris", reference_env),
+        "best_scripted": make_scripted_policy("best_scripted", reference_env),
     }
     results = {name: evaluate(policy, env_kwargs, seeds) for name, policy in policies.items()}
     summaries = {name: summarise(episodes) for name, episodes in results.items()}
@@ -162,7 +163,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
         baselines={
             f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
-            for name in ("RandomAgent", "hover", "toward_ris")
+            for name in ("RandomAgent", "hover", "toward_ris", "best_scripted")
         },
         title=f"HMCD, {args.timesteps} training slots (seed {args.seed})",
     )

@@ -61,6 +61,9 @@ for _n in (4, 12, 16):
 for _ris_rows in (7, 8, 9, 10):
     SCENARIOS[f"ris{10 * _ris_rows}"] = {"ris_rows": _ris_rows}
     SCENARIOS[f"ris{10 * _ris_rows}_blocked"] = {"ris_rows": _ris_rows, **BLOCKED}
+#: The default and blocked scenarios under the exact spherical-wave array model (``array_model="exact"``).
+SCENARIOS["default_exact"] = {"array_model": "exact"}
+SCENARIOS["blocked_exact"] = {"array_model": "exact", **BLOCKED}
 #: The references measured beside the oracles.
 REFERENCE_NAMES = ("hover", "toward_ris", "best_scripted")
 RESULTS = Path(__file__).resolve().parent.parent / "results" / "references"

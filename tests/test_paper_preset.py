@@ -110,4 +110,4 @@ def test_the_main_job_trains_the_paper_preset(tmp_path: Path, capsys: pytest.Cap
     printed = capsys.readouterr().out
     assert f"HMCD on {star_ris_uvaa.PAPER_ENV_ID} { ({**preset_scenario('paper'), **TINY}) }" in printed
     results = json.loads((out / "results.json").read_text())
-    assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}
+    assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris", "best_scripted"}

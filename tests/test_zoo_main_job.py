@@ -46,10 +46,10 @@ def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytes
         assert str(out / name) in printed
     results = json.loads((out / "results.json").read_text())
     assert results["eval_seeds"] == [EVAL_SEED_BASE, EVAL_SEED_BASE + 1]
-    assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris"}
+    assert set(results["summary"]) == {"HMCD", "RandomAgent", "hover", "toward_ris", "best_scripted"}
     assert report["summary"]["RandomAgent"]["rate_mbps"]["mean"] > 0
-    # HMCD minus each reference, paired by seed: the mean is the difference of the two means.
-    for name in ("RandomAgent", "hover", "toward_ris"):
+    # HMCD minus each reference, paired by evaluation episode: the mean is the difference of the two means.
+    for name in ("RandomAgent", "hover", "toward_ris", "best_scripted"):
         difference = results["hmcd_minus"][name]
         expected = (
             results["summary"]["HMCD"]["episode_reward"]["mean"] - results["summary"][name]["episode_reward"]["mean"]
