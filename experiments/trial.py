@@ -34,14 +34,15 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.callbacks import CallbackList
 
 import star_ris_uvaa
 from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
 from experiments.cli import parse_overrides, plain_text
-from experiments.evaluation import COLUMNS, EVAL_SEED_BASE, eval_seeds, evaluate
+from experiments.evaluation import EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
+from experiments.trial_callbacks import EPISODE_KEYS, EvaluationCurveCallback, WholeBudgetProgress, episode_rows
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from star_ris_uvaa.episode import load_episode
@@ -49,8 +50,6 @@ from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 
 #: Evaluation episodes of the learning curve (a subset of the final evaluation's seeds).
 CURVE_EPISODES = 3
-#: Episode columns kept in result files (the table's, plus the constraint counts).
-EPISODE_KEYS = (*(key for key, _ in COLUMNS), "out_of_bounds", "collisions")
 #: Scenario defaults that have changed, with the value they had just before result files recorded their whole
 #: scenario (``"scenario"``): a file without one is read as made under these, its ``env_kwargs`` on top. The
 #: committed result files all carry theirs, rebuilt from the defaults of the commit each records (CHANGELOG).
@@ -186,59 +185,6 @@ def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
     if recorded_hyperparams(result) != resolved_hyperparams(spec):
         return False
     return recorded_scenario(result) == resolved_scenario(spec.env_kwargs)
-
-
-def episode_rows(episodes: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
-    """The per-episode numbers kept in a result file (seed and :data:`EPISODE_KEYS`, without the tracks)."""
-    return [{"seed": int(e["seed"]), **{key: float(e[key]) for key in EPISODE_KEYS if key in e}} for e in episodes]
-
-
-class EvaluationCurveCallback(BaseCallback):
-    """Every ``every`` slots, evaluate the deterministic policy on fixed seeds and keep the means.
-
-    :param evaluate_now: function of the model returning the evaluation episodes.
-    :param every: slots between evaluations.
-    """
-
-    def __init__(
-        self,
-        evaluate_now: Callable[[Any], list[dict[str, Any]]],
-        every: int,
-        on_point: Callable[[dict[str, float]], None] | None = None,
-    ) -> None:
-        super().__init__()
-        self.evaluate_now = evaluate_now
-        self.every = every
-        self.on_point = on_point
-        self.points: list[dict[str, float]] = []
-
-    def _on_step(self) -> bool:
-        if self.every and self.num_timesteps % self.every == 0:
-            rows = episode_rows(self.evaluate_now(self.model))
-            means = {key: float(np.mean([row[key] for row in rows])) for key in EPISODE_KEYS}
-            self.points.append({"timesteps": float(self.num_timesteps), **means})
-            if self.on_point is not None:
-                self.on_point(self.points[-1])
-        return True
-
-
-class WholeBudgetProgress(BaseCallback):
-    """Make one of several consecutive ``learn`` calls count its progress against the whole budget.
-
-    SB3's ``learn(n, reset_num_timesteps=False)`` sets ``_total_timesteps`` to the end of that call, which
-    would change the progress that schedules and eq. 29's ``zeta`` read; at the start of each call this
-    puts back the trial's budget, so a run in pieces computes what one ``learn(budget)`` computes.
-    """
-
-    def __init__(self, total_timesteps: int) -> None:
-        super().__init__()
-        self.total_timesteps = total_timesteps
-
-    def _on_training_start(self) -> None:
-        self.model._total_timesteps = self.total_timesteps
-
-    def _on_step(self) -> bool:
-        return True
 
 
 #: Paths whose changes do not make the code version dirty: what the sweep and the report write.
