@@ -77,9 +77,9 @@ PAPER_ALGOS: tuple[str, ...] = (*LEARNERS, RANDOM)
 #: The strongest scripted reference: the parametrised family at its parameters found per scenario
 #: (:class:`star_ris_uvaa.scripted.BestScriptedPolicy`, ``python -m experiments.references``).
 BEST_SCRIPTED = "best_scripted"
-#: The sweeps' default policies: the paper's five, then the scripted references of the committed sweeps
-#: (``best_scripted`` runs where ``--algos`` names it).
-SWEEP_ALGOS: tuple[str, ...] = (*PAPER_ALGOS, *(name for name in SCRIPTED_POLICIES if name != BEST_SCRIPTED))
+#: The sweeps' default policies: the paper's five, then the scripted references (``best_scripted`` among them,
+#: so that the convergence gate counts the strongest one).
+SWEEP_ALGOS: tuple[str, ...] = (*PAPER_ALGOS, *SCRIPTED_POLICIES)
 
 
 def algorithm_class(name: str) -> type[BaseAlgorithm]:

@@ -75,8 +75,9 @@ def _offline(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- registry
 def test_every_experiment_builds_its_trials() -> None:
     specs = EXPERIMENTS["convergence"].specs([0, 1], 1000, eval_episodes=3)
-    assert [s.label for s in specs[::2]] == ["hmcd", "masac", "maddpg", "sal", "random", "hover", "toward_ris"]
-    assert len(specs) == 14
+    labels = ["hmcd", "masac", "maddpg", "sal", "random", "hover", "toward_ris", "best_scripted"]
+    assert [s.label for s in specs[::2]] == labels
+    assert len(specs) == 16
     random = specs[-1]
     assert (random.timesteps, random.eval_every, dict(random.hyperparams)) == (0, 0, {})
     assert specs[0].eval_every == 100 and specs[0].run_name == "hmcd_seed0"
