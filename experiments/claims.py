@@ -276,9 +276,16 @@ def _swept(configs: Sequence[Config]) -> tuple[list[float], dict[str, dict[float
 
 
 def _growth(
-    configs: Sequence[Config], claim: str, scenario: str, metric: str, policies: Sequence[str], unit: str
+    configs: Sequence[Config],
+    claim: str,
+    scenario: str,
+    metric: str,
+    policies: Sequence[str],
+    unit: str,
+    every: bool = True,
 ) -> ClaimRow:
-    """ "``metric`` grows from the smallest to the largest swept value" for each of ``policies``."""
+    """The claim that ``metric`` grows from the smallest to the largest swept value, for each of ``policies``
+    (``every``: each must have been run, as "every algorithm" says; else those that were)."""
     values, table = _swept(configs)
     ends = [a for a in policies if a in table and values and {values[0], values[-1]} <= table[a].keys()]
     if len(values) < 2 or not ends:
@@ -290,7 +297,7 @@ def _growth(
     effects = [verdicts.effect_verdict(g) for g in gains.values()]
     text = "; ".join(f"{LABELS[a]} {_ci(g, percent=True)}" for a, g in gains.items())
     missing = [a for a in policies if a not in ends]  # "every algorithm" needs all of them
-    if missing:
+    if missing and every:
         text += f"; not run: {', '.join(LABELS[a] for a in missing)}"
         effects.append(verdicts.INCONCLUSIVE)
     gated = gates(configs, [table[a][v] for a in ends for v in (values[0], values[-1])])
@@ -347,6 +354,7 @@ def uav_claims(configs: Sequence[Config], scenario: str) -> list[ClaimRow]:
             "energy_kj",
             verdicts.REFERENCES,
             "episode",
+            every=False,
         ),
         _best_at_every_value(configs, "HMCD has the highest sum rate at every N_M", scenario, "rate_mbps", True),
         _best_at_every_value(configs, "HMCD has the lowest energy at every N_M", scenario, "energy_kj", False),

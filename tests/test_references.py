@@ -28,4 +28,5 @@ def test_search_writes_an_entry_that_best_scripted_loads(tmp_path: Path) -> None
 
 def test_every_scenario_is_a_valid_configuration_with_its_own_key() -> None:
     keys = {scenario_key(ScenarioConfig(**kwargs)) for kwargs in references.SCENARIOS.values()}
-    assert len(keys) == len(references.SCENARIOS) == 18 - 2  # N_M = 8 and N_S = 60 are the default scenario
+    # N_M = 8 and N_S = 60 are the default scenario; the two exact-array scenarios reuse their far-field twins'
+    assert len(keys) == len(references.SCENARIOS) - 2 == 18 - 2

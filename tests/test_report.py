@@ -29,11 +29,30 @@ REWARDS = {
     "random": 20.0,
     "hover": 30.0,
     "toward_ris": 40.0,
+    "best_scripted": 45.0,
 }
-BASE_RATE = {"hmcd": 3.0, "masac": 2.8, "maddpg": 2.6, "sal": 2.4, "random": 2.0, "hover": 2.2, "toward_ris": 4.0}
-ENERGY = {"hmcd": 10.0, "masac": 11.0, "maddpg": 12.0, "sal": 13.0, "random": 14.0, "hover": 9.0, "toward_ris": 9.5}
+BASE_RATE = {
+    "hmcd": 3.0,
+    "masac": 2.8,
+    "maddpg": 2.6,
+    "sal": 2.4,
+    "random": 2.0,
+    "hover": 2.2,
+    "toward_ris": 4.0,
+    "best_scripted": 4.2,
+}
+ENERGY = {
+    "hmcd": 10.0,
+    "masac": 11.0,
+    "maddpg": 12.0,
+    "sal": 13.0,
+    "random": 14.0,
+    "hover": 9.0,
+    "toward_ris": 9.5,
+    "best_scripted": 9.6,
+}
 ENERGY_CLAIM = "Total UAV energy grows with N_M (any policy: judged from the scripted references)"
-RIS_GAINS = {**claims.RIS_GAINS, "random": 0.20, "hover": 0.10, "toward_ris": 0.15}
+RIS_GAINS = {**claims.RIS_GAINS, "random": 0.20, "hover": 0.10, "toward_ris": 0.15, "best_scripted": 0.12}
 
 
 def convergence(algo: str, value: float | None) -> dict[str, float]:
@@ -237,8 +256,8 @@ def test_held_out_seeds_are_reported_and_tuning_seeds_shown_apart(tmp_path: Path
     assert row["verdict"] == verdicts.REPRODUCED and row["budget"].endswith("; held-out seeds")
     text = (tmp_path / "docs" / "results.md").read_text()
     assert "Claims and figures use the held-out seeds." in text
-    assert f"{report.EVALUATION_SET_TITLES['held-out']} (35 trials):" in text
-    assert f"{report.EVALUATION_SET_TITLES['tuning']} (21 trials):" in text
+    assert f"{report.EVALUATION_SET_TITLES['held-out']} (40 trials):" in text
+    assert f"{report.EVALUATION_SET_TITLES['tuning']} (24 trials):" in text
     flags = "--timesteps 1000 --eval-every 100 --eval-episodes 4 --eval-seed-start 200000"
     assert f"--seeds 100 101 102 103 104 {flags}" in text
 

@@ -178,7 +178,9 @@ for row in claims:
     print("| " + " | ".join(cells) + " |")
 lines = Path(written["markdown"]).read_text().splitlines()
 section = lines[lines.index("## convergence (Fig. 2(c))") :]
-print("\n".join(section[: section.index("", 4)]))  # the heading, the trial count and the table
+print(
+    "\n".join(section[: section.index("The commands that made these files (rerunning one skips its finished trials):")])
+)
 figure = Path(written["figures"]["convergence"][0])
 print(f"figures: {[Path(p).name for p in written['figures']['convergence']]}")
 
