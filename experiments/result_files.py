@@ -210,7 +210,8 @@ def _differences(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
 
 
 def _setup(result: Mapping[str, Any]) -> dict[str, Mapping[str, Any]]:
-    """What the seeds of one configuration must share: scenario, learner configuration, budget, evaluation."""
+    """What the seeds of one configuration must share within an evaluation set: scenario, learner
+    configuration, budget, evaluation."""
     spec = result["spec"]
     return {
         "scenario": recorded_scenario(result),
@@ -242,12 +243,13 @@ def folder_problems(experiment: str | None, files: Sequence[tuple[Path, Mapping[
     :param experiment: the folder's experiment (an :data:`EXPERIMENTS` key; another name checks placement,
         duplicates and consistency only).
     :param files: ``(path, parsed result)`` in a fixed order (sorted paths): the first of two files that
-        disagree is the reference, the second is named at fault.
+        disagree is the reference, the second is named at fault. The seeds of a label evaluated on other
+        episodes (``eval_seed_start``: tuning or held-out, docs/statistics.md) form a configuration of their own.
     :return: ``(path at fault, problem)``.
     """
     problems: list[tuple[Path, str]] = []
     seen: dict[tuple[str, int], Path] = {}
-    first_of: dict[str, tuple[Path, dict[str, Mapping[str, Any]]]] = {}
+    first_of: dict[tuple[str, int], tuple[Path, dict[str, Mapping[str, Any]]]] = {}
     for path, result in files:
         spec = TrialSpec(**result["spec"])
         key = (spec.label, spec.seed)
@@ -260,10 +262,11 @@ def folder_problems(experiment: str | None, files: Sequence[tuple[Path, Mapping[
             problems.append((path, placed))
             continue
         setup = _setup(result)
-        if spec.label not in first_of:
-            first_of[spec.label] = (path, setup)
+        group = (spec.label, spec.eval_seed_start)  # the tuning and held-out runs of a label may differ
+        if group not in first_of:
+            first_of[group] = (path, setup)
             continue
-        reference, wanted = first_of[spec.label]
+        reference, wanted = first_of[group]
         for what, value in setup.items():
             if value != wanted[what]:
                 problems.append((path, f"{what} differs from {reference}: {_differences(value, wanted[what])}"))

@@ -126,6 +126,22 @@ def test_another_budget_or_zoo_configuration_within_a_configuration_is_refused(f
     ]
 
 
+def test_held_out_runs_of_a_label_are_a_configuration_of_their_own(files: list[Path]) -> None:
+    """Held-out seeds (evaluated from env seed 200000) at another budget beside the tuning seeds are fine;
+    a second budget inside the held-out set is still refused."""
+    root = files[0].parents[2]
+    held_out = write_experiment(
+        root.parent, "convergence", truth, seeds=(100, 101), algos=["hmcd"], timesteps=2000, eval_seed_start=200_000
+    )
+    assert len(load_experiment(root).files) == len(files) + 2
+    edit(held_out[1], lambda d: d["spec"].update(timesteps=3000))
+    with pytest.raises(ResultFileError) as error:
+        load_experiment(root)
+    assert [(path, problem.split(":")[0]) for path, problem in error.value.problems] == [
+        (held_out[1], f"budget and evaluation differs from {held_out[0]}")
+    ]
+
+
 def test_a_foreign_label_or_scenario_is_refused(tmp_path: Path) -> None:
     # a uav_count file copied into convergence (its own label folder): not a convergence configuration
     (made, *_) = write_experiment(tmp_path, "uav_count", truth, seeds=(0,), algos=["hmcd"], values=[8])
