@@ -91,7 +91,7 @@ def test_the_bootstrap_over_seeds_matches_scipy(rng: np.random.Generator) -> Non
 def test_the_committed_hmcd_runs_give_the_interval_over_their_three_seeds() -> None:
     """The known case: HMCD's three 50,000-slot seeds (results/convergence) score 411.06, 409.34 and 393.71;
     their t-interval is [380.96, 428.45] (the interval over episodes-as-tasks was [397.9, 411.2])."""
-    files = sorted((ROOT / "results" / "convergence" / "hmcd").glob("seed_*/result.json"))
+    files = [ROOT / "results" / "convergence" / "hmcd" / f"seed_{seed}" / "result.json" for seed in (0, 1, 2)]
     results = [json.loads(path.read_text()) for path in files]
     result = stats.interval(stats.units(results, "episode_reward"))
     assert result["n"] == 3
