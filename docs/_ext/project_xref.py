@@ -154,7 +154,7 @@ def check_module_pages(app: Sphinx, env: BuildEnvironment) -> None:
         package = importlib.import_module(top)
         names = [top] + [info.name for info in pkgutil.walk_packages(package.__path__, top + ".")]
         for name in names:
-            if name not in documented:
+            if name not in documented and not name.endswith(".__main__"):  # a command line, not an API
                 logger.warning("module %s has no page in the API reference (docs/api/index.md)", name)
 
 

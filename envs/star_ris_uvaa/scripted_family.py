@@ -68,7 +68,7 @@ FORMED_M = 0.05
 
 @dataclass(frozen=True)
 class FormationParameters:
-    """One member of the family (see the module docstring; ranges in :meth:`search_space`).
+    """One member of the family (see the module docstring; ranges in ``FormationParameters.search_space``).
 
     :ivar shape: axis rule of the line, one of :data:`SHAPES`.
     :ivar spacing_m: distance between neighbouring UAVs (m); raised to ``min_separation_m`` plus
@@ -317,7 +317,7 @@ class BestScriptedPolicy(FormationPolicy):
     :param strict: refuse a scenario without its own found parameters (``ValueError`` naming its key and the
         file); otherwise (the default, so that every scenario can be evaluated) fall back, with a warning,
         to the found scenario nearest to it: the same ``direct_blockage_db`` first, then the nearest
-        ``n_uavs``, then the nearest N_S. :attr:`parameters_key` says which entry was used.
+        ``n_uavs``, then the nearest N_S. ``parameters_key`` says which entry was used.
     :param path: the parameters file (:data:`PARAMETERS_FILE`).
     """
 
