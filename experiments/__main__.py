@@ -10,7 +10,10 @@ Each verb is a command of its own module, run with the remaining arguments (``py
 - ``train``: the main job of ``make train`` (experiments.main_job);
 - ``figure``: a paper figure trained in-process on a CPU-sized budget (experiments.paper);
 - ``episode``: one episode with random UAV actions (experiments.one_episode);
-- ``landscape``: the reward of fixed formations across the flight box (experiments.landscape).
+- ``landscape``: the reward of fixed formations across the flight box (experiments.landscape);
+- ``references``: the strongest scripted references and the oracle bounds (experiments.references);
+- ``precision``: how much of ``best_scripted``'s reward survives position, axis and excitation errors
+  (experiments.precision).
 
 The modules stay runnable as ``python -m experiments.<module>``.
 """
@@ -32,6 +35,8 @@ VERBS: dict[str, str] = {
     "figure": "experiments.paper",
     "episode": "experiments.one_episode",
     "landscape": "experiments.landscape",
+    "references": "experiments.references",
+    "precision": "experiments.precision",
 }
 
 

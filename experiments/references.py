@@ -37,6 +37,7 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
+from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate, summarise
 from experiments.trial import git_commit, write_json_atomically
 from sb3_hmcd.callbacks import EpisodeMetrics
@@ -290,7 +291,11 @@ def report(names: Sequence[str], folder: Path = RESULTS) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.references",
+        description=plain_text(__doc__ or ""),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("command", choices=["search", "measure", "oracle", "report"])
     parser.add_argument("--scenario", nargs="+", default=["default", "blocked"], choices=sorted(SCENARIOS))
     parser.add_argument("--episodes", type=int, default=None, help="search 10, measure 20, oracle 3")

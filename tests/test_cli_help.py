@@ -17,6 +17,8 @@ COMMANDS = [
     "experiments.one_episode",
     "experiments.paper",
     "experiments.landscape",
+    "experiments.references",
+    "experiments.precision",
     "experiments.headline",
     "benchmarks.run_all",
     "benchmarks.bench_ab",
