@@ -47,6 +47,7 @@ from typing import Any
 from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import PRESET_ENV_IDS
+from experiments.ray_reaper import start_reaper
 from experiments.sweep_checks import preflight
 from experiments.sweep_progress import SweepProgress, copy_result, progress_callback, spec_from_json
 from experiments.sweep_results import RESULT, scan_trials, sweep_summary
@@ -170,6 +171,7 @@ def init_ray(address: str | None, workers: int | None) -> bool:
         runtime_env=runtime_env,
         logging_level=logging.WARNING,
     )
+    start_reaper(os.getpid())  # Ray's agents outlive a driver killed alone otherwise
     return True
 
 
