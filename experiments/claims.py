@@ -121,14 +121,15 @@ def evaluation_sets(results: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapp
 
 def gates(configs: Sequence[Config], chosen: Sequence[Config]) -> list[verdicts.Gate]:
     """The gate of each configuration in ``chosen`` that has seeds to count: a learner's convergence gate
-    against the scripted references of ``configs`` at the same swept value, Random's seed count."""
+    against the scripted references of ``configs`` at the same swept value (a reference without one, as in a
+    sweep of a learner's hyperparameter, counts at every value), Random's seed count."""
     found = []
     for config in chosen:
         if config.trained:
             references = {
                 c.algo: float(np.mean(c.scores("episode_reward")))
                 for c in configs
-                if c.algo in verdicts.REFERENCES and c.value == config.value
+                if c.algo in verdicts.REFERENCES and c.value in (config.value, None)
             }
             found.append(verdicts.convergence_gate(config.label, config.results, references))
         elif config.algo not in verdicts.REFERENCES:
@@ -424,10 +425,15 @@ def all_claims(configs_of: Mapping[str, Sequence[Config]], sets_of: Mapping[str,
     :param sets_of: experiment name -> the evaluation set its configurations come from (:func:`evaluation_sets`),
         named in each row's budget.
     """
+    from experiments import claims_training  # it builds on this module's rows and helpers
+
     checks = (
         (convergence_claims, CONVERGENCE_EXPERIMENTS),
+        (claims_training.lr_claims, ("lr",)),
+        (claims_training.gamma_claims, ("gamma",)),
         (uav_claims, ("uav_count", "uav_count_blocked")),
         (ris_claims, ("ris_size", "ris_size_blocked")),
+        (claims_training.ablation_claims, ("ablation",)),
     )
     rows = []
     for check, names in checks:

@@ -32,7 +32,7 @@ import numpy as np
 
 from experiments.algorithms import UNTRAINED
 from experiments.stats import METRICS
-from experiments.sweep_specs import EXPERIMENTS
+from experiments.sweep_specs import EXPERIMENTS, HYPERPARAMETER_KEYS
 from experiments.trial import TrialSpec, recorded_hyperparams, recorded_scenario, resolved_scenario
 
 #: A result file's name and where a folder's files are found.
@@ -198,7 +198,7 @@ def expected_label(experiment: str, spec: TrialSpec) -> str | None:
     if registry.variants:
         variant = registry.variants.get(spec.label)
         return spec.label if variant is not None and variant[0] == spec.algo else None
-    if registry.key is None:
+    if registry.key is None or (registry.key in HYPERPARAMETER_KEYS and spec.algo in UNTRAINED):
         return spec.algo
     value = registry.value_of(spec)
     return None if value is None else f"{spec.algo}_{registry.symbol}={value:g}"

@@ -14,13 +14,14 @@ experiment                 paper         configurations
 ``convergence_paper``      Fig. 2(c)     ``convergence`` with the paper as written (``preset="paper"``: polar
                                          actions, eq. 21's penalties, one critic, eq. 29 over the run, no clamp)
 ``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalties (Cartesian actions, twin critics)
-``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4
-``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999
+``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4; the references once
+``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999; the references once
 ``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
 ``ris_size``               Fig. 5        the same at N_S = 60, 70, 80, 90, 100 (``ris_rows`` x 10 columns)
 ``uav_count_blocked``      Figs. 3-4     ``uav_count`` with ``direct_blockage_db=10`` (weak direct links)
 ``ris_size_blocked``       Fig. 5        ``ris_size`` with ``direct_blockage_db=10``
-``ablation``               Sec. VI       HMCD, without attention, without eq. 29, without both; hover,
+``ablation``               Sec. VI       HMCD, without attention, without eq. 29, without both, with a
+                                         ``cophase`` or a ``fixed`` STAR-RIS for ATSO; best_scripted, hover,
                                          toward_ris and Random references
 ``learning_ab``            -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
                                          infeasible reward, reward scale, updates per slot); the references
@@ -53,6 +54,8 @@ PENALTY: dict[str, Any] = {"area_constraint": "penalty"}
 SEPARATION_HOLD: dict[str, Any] = {"separation_constraint": "hold"}
 #: ... or by eq. 21's collision penalty alone, as the paper writes it.
 SEPARATION_PENALTY: dict[str, Any] = {"separation_constraint": "penalty"}
+#: Swept quantities that are a learner's hyperparameters (a reference, which has none, runs once).
+HYPERPARAMETER_KEYS = ("learning_rate", "gamma")
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
 Variant = tuple[str, dict[str, Any], dict[str, Any]]
 #: Ablation variants by label.
@@ -61,8 +64,11 @@ ABLATION: dict[str, Variant] = {
     "hmcd_no_attention": ("hmcd", {}, {"attention": False}),
     "hmcd_no_velocity": ("hmcd", {}, {"velocity_transition": False}),
     "hmcd_no_attention_no_velocity": ("hmcd", {}, {"attention": False, "velocity_transition": False}),
+    "hmcd_ris_cophase": ("hmcd", {"ris_controller": "cophase"}, {}),
+    "hmcd_ris_fixed": ("hmcd", {"ris_controller": "fixed"}, {}),
     "hover": ("hover", {}, {}),
     "toward_ris": ("toward_ris", {}, {}),
+    "best_scripted": ("best_scripted", {}, {}),
     "random": ("random", {}, {}),
 }
 # The study ran with eq. 21's penalties at the box's faces and between UAVs, spelled out like the other open
@@ -200,12 +206,13 @@ class Experiment:
             return [(algo, algo, env, {}, None) for algo in algos]
         rows: list[tuple[str, str, dict[str, Any], dict[str, Any], float | None]] = []
         for algo in algos:
+            if algo in UNTRAINED and self.key in HYPERPARAMETER_KEYS:
+                rows.append((algo, algo, dict(env), {}, None))  # no such hyperparameter: one configuration
+                continue
             for value in values:
                 params: dict[str, Any] = {}
                 scenario = dict(env)
-                if self.key in ("learning_rate", "gamma"):
-                    if algo in UNTRAINED:
-                        raise ValueError(f"{self.name} sweeps a learner hyperparameter; {algo} has none")
+                if self.key in HYPERPARAMETER_KEYS:
                     params[self.key] = float(value)
                 elif self.key == "n_uavs":
                     if value != int(value) or value < 1:
@@ -260,7 +267,7 @@ class Experiment:
     def value_of(self, spec: TrialSpec | Mapping[str, Any]) -> float | None:
         """The swept value of a spec (or of a result file's ``spec``), read from its overrides."""
         data = spec if isinstance(spec, Mapping) else vars(spec)
-        if self.key in ("learning_rate", "gamma"):
+        if self.key in HYPERPARAMETER_KEYS:
             return float(data["hyperparams"][self.key]) if self.key in data["hyperparams"] else None
         if self.key is None:
             return None
@@ -268,6 +275,9 @@ class Experiment:
         return float(config.n_uavs if self.key == "n_uavs" else config.ris_rows * config.ris_cols)
 
 
+#: The policies of the hyperparameter sweeps (Fig. 2(a)-(b)): HMCD at each value, the references once (the
+#: convergence gate's yardsticks).
+TUNING_ALGOS = ("hmcd", "random", "hover", "toward_ris", "best_scripted")
 #: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
 CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_paper", "convergence_no_hold", "convergence_penalty")
 EXPERIMENTS: dict[str, Experiment] = {
@@ -275,8 +285,8 @@ EXPERIMENTS: dict[str, Experiment] = {
     "convergence_paper": Experiment("convergence_paper", "Fig. 2(c)", preset="paper"),
     "convergence_no_hold": Experiment("convergence_no_hold", "Fig. 2(c)", env_kwargs=SEPARATION_PENALTY),
     "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
-    "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), ("hmcd",)),
-    "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), ("hmcd",)),
+    "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), TUNING_ALGOS),
+    "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), TUNING_ALGOS),
     "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),
     "ris_size": Experiment("ris_size", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9)),
     "uav_count_blocked": Experiment(

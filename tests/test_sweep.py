@@ -82,9 +82,10 @@ def test_every_experiment_builds_its_trials() -> None:
     assert (random.timesteps, random.eval_every, dict(random.hyperparams)) == (0, 0, {})
     assert specs[0].eval_every == 100 and specs[0].run_name == "hmcd_seed0"
     lr = EXPERIMENTS["lr"].specs([0], 500, params={"batch_size": 32})
-    assert [s.label for s in lr] == ["hmcd_lr=0.0007", "hmcd_lr=0.003", "hmcd_lr=0.0001"]
+    references = ["random", "hover", "toward_ris", "best_scripted"]  # once each: they have no learning rate
+    assert [s.label for s in lr] == ["hmcd_lr=0.0007", "hmcd_lr=0.003", "hmcd_lr=0.0001", *references]
     assert dict(lr[1].hyperparams) == {"batch_size": 32, "learning_rate": 0.003}
-    assert [EXPERIMENTS["lr"].value_of(s) for s in lr] == [7e-4, 3e-3, 1e-4]
+    assert [EXPERIMENTS["lr"].value_of(s) for s in lr] == [7e-4, 3e-3, 1e-4, None, None, None, None]
     uavs = EXPERIMENTS["uav_count_blocked"].specs([0], 100, algos=["maddpg"], values=[4, 8])
     assert [dict(s.env_kwargs) for s in uavs] == [{"n_uavs": n, "direct_blockage_db": 10.0} for n in (4, 8)]
     assert [EXPERIMENTS["uav_count"].value_of(vars(s)) for s in uavs] == [4.0, 8.0]
@@ -96,14 +97,27 @@ def test_every_experiment_builds_its_trials() -> None:
     assert [EXPERIMENTS["ris_size"].value_of(s) for s in ris] == [60.0, 100.0]
     with pytest.raises(ValueError, match="not a multiple of ris_cols"):
         EXPERIMENTS["ris_size"].specs([0], 100, values=[65])
-    with pytest.raises(ValueError, match="has none"):
-        EXPERIMENTS["gamma"].specs([0], 100, algos=["random"])
+    tuning = EXPERIMENTS["gamma"].specs([0], 100, algos=["hmcd", "random", "best_scripted"])
+    assert [(s.label, s.timesteps, dict(s.hyperparams)) for s in tuning] == [
+        ("hmcd_gamma=0.9", 100, {"gamma": 0.9}),
+        ("hmcd_gamma=0.99", 100, {"gamma": 0.99}),
+        ("hmcd_gamma=0.999", 100, {"gamma": 0.999}),
+        ("random", 0, {}),  # a reference has no discount factor: one configuration, no swept value
+        ("best_scripted", 0, {}),
+    ]
+    assert [EXPERIMENTS["gamma"].value_of(s) for s in tuning] == [0.9, 0.99, 0.999, None, None]
     ablation = EXPERIMENTS["ablation"].specs([3], 200)
     assert {s.label: (s.algo, dict(s.hyperparams)) for s in ablation}["hmcd_no_attention"] == (
         "hmcd",
         {"attention": False},
     )
-    assert {s.algo for s in ablation} == {"hmcd", "hover", "toward_ris", "random"}
+    assert {s.algo for s in ablation} == {"hmcd", "best_scripted", "hover", "toward_ris", "random"}
+    controllers = {s.label: s.env_kwargs.get("ris_controller", "atso") for s in ablation}
+    assert (controllers["hmcd"], controllers["hmcd_ris_cophase"], controllers["hmcd_ris_fixed"]) == (
+        "atso",
+        "cophase",
+        "fixed",
+    )
     with pytest.raises(ValueError, match="ablation variants"):
         EXPERIMENTS["ablation"].specs([0], 100, algos=["nope"])
 
