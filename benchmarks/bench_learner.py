@@ -8,8 +8,8 @@ and the load average before and after.
 
 Usage::
 
-    python benchmarks/bench_learner.py                       # N = 8, hidden 256, batch 256, CPU
-    python benchmarks/bench_learner.py --n-agents 4 --device cuda --rounds 5
+    python -m benchmarks.bench_learner                       # N = 8, hidden 256, batch 256, CPU
+    python -m benchmarks.bench_learner --n-agents 4 --device cuda --rounds 5
 
 The goal of issue 3: HMCD at N = 8, hidden 256, batch 256 costs at most 4x SAC's step on the CPU.
 

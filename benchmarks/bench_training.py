@@ -10,8 +10,8 @@ interleaved round by round; the ratio of each round is taken against SAC's rate 
 
 Usage::
 
-    python benchmarks/bench_training.py                    # 1 and 2 torch threads, 400 timed slots
-    python benchmarks/bench_training.py --threads 1 2 1 2 --slots 600
+    python -m benchmarks.bench_training                    # 1 and 2 torch threads, 400 timed slots
+    python -m benchmarks.bench_training --threads 1 2 1 2 --slots 600
 """
 
 from __future__ import annotations
@@ -26,7 +26,9 @@ from typing import Any
 
 from experiments.cli import plain_text
 
-ZOO_CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"
+#: The repository's root: the working folder of the measuring subprocesses (``python -m benchmarks...``).
+ROOT = Path(__file__).resolve().parent.parent
+ZOO_CONFIGS = ROOT / "zoo_configs"
 #: Keys of the multi-agent learners' zoo files that SB3's SAC does not take.
 MULTI_AGENT_KEYS = ("velocity_transition_fraction", "clip_target_q", "velocity_transition", "attention")
 
@@ -135,9 +137,10 @@ def main() -> None:
         print(f"{run_one(args.child, args.slots, args.warmup):.2f}")
         return
     for threads in args.threads:
-        command = [sys.executable, __file__, "--child", str(threads), "--slots", str(args.slots)]
-        command += ["--warmup", str(args.warmup)]
-        rate = float(subprocess.run(command, check=True, capture_output=True, text=True).stdout.split()[-1])
+        command = [sys.executable, "-m", "benchmarks.bench_training", "--child", str(threads)]
+        command += ["--slots", str(args.slots), "--warmup", str(args.warmup)]
+        completed = subprocess.run(command, check=True, capture_output=True, text=True, cwd=ROOT)
+        rate = float(completed.stdout.split()[-1])
         print(f"HMCD training, default scenario, {threads} torch thread(s): {rate:.1f} slots/s")
 
 

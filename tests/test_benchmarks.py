@@ -6,6 +6,7 @@ No timed assertions: the figures depend on the machine and its load; only the la
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,10 @@ import pytest
 from benchmarks import run_all
 from benchmarks.report import _section as report_section
 from benchmarks.report import render
+
+ROOT = Path(__file__).resolve().parent.parent
+#: The environment of a fresh clone's `make test`: the scripts must find the project without a PYTHONPATH.
+BARE = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
 
 TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 TINY_PLAN = {
@@ -114,18 +119,16 @@ def test_learner_sections_time_every_registered_learner() -> None:
 
 def test_training_throughput_script_runs() -> None:
     """benchmarks/bench_training.py end to end with a tiny budget (one fresh process per thread count)."""
-    script = Path(run_all.__file__).with_name("bench_training.py")
-    command = [sys.executable, str(script), "--threads", "1", "--slots", "3", "--warmup", "6"]
-    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300).stdout
+    command = [sys.executable, "-m", "benchmarks.bench_training", "--threads", "1", "--slots", "3", "--warmup", "6"]
+    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300, cwd=ROOT, env=BARE).stdout
     assert "1 torch thread(s):" in out and float(out.split()[-2]) > 0
 
 
 def test_learner_benchmark_prints_every_learner_with_consistent_rates() -> None:
     """benchmarks/bench_learner.py end to end at tiny sizes: one row per learner, updates/s = 1000 / ms."""
-    script = Path(run_all.__file__).with_name("bench_learner.py")
-    command = [sys.executable, str(script), "--n-agents", "2", "--hidden", "16", "--batch", "16", "--rounds", "2"]
-    command += ["--steps", "2", "--warmup", "1", "--threads", "1"]
-    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300).stdout
+    command = [sys.executable, "-m", "benchmarks.bench_learner", "--n-agents", "2", "--hidden", "16", "--batch", "16"]
+    command += ["--rounds", "2", "--steps", "2", "--warmup", "1", "--threads", "1"]
+    out = subprocess.run(command, check=True, capture_output=True, text=True, timeout=300, cwd=ROOT, env=BARE).stdout
     learners = {"SAC", "HMCD", "MASAC", "MADDPG", "SAL"}
     table = [line.split() for line in out.splitlines()]
     rows = {fields[0]: fields[1:] for fields in table if len(fields) == 6 and fields[0] in learners}

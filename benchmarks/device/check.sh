@@ -36,10 +36,10 @@ status=0
 # Every algorithm learns on CUDA, saves, and loads on the CPU with the same predictions (tests/test_algo_api.py).
 "$PYTHON" -m pytest -q -p no:cacheprovider tests/test_algo_api.py -k "cuda or save_load" 2>&1 | tee "$OUT/cuda_tests.txt" || status=1
 # One gradient step of each learner, then the same on this machine's CPU for the ratio.
-"$PYTHON" benchmarks/bench_learner.py --device "$DEVICE" --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_$DEVICE.txt" || status=1
-"$PYTHON" benchmarks/bench_learner.py --device cpu --threads 0 --rounds 3 --steps 5 --warmup 5 2>&1 | tee "$OUT/learner_cpu.txt" || status=1
+"$PYTHON" -m benchmarks.bench_learner --device "$DEVICE" --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_$DEVICE.txt" || status=1
+"$PYTHON" -m benchmarks.bench_learner --device cpu --threads 0 --rounds 3 --steps 5 --warmup 5 2>&1 | tee "$OUT/learner_cpu.txt" || status=1
 # The zoo configs' hidden size, and the compiled networks against eager ones in training slots on this device.
-"$PYTHON" benchmarks/bench_learner.py --device "$DEVICE" --hidden 64 --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_shipped_$DEVICE.txt" || status=1
+"$PYTHON" -m benchmarks.bench_learner --device "$DEVICE" --hidden 64 --rounds 5 --steps 20 --warmup 20 2>&1 | tee "$OUT/learner_shipped_$DEVICE.txt" || status=1
 if "$PYTHON" -c "import yaml" 2>/dev/null; then
   "$PYTHON" -m benchmarks.bench_ab --algo hmcd --baseline-tree . --slots "${AB_SLOTS:-200}" --warmup 20 --repeats 1 \
     --baseline-params device="'$DEVICE'" --candidate-params device="'$DEVICE'" compile_networks=True 2>&1 | tee "$OUT/compiled_$DEVICE.txt" || status=1
