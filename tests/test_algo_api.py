@@ -226,21 +226,6 @@ def test_policy_must_be_the_algorithms_own() -> None:
     assert type(MASAC(HMCDPolicy, ToyUavEnv(n_uavs=3), **SMALL).critic).__name__ == "AttentionCritic"
 
 
-@pytest.mark.parametrize("cls", LEARNERS)
-def test_models_saved_with_the_flat_policy_kwargs_load(cls: type) -> None:
-    """Models saved before the layout was one object: ``MultiAgentPolicy`` with the layout spelt out."""
-    model = build(cls)
-    legacy = cls("MlpPolicy", ToyUavEnv(n_uavs=3), _init_setup_model=False, **SMALL)
-    legacy.policy_class = MultiAgentPolicy
-    legacy.policy_kwargs.update(
-        n_agents=3, observation_layout={"per_agent": 3, "shared": 4}, critic_type="old", deterministic_actor=False
-    )
-    legacy._setup_model()
-    assert type(legacy.policy) is type(model.policy) and type(legacy.critic) is type(model.critic)
-    assert legacy.policy_kwargs == model.policy_kwargs
-    legacy.policy.load_state_dict(model.policy.state_dict())
-
-
 def test_missing_env_description_raises() -> None:
     with pytest.raises(ValueError, match="velocity_guidance"):
         build(HMCD, env=ToyUavEnv(n_uavs=2, expose_attributes=False))

@@ -278,21 +278,7 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             "target_actor": self.target_actor,
         }
 
-    def _upgrade_saved_policy_kwargs(self) -> None:
-        """
-        Models saved before the policies moved into the algorithms' folders (``policy_class`` the shared
-        :class:`MultiAgentPolicy`, the layout and critic spelt out in ``policy_kwargs``) load as the
-        algorithm's own policy; the algorithm's saved attributes rebuild the same networks.
-        """
-        if not set(LEGACY_POLICY_KEYS) <= set(self.policy_kwargs):  # such models saved all of them
-            return
-        for key in LEGACY_POLICY_KEYS:
-            self.policy_kwargs.pop(key, None)
-        if self.policy_class is MultiAgentPolicy:
-            self.policy_class = self.policy_aliases["MlpPolicy"]
-
     def _setup_model(self) -> None:
-        self._upgrade_saved_policy_kwargs()
         self._check_hyperparameters()
         self._setup_layout()
         if self.device.type == "cpu":
@@ -477,10 +463,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             for agent, value in enumerate(mean):
                 self.logger.record(f"train/{name}_uav_{agent}", float(value))
         return mean
-
-
-#: Policy keywords of models saved before the layout was passed as one object (dropped on load).
-LEGACY_POLICY_KEYS = ("n_agents", "observation_layout", "critic_type", "deterministic_actor")
 
 
 def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:
