@@ -122,7 +122,7 @@ def test_compile_networks_must_be_a_bool() -> None:
 
 
 def test_the_plain_attention_mix_that_compile_traces_matches_the_hand_written_one() -> None:
-    from sb3_hmcd.common.autograd_ops import _masked_attention_mix_plain, masked_attention_mix
+    from sb3_hmcd.hmcd.attention_ops import _masked_attention_mix_plain, masked_attention_mix
 
     gen = th.Generator().manual_seed(0)
     n_groups, n_agents, batch, dim = 2, 3, 5, 4

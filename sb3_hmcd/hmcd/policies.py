@@ -11,7 +11,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_hmcd.common.autograd_ops import masked_attention_mix, shared_input_products
+from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import MultiAgentPolicy
