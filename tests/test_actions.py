@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import star_ris_uvaa
-from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
+from sb3_hmcd.hmcd.velocity import VelocityGuidance, blend_velocity
 from star_ris_uvaa import ScenarioConfig
 from star_ris_uvaa.actions import normalised_to_physical, physical_action_bounds, physical_to_normalised
 from star_ris_uvaa.scripted import TowardRisPolicy

@@ -18,12 +18,12 @@ from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 from toy_env import single_thread
 
 from sb3_hmcd.common.autograd_ops import relu_linear, scalar_output
-from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 from sb3_hmcd.common.critics import CentralisedCritic
 from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import MultiAgentPolicy
 from sb3_hmcd.common.torch_layers import BatchedLinear, BatchedSequential, create_batched_mlp
 from sb3_hmcd.hmcd import AttentionCritic, HMCDPolicy
+from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 

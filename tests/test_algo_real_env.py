@@ -47,7 +47,8 @@ def test_short_learn_on_the_star_ris_env(
     unwrapped = env.unwrapped
     assert model.n_agents == n_uavs == unwrapped.n_agents  # type: ignore[attr-defined]
     assert model.observation_layout == unwrapped.observation_layout  # type: ignore[attr-defined]
-    assert model.velocity_guidance == pytest.approx(unwrapped.velocity_guidance)  # type: ignore[attr-defined]
+    if cls is HMCD:  # eq. 29's guidance, HMCD's own
+        assert model.velocity_guidance == pytest.approx(unwrapped.velocity_guidance)  # type: ignore[attr-defined]
     buffer = model.replay_buffer
     assert isinstance(buffer, MultiAgentReplayBuffer)
     stored = buffer.agent_rewards[: buffer.pos, 0]

@@ -22,7 +22,7 @@ from sb3_hmcd.common.divergence import (
     widen_return_range,
 )
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
-from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
+from sb3_hmcd.hmcd.velocity import VelocityGuidance, blend_velocity
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 

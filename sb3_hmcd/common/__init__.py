@@ -6,7 +6,6 @@ from sb3_hmcd.common.layout import AgentLayout, resolve_agent_layout
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.common.policies import MultiAgentActor, MultiAgentPolicy, PerAgentActorMixin
 from sb3_hmcd.common.torch_layers import BatchedLinear, create_batched_mlp
-from sb3_hmcd.common.velocity import VelocityGuidance, blend_velocity
 
 __all__ = [
     "AgentLayout",
@@ -19,8 +18,6 @@ __all__ = [
     "MultiAgentReplayBufferSamples",
     "MultiAgentSAC",
     "PerAgentActorMixin",
-    "VelocityGuidance",
-    "blend_velocity",
     "create_batched_mlp",
     "resolve_agent_layout",
 ]

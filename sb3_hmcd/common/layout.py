@@ -4,7 +4,7 @@ The multi-agent algorithms of this package see one global state ``s`` (paper eq.
 action ``a = (a_0, ..., a_{N-1})`` (eq. 19), stored agent-major: agent ``m`` owns
 ``a[m * d : (m + 1) * d]`` with ``d = agent_action_dim``. The environment may describe itself
 through attributes of its unwrapped instance (``n_agents``, ``agent_action_dim``,
-``observation_layout``, ``velocity_guidance``); the algorithms take the same values as keywords and
+``observation_layout``, and HMCD's ``velocity_guidance``); the algorithms take the same values as keywords and
 fall back to the environment when a keyword is ``None``.
 """
 

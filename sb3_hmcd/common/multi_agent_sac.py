@@ -17,23 +17,17 @@ from sb3_hmcd.common.allocator import keep_freed_cpu_memory
 from sb3_hmcd.common.buffers import MultiAgentReplayBuffer
 from sb3_hmcd.common.compile import compile_modules
 from sb3_hmcd.common.critics import MultiAgentCritic
-from sb3_hmcd.common.divergence import (
-    DivergenceMonitor,
-    clamp_to_return_range,
-    empty_return_range,
-    widen_return_range,
-)
-from sb3_hmcd.common.hyperparameters import check_hyperparameters
+from sb3_hmcd.common.divergence import DivergenceMonitor, empty_return_range
+from sb3_hmcd.common.hyperparameters import MultiAgentSACHyperparameters
 from sb3_hmcd.common.layout import AgentLayout, get_env_attr, resolve_agent_layout
 from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
-from sb3_hmcd.common.rollout import SATURATED, GuidedRolloutSAC
 from sb3_hmcd.common.run_names import RunNamedAfterClass
-from sb3_hmcd.common.velocity import VelocityGuidance
+from sb3_hmcd.common.updates import PerAgentUpdates
 
 __all__ = ["MultiAgentSAC"]
 
 
-class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
+class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
     """
     Multi-agent soft actor-critic with per-agent actors, critics, rewards and entropy coefficients.
 
@@ -53,8 +47,10 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     Subclasses choose the actor and critic through their policy (``policy_aliases["MlpPolicy"]``, a
     :class:`MultiAgentPolicy` subclass: ``HMCD``'s attention critic, eqs. 27-28; ``MASAC``'s centralised
     MLP critics; ``MADDPG``'s deterministic actors, which have no log-probability and so no entropy
-    terms; ``SAL``'s local critics) and the adaptive velocity transition (eq. 29) of the rollout. The
-    defaults are the paper's (Sec. VI-A).
+    terms; ``SAL``'s local critics). A subclass changes the rollout's actions through
+    :meth:`~sb3_hmcd.common.rollout.GuidedRolloutSAC._rollout_action` (HMCD's adaptive velocity transition,
+    eq. 29), its checked keywords through :attr:`hyperparameter_class`, and what its critic logs through
+    :meth:`~sb3_hmcd.common.critics.MultiAgentCritic.log_values`. The defaults are the paper's (Sec. VI-A).
 
     :param policy: The policy model (``"MlpPolicy"`` or a subclass of the algorithm's ``"MlpPolicy"``).
     :param env: The environment (global state observation, agent-major joint ``Box`` action).
@@ -80,7 +76,8 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         ``-agent_action_dim``.
     :param stats_window_size: Window of the rollout statistics.
     :param tensorboard_log: Tensorboard log folder (``None``: no tensorboard).
-    :param policy_kwargs: Keyword arguments of the policy, e.g. ``net_arch`` or ``attention_dim``.
+    :param policy_kwargs: Keyword arguments of the policy, e.g. ``net_arch`` (and those of the algorithm's own
+        policy).
     :param verbose: Verbosity level (0, 1 or 2).
     :param seed: Seed of the pseudo-random generators.
     :param device: Torch device (``"auto"``, ``"cpu"``, ``"cuda"``, ...).
@@ -92,11 +89,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         ``p`` entries then ``c`` shared ones; ``None`` reads the env attribute. Needed for local
         observations (SAL).
     :param target_actor: Keep target actors for the next action of eq. 23 (soft-updated by eq. 26).
-    :param velocity_transition: Apply the adaptive velocity transition (eq. 29) in training rollouts.
-    :param velocity_guidance: ``{"action_index", "v_min", "v_max", "v_me", "sigma"}`` for eq. 29;
-        ``None`` reads the env's ``velocity_guidance`` attribute.
-    :param velocity_transition_fraction: Fraction of the training after which ``zeta`` reaches 1
-        (``zeta`` grows linearly with the progress ``n / N_E``; the paper uses the whole run, 1.0).
     :param actor_observation: What each actor sees: ``"global"`` (eq. 22 as written, ``pi_m(a_m | s)``
         with the whole state of eq. 18) or ``"local"`` (decentralised actors ``pi_m(a_m | o_m)`` on the
         UAV's own position and the users, as in SAL, with the centralised critics kept: the usual CTDE
@@ -117,13 +109,12 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         the ``learning_starts`` warm-up steps instead of uniformly random actions; ``None`` keeps SB3's
         random warm-up. Not saved with the model.
     :param warmup_noise_std: Standard deviation of the Gaussian noise added to ``warmup_policy``'s normalised
-        actions (clipped to ``[-1, 1]``), so that the warm-up also tries actions near the policy's. The
-        warm-up policy flies its own speeds (eq. 29 guides only the learner's policy).
+        actions (clipped to ``[-1, 1]``), so that the warm-up also tries actions near the policy's.
     :param compile_networks: Run the actors' and critics' networks through ``torch.compile`` (inductor;
         :mod:`sb3_hmcd.common.compile`): compiled once per process when first called, again after a load,
         and eager with a warning where it cannot compile. The learned result differs from the eager one by
-        float rounding only. ``False`` (the default) runs them eagerly: on the CPUs measured so far the
-        compiled networks were not faster (docs/performance.md).
+        float rounding only. ``False`` (the default) runs them eagerly (docs/performance.md compares the
+        two).
     :param _init_setup_model: Whether to build the networks at construction.
     """
 
@@ -135,6 +126,9 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     critic_target: MultiAgentCritic  # type: ignore[assignment]
     layout: AgentLayout
 
+    #: The config of the keywords that :meth:`_check_hyperparameters` checks; a subclass with keywords of its
+    #: own names a subclass of it.
+    hyperparameter_class: ClassVar[type[MultiAgentSACHyperparameters]] = MultiAgentSACHyperparameters
     #: What the actors see by default (``"global"`` or ``"local"``); the ``actor_observation`` keyword overrides it.
     default_actor_observation: ClassVar[str] = "global"
 
@@ -167,9 +161,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         agent_action_dim: int | None = None,
         observation_layout: dict[str, int] | None = None,
         target_actor: bool = True,
-        velocity_transition: bool = False,
-        velocity_guidance: dict[str, Any] | None = None,
-        velocity_transition_fraction: float = 1.0,
         actor_observation: str | None = None,
         reward_credit: str = "own",
         reward_scale: float = 1.0,
@@ -210,9 +201,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.agent_action_dim = agent_action_dim
         self.observation_layout = observation_layout
         self.target_actor = target_actor
-        self.velocity_transition = velocity_transition
-        self.velocity_guidance = velocity_guidance
-        self.velocity_transition_fraction = velocity_transition_fraction
         self.actor_observation = self.default_actor_observation if actor_observation is None else actor_observation
         self.reward_credit = reward_credit
         self.reward_scale = reward_scale
@@ -227,7 +215,8 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
     # ------------------------------------------------------------------ setup
 
     def _check_hyperparameters(self) -> None:
-        check_hyperparameters(self)
+        """Check the hyperparameters (:attr:`hyperparameter_class`) and the policy class; ``ValueError`` if bad."""
+        self.hyperparameter_class.of(self).check()
         expected = self.policy_aliases["MlpPolicy"]
         if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, expected)):
             raise ValueError(
@@ -249,21 +238,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         self.observation_layout = self.layout.observation_layout()
         if self.local_observations:
             self.layout.local_obs_indices()  # raises a clear error when the layout is unknown
-
-        guidance = (
-            self.velocity_guidance
-            if self.velocity_guidance is not None
-            else get_env_attr(self.env, "velocity_guidance")
-        )
-        self._velocity_guidance: VelocityGuidance | None = None
-        if guidance is not None:
-            self._velocity_guidance = VelocityGuidance.from_dict(guidance, self.layout.agent_action_dim)
-            self.velocity_guidance = self._velocity_guidance.to_dict()
-        elif self.velocity_transition:
-            raise ValueError(
-                "`velocity_transition=True` needs `velocity_guidance` = {'action_index', 'v_min', 'v_max', 'v_me', "
-                "'sigma'}: pass it as a keyword or expose it as the environment's `velocity_guidance` attribute."
-            )
 
     @property
     def local_observations(self) -> bool:
@@ -326,7 +300,9 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
         # Listed once: walking the module trees for every soft update and critic freeze costs more
         # than the small updates themselves (loading a model keeps these tensors, in place).
         self._critic_parameters = list(self.critic.parameters())
-        self._soft_update_pairs = [(self._critic_parameters, list(self.critic_target.parameters()))]
+        self._soft_update_pairs: list[tuple[list[th.Tensor], list[th.Tensor]]] = [
+            (self._critic_parameters, list(self.critic_target.parameters()))
+        ]
         if self.actor_target is not None:
             self._soft_update_pairs.append((list(self.actor.parameters()), list(self.actor_target.parameters())))
 
@@ -336,7 +312,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             "actor_target",
             "layout",
             "_divergence",
-            "_velocity_guidance",
             "_critic_parameters",
             "_soft_update_pairs",
             "warmup_policy",
@@ -350,25 +325,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             raise ValueError(f"The new environment has n_agents={env_agents}, the model {self.n_agents}.")
 
     # --------------------------------------------------------------- training
-
-    def _agent_rewards(self, replay_data: Any) -> th.Tensor:
-        agent_rewards = getattr(replay_data, "agent_rewards", None)
-        if agent_rewards is None or self.reward_credit == "team":  # plain ReplayBuffer: the team reward
-            return replay_data.rewards.expand(-1, self.layout.n_agents)
-        return agent_rewards
-
-    def _entropy_coefficients(self, log_prob: th.Tensor | None, stats: dict[str, list[th.Tensor]]) -> th.Tensor:
-        """One step of the per-agent temperature loss; returns ``alpha_m``, shape ``(N,)``."""
-        if log_prob is None or self.ent_coef_optimizer is None or self.log_ent_coef is None:
-            return self.ent_coef_tensor
-        ent_coef = th.exp(self.log_ent_coef.detach())
-        assert isinstance(self.target_entropy, float)
-        ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean(dim=0)
-        self.ent_coef_optimizer.zero_grad()
-        ent_coef_loss.sum().backward()
-        self.ent_coef_optimizer.step()
-        stats["ent_coef_loss"].append(ent_coef_loss.detach())
-        return ent_coef
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """
@@ -385,63 +341,17 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
 
-        next_actor = self.actor_target if self.actor_target is not None else self.actor
         stats: dict[str, list[th.Tensor]] = defaultdict(list)
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            rewards = self.reward_scale * self._agent_rewards(replay_data)  # (B, N)
-            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-
             # log_prob is None for deterministic actors (MADDPG): then no term below involves ent_coef.
             actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
             ent_coef = self._entropy_coefficients(log_prob, stats)
             if log_prob is not None:
                 stats["ent_coef"].append(ent_coef.detach())
-
-            with th.no_grad():  # eq. 23, each agent with its own reward
-                next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
-                next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
-                bonus = None if next_log_prob is None else ent_coef * next_log_prob
-                # One range serves both the divergence check and clip_target_q's clamp.
-                widen_return_range(self.return_range, rewards, bonus)
-                if bonus is not None:
-                    next_q = next_q - bonus
-                target_q = rewards + (1 - replay_data.dones) * discounts * next_q
-                if self.clip_target_q:
-                    unclipped, target_q = target_q, clamp_to_return_range(target_q, self.return_range, self.gamma)
-                    stats["target_clipped_fraction"].append((target_q != unclipped).float().mean(dim=0))
-
-            current_q = self.critic(replay_data.observations, replay_data.actions)
-            stats["q_value"].append(current_q[0].detach().mean(dim=0))
-            stats["target_q"].append(target_q.mean(dim=0))
-            if log_prob is not None:
-                stats["log_prob"].append(log_prob.detach().mean(dim=0))
-            own = actions_pi.detach().reshape(-1, self.layout.n_agents, self.layout.agent_action_dim)
-            stats["actor_saturated_fraction"].append((own.abs() > SATURATED).float().mean(dim=(0, 2)))
-            for name, value in self.critic.log_values().items():
-                stats[name].append(value)
-            critic_loss = 0.5 * sum(((q - target_q) ** 2).mean(dim=0) for q in current_q)  # eq. 24, (N,)
-            assert isinstance(critic_loss, th.Tensor)
-            stats["critic_loss"].append(critic_loss.detach())
-            self.critic.optimizer.zero_grad()
-            critic_loss.sum().backward()
-            self.critic.optimizer.step()
-
-            # eq. 25: agent m's fresh action, the others' from the buffer; the critics are frozen so
-            # that no gradient is computed for their weights.
-            _set_requires_grad(self._critic_parameters, False)
-            q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(
-                dim=0
-            )
-            _set_requires_grad(self._critic_parameters, True)
-            actor_loss = -q_pi.mean(dim=0)
-            if log_prob is not None:
-                actor_loss = actor_loss + (ent_coef * log_prob).mean(dim=0)
-            stats["actor_loss"].append(actor_loss.detach())
-            self.actor.optimizer.zero_grad()
-            actor_loss.sum().backward()
-            self.actor.optimizer.step()
-
+            target_q = self._soft_targets(replay_data, ent_coef, stats)
+            self._critic_step(replay_data, target_q, actions_pi, log_prob, stats)
+            self._actor_step(replay_data, actions_pi, log_prob, ent_coef, stats)
             if gradient_step % self.target_update_interval == 0:  # eq. 26
                 for online, target in self._soft_update_pairs:
                     soft_update(online, target, self.tau)
@@ -455,15 +365,6 @@ class MultiAgentSAC(RunNamedAfterClass, GuidedRolloutSAC):
             ratio = self._divergence.update(np.abs(seen[:2]).max(axis=0), seen[2], means["q_value"])
             self.logger.record("train/q_bound_ratio", float(ratio.max()))
 
-    def _record_per_agent(self, name: str, values: list[th.Tensor]) -> np.ndarray:
-        """Log the mean over the gradient steps as ``train/<name>`` (and per agent); return it."""
-        mean = th.stack(values).mean(dim=0).cpu().numpy()
-        self.logger.record(f"train/{name}", float(np.mean(mean)))
-        if mean.ndim == 1:
-            for agent, value in enumerate(mean):
-                self.logger.record(f"train/{name}_uav_{agent}", float(value))
-        return mean
-
 
 def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:
     """
@@ -475,8 +376,3 @@ def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) ->
     with th.no_grad():
         th._foreach_mul_(target, 1 - tau)
         th._foreach_add_(target, online, alpha=tau)
-
-
-def _set_requires_grad(parameters: list[th.nn.Parameter], requires_grad: bool) -> None:
-    for parameter in parameters:
-        parameter.requires_grad_(requires_grad)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -10,10 +11,27 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv
 
+from sb3_hmcd.common.hyperparameters import MultiAgentSACHyperparameters
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.maddpg.policies import MADDPGPolicy
 
-__all__ = ["MADDPG"]
+__all__ = ["MADDPG", "MADDPGHyperparameters"]
+
+
+@dataclass(frozen=True)
+class MADDPGHyperparameters(MultiAgentSACHyperparameters):
+    """
+    :class:`~sb3_hmcd.common.hyperparameters.MultiAgentSACHyperparameters` plus MADDPG's own keyword.
+
+    :param exploration_std: Standard deviation of the exploration noise, >= 0.
+    """
+
+    exploration_std: float
+
+    def check(self) -> None:
+        if not self.exploration_std >= 0.0:
+            raise ValueError(f"`exploration_std` must be >= 0, got {self.exploration_std}.")
+        super().check()
 
 
 class MADDPG(MultiAgentSAC):
@@ -45,6 +63,7 @@ class MADDPG(MultiAgentSAC):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MADDPGPolicy}  # type: ignore[assignment]
     policy: MADDPGPolicy  # type: ignore[assignment]
+    hyperparameter_class: ClassVar[type[MultiAgentSACHyperparameters]] = MADDPGHyperparameters
 
     def __init__(
         self,
@@ -61,8 +80,6 @@ class MADDPG(MultiAgentSAC):
         super().__init__(policy, env, ent_coef=0.0, **kwargs)
 
     def _setup_model(self) -> None:
-        if not self.exploration_std >= 0.0:
-            raise ValueError(f"`exploration_std` must be >= 0, got {self.exploration_std}.")
         self.policy_kwargs.setdefault("n_critics", 1)
         super()._setup_model()
         if self.action_noise is None and self.exploration_std > 0.0:

@@ -15,6 +15,6 @@ class MASAC(MultiAgentSAC):
     Takes every parameter of :class:`MultiAgentSAC`, with the paper's defaults.
 
     It is :class:`MultiAgentSAC` with its defaults (the shared
-    :class:`~sb3_hmcd.common.policies.MultiAgentPolicy`, target actors, ``velocity_transition=False``);
-    the class only names the baseline.
+    :class:`~sb3_hmcd.common.policies.MultiAgentPolicy`, target actors, the rollout's own actions); the
+    class only names the baseline.
     """

@@ -1,4 +1,4 @@
 from sb3_hmcd.sal.policies import LocalCritic, SALPolicy
-from sb3_hmcd.sal.sal import SAL
+from sb3_hmcd.sal.sal import SAL, SALHyperparameters
 
-__all__ = ["SAL", "LocalCritic", "SALPolicy"]
+__all__ = ["SAL", "LocalCritic", "SALHyperparameters", "SALPolicy"]

@@ -2,15 +2,28 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
+from sb3_hmcd.common.hyperparameters import MultiAgentSACHyperparameters
 from sb3_hmcd.common.multi_agent_sac import MultiAgentSAC
 from sb3_hmcd.sal.policies import SALPolicy
 
-__all__ = ["SAL"]
+__all__ = ["SAL", "SALHyperparameters"]
+
+
+@dataclass(frozen=True)
+class SALHyperparameters(MultiAgentSACHyperparameters):
+    """:class:`~sb3_hmcd.common.hyperparameters.MultiAgentSACHyperparameters` with local actors only."""
+
+    def check(self) -> None:
+        if self.actor_observation != "local":
+            given = self.actor_observation
+            raise ValueError(f"SAL's actors see local observations only, got actor_observation={given!r}.")
+        super().check()
 
 
 class SAL(MultiAgentSAC):
@@ -31,6 +44,7 @@ class SAL(MultiAgentSAC):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": SALPolicy}  # type: ignore[assignment]
     policy: SALPolicy  # type: ignore[assignment]
     default_actor_observation = "local"
+    hyperparameter_class: ClassVar[type[MultiAgentSACHyperparameters]] = SALHyperparameters
 
     def __init__(
         self,
@@ -39,7 +53,4 @@ class SAL(MultiAgentSAC):
         target_actor: bool = False,
         **kwargs: Any,
     ):
-        if kwargs.get("actor_observation", "local") != "local":
-            given = kwargs["actor_observation"]
-            raise ValueError(f"SAL's actors see local observations only, got actor_observation={given!r}.")
         super().__init__(policy, env, target_actor=target_actor, **kwargs)
