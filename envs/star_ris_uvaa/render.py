@@ -9,8 +9,8 @@ the STAR-RIS energy split, over two panels that share the y axis (the STAR-RIS n
 
 in both, the beam from the swarm's centre to the STAR-RIS (gold) and from the STAR-RIS to K (reflected,
 blue) and J (transmitted, orange), each as wide as its share of the energy split. Frames are drawn with
-Pillow (imported on first use; the physics imports without it) on a cached background, so a frame costs
-about as much as a slot (``benchmarks/bench_render.py`` prints the ratio). ``"human"`` shows the frames in a
+Pillow (imported on first use; the physics imports without it) on a cached background
+(``benchmarks/bench_render.py`` measures a frame against a slot). ``"human"`` shows the frames in a
 matplotlib window, paced at ``render_fps``; with a non-interactive backend (no display) it warns once and
 draws nothing.
 """
@@ -64,8 +64,8 @@ class SceneFrame:
 
 
 class _GlyphText:
-    """Text from cached glyph masks: one Pillow ``paste`` per string (FreeType layout per frame is slower
-    than a whole slot of the simulator). No kerning, which a status line does not need."""
+    """Text from cached glyph masks: one Pillow ``paste`` per string instead of a FreeType layout for every
+    frame. No kerning, which a status line does not need."""
 
     def __init__(self, font: Any) -> None:
         self.font = font

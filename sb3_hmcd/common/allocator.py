@@ -15,9 +15,9 @@ def keep_freed_cpu_memory() -> None:
 
     The per-agent networks' temporaries are large (``n_critics * N * batch * hidden`` floats, 4 MB at
     the paper's sizes). With glibc's default thresholds the heap is trimmed after each backward pass
-    and every page is faulted in again on the next step (thousands of page faults per step, about a
-    tenth of its time). Freeing one 32 MB block raises glibc's dynamic mmap and trim thresholds to
-    their maximum, as any program that frees such a block would; elsewhere it does nothing.
+    and every page is faulted in again on the next step (docs/performance.md has the cost). Freeing
+    one 32 MB block raises glibc's dynamic mmap and trim thresholds to their maximum, as any program
+    that frees such a block would; elsewhere it does nothing.
     """
     global _allocator_warmed
     if not _allocator_warmed:

@@ -54,7 +54,7 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     ``x_k w_k + b_k`` for one output per member (the Q-value heads).
 
     The input gradient is the broadcast product ``grad_k w_k^T`` instead of a matrix product with
-    inner dimension 1 (several times slower on CPU).
+    inner dimension 1 (slower on CPU; docs/performance.md).
 
     :param x: Inputs, shape ``(K, B, H)``.
     :param weight: Weights, shape ``(K, H, 1)``.

@@ -237,7 +237,7 @@ class MultiAgentPolicy(SACPolicy):
                 f"the spaces' ({obs_dim}, {action_dim})."
             )
         if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
-            # One fused kernel per (stacked) parameter; much faster than the per-op default on CPU.
+            # One fused kernel per (stacked) parameter instead of the per-op default (docs/performance.md).
             optimizer_kwargs = {"fused": True}
         # Needed by ``_build``, which the parent constructor calls.
         self.layout = layout

@@ -11,7 +11,6 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import MultiAgentPolicy
@@ -23,6 +22,7 @@ from sb3_hmcd.common.torch_layers import (
     make_activation,
     run_layers,
 )
+from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 
 __all__ = ["AttentionCritic", "HMCDPolicy"]
 
@@ -194,7 +194,7 @@ class HMCDPolicy(MultiAgentPolicy):
         critics of :class:`~sb3_hmcd.common.policies.MultiAgentPolicy` (HMCD's ablation).
     :param attention_dim: Size ``d_k`` of queries, keys and values of the attention critic (eq. 28).
         The paper does not state it (its complexity analysis reads as ``d_k`` = the hidden width);
-        64 keeps the critic's cost close to an MLP critic's.
+        64 is this package's choice (docs/performance.md compares the critics' cost).
     :param critic_observation: What each critic's encoder ``g_m`` of eq. 27 sees besides ``a_m``: ``"global"``
         (the state ``s`` of eq. 18, as written) or ``"local"`` (the UAV's own position and the users, as SAL's
         critics; the other agents still enter through the attention over their actions, eq. 28). Needs the
