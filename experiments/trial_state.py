@@ -1,17 +1,21 @@
 """Checkpoints of a training trial: everything a resumed run needs to continue bit-identically.
 
-A checkpoint is a folder with three files:
+A checkpoint is a folder in the zoo CLI's checkpoint format (:mod:`sb3_hmcd.checkpoints`: the model, its
+replay buffer and a manifest with their sizes and SHA-256, written last as the commit record) with one
+attachment that the manifest lists too:
 
 - ``model.zip``: SB3's own ``save`` (network and optimizer states, the counters ``num_timesteps``,
   ``_episode_num``, ``_n_updates``, ``_current_progress_remaining``, ``_last_obs``,
   ``_last_episode_starts``, ``ep_info_buffer``);
 - ``replay_buffer.pkl``: the pickled replay buffer (:class:`~sb3_hmcd.common.buffers.MultiAgentReplayBuffer`
   pickles its arrays at their fill and gives them back their capacity when loaded);
-- ``state.pkl`` (written last, so a folder without it is incomplete): the training env as a pickled
+- ``state.pkl``: the training env as a pickled
   ``DummyVecEnv`` (the simulator with its ``rng`` bit generator, UAV / user state and STAR-RIS agent,
   SB3's ``Monitor`` counters), every random generator the training draws from (Python's ``random``,
   NumPy's global generator, torch's CPU generator, the algorithm's action-space generator that draws
-  the warm-up actions), and the caller's ``extra`` values (curve points, training history, wall time).
+  the warm-up actions), and the caller's ``extra`` values (curve points, training history, wall time);
+- ``model.manifest.json`` (written last, so a folder without it, or with a file that differs from what it
+  lists, is incomplete).
 
 :func:`load_checkpoint` rebuilds the model with SB3's ``load(..., force_reset=False)`` and then puts every
 generator back, since SB3's ``_setup_model`` re-seeds them. Checkpoints are taken between two ``learn``
@@ -21,7 +25,6 @@ calls at episode boundaries (:func:`experiments.trial.run_trial`), where nothing
 from __future__ import annotations
 
 import copy
-import os
 import pickle
 import random
 import shutil
@@ -32,12 +35,13 @@ from typing import Any
 import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.save_util import load_from_pkl, save_to_pkl
+
+from sb3_hmcd.checkpoints import CheckpointError, Pair, read_pair, save_pair
+from sb3_hmcd.common.model_files import atomic_file
 
 #: Bumped when the checkpoint layout changes; older checkpoints are refused rather than misread.
-CHECKPOINT_VERSION = 1
-MODEL, BUFFER, STATE = "model.zip", "replay_buffer.pkl", "state.pkl"
+CHECKPOINT_VERSION = 2
+MODEL, STATE = "model.zip", "state.pkl"
 
 
 def rng_state(model: BaseAlgorithm) -> dict[str, Any]:
@@ -58,9 +62,20 @@ def set_rng_state(model: BaseAlgorithm, state: Mapping[str, Any]) -> None:
     model.action_space.np_random.bit_generator.state = state["action_space"]
 
 
+def complete_pair(path: Path) -> Pair | None:
+    """The checkpoint in the folder ``path`` when its manifest lists a model, a buffer and a state that are all
+    intact (SHA-256 checked), else None."""
+    try:
+        pair = read_pair(path / MODEL, verify_digest=True)
+    except CheckpointError:
+        return None
+    complete = pair.manifest is not None and pair.replay_buffer is not None and STATE in pair.attachments
+    return pair if complete else None
+
+
 def is_checkpoint(path: Path) -> bool:
-    """Whether ``path`` holds a complete checkpoint (its ``state.pkl`` is written last)."""
-    return (path / STATE).is_file() and (path / MODEL).is_file()
+    """Whether ``path`` holds a complete checkpoint (see :func:`complete_pair`)."""
+    return complete_pair(path) is not None
 
 
 def save_checkpoint(path: Path, model: BaseAlgorithm, extra: Mapping[str, Any]) -> Path:
@@ -77,25 +92,15 @@ def save_checkpoint(path: Path, model: BaseAlgorithm, extra: Mapping[str, Any]) 
     if path.exists():
         shutil.rmtree(path)
     path.mkdir(parents=True)
-    model.save(path / MODEL)
-    buffer = getattr(model, "replay_buffer", None)
-    if isinstance(buffer, ReplayBuffer):
-        save_to_pkl(path / BUFFER, buffer)
-    env = model.get_env()
     state = {
         "version": CHECKPOINT_VERSION,
-        "algorithm": type(model).__name__,
-        "num_timesteps": int(model.num_timesteps),
-        "env": pickle.dumps(env),
+        "env": pickle.dumps(model.get_env()),
         "rng": rng_state(model),
         "extra": dict(extra),
     }
-    temporary = path / f".{STATE}.tmp"
-    with open(temporary, "wb") as stream:
+    with atomic_file(path / STATE) as stream:
         pickle.dump(state, stream)
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(temporary, path / STATE)
+    save_pair(model, path / MODEL, with_replay_buffer=True, attachments={STATE: path / STATE})
     previous = final.with_name(final.name + ".old")
     if previous.exists():
         shutil.rmtree(previous)
@@ -108,7 +113,8 @@ def save_checkpoint(path: Path, model: BaseAlgorithm, extra: Mapping[str, Any]) 
 
 
 def checkpoint_folder(path: Path) -> Path | None:
-    """The complete checkpoint at ``path``, or the one a killed :func:`save_checkpoint` left beside it, or None."""
+    """The complete checkpoint at ``path``, or the one a killed :func:`save_checkpoint` left beside it, or None
+    (a damaged or incomplete one is passed over for the next)."""
     for candidate in (path, path.with_name(path.name + ".new"), path.with_name(path.name + ".old")):
         if is_checkpoint(candidate):
             return candidate
@@ -130,18 +136,18 @@ def load_checkpoint(path: Path, cls: type[BaseAlgorithm]) -> tuple[BaseAlgorithm
     :param path: the checkpoint folder.
     :param cls: the algorithm class.
     :return: the model, ready for ``learn(..., reset_num_timesteps=False)``, and the saved ``extra``.
+    :raises ValueError: for an incomplete checkpoint or one of another algorithm
+        (:class:`~sb3_hmcd.checkpoints.CheckpointError` or :class:`~sb3_hmcd.common.model_files.ModelFileError`).
     """
+    pair = read_pair(path / MODEL, verify_digest=True)
+    if pair.manifest is None or pair.replay_buffer is None or STATE not in pair.attachments:
+        raise CheckpointError(f"{path}: not a complete checkpoint (model, replay buffer and {STATE} in a manifest)")
     state = read_state(path)
-    if state["algorithm"] != cls.__name__:
-        raise ValueError(f"{path} holds a {state['algorithm']} checkpoint, not {cls.__name__}")
-    model = cls.load(path / MODEL, env=pickle.loads(state["env"]), device="cpu", force_reset=False)
+    model = cls.load(pair.model, env=pickle.loads(state["env"]), device="cpu", force_reset=False)
     # SB3's _setup_model re-seeded the env's pending reset seeds: use an untouched copy of the env.
     model.env = pickle.loads(state["env"])
-    if (path / BUFFER).is_file():
-        buffer = load_from_pkl(path / BUFFER)
-        assert isinstance(buffer, ReplayBuffer)
-        model.replay_buffer = buffer  # type: ignore[attr-defined]
-    if model.num_timesteps != state["num_timesteps"]:
-        raise ValueError(f"{path}: model at {model.num_timesteps} slots, state at {state['num_timesteps']}")
+    model.load_replay_buffer(pair.replay_buffer)  # type: ignore[attr-defined]
+    if model.num_timesteps != pair.num_timesteps:
+        raise ValueError(f"{path}: model at {model.num_timesteps} slots, manifest at {pair.num_timesteps}")
     set_rng_state(model, state["rng"])
     return model, dict(state["extra"])

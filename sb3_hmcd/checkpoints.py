@@ -3,8 +3,9 @@
 A checkpoint (``rl_model_<N>_steps.zip``, or a run's final ``<env>.zip``) is written by :func:`save_pair`:
 its replay buffer first (``rl_model_replay_buffer_<N>_steps.pkl`` / ``replay_buffer.pkl``), then the model,
 each atomically (:func:`~sb3_hmcd.common.model_files.atomic_file`), then a manifest
-``<model stem>.manifest.json`` with the size and SHA-256 of both files. The manifest is the commit record:
-a kill at any moment leaves either a complete, listed pair or no manifest for that checkpoint.
+``<model stem>.manifest.json`` with the size and SHA-256 of both files (and of any attachment the caller
+wrote beside them, such as a trial's ``state.pkl``, :mod:`experiments.trial_state`). The manifest is the
+commit record: a kill at any moment leaves either a complete, listed pair or no manifest for that checkpoint.
 
 :func:`read_pair` checks a checkpoint against its manifest (a truncated or replaced file is named; in a
 folder of this version, one with manifests, a checkpoint without its manifest was never completed and is
@@ -24,7 +25,8 @@ import json
 import os
 import re
 import zipfile
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -64,12 +66,14 @@ class Pair:
 
     :ivar num_timesteps: the model's step count recorded in the manifest (None without a manifest).
     :ivar manifest: the manifest file (None for a checkpoint of an older version).
+    :ivar attachments: the other files the manifest lists, by role (see :func:`save_pair`).
     """
 
     model: Path
     replay_buffer: Path | None
     num_timesteps: int | None
     manifest: Path | None
+    attachments: dict[str, Path] = field(default_factory=dict)
 
 
 def manifest_path(model_path: str | os.PathLike[str]) -> Path:
@@ -96,12 +100,19 @@ def _entry(path: Path) -> dict[str, Any]:
     return {"name": path.name, "bytes": path.stat().st_size, "sha256": digest.hexdigest()}
 
 
-def save_pair(model: BaseAlgorithm, model_path: str | os.PathLike[str], with_replay_buffer: bool) -> Pair:
+def save_pair(
+    model: BaseAlgorithm,
+    model_path: str | os.PathLike[str],
+    with_replay_buffer: bool,
+    attachments: Mapping[str, Path] | None = None,
+) -> Pair:
     """Save ``model`` (and its replay buffer) as one checkpoint: buffer, model, then the manifest.
 
     :param model: the algorithm.
     :param model_path: the model file (``.zip``).
     :param with_replay_buffer: also save the replay buffer (when the model has one).
+    :param attachments: role -> a file the caller has already written (atomically) beside the model; the
+        manifest lists it like the model and the buffer, so :func:`read_pair` checks it too.
     """
     path = Path(model_path)
     buffer = replay_buffer_path(path)
@@ -112,10 +123,15 @@ def save_pair(model: BaseAlgorithm, model_path: str | os.PathLike[str], with_rep
     files = {"model": _entry(path)}
     if has_buffer:
         files["replay_buffer"] = _entry(buffer)
+    extra = dict(attachments or {})
+    for role, attachment in extra.items():
+        if role in ("model", "replay_buffer") or attachment.parent != path.parent:
+            raise ValueError(f"attachment {role!r}: {attachment} must be a file beside {path} with a role of its own")
+        files[role] = _entry(attachment)
     record = {"format": 1, "algorithm": type(model).__name__, "num_timesteps": model.num_timesteps, "files": files}
     with atomic_file(manifest_path(path)) as handle:
         handle.write(json.dumps(record, indent=2).encode())
-    return Pair(path, buffer if has_buffer else None, model.num_timesteps, manifest_path(path))
+    return Pair(path, buffer if has_buffer else None, model.num_timesteps, manifest_path(path), extra)
 
 
 def _check_entry(folder: Path, role: str, entry: Any, manifest: Path, digest: bool) -> Path:
@@ -173,7 +189,12 @@ def read_pair(model_path: str | os.PathLike[str], verify_digest: bool = True) ->
     buffer_file = (
         None if buffer is None else _check_entry(path.parent, "replay buffer", buffer, manifest, verify_digest)
     )
-    return Pair(path, buffer_file, int(steps), manifest)
+    attachments = {
+        role: _check_entry(path.parent, role, entry, manifest, verify_digest)
+        for role, entry in files.items()
+        if role not in ("model", "replay_buffer")
+    }
+    return Pair(path, buffer_file, int(steps), manifest, attachments)
 
 
 def _model_steps(path: Path) -> int:

@@ -1,8 +1,8 @@
 """Training runs that survive faults: run folders, killed checkpoints, resumes, damaged files, unsafe input.
 
 Real launcher processes are started (and SIGKILLed) where the fault is a process's: two trainings
-started together, a kill while a checkpoint's replay buffer is being written (the
-``SB3_HMCD_KILL_WHILE_WRITING`` hook of :func:`sb3_hmcd.common.model_files.atomic_file`). Every damaged
+started together, a kill while a checkpoint's replay buffer is being written (the launcher run by
+``tests/kill_while_writing.py``, which monkeypatches :func:`sb3_hmcd.common.model_files.atomic_file`). Every damaged
 or mismatched file must give an error that names the file and what is wrong, and leave no run folder.
 """
 
@@ -30,7 +30,7 @@ from toy_env import ToyUavEnv
 
 from sb3_hmcd import HMCD, RandomAgent, train
 from sb3_hmcd.checkpoints import CheckpointError, newest_complete_pair, read_pair
-from sb3_hmcd.common.model_files import KILL_WHILE_WRITING, ModelFileError, ReplayBufferFileError
+from sb3_hmcd.common.model_files import ModelFileError, ReplayBufferFileError
 from sb3_hmcd.run_folders import load_args_yaml, reserve_run_folder
 
 SMALL = ["--env-kwargs", "n_uavs:2", "ris_rows:2", "ris_cols:3", "horizon:10"]
@@ -58,11 +58,13 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _launch(cwd: Path, *args: str, **extra: str) -> subprocess.Popen[str]:
-    command = [sys.executable, "-m", "sb3_hmcd.train", *args, *SMALL, *FAST]
-    return subprocess.Popen(
-        command, cwd=cwd, env=_env() | extra, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
+def _launch(cwd: Path, *args: str, kill_while_writing: str | None = None) -> subprocess.Popen[str]:
+    """``python -m sb3_hmcd.train args``; with ``kill_while_writing`` (a glob) killed while writing such a file."""
+    launcher = ["-m", "sb3_hmcd.train"]
+    if kill_while_writing is not None:
+        launcher = [str(Path(__file__).with_name("kill_while_writing.py")), kill_while_writing]
+    command = [sys.executable, *launcher, *args, *SMALL, *FAST]
+    return subprocess.Popen(command, cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 def _finish(process: subprocess.Popen[str], timeout: float = 300) -> tuple[int, str]:
@@ -142,7 +144,7 @@ def test_sigkill_while_a_checkpoint_buffer_is_written_then_resume_from_the_folde
         "--seed",
         "0",
         *CHECKPOINTED,
-        **{KILL_WHILE_WRITING: "rl_model_replay_buffer_40_steps.pkl"},
+        kill_while_writing="rl_model_replay_buffer_40_steps.pkl",
     )
     code, output = _finish(process)
     assert code == -signal.SIGKILL, output[-3000:]

@@ -111,3 +111,29 @@ def test_a_checkpoint_survives_a_kill_between_the_renames(tmp_path: Path) -> Non
     _, extra = load_checkpoint(tmp_path / "checkpoint.old", HMCD)
     assert extra == {"round": 1}
     assert checkpoint_folder(tmp_path / "elsewhere") is None
+
+
+def test_a_damaged_or_unlisted_checkpoint_falls_back_to_the_previous_complete_one(tmp_path: Path) -> None:
+    """The trial checkpoint is the zoo CLI's format: a manifest (SHA-256) written last, checked on every scan."""
+    import shutil
+
+    from experiments.trial_state import checkpoint_folder, is_checkpoint
+
+    model = HMCD("MlpPolicy", make_env(TINY), seed=0, learning_starts=100, device="cpu")
+    model.learn(40)
+    folder = tmp_path / "checkpoint"
+    save_checkpoint(folder, model, {"round": 1})
+    assert {path.name for path in folder.iterdir()} == {
+        "model.zip",
+        "replay_buffer.pkl",
+        "state.pkl",
+        "model.manifest.json",
+    }
+    shutil.copytree(folder, tmp_path / "checkpoint.old")
+    buffer = folder / "replay_buffer.pkl"
+    data = bytearray(buffer.read_bytes())
+    data[len(data) // 2] ^= 0xFF  # same size, other content
+    buffer.write_bytes(bytes(data))
+    assert not is_checkpoint(folder) and checkpoint_folder(folder) == tmp_path / "checkpoint.old"
+    (tmp_path / "checkpoint.old" / "model.manifest.json").unlink()  # never committed: never used
+    assert checkpoint_folder(folder) is None

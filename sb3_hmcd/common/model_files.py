@@ -22,14 +22,12 @@ warns for its own ``load``); see ``docs/reliability.md``.
 from __future__ import annotations
 
 import contextlib
-import fnmatch
 import io
 import json
 import os
 import pathlib
 import pickle
 import secrets
-import signal
 import zipfile
 import zlib
 from collections.abc import Iterable, Iterator
@@ -41,7 +39,6 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.type_aliases import GymEnv
 
 __all__ = [
-    "KILL_WHILE_WRITING",
     "CheckedFiles",
     "ModelFileError",
     "ReplayBufferFileError",
@@ -53,11 +50,6 @@ __all__ = [
 ]
 
 SelfCheckedFiles = TypeVar("SelfCheckedFiles", bound="CheckedFiles")
-
-#: Fault-injection hook for the tests: when this environment variable holds a glob that matches the name
-#: of a file :func:`atomic_file` writes, the process cuts the temporary file to half its size and kills
-#: itself with SIGKILL before the rename (a power cut in the middle of a write).
-KILL_WHILE_WRITING = "SB3_HMCD_KILL_WHILE_WRITING"
 
 
 class ModelFileError(ValueError):
@@ -81,7 +73,8 @@ def _fsync_folder(folder: pathlib.Path) -> None:
 def atomic_file(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
     """Write ``path`` atomically: yields a binary file in the same folder; on a clean exit it is flushed,
     fsynced and renamed over ``path`` (and the folder fsynced). On an error the temporary file is removed
-    and ``path`` is left as it was.
+    and ``path`` is left as it was. The one way this project writes a file that must never be half-written
+    (models, replay buffers, checkpoint manifests and states); the file gets the permissions the umask gives.
 
     :param path: the final file (its folder is created when missing).
     """
@@ -98,12 +91,6 @@ def atomic_file(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
         with cast(io.BufferedWriter, os.fdopen(descriptor, "wb")) as handle:
             yield handle
             handle.flush()
-            pattern = os.environ.get(KILL_WHILE_WRITING)
-            if pattern and fnmatch.fnmatch(target.name, pattern):
-                handle.truncate(handle.tell() // 2)
-                handle.flush()
-                os.fsync(handle.fileno())
-                os.kill(os.getpid(), signal.SIGKILL)
             os.fsync(handle.fileno())
         os.replace(temporary, target)
         _fsync_folder(target.parent)
