@@ -10,7 +10,9 @@ Each verb is a command of its own module, run with the remaining arguments (``py
 - ``train``: the main job of ``make train`` (experiments.main_job);
 - ``figure``: a paper figure trained in-process on a CPU-sized budget (experiments.paper);
 - ``episode``: one episode with random UAV actions (experiments.one_episode);
-- ``landscape``: the reward of fixed formations across the flight box (experiments.landscape).
+- ``landscape``: the reward of fixed formations across the flight box (experiments.landscape);
+- ``results-format``: result files and summaries of an older format rewritten in today's
+  (experiments.results_format).
 
 The modules stay runnable as ``python -m experiments.<module>``.
 """
@@ -32,6 +34,7 @@ VERBS: dict[str, str] = {
     "figure": "experiments.paper",
     "episode": "experiments.one_episode",
     "landscape": "experiments.landscape",
+    "results-format": "experiments.results_format",
 }
 
 

@@ -114,7 +114,7 @@ def evaluation_sets(results: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapp
     only the sets that have files."""
     sets: dict[str, list[Mapping[str, Any]]] = {HELD_OUT: [], TUNING: []}
     for result in results:
-        start = int(result["spec"].get("eval_seed_start", EVAL_SEED_BASE))
+        start = int(result["spec"]["eval_seed_start"])
         sets[TUNING if start == EVAL_SEED_BASE else HELD_OUT].append(result)
     return {name: items for name, items in sets.items() if items}
 

@@ -28,6 +28,7 @@ import star_ris_uvaa
 from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import eval_seeds, evaluate
 from experiments.plotting import plot_landscape
+from experiments.result_store import RESULT, read_series
 from star_ris_uvaa.scripted import HOLD_MODES, TowardRisPolicy
 
 DEFAULT_Y = (1400.0, 1415.0, 1430.0, 1440.0, 1449.0)
@@ -103,10 +104,11 @@ def lone_uav(
 
 def end_positions(results: Path) -> dict[str, tuple[float, float]]:
     """Label -> mean ``(y, z)`` (m) of the UAVs over the last :data:`LAST_SLOTS` slots of each trial's recorded
-    evaluation episode (``tracks`` of its ``result.json``), averaged over the label's seeds."""
+    evaluation episode (``tracks`` of its ``result.json``'s sidecar, :func:`~experiments.result_store.read_series`),
+    averaged over the label's seeds."""
     found: dict[str, list[np.ndarray]] = {}
-    for path in sorted(results.glob("*/seed_*/result.json")):
-        tracks = json.loads(path.read_text()).get("tracks") or {}
+    for path in sorted(results.glob(f"*/seed_*/{RESULT}")):
+        tracks = read_series(path, json.loads(path.read_text())).get("tracks") or {}
         if "uav_positions" in tracks:
             last = np.asarray(tracks["uav_positions"], dtype=float)[-LAST_SLOTS:]
             found.setdefault(path.parent.parent.name, []).append(last[..., 1:].reshape(-1, 2).mean(axis=0))

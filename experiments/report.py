@@ -39,7 +39,6 @@ from experiments.plotting import moving_average, plot_convergence, plot_profiles
 from experiments.report_swarms import approach, trajectories
 from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
 from experiments.trial import (
-    HYPERPARAMS_WHEN_ADDED,
     TrialSpec,
     recorded_hyperparams,
     recorded_scenario,
@@ -177,9 +176,7 @@ def _env_flags(name: str, config: claims.Config) -> str:
 
 def _param_flags(name: str, config: claims.Config) -> str:
     """``--param`` pairs of the zoo-config keys where a configuration's recorded learner differs from what the
-    experiment's command resolves today, e.g. files made before a zoo config changed. Of a file from before
-    the record, only the keys added to the zoo config since (:data:`~experiments.trial.HYPERPARAMS_WHEN_ADDED`)
-    are known."""
+    experiment's command resolves today, e.g. files made before a zoo config changed."""
     experiment = EXPERIMENTS[name]
     first = config.results[0]
     spec = dict(first["spec"])
@@ -187,11 +184,10 @@ def _param_flags(name: str, config: claims.Config) -> str:
         spec["hyperparams"] = experiment.variants[config.label][2]
     wanted = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
     recorded = recorded_hyperparams(first)
-    known = recorded if "hyperparams" in first else HYPERPARAMS_WHEN_ADDED.get(config.algo, {})
     return " ".join(
-        shlex.quote(f"{key}={claims.scenario_value(recorded[key])}")
-        for key in known
-        if recorded.get(key) != wanted.get(key)
+        shlex.quote(f"{key}={claims.scenario_value(value)}")
+        for key, value in recorded.items()
+        if value != wanted.get(key)
     )
 
 
@@ -208,9 +204,9 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
         key = (
             int(spec["timesteps"]) if trained else 0,
             int(spec["eval_every"]) if trained else 0,
-            int(first.get("checkpoint_every") or 0) if trained else 0,
+            int(first["checkpoint_every"]) if trained else 0,
             int(spec["eval_episodes"]),
-            int(spec.get("eval_seed_start", EVAL_SEED_BASE)),
+            int(spec["eval_seed_start"]),
             _env_flags(name, config),
             _param_flags(name, config) if trained else "",
             seeds,
@@ -258,8 +254,8 @@ def experiment_table(configs: Sequence[claims.Config]) -> list[str]:
         gate = gate_of.get(c.label)
         gate_cell = "-" if gate is None else "pass" if gate.passed else verdicts.failures(gate)
         reward, rate, energy = (c.interval(metric) for metric in ("episode_reward", "rate_mbps", "energy_kj"))
-        seconds = np.mean([float(r.get("train_seconds", 0.0)) for r in c.results])
-        commits = ", ".join(sorted({_short(str(r.get("commit", "unknown"))) for r in c.results}))
+        seconds = np.mean([float(r["train_seconds"]) for r in c.results])
+        commits = ", ".join(sorted({_short(str(r["commit"])) for r in c.results}))
         value = "-" if c.value is None else f"{c.value:g}"
         per_seed = ", ".join(f"{v:.1f}" for v in reward["values"])
         lines.append(
@@ -335,8 +331,8 @@ def experiment_section(
     figures_dir: Path,
 ) -> tuple[list[str], list[Path]]:
     """One experiment's section (its tables per evaluation set, the commands, the swarms' table) and figures."""
-    commits = sorted({str(r.get("commit", "unknown")) for r in results})
-    hours = sum(float(r.get("total_seconds", 0.0)) for r in results) / 3600
+    commits = sorted({str(r["commit"]) for r in results})
+    hours = sum(float(r["total_seconds"]) for r in results) / 3600
     lines = [
         f"{len(results)} trials, code {', '.join(commits)}, {hours:.2f} CPU hours in all. "
         f"Scenario (apart from the swept values): {claims.scenario_label(name, configs)}. "

@@ -3,12 +3,17 @@
 Every reader of the sweep's result files (the report, the sweep's resume check and its summary) goes through
 this module:
 
-- :func:`read_result` reads one file and checks it on its own: readable UTF-8 JSON, an object with a valid
-  ``spec`` (a :class:`~experiments.trial.TrialSpec`), its ``label``, at least one evaluation episode with
-  every metric of :data:`experiments.stats.METRICS`, a training history where the trial trained for at
-  least one episode, and only finite real numbers in ``episodes``, ``summary``, ``curve``, ``history``,
-  ``tracks`` and the timings. It raises :class:`ResultFileError` naming the file, and the field where
-  there is one (``episodes[3].episode_reward is nan``).
+- :func:`read_result` reads one file and its training history and tracks (the sidecar ``series.json.gz``
+  beside it, :mod:`experiments.result_store`) and checks them on their own: readable UTF-8 JSON, an object
+  with a valid and whole ``spec`` (every :class:`~experiments.trial.TrialSpec` field), its ``label``, the
+  whole scenario (every :class:`~star_ris_uvaa.ScenarioConfig` field) and resolved ``hyperparams`` it was
+  made with (:data:`REQUIRED`), at least one evaluation episode with every metric of
+  :data:`experiments.stats.METRICS`, a sidecar whose SHA-256 is the recorded one, a training history where
+  the trial trained for at least one episode, and only finite real numbers in ``episodes``, ``summary``,
+  ``curve``, ``history``, ``tracks`` and the timings. It raises :class:`ResultFileError` naming the file
+  (or the sidecar), and the field where there is one (``episodes[3].episode_reward is nan``). A file in an
+  older format (an inline history, a scenario without a field added since) is refused with the command
+  that converts it (:mod:`experiments.results_format`).
 - :func:`folder_problems` checks the files of one experiment folder against each other and against the
   folder: each file at ``<label>/seed_<seed>/`` of its own spec, a label the experiment can make
   (:func:`expected_label`) on the experiment's fixed scenario fields, no seed of a configuration twice,
@@ -23,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,32 +36,40 @@ from typing import Any
 import numpy as np
 
 from experiments.algorithms import UNTRAINED
+from experiments.result_store import RESULT as RESULT  # re-exported: the readers' names for them
+from experiments.result_store import SERIES_FIELDS, SERIES_FILE, read_series
+from experiments.result_store import OlderFormatError as OlderFormatError
+from experiments.result_store import ResultFileError as ResultFileError
 from experiments.stats import METRICS
 from experiments.sweep_specs import EXPERIMENTS
 from experiments.trial import TrialSpec, recorded_hyperparams, recorded_scenario, resolved_scenario
 
-#: A result file's name and where a folder's files are found.
-RESULT = "result.json"
+#: Where a folder's result files are found.
 PATTERN = f"*/seed_*/{RESULT}"
 #: Parts of a file whose numbers feed tables and figures: every number in them must be finite.
 NUMERIC_LISTS = ("episodes", "curve", "history")
 NUMERIC_SCALARS = ("train_seconds", "total_seconds")
-
-
-class ResultFileError(ValueError):
-    """One or more result files that cannot be used; the message names each file and what is wrong.
-
-    :ivar problems: ``(path, problem)`` pairs, one per file at fault (a problem between two files names
-        the other one in its text).
-    """
-
-    def __init__(self, problems: Sequence[tuple[Path, str]]) -> None:
-        self.problems = list(problems)
-        super().__init__("\n".join(f"{path}: {problem}" for path, problem in self.problems))
+#: Fields every result file records (besides ``spec``, ``label``, ``episodes``, ``summary`` and ``curve``),
+#: with their JSON type; ``tracks`` is optional.
+REQUIRED = {
+    "scenario": dict,
+    "hyperparams": dict,
+    "commit": str,
+    "checkpoint_every": int,
+    "resumed_at": list,
+}
+#: ``read(name)``: the bytes of the file ``name`` beside a result file.
+Reader = Callable[[str], bytes]
+#: How an error about an older file's format ends.
+CONVERT = "an older format? convert it with python -m experiments results-format PATH"
 
 
 class _Invalid(Exception):
     """A problem of the file being checked (the caller adds the path)."""
+
+
+class _OlderFormat(_Invalid):
+    """A field that files of an older format lack (:class:`~experiments.result_store.OlderFormatError`)."""
 
 
 def _number(value: Any, where: str) -> float:
@@ -87,6 +100,9 @@ def _spec(data: Mapping[str, Any]) -> TrialSpec:
     for key, kind in (("algo", str), ("seed", int), ("timesteps", int), ("env_kwargs", Mapping)):
         if not isinstance(stored.get(key), kind) or isinstance(stored.get(key), bool):
             raise _Invalid(f"spec.{key} is {stored.get(key)!r}, not a {kind.__name__}")
+    missing = [name for name in TrialSpec.__dataclass_fields__ if name not in stored]
+    if missing:
+        raise _OlderFormat(f"spec has no {', '.join(missing)} ({CONVERT})")
     try:
         fields: dict[str, Any] = {key: dict(v) if isinstance(v, Mapping) else v for key, v in stored.items()}
         spec = TrialSpec(**fields)
@@ -97,6 +113,22 @@ def _spec(data: Mapping[str, Any]) -> TrialSpec:
     if data.get("label") != spec.label:
         raise _Invalid(f"label {data.get('label')!r} is not its spec's label {spec.label!r}")
     return spec
+
+
+def _recorded(data: Mapping[str, Any]) -> None:
+    """The fields of :data:`REQUIRED`, and a whole scenario: every :class:`~star_ris_uvaa.ScenarioConfig` field."""
+    for key, kind in REQUIRED.items():
+        value = data.get(key)
+        if value is None:
+            raise _OlderFormat(f"no {key!r} ({CONVERT})")
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise _Invalid(f"{key} is {type(value).__name__}, not a {kind.__name__}")
+    fields = resolved_scenario({}).keys()
+    missing, unknown = sorted(fields - data["scenario"].keys()), sorted(data["scenario"].keys() - fields)
+    if missing:
+        raise _OlderFormat(f"scenario has no {', '.join(missing)} ({CONVERT})")
+    if unknown:
+        raise _Invalid(f"scenario has {', '.join(unknown)}, which no ScenarioConfig field is")
 
 
 def _tracks(data: Mapping[str, Any]) -> None:
@@ -117,7 +149,7 @@ def _tracks(data: Mapping[str, Any]) -> None:
 
 
 def _check_result(data: Any) -> TrialSpec:
-    """Check one parsed result file on its own (see the module docstring); return its spec.
+    """Check one parsed result file on its own, its sidecar aside (see the module docstring); return its spec.
 
     :param data: the parsed JSON.
     :raises _Invalid: with the problem (:func:`read_result` adds the path).
@@ -133,10 +165,7 @@ def _check_result(data: Any) -> TrialSpec:
         if missing:
             raise _Invalid(f"episodes[{index}] has no {', '.join(missing)}")
     _rows(data, "curve")
-    history = _rows(data, "history")
-    horizon = int(recorded_scenario(data)["horizon"])
-    if not history and spec.algo not in UNTRAINED and spec.timesteps >= horizon:
-        raise _Invalid(f"empty history: a learner trained for {spec.timesteps} slots has training episodes")
+    _recorded(data)
     summary = data.get("summary")
     if not isinstance(summary, Mapping):
         raise _Invalid("no 'summary' object")
@@ -145,16 +174,39 @@ def _check_result(data: Any) -> TrialSpec:
     for key in NUMERIC_SCALARS:
         if key in data:
             _number(data[key], key)
-    _tracks(data)
     return spec
 
 
-def parse_result(raw: bytes, path: Path) -> dict[str, Any]:
-    """Parse the bytes of one result file and check it on its own (:func:`_check_result`).
+def _with_series(path: Path, data: dict[str, Any], spec: TrialSpec, read: Reader | None) -> dict[str, Any]:
+    """``data`` with the checked ``tracks`` and ``history`` of its sidecar
+    (:func:`~experiments.result_store.read_series`) in place of its record."""
+    series = read_series(path, data, read)
+    sidecar = path.parent / data[SERIES_FILE]["name"]
+    try:
+        _rows(series, "history")
+        _tracks(series)
+    except _Invalid as problem:
+        raise ResultFileError([(sidecar, str(problem))]) from problem
+    horizon = int(recorded_scenario(data)["horizon"])
+    if not series["history"] and spec.algo not in UNTRAINED and spec.timesteps >= horizon:
+        empty = f"empty history in {sidecar.name}: a learner trained for {spec.timesteps} slots has training episodes"
+        raise ResultFileError([(path, empty)])
+    result: dict[str, Any] = {}
+    for key, value in data.items():
+        if key == SERIES_FILE:
+            result.update({field: series[field] for field in SERIES_FIELDS if field in series})
+        result[key] = value
+    return result
+
+
+def parse_result(raw: bytes, path: Path, read: Reader | None = None) -> dict[str, Any]:
+    """Parse the bytes of one result file and check it on its own (:func:`_check_result`), with its ``history``
+    and ``tracks`` read from its sidecar (:func:`~experiments.result_store.read_series`).
 
     :param raw: the file's content.
-    :param path: where it was read (for the message).
-    :raises ResultFileError: naming ``path`` and what is wrong.
+    :param path: where it was read (for the message, and the folder of its sidecar).
+    :param read: reads a file beside ``path`` by name (default: from the local folder of ``path``).
+    :raises ResultFileError: naming ``path`` (or the sidecar) and what is wrong.
     """
     try:
         if not raw.strip():
@@ -170,14 +222,15 @@ def parse_result(raw: bytes, path: Path) -> dict[str, Any]:
             ends_early = error.pos >= len(text.rstrip()) - 1 or error.msg.startswith("Unterminated string")
             cut = " (truncated?)" if ends_early else ""
             raise _Invalid(f"not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}{cut}") from error
-        _check_result(data)
+        spec = _check_result(data)
     except _Invalid as problem:
-        raise ResultFileError([(path, str(problem))]) from problem
-    return dict(data)
+        kind = OlderFormatError if isinstance(problem, _OlderFormat) else ResultFileError
+        raise kind([(path, str(problem))]) from problem
+    return _with_series(path, dict(data), spec, read)
 
 
 def read_result(path: Path) -> dict[str, Any]:
-    """Read one result file and check it on its own (:func:`parse_result`).
+    """Read one result file and its sidecar, and check them (:func:`parse_result`).
 
     :raises ResultFileError: naming the file and what is wrong with it (unreadable included).
     """

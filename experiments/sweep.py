@@ -47,6 +47,8 @@ from typing import Any
 from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import PRESET_ENV_IDS
+from experiments.result_files import read_result
+from experiments.result_store import write_result
 from experiments.sweep_checks import preflight
 from experiments.sweep_progress import SweepProgress, copy_result, progress_callback, spec_from_json
 from experiments.sweep_results import RESULT, scan_trials, sweep_summary
@@ -119,7 +121,7 @@ def trainable(config: dict[str, Any]) -> None:
         if checkpoint is not None:
             checkpoint.to_directory(str(restored))
             if (restored / RESULT).is_file():  # finished before the driver went down: report it again
-                result = json.loads((restored / RESULT).read_text())
+                result = read_result(restored / RESULT)
                 tune.report({**final_metrics(spec, result), "restored_final": 1}, checkpoint=checkpoint)
                 return
         run = _start_wandb(spec, config, folder) if config.get("wandb_project") else None
@@ -134,7 +136,7 @@ def trainable(config: dict[str, Any]) -> None:
                 tensorboard_log=folder / "tensorboard",
             )
             final = Path(scratch) / "final"
-            write_json_atomically(final / RESULT, result)
+            write_result(final / RESULT, result)
             tune.report(final_metrics(spec, result), checkpoint=tune.Checkpoint.from_directory(final))
         finally:
             if run is not None:
@@ -293,7 +295,7 @@ def run_sweep(
             import ray
 
             ray.shutdown()
-    summary = sweep_summary(results, experiment, specs, path, settings)
+    summary = sweep_summary(results, experiment, specs, name, settings)
     summary["wall_seconds"] = time.perf_counter() - start
     for trial in summary["trials"]:
         if trial["status"] == "missing" and trial["run_name"] in failed:

@@ -9,9 +9,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.result_files import parse_result
+from experiments.result_store import write_result
 from experiments.sweep_results import RESULT, result_path
-from experiments.trial import TrialSpec, write_json_atomically
+from experiments.sweep_storage import read_checkpoint_result
+from experiments.trial import TrialSpec
 
 
 def spec_from_json(data: Mapping[str, Any]) -> TrialSpec:
@@ -97,13 +98,13 @@ def progress_callback(results: Path, experiment: str, total: int) -> Any:
 
 
 def copy_result(checkpoint: Any, results: Path, experiment: str) -> Path | None:
-    """Copy a final checkpoint's ``result.json`` (local folder or URI) to the results tree; None if not final."""
+    """Copy a final checkpoint's ``result.json`` and its history sidecar (local folder or URI) to the results
+    tree; None if not final."""
     path = f"{checkpoint.path.rstrip('/')}/{RESULT}"
     info = checkpoint.filesystem.get_file_info(path)
     if info.type.name != "File":
         return None
-    with checkpoint.filesystem.open_input_stream(path) as stream:
-        result = parse_result(stream.read(), Path(path))
+    result = read_checkpoint_result(checkpoint.filesystem, path)
     target = result_path(results, experiment, spec_from_json(result["spec"]))
-    write_json_atomically(target, result)
+    write_result(target, result)
     return target

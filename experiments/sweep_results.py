@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.result_files import RESULT, ResultFileError, load_experiment, read_result, warn
+from experiments.result_files import RESULT, OlderFormatError, ResultFileError, load_experiment, read_result, warn
 from experiments.trial import TrialSpec, git_commit, same_trial
 
 #: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
@@ -23,6 +23,36 @@ from experiments.trial import TrialSpec, git_commit, same_trial
 EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
 #: The same for the flags without a value.
 EXECUTION_FLAGS = frozenset({"--replace"})
+#: Options whose value is a path on the machine the command ran on (:func:`portable_argv`).
+PATH_OPTIONS = frozenset({"--storage", "--results"})
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def portable(value: str, root: Path = ROOT) -> str | None:
+    """A path value as a summary records it: a URI or relative path as given, an absolute path under ``root``
+    relative to it, any other absolute path None (it names a place on one machine only)."""
+    if "://" in value or not Path(value).is_absolute():
+        return value
+    try:
+        return str(Path(value).relative_to(root))
+    except ValueError:
+        return None
+
+
+def portable_argv(argv: Sequence[str], root: Path = ROOT) -> list[str]:
+    """``argv`` with its :data:`PATH_OPTIONS` values :func:`portable`: an option whose value is a path outside
+    the repository is left out with its value (where a sweep ran does not decide its trials)."""
+    kept: list[str] = []
+    words = iter(argv)
+    for word in words:
+        option, equals, inline = word.partition("=")
+        if option not in PATH_OPTIONS:
+            kept.append(word)
+            continue
+        value = portable(inline if equals else next(words, ""), root)
+        if value is not None:
+            kept += [f"{option}={value}"] if equals else [option, value]
+    return kept
 
 
 def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
@@ -32,11 +62,17 @@ def result_path(results: Path, experiment: str, spec: TrialSpec) -> Path:
 
 def stored_result(path: Path) -> dict[str, Any] | None:
     """The checked result file at ``path``; None when there is none, or when it is damaged (with a warning:
-    the trial counts as not run, and its new result replaces the file)."""
+    the trial counts as not run, and its new result replaces the file).
+
+    :raises SystemExit: for a file of an older format, which is converted, never trained over.
+    """
     if not path.is_file():
         return None
     try:
         return read_result(path)
+    except OlderFormatError as error:
+        hint = f"convert the folder first: python -m experiments results-format {path.parents[2]}"
+        raise SystemExit(f"{error}\n{hint}") from error
     except ResultFileError as error:
         warn(error.problems, "the trial counts as not run and its new result will replace the file")
         return None
@@ -92,6 +128,10 @@ def sweep_summary(
 ) -> dict[str, Any]:
     """The summary of one sweep command: its settings and trial states, and the statistics of the folder.
 
+    Nothing in it names a place on one machine: ``tune_experiment`` is the Tune experiment's name (not its
+    storage path), the command line's paths are :func:`portable_argv`, the skipped files' paths are relative
+    to the folder.
+
     ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
     result file under ``<results>/<experiment>/``, so that the summary written by the last of several
     commands (say, the learners and then the references) describes all of them, as the report does.
@@ -108,6 +148,8 @@ def sweep_summary(
         except (OSError, ValueError, AttributeError, TypeError):
             print(f"warning: {folder / 'summary.json'} is unreadable; its list of commands starts again")
     settings = dict(settings or {})
+    if isinstance(settings.get("argv"), list):
+        settings["argv"] = portable_argv(settings["argv"])
     key = command_key(settings)
     commands = [command for command in commands if command_key(command) != key] + [settings]
     loaded = load_experiment(folder, experiment, strict=False)
@@ -130,6 +172,9 @@ def sweep_summary(
             for spec in specs
         ],
         "result_files": len(loaded.results),
-        "skipped_result_files": [{"path": str(path), "problem": problem} for path, problem in loaded.problems],
+        "skipped_result_files": [
+            {"path": str(path.relative_to(folder)) if path.is_relative_to(folder) else path.name, "problem": problem}
+            for path, problem in loaded.problems
+        ],
         "statistics": summarise_results(experiment, loaded.results),
     }

@@ -28,7 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from experiments.result_files import RESULT, ResultFileError, parse_result, warn
-from experiments.trial import TrialSpec, same_trial, write_json_atomically
+from experiments.result_store import write_result
+from experiments.trial import TrialSpec, same_trial
 
 __all__ = ["OWNER_RECORD", "TUNER_STATE", "check_owner", "recover_results", "sign_owner", "sweep_key"]
 
@@ -66,8 +67,25 @@ def _filesystem(path: str) -> tuple[Any, str]:
 def _read(filesystem: Any, path: str) -> bytes | None:
     if filesystem.get_file_info(path).type.name != "File":
         return None
-    with filesystem.open_input_stream(path) as stream:
+    with filesystem.open_input_stream(path, compression=None) as stream:  # the bytes, not a gzip file's content
         return bytes(stream.read())
+
+
+def read_checkpoint_result(filesystem: Any, path: str) -> dict[str, Any]:
+    """The checked result file at ``path`` of a (local or remote) filesystem, with its history sidecar read
+    from the same folder (:func:`experiments.result_files.parse_result`).
+
+    :raises ResultFileError: naming what is missing or wrong.
+    """
+    folder = path.rsplit("/", 1)[0]
+
+    def beside(name: str) -> bytes:
+        raw = _read(filesystem, f"{folder}/{name}")
+        if raw is None:
+            raise FileNotFoundError(f"{folder}/{name}")
+        return raw
+
+    return parse_result(_read(filesystem, path) or b"", Path(path), beside)
 
 
 def _signature(data: bytes) -> str:
@@ -158,7 +176,7 @@ def recover_results(experiment_path: str, results: Path, experiment: str, specs:
     written = []
     for path in _checkpoint_results(filesystem, root):
         try:
-            result = parse_result(_read(filesystem, path) or b"", Path(path))
+            result = read_checkpoint_result(filesystem, path)
         except ResultFileError as error:
             warn(error.problems, "not recovered")
             continue
@@ -169,7 +187,7 @@ def recover_results(experiment_path: str, results: Path, experiment: str, specs:
         existing = stored_result(target)
         if existing is not None and same_trial(existing, mine):
             continue
-        write_json_atomically(target, result)
+        write_result(target, result)
         print(f"recovered {target} from the Tune checkpoint {path}", flush=True)
         written.append(target)
     return written

@@ -3,8 +3,9 @@
 A trial is the unit every experiment is made of (algorithm x seed x swept value). It trains through the
 project's normal path (the algorithm's ``zoo_configs/<algo>.yml`` with rl_zoo3's conversion, SB3's own
 ``learn`` loop and :class:`~sb3_hmcd.callbacks.DomainMetricsCallback`), evaluates the deterministic policy
-every ``eval_every`` slots and at the end on the shared evaluation seeds, and writes ``result.json``
-atomically. Scripted references (``hover``, ``toward_ris``) and ``random`` are trials without training.
+every ``eval_every`` slots and at the end on the shared evaluation seeds, and writes ``result.json`` and its
+training history and tracks, ``series.json.gz`` (:mod:`experiments.result_store`: the sidecar first, each atomically).
+Scripted references (``hover``, ``toward_ris``) and ``random`` are trials without training.
 
 With ``checkpoint_every = K`` (a multiple of the episode length) the training runs as consecutive SB3
 ``learn`` calls of K slots (``reset_num_timesteps=False``; the schedules and eq. 29's progress still count
@@ -42,6 +43,7 @@ from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
+from experiments.result_store import RESULT, write_result
 from experiments.trial_callbacks import EPISODE_KEYS, EvaluationCurveCallback, WholeBudgetProgress, episode_rows
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
 from sb3_hmcd.callbacks import DomainMetricsCallback
@@ -50,18 +52,6 @@ from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 
 #: Evaluation episodes of the learning curve (a subset of the final evaluation's seeds).
 CURVE_EPISODES = 3
-#: Scenario defaults that have changed, with the value they had just before result files recorded their whole
-#: scenario (``"scenario"``): a file without one is read as made under these, its ``env_kwargs`` on top. The
-#: committed result files all carry theirs, rebuilt from the defaults of the commit each records (CHANGELOG).
-EARLIER_DEFAULTS: dict[str, Any] = {"area_constraint": "penalty"}
-#: Scenario fields added after result files began to record their scenario, whose default has changed since,
-#: with the value they had when added: a recorded scenario without the field was made under that value.
-VALUES_WHEN_ADDED: dict[str, Any] = {"separation_constraint": "penalty"}
-#: Zoo-config keys added after result files began to record their resolved hyperparameters, by algorithm,
-#: with the value the learner took before: a recorded configuration without the key was trained under it.
-HYPERPARAMS_WHEN_ADDED: dict[str, dict[str, Any]] = {
-    "hmcd": {"velocity_transition_fraction": 1.0, "clip_target_q": False},
-}
 
 
 @dataclass(frozen=True)
@@ -128,17 +118,12 @@ def resolved_scenario(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def recorded_scenario(result: Mapping[str, Any]) -> dict[str, Any]:
-    """The whole scenario a result file was made on.
+    """The whole scenario a result file records (``"scenario"``: every :class:`~star_ris_uvaa.ScenarioConfig`
+    field, checked by :mod:`experiments.result_files`).
 
-    Files record it (``"scenario"``); for older ones it is rebuilt from their ``env_kwargs`` over the
-    defaults of that time (:data:`EARLIER_DEFAULTS`). Fields added since take the value they had when added
-    (:data:`VALUES_WHEN_ADDED`, else today's default), which by the project's rule reproduces the behaviour from
-    before the field existed.
+    :raises KeyError: for a result without one (a file of an older format: :mod:`experiments.results_format`).
     """
-    scenario = result.get("scenario")
-    if scenario is None:
-        return resolved_scenario({**EARLIER_DEFAULTS, **VALUES_WHEN_ADDED, **result["spec"]["env_kwargs"]})
-    return {**resolved_scenario({}), **VALUES_WHEN_ADDED, **scenario}
+    return dict(result["scenario"])
 
 
 def resolved_hyperparams(spec: TrialSpec) -> dict[str, Any]:
@@ -152,24 +137,12 @@ def resolved_hyperparams(spec: TrialSpec) -> dict[str, Any]:
 
 
 def recorded_hyperparams(result: Mapping[str, Any]) -> dict[str, Any]:
-    """The learner's whole configuration a result file was trained with, as :func:`resolved_hyperparams`
-    gives it; ``{}`` for an untrained policy.
+    """The learner's whole configuration a result file records (``"hyperparams"``, as
+    :func:`resolved_hyperparams` gives it; ``{}`` for an untrained policy).
 
-    Files record it (``"hyperparams"``); for older ones it is rebuilt from their overrides over today's zoo
-    config. Keys added to a zoo config since a file was made take the value the learner had before
-    (:data:`HYPERPARAMS_WHEN_ADDED`), unless the file set them.
+    :raises KeyError: for a result without one (a file of an older format: :mod:`experiments.results_format`).
     """
-    stored = result["spec"]
-    if "hyperparams" in result:
-        trained = dict(result["hyperparams"])
-        set_by_file = trained.keys()
-    else:
-        trained = resolved_hyperparams(TrialSpec(**{**stored, "env_kwargs": {}}))
-        set_by_file = stored["hyperparams"].keys()
-    if not trained:
-        return trained
-    earlier = HYPERPARAMS_WHEN_ADDED.get(str(stored["algo"]), {})
-    return {**trained, **{key: value for key, value in earlier.items() if key not in set_by_file}}
+    return dict(result["hyperparams"])
 
 
 def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
@@ -178,7 +151,7 @@ def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
     :func:`recorded_hyperparams`), so that ``{}`` and the default spelled out are the same trial, and a
     changed default (of the scenario or of a zoo config) is not."""
     wanted = json.loads(json.dumps(asdict(spec)))
-    stored = {"eval_seed_start": EVAL_SEED_BASE, **(result.get("spec") or {})}  # files from before the field
+    stored = result["spec"]
     overrides = ("env_kwargs", "hyperparams")
     if any(stored.get(key) != value for key, value in wanted.items() if key not in overrides):
         return False
@@ -282,7 +255,8 @@ def run_trial(
     """Train (where the policy learns) and evaluate one trial; write ``out / "result.json"`` when ``out`` is given.
 
     :param spec: the trial.
-    :param out: result folder (created); ``None`` writes nothing.
+    :param out: result folder (created): ``result.json`` and its sidecar ``series.json.gz``
+        (:func:`~experiments.result_store.write_result`); ``None`` writes nothing.
     :param threads: torch threads of this process.
     :param checkpoint_every: slots between checkpoints (a multiple of the episode length); 0: one ``learn``
         call, no checkpoint.
@@ -379,7 +353,7 @@ def run_trial(
         "resumed_at": resumed_at,
     }
     if out is not None:
-        write_json_atomically(out / "result.json", result)
+        write_result(out / RESULT, result)
         if save_model and spec.trained:
             model.save(out / "model.zip")
     return result

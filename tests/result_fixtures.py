@@ -8,6 +8,8 @@ those of ``python -m experiments.sweep``) and writes one ``result.json`` per tri
 
 from __future__ import annotations
 
+import json
+import shutil
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -15,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from experiments.result_store import RESULT, SERIES, SERIES_FILE, read_series, write_result
 from experiments.sweep_results import result_path
 from experiments.sweep_specs import EXPERIMENTS
-from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scenario, write_json_atomically
+from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scenario
 
 #: ``truth(algo, value) -> {"episode_reward": ..., "rate_mbps": ..., "energy_kj": ...}`` (means).
 Truth = Callable[[str, "float | None"], Mapping[str, float]]
@@ -96,6 +99,28 @@ def result_file(
     }
 
 
+def whole_result(path: Path) -> dict[str, Any]:
+    """A result file with its sidecar's ``history`` and ``tracks`` put back, unchecked (to damage it)."""
+    record = json.loads(path.read_text())
+    series = read_series(path, record)
+    return {key: value for key, value in record.items() if key != SERIES_FILE} | series
+
+
+def edit(path: Path, change: Callable[[dict[str, Any]], None]) -> None:
+    """Change a result file in memory (its sidecar's fields included) and write it back in today's format:
+    a damaged history or track lands in the sidecar, recorded with its new SHA-256."""
+    data = whole_result(path)
+    change(data)
+    write_result(path, data)
+
+
+def copy_result(source: Path, target: Path, move: bool = False) -> None:
+    """Copy (or move) a result file and its sidecar to the folder of ``target`` (a ``result.json``)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    for name in (RESULT, SERIES):
+        (shutil.move if move else shutil.copy)(source.parent / name, target.parent / name)
+
+
 def write_experiment(
     root: Path,
     name: str,
@@ -117,6 +142,6 @@ def write_experiment(
     for spec in experiment.specs(seeds, timesteps, eval_episodes=eval_episodes, **spec_kwargs):
         path = result_path(root, name, spec)
         values = truth(spec.algo, experiment.value_of(spec))
-        write_json_atomically(path, result_file(spec, values, rng, noise, rising=spec.label in rising))
+        write_result(path, result_file(spec, values, rng, noise, rising=spec.label in rising))
         paths.append(path)
     return paths

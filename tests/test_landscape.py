@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from experiments import landscape
+from experiments.result_store import write_result
 
 
 def test_the_corner_nearest_the_star_ris_beats_the_middle_of_the_box(tmp_path) -> None:
@@ -26,9 +27,8 @@ def test_end_positions_of_recorded_swarms_are_marked_on_the_figure(tmp_path) -> 
     track[-landscape.LAST_SLOTS :, :, 1:] = [1440.0, 62.0]  # the last slots, both UAVs
     track[-landscape.LAST_SLOTS :, 1, 2] = 64.0
     for seed, shift in ((0, 0.0), (1, 2.0)):
-        folder = tmp_path / "results" / "hmcd" / f"seed_{seed}"
-        folder.mkdir(parents=True)
-        (folder / "result.json").write_text(json.dumps({"tracks": {"uav_positions": (track + shift).tolist()}}))
+        path = tmp_path / "results" / "hmcd" / f"seed_{seed}" / "result.json"
+        write_result(path, {"tracks": {"uav_positions": (track + shift).tolist()}, "history": []})
     ends = landscape.end_positions(tmp_path / "results")
     assert ends.keys() == {"hmcd"}
     np.testing.assert_allclose(ends["hmcd"], (1441.0, 64.0))

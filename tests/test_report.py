@@ -20,6 +20,7 @@ import pytest
 from result_fixtures import write_experiment
 
 from experiments import claims, paper, report, stats, verdicts
+from experiments.trial import resolved_scenario
 
 REWARDS = {
     "hmcd": 225.0,
@@ -275,8 +276,9 @@ def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
 
 
 def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path) -> None:
-    """The scenario label comes from the result files: today's default, a fixed override, or, for a file that
-    predates recorded scenarios, the default of its time (eq. 21's penalty), listed apart when mixed."""
+    """The scenario label comes from the scenario the result files record: today's default, a fixed override,
+    or, for a file made before a default changed, the default of its time (eq. 21's penalty), listed apart
+    when mixed."""
     write_experiment(tmp_path, "convergence", convergence, seeds=(0, 1, 2), algos=["hmcd", "random"])
     write_experiment(tmp_path, "uav_count_blocked", uav_count_blocked, seeds=(0, 1, 2), algos=["random"])
     configs = {name: claims.configurations(name, items) for name, items in report.load_results(tmp_path).items()}
@@ -285,8 +287,9 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
     assert claims.scenario_label("ris_size_blocked", []) == "direct_blockage_db=10"  # no files: the experiment's
     assert claims.scenario_label("convergence_penalty", []) == "area_constraint=penalty, separation_constraint=penalty"
     random = next(c for c in configs["convergence"] if c.label == "random")
+    made_earlier = resolved_scenario({"area_constraint": "penalty", "separation_constraint": "penalty"})
     for result in random.results:
-        del result["scenario"]  # as written before result files recorded their scenario
+        result["scenario"] = made_earlier  # made under the defaults of an earlier commit
     old_defaults = "area_constraint=penalty, separation_constraint=penalty"
     assert claims.scenario_label("convergence", configs["convergence"]) == f"{old_defaults} | default"
     # the commands that remake the files, the older one with the scenario it was made on spelled out
@@ -303,15 +306,16 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
 
 
 def test_the_commands_spell_out_a_zoo_value_that_has_changed_since_the_files(tmp_path: Path) -> None:
-    """A file trained before a zoo config gained a key (HMCD's eq. 29 ramp, ``velocity_transition_fraction``)
-    is remade by the command that sets the earlier value with ``--param``; today's files need no flag."""
+    """A file trained before a zoo config changed (HMCD's eq. 29 ramp, ``velocity_transition_fraction``, over
+    the whole run until hmcd.yml set 0.12) is remade by the command that sets the value it recorded with
+    ``--param``; today's files need no flag."""
     write_experiment(tmp_path, "convergence", convergence, seeds=(0, 1, 2), algos=["hmcd", "masac"])
     configs = claims.configurations("convergence", report.load_results(tmp_path)["convergence"])
     hmcd = next(c for c in configs if c.algo == "hmcd")
     plain = "python -m experiments.sweep convergence --algos hmcd masac --seeds 0 1 2 --timesteps 1000 --eval-every 100"
     assert report.commands("convergence", configs) == [plain + " --eval-episodes 4"]
     for result in hmcd.results:
-        del result["hyperparams"]["velocity_transition_fraction"]  # as recorded before hmcd.yml set it
+        result["hyperparams"]["velocity_transition_fraction"] = 1.0  # as trained before hmcd.yml set it
     assert report.commands("convergence", configs) == [
         "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4 --param velocity_transition_fraction=1",

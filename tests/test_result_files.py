@@ -4,6 +4,7 @@ the other file), or is left out with a warning where the command can go on. No R
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from collections.abc import Callable
@@ -11,9 +12,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from result_fixtures import write_experiment
+from result_fixtures import copy_result, edit, whole_result, write_experiment
 
-from experiments import report, result_files, sweep_results
+from experiments import report, result_files, result_store, sweep_results
 from experiments.result_files import ResultFileError, load_experiment, read_result
 from experiments.sweep_specs import EXPERIMENTS
 
@@ -28,12 +29,6 @@ def files(tmp_path: Path) -> list[Path]:
     return write_experiment(tmp_path / "results", "convergence", truth, seeds=(0, 1, 2), algos=["hmcd", "random"])
 
 
-def edit(path: Path, change: Callable[[dict[str, Any]], None]) -> None:
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data))
-
-
 def set_reward(value: Any) -> Callable[[dict[str, Any]], None]:
     def change(data: dict[str, Any]) -> None:
         data["episodes"][1]["episode_reward"] = value
@@ -43,28 +38,71 @@ def set_reward(value: Any) -> Callable[[dict[str, Any]], None]:
 
 #: (damage, the problem the error must name). The file is convergence/hmcd/seed_0/result.json.
 DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
-    "truncated": (lambda p: p.write_bytes(p.read_bytes()[:3000]), r"not valid JSON: .* \(truncated\?\)"),
+    "truncated": (lambda p: p.write_bytes(p.read_bytes()[:1500]), r"not valid JSON: .* \(truncated\?\)"),
     "empty": (lambda p: p.write_bytes(b""), "empty file"),
     "binary": (lambda p: p.write_bytes(bytes(range(256)) * 4), r"not UTF-8 text \(binary or damaged at byte 128\)"),
     "a JSON list": (lambda p: p.write_text("[1, 2]"), "a JSON list, not an object"),
     "no spec": (lambda p: edit(p, lambda d: d.pop("spec")), "no 'spec' object"),
     "string reward": (lambda p: edit(p, set_reward("300.0")), r"episodes\[1\]\.episode_reward is '300.0' \(str\)"),
     "NaN reward": (lambda p: edit(p, set_reward(float("nan"))), r"episodes\[1\]\.episode_reward is nan"),
-    "inf in history": (
-        lambda p: edit(p, lambda d: d["history"][2].update(episode_reward=float("inf"))),
-        r"history\[2\]\.episode_reward is inf",
-    ),
     "inf summary": (lambda p: edit(p, lambda d: d["summary"].update(rate_mbps=-1e999)), r"summary\.rate_mbps is -inf"),
     "no episodes": (lambda p: edit(p, lambda d: d.update(episodes=[])), "no evaluation episodes"),
     "episode without a metric": (
         lambda p: edit(p, lambda d: d["episodes"][0].pop("qos_rate")),
         r"episodes\[0\] has no qos_rate",
     ),
-    "empty history": (lambda p: edit(p, lambda d: d.update(history=[])), "empty history: a learner trained for 1000"),
+    "empty history": (
+        lambda p: edit(p, lambda d: d.update(history=[])),
+        "empty history in series.json.gz: a learner trained for 1000",
+    ),
     "label not its spec's": (lambda p: edit(p, lambda d: d.update(label="masac")), "label 'masac' is not its spec's"),
     "unknown algorithm": (
         lambda p: edit(p, lambda d: d["spec"].update(algo="ppo")),
         "spec is not a trial spec .*algo must be one of",
+    ),
+    "scenario without a field": (
+        lambda p: edit(p, lambda d: d["scenario"].pop("separation_constraint")),
+        "scenario has no separation_constraint .*results-format PATH",
+    ),
+    "no hyperparams": (lambda p: edit(p, lambda d: d.pop("hyperparams")), "no 'hyperparams' .*results-format PATH"),
+    "spec without eval_seed_start": (
+        lambda p: edit(p, lambda d: d["spec"].pop("eval_seed_start")),
+        "spec has no eval_seed_start .*results-format PATH",
+    ),
+    "inline history (older format)": (
+        lambda p: p.write_text(json.dumps(whole_result(p))),
+        "an inline 'history' .*series.json.gz; convert it with python -m experiments results-format PATH",
+    ),
+}
+
+
+def flip_a_byte(path: Path) -> None:
+    sidecar = path.parent / "series.json.gz"
+    raw = bytearray(sidecar.read_bytes())
+    raw[40] ^= 1
+    sidecar.write_bytes(bytes(raw))
+
+
+def not_gzip(path: Path) -> None:
+    """A sidecar of other bytes, recorded with their SHA-256: the hash passes, the content does not."""
+    (path.parent / "series.json.gz").write_bytes(b'{"history": []}')
+    edit_record = json.loads(path.read_text())
+    edit_record["series_file"]["sha256"] = hashlib.sha256(b'{"history": []}').hexdigest()
+    path.write_text(json.dumps(edit_record))
+
+
+#: (damage, the problem the error must name) in the sidecar, which it names.
+SIDECAR_DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
+    "missing": (lambda p: (p.parent / "series.json.gz").unlink(), r"missing \(the history and tracks that result.json"),
+    "a flipped byte": (flip_a_byte, "damaged or replaced: SHA-256 [0-9a-f]{64}, not the [0-9a-f]{64} that result.json"),
+    "another trial's": (
+        lambda p: shutil.copy(p.parents[1] / "seed_1" / "series.json.gz", p.parent / "series.json.gz"),
+        "damaged or replaced: SHA-256",
+    ),
+    "not gzip": (not_gzip, "not gzip-compressed JSON"),
+    "inf in history": (
+        lambda p: edit(p, lambda d: d["history"][2].update(episode_reward=float("inf"))),
+        r"history\[2\]\.episode_reward is inf",
     ),
     "NaN track": (
         lambda p: edit(p, lambda d: d["tracks"]["uav_positions"][0][0].__setitem__(0, float("nan"))),
@@ -73,20 +111,57 @@ DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
 }
 
 
-@pytest.mark.parametrize("damage", sorted(DAMAGES))
-def test_a_damaged_file_is_named_with_its_problem(files: list[Path], damage: str) -> None:
+@pytest.mark.parametrize(
+    ("damage", "in_sidecar"), [*((d, False) for d in sorted(DAMAGES)), *((d, True) for d in sorted(SIDECAR_DAMAGES))]
+)
+def test_a_damaged_file_is_named_with_its_problem(files: list[Path], damage: str, in_sidecar: bool) -> None:
+    """Each damage is named with the file at fault: the history and tracks live in ``series.json.gz`` beside
+    ``result.json``, so a missing, changed or replaced sidecar, or a non-finite number inside it, names the
+    sidecar; nothing reaches results.md."""
     path = files[0]
     assert path.parts[-3:] == ("hmcd", "seed_0", "result.json")
-    apply, problem = DAMAGES[damage]
+    named = path.parent / "series.json.gz" if in_sidecar else path
+    apply, problem = (SIDECAR_DAMAGES if in_sidecar else DAMAGES)[damage]
     apply(path)
-    with pytest.raises(ResultFileError, match=f"^{path}: {problem}") as error:
+    with pytest.raises(ResultFileError, match=f"^{named}: {problem}") as error:
         read_result(path)
-    assert error.value.problems[0][0] == path
+    assert error.value.problems[0][0] == named
     # the report stops, naming the file; nothing reaches results.md
     docs = path.parents[4] / "docs"
-    with pytest.raises(SystemExit, match=f"(?s)fix or remove:\n{path}: {problem}"):
+    with pytest.raises(SystemExit, match=f"(?s)fix or remove:\n{named}: {problem}"):
         report.build_report(path.parents[3], docs)
     assert not (docs / "results.md").exists()
+
+
+def test_the_sidecar_is_written_first_and_the_same_result_gives_the_same_bytes(files: list[Path]) -> None:
+    path = files[0]
+    result = read_result(path)
+    assert len(result["history"]) == 10 and result["tracks"]["uav_positions"]
+    before = {name: (path.parent / name).read_bytes() for name in ("result.json", "series.json.gz")}
+    sidecar = path.parent / "series.json.gz"
+    assert (
+        hashlib.sha256(before["series.json.gz"]).hexdigest()
+        == json.loads(before["result.json"])["series_file"]["sha256"]
+    )
+    assert "history" not in json.loads(before["result.json"]) and "tracks" not in json.loads(before["result.json"])
+    stamps = {name: (path.parent / name).stat().st_mtime_ns for name in before}
+    result_store.write_result(path, result)  # rewriting changes no byte, and touches no file
+    assert {name: (path.parent / name).read_bytes() for name in before} == before
+    assert {name: (path.parent / name).stat().st_mtime_ns for name in before} == stamps
+    sidecar.unlink()
+    result["history"][0]["episode_reward"] += 1.0
+    written: list[str] = []
+    real = result_store.atomic_file
+
+    def recording(target: Path) -> Any:
+        written.append(Path(target).name)
+        return real(target)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(result_store, "atomic_file", recording)
+        result_store.write_result(path, result)
+    assert written == ["series.json.gz", "result.json"]  # never a result.json pointing to a missing sidecar
+    assert read_result(path)["history"][0]["episode_reward"] == result["history"][0]["episode_reward"]
 
 
 def test_every_committed_result_file_passes() -> None:
@@ -100,7 +175,7 @@ def test_every_committed_result_file_passes() -> None:
 
 def test_a_duplicated_seed_is_refused_naming_both_files(files: list[Path]) -> None:
     seed_0, seed_1 = files[0], files[1]
-    shutil.copy(seed_0, seed_1)  # seed 0's file also filed as seed 1
+    copy_result(seed_0, seed_1)  # seed 0's file also filed as seed 1
     with pytest.raises(ResultFileError, match=f"^{seed_1}: duplicate of {seed_0} \\(hmcd, seed 0\\)$"):
         load_experiment(seed_0.parents[2])
 
@@ -146,20 +221,17 @@ def test_a_foreign_label_or_scenario_is_refused(tmp_path: Path) -> None:
     # a uav_count file copied into convergence (its own label folder): not a convergence configuration
     (made, *_) = write_experiment(tmp_path, "uav_count", truth, seeds=(0,), algos=["hmcd"], values=[8])
     foreign = tmp_path / "convergence" / made.parent.parent.name / "seed_0" / "result.json"
-    foreign.parent.mkdir(parents=True)
-    shutil.copy(made, foreign)
+    copy_result(made, foreign)
     with pytest.raises(ResultFileError, match="label 'hmcd_N_M=8' is foreign to convergence"):
         load_experiment(tmp_path / "convergence")
     # a default-scenario file among uav_count_blocked's (which fixes direct_blockage_db=10)
     blocked = tmp_path / "uav_count_blocked" / made.parent.parent.name / "seed_0" / "result.json"
-    blocked.parent.mkdir(parents=True)
-    shutil.copy(made, blocked)
+    copy_result(made, blocked)
     with pytest.raises(ResultFileError, match=r"uav_count_blocked fixes direct_blockage_db 10.0 vs 0.0"):
         load_experiment(tmp_path / "uav_count_blocked")
     # a file under another trial's folder
     moved = tmp_path / "uav_count" / "hmcd_N_M=8" / "seed_5" / "result.json"
-    moved.parent.mkdir(parents=True)
-    made.rename(moved)
+    copy_result(made, moved, move=True)
     with pytest.raises(ResultFileError, match="a result of hmcd_N_M=8/seed_0 filed under hmcd_N_M=8/seed_5"):
         load_experiment(tmp_path / "uav_count")
 
@@ -168,7 +240,7 @@ def test_where_the_command_can_go_on_a_bad_file_is_left_out_with_a_warning(
     files: list[Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
     files[0].write_bytes(files[0].read_bytes()[:100])
-    shutil.copy(files[4], files[5])  # random seed 1 filed as seed 2
+    copy_result(files[4], files[5])  # random seed 1 filed as seed 2
     loaded = load_experiment(files[0].parents[2], strict=False)
     assert [path for path, _ in loaded.files] == [files[1], files[2], files[3], files[4]]
     assert [path for path, _ in loaded.problems] == [files[0], files[5]]
@@ -176,9 +248,10 @@ def test_where_the_command_can_go_on_a_bad_file_is_left_out_with_a_warning(
     assert f"warning: {files[0]}: not valid JSON" in warned and f"warning: {files[5]}: duplicate of" in warned
     # the sweep's summary: statistics of the good files, the others listed with their problems
     specs = EXPERIMENTS["convergence"].specs([0, 1, 2], 1000, algos=["hmcd", "random"], eval_episodes=4)
-    summary = sweep_results.sweep_summary(files[0].parents[3], "convergence", specs, "tune/x", {})
+    summary = sweep_results.sweep_summary(files[0].parents[3], "convergence", specs, "convergence-1234abcd", {})
     assert summary["result_files"] == 4 and summary["statistics"]["hmcd"]["seeds"] == [1, 2]
-    assert [entry["path"] for entry in summary["skipped_result_files"]] == [str(files[0]), str(files[5])]
+    skipped = [entry["path"] for entry in summary["skipped_result_files"]]  # relative: no machine-local path
+    assert skipped == ["hmcd/seed_0/result.json", "random/seed_2/result.json"]
     assert [t["status"] for t in summary["trials"]] == ["missing", *["finished"] * 4, "missing"]
 
 
@@ -186,7 +259,7 @@ def test_a_damaged_file_at_a_trials_path_does_not_block_the_sweep(
     files: list[Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
     """The trial counts as not run (it is trained again and its result replaces the file); not "another trial"."""
-    files[0].write_bytes(files[0].read_bytes()[:3000])
+    files[0].write_bytes(files[0].read_bytes()[:1000])
     specs = EXPERIMENTS["convergence"].specs([0, 1, 2], 1000, algos=["hmcd"], eval_episodes=4)
     todo, others = sweep_results.scan_trials(files[0].parents[3], "convergence", specs)
     assert todo == specs[:1] and others == []

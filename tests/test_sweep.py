@@ -27,10 +27,9 @@ import pytest
 from result_fixtures import write_experiment
 
 from experiments import sweep, sweep_results
+from experiments.result_files import read_result
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
-    EARLIER_DEFAULTS,
-    HYPERPARAMS_WHEN_ADDED,
     TrialSpec,
     recorded_hyperparams,
     recorded_scenario,
@@ -41,7 +40,7 @@ from experiments.trial import (
 )
 
 ROOT = Path(__file__).resolve().parent.parent
-UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at")
+UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at", "series_file")
 
 
 def stable(result: dict[str, Any]) -> str:
@@ -49,7 +48,8 @@ def stable(result: dict[str, Any]) -> str:
 
 
 def read(path: Path) -> dict[str, Any]:
-    return dict(json.loads(path.read_text()))
+    """A result file with its sidecar (checked), or another JSON file."""
+    return read_result(path) if path.name == "result.json" else dict(json.loads(path.read_text()))
 
 
 def quick_specs(seeds: tuple[int, ...], timesteps: int, algos: tuple[str, ...] = ("hmcd",)) -> list[TrialSpec]:
@@ -176,7 +176,9 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     elsewhere = {"argv": ["convergence", "--workers", "2", "--algos", "hmcd", "--storage=/scratch/tune", "--replace"]}
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(summary))
     rerun = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", elsewhere)
-    assert rerun["commands"] == [references_settings, elsewhere]
+    portable = {"argv": [word for word in elsewhere["argv"] if not word.startswith("--storage=/")]}  # machine-local
+    assert rerun["commands"] == [references_settings, portable]
+    elsewhere = portable
     other_seeds = {"argv": ["convergence", "--algos", "hmcd", "--seeds", "3"], "seeds": [3]}
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(rerun))
     assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", other_seeds)["commands"] == [
@@ -227,7 +229,8 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     assert [t["status"] for t in summary["trials"]] == ["finished"] * 4
     assert set(summary["statistics"]) == {"hmcd", "random"} and summary["statistics"]["hmcd"]["seeds"] == [0, 1]
     assert read(results / "convergence" / "summary.json")["trials"][0]["result"] == "hmcd/seed_0/result.json"
-    trial_dir = next(Path(summary["tune_experiment"]).glob("hmcd_seed0_*"))
+    assert summary["tune_experiment"] == f"convergence-{sweep.fingerprint(specs)}"  # a name, not a path
+    trial_dir = next((Path(storage) / summary["tune_experiment"]).glob("hmcd_seed0_*"))
     assert (trial_dir / "tensorboard" / "hmcd_seed0_1").is_dir()  # the run is named after algo, value, seed
     reports = [json.loads(line) for line in (trial_dir / "result.json").read_text().splitlines()]
     assert [r["timesteps"] for r in reports if "finished" not in r] == [40, 50, 80, 100]  # checkpoints, curve
@@ -236,15 +239,16 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     )
     # the same command again: the Tune experiment is found finished, no trial runs again; a result file lost
     # or damaged since is recovered from its trial's final Tune checkpoint
-    digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")}
+    digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/*")}
     lost, damaged = (sweep_results.result_path(results, "convergence", spec) for spec in specs[:2])
     lost.unlink()
-    damaged.write_bytes(damaged.read_bytes()[:3000])
+    (lost.parent / "series.json.gz").unlink()
+    damaged.write_bytes(damaged.read_bytes()[:1000])
     sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)
     again = capsys.readouterr().out
     assert "resuming the sweep" in again and "running" not in again
     assert f"recovered {lost} from the Tune checkpoint" in again and f"recovered {damaged} from" in again
-    assert {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/result.json")} == digests
+    assert {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/*")} == digests
 
 
 # --------------------------------------------------------------------------- faults (slow)
@@ -421,56 +425,43 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
 
 def test_a_result_file_matches_a_trial_by_its_resolved_scenario() -> None:
     """The sweep skips a trial only for a result file of the same trial: the scenario is compared after
-    resolving the overrides, and a file written before files recorded their scenario counts as made under
-    the defaults of that time (``EARLIER_DEFAULTS``: eq. 21's penalty), not under today's geofence."""
+    resolving the overrides, field by field with the whole scenario the file records."""
     spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["masac"])[0]
     assert dict(spec.env_kwargs) == {}
     spelled = TrialSpec(**{**vars(spec), "env_kwargs": {"area_constraint": "geofence"}})
-    recorded = {"spec": json.loads(json.dumps(vars(spelled))), "scenario": resolved_scenario(spelled.env_kwargs)}
+    recorded = {
+        "spec": json.loads(json.dumps(vars(spelled))),
+        "scenario": resolved_scenario(spelled.env_kwargs),
+        "hyperparams": resolved_hyperparams(spelled),
+    }
     assert same_trial(recorded, spec) and same_trial(recorded, spelled)
-    legacy_default = {"spec": json.loads(json.dumps(vars(spec)))}  # env_kwargs {} before the default changed
-    assert not same_trial(legacy_default, spec)
     penalty = EXPERIMENTS["convergence_penalty"].specs([0], 1000, algos=["masac"])[0]
-    assert same_trial(legacy_default, penalty) and not same_trial(recorded, penalty)
-    # before the record there was no separation hold either (VALUES_WHEN_ADDED)
-    legacy_geofence = {"spec": json.loads(json.dumps(vars(spelled)))}
-    no_hold = EXPERIMENTS["convergence_no_hold"].specs([0], 1000, algos=["masac"])[0]
-    assert not same_trial(legacy_geofence, spec) and same_trial(legacy_geofence, no_hold)
-    assert recorded_scenario(legacy_geofence)["separation_constraint"] == "penalty"
+    assert not same_trial(recorded, penalty)
+    made_under_penalty = {**recorded, "scenario": resolved_scenario(penalty.env_kwargs)}
+    assert same_trial(made_under_penalty, penalty) and not same_trial(made_under_penalty, spec)
     longer = TrialSpec(**{**vars(spec), "timesteps": 2000})
     assert not same_trial(recorded, longer)
-    assert recorded_scenario(legacy_default)["area_constraint"] == "penalty"
-    assert recorded_scenario({"spec": {"env_kwargs": {}}, "scenario": {"n_uavs": 4}})["n_uavs"] == 4
-    assert EARLIER_DEFAULTS.keys() <= resolved_scenario({}).keys()
+    assert recorded_scenario(recorded) == resolved_scenario({})
 
 
 def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
     """A file records the resolved zoo configuration it trained with; when a zoo default changes (a new
-    ``net_arch`` in hmcd.yml, say) the sweep trains again instead of taking the old file for the new trial.
-    Files written before the record are matched on the overrides alone, as before."""
+    ``net_arch`` in hmcd.yml, say) the sweep trains again instead of taking the old file for the new trial,
+    and a recorded configuration without a key that the zoo config has today is another trial too."""
     spec = EXPERIMENTS["convergence"].specs([0], 1000, algos=["hmcd"])[0]
     base = {"spec": json.loads(json.dumps(vars(spec))), "scenario": resolved_scenario(spec.env_kwargs)}
     assert resolved_hyperparams(spec)["gamma"] == 0.9 and "n_timesteps" not in resolved_hyperparams(spec)
     assert same_trial({**base, "hyperparams": resolved_hyperparams(spec)}, spec)
-    # no record: the overrides over today's zoo config, with the keys added to it since at their earlier
-    # values (HMCD's eq. 29 ramped over the whole run), so an old HMCD file is not today's HMCD trial ...
-    assert HYPERPARAMS_WHEN_ADDED["hmcd"] == {"velocity_transition_fraction": 1.0, "clip_target_q": False}
     assert resolved_hyperparams(spec)["velocity_transition_fraction"] == 0.12
-    assert recorded_hyperparams(base)["velocity_transition_fraction"] == 1.0
-    assert not same_trial(base, spec)
     earlier = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1, "clip_target_q": False}})
-    assert same_trial(base, earlier)  # ... but the trial that spells the earlier values out
-    # a recorded configuration without a key trained under its earlier value too; one with it, under its own
+    trained_earlier = {**base, "hyperparams": resolved_hyperparams(earlier)}
+    assert recorded_hyperparams(trained_earlier)["velocity_transition_fraction"] == 1
+    assert same_trial(trained_earlier, earlier) and not same_trial(trained_earlier, spec)
     recorded = {**resolved_hyperparams(spec)}
     del recorded["velocity_transition_fraction"]
     without_key = {**base, "hyperparams": recorded}
     whole_run = TrialSpec(**{**vars(spec), "hyperparams": {"velocity_transition_fraction": 1}})
-    assert same_trial(without_key, whole_run) and not same_trial(without_key, spec)
-    del recorded["clip_target_q"]  # recorded before either key: both at their earlier values
-    assert same_trial(without_key, earlier) and not same_trial(without_key, whole_run)
-    masac = EXPERIMENTS["convergence"].specs([0], 1000, algos=["masac"])[0]
-    masac_file = {"spec": json.loads(json.dumps(vars(masac))), "scenario": resolved_scenario(masac.env_kwargs)}
-    assert same_trial(masac_file, masac)  # nothing added to masac.yml since: as before
+    assert not same_trial(without_key, spec) and not same_trial(without_key, whole_run)  # nothing filled in
     changed = {**resolved_hyperparams(spec), "policy_kwargs": "dict(net_arch=[256, 256])"}
     assert not same_trial({**base, "hyperparams": changed}, spec)
     reference = EXPERIMENTS["convergence"].specs([0], 1000, algos=["toward_ris"])[0]

@@ -25,12 +25,13 @@ from typing import Any
 
 import pytest
 
+from experiments.result_files import read_result
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
 RAY = str(Path(sys.executable).with_name("ray"))
-UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at")
+UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at", "series_file")
 SWEEP = ["convergence", "--quick", "--algos", "hmcd", "--seeds", "0", "1", "--timesteps", "400"]
 SWEEP += ["--checkpoint-every", "100", "--eval-every", "200", "--eval-episodes", "2", "--max-failures", "2"]
 
@@ -181,7 +182,7 @@ def test_a_sweep_survives_losing_a_node_mid_trial(tmp_path: Path, cluster: dict[
     log = (tmp_path / "log").read_text()
     assert f"{killed}: failed (1 so far), restarting from its checkpoint" in log
     for spec in specs:
-        found = json.loads((results / "convergence" / "hmcd" / f"seed_{spec.seed}" / "result.json").read_text())
+        found = read_result(results / "convergence" / "hmcd" / f"seed_{spec.seed}" / "result.json")
         assert stable(found) == stable(run_trial(spec)), f"{spec.run_name} differs from an uninterrupted run"
         if spec.run_name == killed:
             assert found["resumed_at"] and found["resumed_at"][0] >= 100

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from experiments.result_files import read_result
 from experiments.trial import TrialSpec, git_commit, main, run_trial, write_json_atomically
 
 TINY_ENV = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
@@ -20,7 +21,9 @@ def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> N
         "hmcd", seed=3, timesteps=80, env_kwargs=TINY_ENV, hyperparams=TINY_PARAMS, eval_episodes=3, eval_every=40
     )
     result = run_trial(spec, tmp_path, tensorboard_log=tmp_path / "tb", save_model=True)
-    saved = json.loads((tmp_path / "result.json").read_text())
+    saved = read_result(tmp_path / "result.json")  # the record and its sidecar, checked
+    record = json.loads((tmp_path / "result.json").read_text())
+    assert "history" not in record and "tracks" not in record and record["series_file"]["name"] == "series.json.gz"
     assert saved["summary"] == pytest.approx(result["summary"])
     assert [row["seed"] for row in saved["episodes"]] == [100_000, 100_001, 100_002]
     assert [point["timesteps"] for point in saved["curve"]] == [40.0, 80.0]
@@ -36,7 +39,7 @@ def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> N
     assert saved["hyperparams"]["policy_kwargs"] == {"net_arch": [16]} and "n_timesteps" not in saved["hyperparams"]
     assert (tmp_path / "model.zip").is_file()
     assert any((tmp_path / "tb").glob("hmcd*_seed3_1/events.*"))
-    assert not list(tmp_path.glob(".result.json.*"))  # no temporary file left behind
+    assert not list(tmp_path.glob(".*.tmp"))  # no temporary file left behind
 
 
 def test_untrained_trials_are_deterministic_and_need_no_training(tmp_path: Path) -> None:

@@ -1,0 +1,238 @@
+"""Convert result files and sweep summaries of an older format into today's; the one place that knows them.
+
+Usage::
+
+    python -m experiments results-format PATH [PATH ...]
+
+Each ``PATH`` is a ``result.json``, a ``summary.json`` or a folder (every one of both below it). Running it
+again changes nothing: a file already in today's format is left as it is, byte for byte. What it converts:
+
+- **result files** (:mod:`experiments.result_store`): an inline training ``history`` and ``tracks`` move to
+  the sidecar ``series.json.gz``; a file without its whole scenario gets it, rebuilt from its ``env_kwargs`` over the
+  defaults of the time before files recorded it (:data:`SCENARIO_BEFORE_RECORD`), and a recorded scenario
+  without a field added since gets the value the field had when added (:data:`SCENARIO_FIELDS_ADDED`, else
+  today's default, which by the project's rule reproduces the behaviour from before the field); a file
+  without its resolved learner configuration gets its overrides over today's zoo config, and a zoo-config key
+  added since takes the value the learner had before (:data:`ZOO_KEYS_ADDED`) unless the file set it; a spec
+  without ``eval_seed_start`` was evaluated from env seed 100000; a file without ``checkpoint_every`` and
+  ``resumed_at`` ran in one go. These are exactly the values the readers reconstructed before they required
+  the fields.
+- **summaries** (:func:`experiments.sweep_results.sweep_summary`): no machine-local path: the Tune
+  experiment by name, the command lines' ``--storage`` / ``--results`` made portable
+  (:func:`~experiments.sweep_results.portable_argv`), the skipped files' paths relative to the folder.
+
+Each converted result file is checked (:func:`experiments.result_files.parse_result`) before it is written
+(the sidecar first, then ``result.json``, each atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path, PurePosixPath
+from typing import Any
+
+from experiments.cli import plain_text
+from experiments.evaluation import EVAL_SEED_BASE
+from experiments.result_files import ResultFileError, parse_result
+from experiments.result_store import RESULT, SERIES, SERIES_FIELDS, SERIES_FILE, read_series, result_bytes, write_result
+from experiments.sweep_results import portable_argv
+from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario
+from sb3_hmcd.common.model_files import atomic_file
+
+SUMMARY = "summary.json"
+#: Scenario defaults that had changed by the time result files recorded their whole scenario, with the value
+#: they had before: a file without a ``scenario`` was made under these, its ``env_kwargs`` on top.
+SCENARIO_BEFORE_RECORD: dict[str, Any] = {"area_constraint": "penalty"}
+#: Scenario fields added after files began to record their scenario whose default has changed since, with the
+#: value they had when added: a recorded scenario without the field was made under that value.
+SCENARIO_FIELDS_ADDED: dict[str, Any] = {"separation_constraint": "penalty"}
+#: Zoo-config keys added after files began to record their resolved hyperparameters, by algorithm, with the
+#: value the learner took before: a recorded configuration without the key was trained under it.
+ZOO_KEYS_ADDED: dict[str, dict[str, Any]] = {"hmcd": {"velocity_transition_fraction": 1.0, "clip_target_q": False}}
+#: The order of a result's fields as :func:`experiments.trial.run_trial` writes them (others follow).
+ORDER = (
+    "spec",
+    "label",
+    "scenario",
+    "hyperparams",
+    "episodes",
+    "summary",
+    "curve",
+    "tracks",
+    "history",
+    "train_seconds",
+    "total_seconds",
+    "commit",
+    "env_id",
+    "checkpoint_every",
+    "resumed_at",
+)
+
+
+def _scenario(data: Mapping[str, Any]) -> dict[str, Any]:
+    scenario = data.get("scenario")
+    if scenario is None:
+        return resolved_scenario({**SCENARIO_BEFORE_RECORD, **SCENARIO_FIELDS_ADDED, **data["spec"]["env_kwargs"]})
+    return {**resolved_scenario({}), **SCENARIO_FIELDS_ADDED, **scenario}
+
+
+def _hyperparams(data: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, Any]:
+    if "hyperparams" in data:
+        trained, set_by_file = dict(data["hyperparams"]), data["hyperparams"].keys()
+    else:
+        trained = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
+        set_by_file = spec["hyperparams"].keys()
+    if not trained:
+        return trained
+    earlier = ZOO_KEYS_ADDED.get(str(spec["algo"]), {})
+    return {**trained, **{key: value for key, value in earlier.items() if key not in set_by_file}}
+
+
+def convert_result(data: Mapping[str, Any], series: Mapping[str, Any]) -> dict[str, Any]:
+    """A result in today's format (in memory, with its ``history`` and ``tracks``) from a parsed result file of
+    any format.
+
+    :param data: the parsed ``result.json``.
+    :param series: its history and tracks (inline or from its sidecar).
+    """
+    stored = {"eval_seed_start": EVAL_SEED_BASE, **data["spec"]}
+    spec = {name: stored[name] for name in [*TrialSpec.__dataclass_fields__, *stored] if name in stored}
+    whole = {
+        **{key: value for key, value in data.items() if key != SERIES_FILE},
+        **series,
+        "spec": spec,
+        "scenario": _scenario(data),
+        "hyperparams": _hyperparams(data, spec),
+        "checkpoint_every": data.get("checkpoint_every", 0),
+        "resumed_at": data.get("resumed_at", []),
+    }
+    return {key: whole[key] for key in [*ORDER, *whole] if key in whole}
+
+
+def convert_result_file(path: Path) -> bool:
+    """Rewrite one ``result.json`` (and its sidecar) in today's format; return whether a byte changed.
+
+    :raises ResultFileError: naming the file when it is not a result file, or its conversion fails the checks.
+    """
+    try:
+        data = json.loads(path.read_bytes())
+    except (OSError, ValueError) as error:
+        raise ResultFileError([(path, f"not a readable JSON result file ({error})")]) from error
+    if not isinstance(data, dict) or not isinstance(data.get("spec"), dict):
+        raise ResultFileError([(path, "not a result file (no 'spec' object)")])
+    inline = {key: data[key] for key in SERIES_FIELDS if key in data}
+    converted = convert_result(data, read_series(path, data) if SERIES_FILE in data else inline)
+    record, sidecar = result_bytes(converted)
+    parse_result(record, path, lambda name: sidecar if name == SERIES else (path.parent / name).read_bytes())
+    before = [target.read_bytes() if target.is_file() else None for target in (path, path.parent / SERIES)]
+    if before == [record, sidecar]:
+        return False
+    write_result(path, converted)
+    return True
+
+
+def _portable_path(value: str, folder: Path) -> str:
+    """A skipped file's path relative to its summary's folder (an absolute one from elsewhere: its last
+    three parts, ``<label>/seed_<s>/result.json``)."""
+    path = Path(value)
+    if not path.is_absolute():
+        return value
+    return str(path.relative_to(folder)) if path.is_relative_to(folder) else str(Path(*path.parts[-3:]))
+
+
+def convert_summary(data: Mapping[str, Any], folder: Path) -> dict[str, Any]:
+    """A sweep summary without machine-local paths (see the module docstring).
+
+    :param data: the parsed ``summary.json``.
+    :param folder: its folder (the experiment's results folder).
+    """
+
+    def command(settings: Any) -> Any:
+        if isinstance(settings, Mapping) and isinstance(settings.get("argv"), list):
+            return {**settings, "argv": portable_argv(settings["argv"])}
+        return settings
+
+    converted = dict(data)
+    if isinstance(data.get("tune_experiment"), str):
+        converted["tune_experiment"] = PurePosixPath(data["tune_experiment"].rstrip("/")).name
+    if "settings" in data:
+        converted["settings"] = command(data["settings"])
+    if isinstance(data.get("commands"), list):
+        converted["commands"] = [command(settings) for settings in data["commands"]]
+    if isinstance(data.get("skipped_result_files"), list):
+        converted["skipped_result_files"] = [
+            {**item, "path": _portable_path(str(item["path"]), folder.resolve())} if isinstance(item, dict) else item
+            for item in data["skipped_result_files"]
+        ]
+    return converted
+
+
+def convert_summary_file(path: Path) -> bool:
+    """Rewrite one ``summary.json`` without machine-local paths; return whether a byte changed."""
+    raw = path.read_bytes()
+    data = json.loads(raw)
+    if not isinstance(data, dict):
+        raise ResultFileError([(path, "not a sweep summary (a JSON object)")])
+    converted = json.dumps(convert_summary(data, path.parent), separators=(",", ":"), default=str).encode()
+    if json.loads(converted) == data:
+        return False
+    with atomic_file(path) as handle:
+        handle.write(converted)
+    return True
+
+
+def files(paths: Iterable[Path]) -> list[Path]:
+    """The result files and summaries of ``paths`` (files as given, folders searched), in order, once each.
+
+    :raises ResultFileError: for a path that is neither a folder nor a ``result.json`` / ``summary.json``.
+    """
+    found: list[Path] = []
+    for path in paths:
+        if path.is_dir():
+            found += sorted(p for p in path.rglob("*.json") if p.name in (RESULT, SUMMARY))
+        elif path.name in (RESULT, SUMMARY) and path.is_file():
+            found.append(path)
+        else:
+            raise ResultFileError([(path, f"neither a folder nor a {RESULT} or {SUMMARY}")])
+    return list(dict.fromkeys(found))
+
+
+def convert(paths: Iterable[Path]) -> list[Path]:
+    """Convert every result file and summary of ``paths`` (:func:`files`); return those that changed.
+
+    :raises ResultFileError: listing every file that could not be converted (the others are converted).
+    """
+    changed, problems = [], []
+    for path in files(paths):
+        try:
+            if (convert_summary_file if path.name == SUMMARY else convert_result_file)(path):
+                changed.append(path)
+        except ResultFileError as error:
+            problems += error.problems
+    if problems:
+        raise ResultFileError(problems)
+    return changed
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments results-format",
+        description=plain_text(__doc__),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("paths", type=Path, nargs="+", help="result.json / summary.json files or folders")
+    args = parser.parse_args(argv)
+    try:
+        changed = convert(args.paths)
+    except ResultFileError as error:
+        raise SystemExit(f"not converted:\n{error}") from error
+    for path in changed:
+        print(f"converted {path}")
+    print(f"{len(changed)} file(s) converted, {len(files(args.paths)) - len(changed)} already in today's format")
+    return 0
+
+
+if __name__ == "__main__":
+    main()
