@@ -12,11 +12,14 @@ again changes nothing: a file already in today's format is left as it is, byte f
   defaults of the time before files recorded it (:data:`SCENARIO_BEFORE_RECORD`), and a recorded scenario
   without a field added since gets the value the field had when added (:data:`SCENARIO_FIELDS_ADDED`, else
   today's default, which by the project's rule reproduces the behaviour from before the field); a file
-  without its resolved learner configuration gets its overrides over today's zoo config, and a zoo-config key
-  added since takes the value the learner had before (:data:`ZOO_KEYS_ADDED`) unless the file set it; a spec
+  without its resolved learner configuration gets its overrides over the zoo config of the commit it records
+  (from this checkout's git history; today's where the history lacks it), and a zoo-config key added since
+  takes the value the learner had before (:data:`ZOO_KEYS_ADDED`) unless the file set it; a spec
   without ``eval_seed_start`` was evaluated from env seed 100000; a file without ``checkpoint_every`` and
-  ``resumed_at`` ran in one go. These are exactly the values the readers reconstructed before they required
-  the fields.
+  ``resumed_at`` ran in one go. These are the values the readers reconstructed before they required the
+  fields, except that a configuration is rebuilt over the zoo config of its own commit, not today's: the
+  readers' guess from today's config was one the report did not trust (its commands named only the keys
+  added since), and a key whose default changed since (HMCD's ``policy_kwargs``) was not the one trained.
 - **summaries** (:func:`experiments.sweep_results.sweep_summary`): no machine-local path: the Tune
   experiment by name, the command lines' ``--storage`` / ``--results`` made portable
   (:func:`~experiments.sweep_results.portable_argv`), the skipped files' paths relative to the folder.
@@ -29,18 +32,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path, PurePosixPath
 from typing import Any
 
 from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
+from experiments.paper_runs import zoo_hyperparams
 from experiments.result_files import ResultFileError, parse_result
 from experiments.result_store import RESULT, SERIES, SERIES_FIELDS, SERIES_FILE, read_series, result_bytes, write_result
 from experiments.sweep_results import portable_argv
 from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario
 from sb3_hmcd.common.model_files import atomic_file
 
+ROOT = Path(__file__).resolve().parent.parent
 SUMMARY = "summary.json"
 #: Scenario defaults that had changed by the time result files recorded their whole scenario, with the value
 #: they had before: a file without a ``scenario`` was made under these, its ``env_kwargs`` on top.
@@ -78,11 +85,34 @@ def _scenario(data: Mapping[str, Any]) -> dict[str, Any]:
     return {**resolved_scenario({}), **SCENARIO_FIELDS_ADDED, **scenario}
 
 
+def zoo_config_then(algo: str, commit: str, root: Path = ROOT) -> str | None:
+    """``zoo_configs/<algo>.yml`` as it was at ``commit`` (a file's ``commit``, ``+dirty`` or not), from the
+    git history of ``root``; None where that history does not have it."""
+    found = subprocess.run(
+        ["git", "show", f"{commit.removesuffix('+dirty')}:zoo_configs/{algo}.yml"], cwd=root, capture_output=True
+    )
+    return found.stdout.decode() if found.returncode == 0 else None
+
+
+def _trained_with(spec: Mapping[str, Any], commit: str) -> dict[str, Any]:
+    """A learner's resolved configuration rebuilt from its overrides over the zoo config of the commit it was
+    made at (:func:`zoo_config_then`; today's where that commit is unknown), as
+    :func:`~experiments.trial.resolved_hyperparams` gives it."""
+    trial = TrialSpec(**{**spec, "env_kwargs": {}})
+    text = zoo_config_then(trial.algo, commit) if trial.trained else None
+    if text is None:
+        return resolved_hyperparams(trial)
+    with tempfile.TemporaryDirectory(prefix="zoo-then-") as folder:
+        (Path(folder) / f"{trial.algo}.yml").write_text(text)
+        _, _, raw = zoo_hyperparams(trial.algo, trial.hyperparams, config_dir=Path(folder))
+    return {key: value for key, value in json.loads(json.dumps(raw, default=str)).items() if key != "n_timesteps"}
+
+
 def _hyperparams(data: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, Any]:
     if "hyperparams" in data:
         trained, set_by_file = dict(data["hyperparams"]), data["hyperparams"].keys()
     else:
-        trained = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
+        trained = _trained_with(spec, str(data.get("commit", "unknown")))
         set_by_file = spec["hyperparams"].keys()
     if not trained:
         return trained

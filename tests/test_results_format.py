@@ -9,6 +9,7 @@ the Tune storage and results folders of the machine they ran on.
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -146,3 +147,21 @@ def test_the_summary_names_no_machine_local_path() -> None:
     assert sweep_results.portable_argv(argv, root) == ["convergence", "--results", "results", "--seeds", "0"]
     uri = ["convergence", "--storage=s3://bucket/tune", "--results=results", "--storage", "/repo/runs/tune"]
     assert sweep_results.portable_argv(uri, root) == [*uri[:3], "--storage", "runs/tune"]
+
+
+def test_a_configuration_is_rebuilt_over_the_zoo_config_of_its_own_commit(tmp_path: Path) -> None:
+    """A file without its resolved configuration was trained with the zoo config of the commit it records
+    (read from git), not today's; an unknown commit falls back to today's."""
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=results_format.ROOT, capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout")
+    today = (results_format.ROOT / "zoo_configs" / "hmcd.yml").read_text()
+    committed = subprocess.run(
+        ["git", "show", "HEAD:zoo_configs/hmcd.yml"], cwd=results_format.ROOT, capture_output=True, text=True
+    ).stdout
+    assert results_format.zoo_config_then("hmcd", head.stdout.strip() + "+dirty") == committed
+    assert results_format.zoo_config_then("hmcd", "0123456789abcdef") is None
+    spec = json.loads(json.dumps(vars(EXPERIMENTS["convergence"].specs([0], 1000, algos=["hmcd"])[0])))
+    if committed == today:  # the working tree's config is HEAD's
+        assert results_format._trained_with(spec, head.stdout.strip()) == resolved_hyperparams(TrialSpec(**spec))
+    assert results_format._trained_with(spec, "unknown") == resolved_hyperparams(TrialSpec(**spec))
