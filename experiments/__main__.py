@@ -13,7 +13,9 @@ Each verb is a command of its own module, run with the remaining arguments (``py
 - ``landscape``: the reward of fixed formations across the flight box (experiments.landscape);
 - ``references``: the strongest scripted references and the oracle bounds (experiments.references);
 - ``precision``: how much of ``best_scripted``'s reward survives position, axis and excitation errors
-  (experiments.precision).
+  (experiments.precision);
+- ``results-format``: result files and summaries of an older format rewritten in today's
+  (experiments.results_format).
 
 The modules stay runnable as ``python -m experiments.<module>``.
 """
@@ -37,6 +39,7 @@ VERBS: dict[str, str] = {
     "landscape": "experiments.landscape",
     "references": "experiments.references",
     "precision": "experiments.precision",
+    "results-format": "experiments.results_format",
 }
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from experiments import claims, claims_training, report, stats, verdicts
+from experiments.result_store import write_result
 from experiments.sweep_results import result_path
 from experiments.sweep_specs import EXPERIMENTS
-from experiments.trial import write_json_atomically
 from tests.result_fixtures import result_file
 
 REFERENCES = {"best_scripted": 45.0, "hover": 30.0, "toward_ris": 40.0, "random": 20.0}
@@ -22,7 +22,7 @@ def _write(root: Path, name: str, truth: dict[str, dict[str, float]], algos: lis
     rng = np.random.default_rng(0)
     for spec in EXPERIMENTS[name].specs(range(5), 1000, algos=algos, eval_episodes=4):
         row = truth.get(spec.label) or {"episode_reward": REFERENCES[spec.algo], "rate_mbps": 2.0, "energy_kj": 9.0}
-        write_json_atomically(result_path(root, name, spec), result_file(spec, row, rng, noise=0.02))
+        write_result(result_path(root, name, spec), result_file(spec, row, rng, noise=0.02))
 
 
 def _rows(root: Path, name: str, check: Any) -> dict[str, claims.ClaimRow]:
