@@ -15,6 +15,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
+from experiments import claims
 from star_ris_uvaa.episode import load_episode
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,7 +31,7 @@ EXPECTED = [
     "hmcd" + " " * 18 + "2 ",  # n seeds
     "HMCD vs Random, relative gain of the mean reward:",
     ", Welch p = ",
-    "34 claims, 1 checked by these result files:",
+    f"{len(claims.all_claims({}))} claims, 1 checked by these result files:",
     "| Convergence ranking (final reward)",
     "## convergence (Fig. 2(c))",
     "| hover | - | 2 | 0 |",
