@@ -19,11 +19,10 @@ from .config import ScenarioConfig
 from .cost import warn_if_slow
 from .fast import slot as fast_slot
 from .fast.layout import ROW_ENERGY, ROW_SPEED, ROW_TERMS, ROW_TOTAL, U_DIR, U_MEAN_DIR, U_POS, U_SPEED, FastSlot
-from .physics.constants import TWO_PI
-from .physics.energy import slot_energy
-from .physics.geometry import close_pairs, hold_separation, outside_box
+from .physics.geometry import close_pairs
 from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
-from .reward import TERM_NAMES, penalty_weight, reward_terms
+from .reference_slot import fly, reference_feasibility, slot_reward_terms
+from .reward import TERM_NAMES, penalty_weight
 from .ris_control import Configure, RisConfiguration, RisController, RisProblem, make_controller, slot_configure
 from .scenario import Scenario
 from .validation import checked_seed, real_array
@@ -233,7 +232,18 @@ class UvaaSimulator:
         :raises ValueError: on a wrong shape, a non-real or a non-finite value (state is left untouched).
         :raises RuntimeError: before ``reset()`` or once the episode has reached ``horizon`` slots.
         """
-        config, scn = self.config, self.scenario
+        actions = self._checked_actions(actions)
+        if self._fast is not None:
+            return self._step_fast(actions, self._fast)
+        return self._step_reference(actions)
+
+    def _checked_actions(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` as a real array, checked against the episode's state, their shape and finiteness.
+
+        :raises ValueError: on a wrong shape, a non-real or a non-finite value.
+        :raises RuntimeError: before ``reset()`` or once the episode has reached ``horizon`` slots.
+        """
+        config = self.config
         if self.users is None:
             raise RuntimeError("step() called before reset()")
         if self.slot >= config.horizon:
@@ -247,76 +257,37 @@ class UvaaSimulator:
         if not np.isfinite(actions).all():
             bad = sorted({int(m) for m in np.argwhere(~np.isfinite(actions))[:, 0]})
             raise ValueError(f"actions of UAV(s) {bad} contain NaN or infinite values; actions must be finite")
-        if self._fast is not None:
-            return self._step_fast(actions, self._fast)
+        return actions
+
+    def _step_reference(self, actions: np.ndarray) -> SlotResult:
+        """:meth:`step` on the numpy reference, for checked ``actions``: UAVs move, then users, then the radio
+        slot (channels and STAR-RIS, drawn from ``rng`` in that order), eq. 21's rewards, the info."""
+        config, scn = self.config, self.scenario
+        assert self.users is not None
         actions = np.clip(actions, self.action_low, self.action_high)
-        currents, speed, heading, climb_rate = actions.T
-        dt = config.slot_s
-        intended = self.positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb_rate])
-        out_of_bounds = outside_box(intended, scn.area_low, scn.area_high)
-        positions = np.clip(intended, scn.area_low, scn.area_high)
-        held = np.zeros(len(positions), dtype=bool)
-        if config.separation_constraint == "hold":
-            positions, held = hold_separation(self.positions, positions, config.min_separation_m)
-        moved = positions - self.positions
-        horizontal_speed = np.hypot(moved[:, 0], moved[:, 1]) / dt
-        speed_3d = np.linalg.norm(moved, axis=1) / dt
-        energy = slot_energy(
-            horizontal_speed, speed_3d, self.previous_speed, moved[:, 2], dt, config.uav_mass_kg, scn.rotorcraft
-        )
-        collision_counts = close_pairs(positions, config.min_separation_m).sum(axis=1)
-        users = gauss_markov_step(self.users, scn.user_regions, self.mobility, dt, self.rng)
-        radio = scn.radio_slot(positions, currents, users.positions, self.controller, self.rng)
-        rate_total = float(radio.rates_bps.sum())
-        terms = reward_terms(
-            sum_rate_bps=rate_total,
-            energy_j=energy,
-            positions=positions,
-            displacements=moved,
-            out_of_bounds=out_of_bounds,
-            collision_counts=collision_counts,
-            ris_center=scn.ris_center,
-            reference_point=scn.reference_point,
-            area_half_diagonal=scn.area_half_diagonal,
-            slot=self.slot + 1,
-            rate_weight=config.rate_weight,
-            energy_weight=config.energy_weight,
-            rate_scale_bps=config.rate_scale_bps,
-            energy_scale_j=scn.energy_scale,
-            proximity_weight=config.proximity_weight,
-            boundary_weight=config.boundary_weight,
-            penalty_epsilon=config.penalty_epsilon,
-            penalty_ramp_slots=config.penalty_ramp_slots or config.horizon,
-            penalties_add=config.infeasible_reward == "add",
-            penalise_out_of_bounds=config.area_constraint == "penalty",
-        )
+        currents = actions[:, 0]
+        flight = fly(config, scn, self.positions, self.previous_speed, actions)
+        users = gauss_markov_step(self.users, scn.user_regions, self.mobility, config.slot_s, self.rng)
+        radio = scn.radio_slot(flight.positions, currents, users.positions, self.controller, self.rng)
+        terms = slot_reward_terms(config, scn, flight, float(radio.rates_bps.sum()), self.slot + 1)
         rewards = terms.pop("total")
-        self.positions, self.previous_speed, self.users = positions, speed_3d, users
+        self.positions, self.previous_speed, self.users = flight.positions, flight.speed_3d, users
         self.slot += 1
         ris = radio.ris
         info = slot_info(
             config,
             rate_k=float(radio.rates_bps[0]),
             rate_j=float(radio.rates_bps[1]),
-            energy=energy,
+            energy=flight.energy,
             rewards=rewards,
             terms=terms,
-            collisions=collision_counts,
-            out_of_bounds=out_of_bounds,
-            separation_held=held,
+            collisions=flight.collisions,
+            out_of_bounds=flight.out_of_bounds,
+            separation_held=flight.held,
             ris=ris,
             split_mean=float(ris.reflection_split.mean()),
-            feasible={
-                "excitation_17b": bool(np.all((currents >= 0.0) & (currents <= 1.0))),
-                "area_17c_17e": not bool(out_of_bounds.any()),
-                "separation_17f": not bool(collision_counts.any()),
-                "ris_phases_17i": bool(
-                    np.all((ris.reflection_phase >= 0) & (ris.reflection_phase < TWO_PI))
-                    and np.all((ris.transmission_phase >= 0) & (ris.transmission_phase < TWO_PI))
-                ),
-                "ris_split_17j_17k": bool(np.all((ris.reflection_split >= 0) & (ris.reflection_split <= 1))),
-            },
-            positions=positions,
+            feasible=reference_feasibility(currents, flight, ris),
+            positions=flight.positions,
             user_positions=users.positions,
             slot=self.slot,
         )
