@@ -37,7 +37,6 @@ import json
 import logging
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, replace
@@ -48,14 +47,13 @@ from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import PRESET_ENV_IDS
 from experiments.ray_reaper import start_reaper
-from experiments.result_files import read_result
-from experiments.result_store import write_result
 from experiments.sweep_checks import preflight
 from experiments.sweep_progress import SweepProgress, copy_result, progress_callback, spec_from_json
-from experiments.sweep_results import RESULT, scan_trials, sweep_summary
+from experiments.sweep_results import other_trials_error, scan_trials, write_summary
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.sweep_storage import check_owner, recover_results, sign_owner
-from experiments.trial import TrialSpec, progress_metrics, run_trial, write_json_atomically
+from experiments.sweep_trainable import trainable
+from experiments.trial import TrialSpec
 
 #: Named here too: the Tune experiments that earlier sweeps stored pickled their callback as this module's.
 __all__ = ["SweepProgress", "build_parser", "main", "run_sweep", "spec_from_json", "trainable"]
@@ -69,85 +67,12 @@ TUNE_ENV = {
     "TUNE_GLOBAL_CHECKPOINT_S": "5",
     "TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S": "0",
 }
-#: Default number of checkpoints per trial when ``--checkpoint-every`` is not given.
-CHECKPOINTS_PER_TRIAL = 10
 
 
 def fingerprint(specs: Sequence[TrialSpec]) -> str:
     """A short hash of the trial list: the same command finds its own Tune experiment again."""
     text = json.dumps([asdict(spec) for spec in specs], sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:8]
-
-
-def default_checkpoint_every(spec: TrialSpec) -> int:
-    """About :data:`CHECKPOINTS_PER_TRIAL` checkpoints per trial, on episode boundaries (0 for short runs)."""
-    horizon = spec.horizon
-    return max(spec.timesteps // CHECKPOINTS_PER_TRIAL // horizon, 1) * horizon if spec.timesteps > horizon else 0
-
-
-# --------------------------------------------------------------------------- the Tune trainable
-def _start_wandb(spec: TrialSpec, config: Mapping[str, Any], folder: Path) -> Any:
-    """A wandb run named after the trial (resumed under the same id after a restart), mirroring TensorBoard."""
-    import wandb
-
-    run_id = hashlib.sha1(f"{config['experiment']}/{spec.run_name}".encode()).hexdigest()[:16]
-    return wandb.init(
-        project=config["wandb_project"],
-        group=config["experiment"],
-        name=spec.run_name,
-        id=run_id,
-        resume="allow",
-        config=asdict(spec),
-        dir=str(folder),
-        sync_tensorboard=True,
-        reinit="finish_previous",
-    )
-
-
-def trainable(config: dict[str, Any]) -> None:
-    """One Tune trial: :func:`run_trial` from the last checkpoint, if any; the result goes in the final checkpoint."""
-    from ray import tune
-
-    logging.getLogger("ray.train").setLevel(logging.WARNING)  # no line per persisted checkpoint
-    spec = spec_from_json(config["spec"])
-    folder = Path(tune.get_context().get_trial_dir())
-    every = int(config.get("checkpoint_every") or 0) or default_checkpoint_every(spec)
-
-    def report(metrics: dict[str, Any], checkpoint: Path | None) -> None:
-        tune.report(metrics, checkpoint=None if checkpoint is None else tune.Checkpoint.from_directory(checkpoint))
-
-    with tempfile.TemporaryDirectory(prefix="sweep-trial-") as scratch:
-        restored = Path(scratch) / "checkpoint"
-        checkpoint = tune.get_checkpoint()
-        if checkpoint is not None:
-            checkpoint.to_directory(str(restored))
-            if (restored / RESULT).is_file():  # finished before the driver went down: report it again
-                result = read_result(restored / RESULT)
-                tune.report({**final_metrics(spec, result), "restored_final": 1}, checkpoint=checkpoint)
-                return
-        run = _start_wandb(spec, config, folder) if config.get("wandb_project") else None
-        try:
-            result = run_trial(
-                spec,
-                None,
-                1,
-                checkpoint_every=every if spec.trained else 0,
-                checkpoint_dir=restored,
-                report=report,
-                tensorboard_log=folder / "tensorboard",
-            )
-            final = Path(scratch) / "final"
-            write_result(final / RESULT, result)
-            tune.report(final_metrics(spec, result), checkpoint=tune.Checkpoint.from_directory(final))
-        finally:
-            if run is not None:
-                run.finish()
-
-
-def final_metrics(spec: TrialSpec, result: Mapping[str, Any]) -> dict[str, Any]:
-    """The last report of a trial: its progress metrics and the final evaluation means."""
-    metrics = progress_metrics(spec, spec.timesteps, result["history"], result["curve"])
-    return {**metrics, **{f"final_{key}": value for key, value in result["summary"].items()}, "finished": 1}
 
 
 # --------------------------------------------------------------------------- the driver
@@ -219,9 +144,7 @@ def run_sweep(
 
     start = time.perf_counter()
     results = results.resolve()
-    storage = storage or str((ROOT / "runs" / "tune").resolve())
-    if "://" not in storage:
-        storage = str(Path(storage).resolve())
+    storage = _resolved_storage(storage)
     preflight(
         specs,
         results,
@@ -233,83 +156,137 @@ def run_sweep(
     )
     todo, others = scan_trials(results, experiment, specs)
     if others and not replace:
-        listed = "\n  ".join(str(path) for path in others[:5]) + ("\n  ..." if len(others) > 5 else "")
-        raise SystemExit(
-            f"{len(others)} result file(s) at this sweep's paths are of other trials (another scenario or other "
-            f"hyperparameters under the same label):\n  {listed}\nkeep them with --name <folder> or --results "
-            "<root>, or retrain and replace them with --replace"
-        )
+        raise other_trials_error(others)
     name = f"{experiment}-{fingerprint(specs)}"
-    path = f"{storage.rstrip('/')}/{name}"
-    failed: list[str] = []
+    path = _experiment_path(storage, name)
     check_owner(path, trust_storage)  # before Ray starts: a planted tuner.pkl is never unpickled
     started = init_ray(address, workers)
     try:
-        resources = tune.with_resources(trainable, {"cpu": 1})
-        tuner: tune.Tuner | None = None
-        if tune.Tuner.can_restore(path):
-            print(f"resuming the sweep {path}", flush=True)
-            recover_results(path, results, experiment, specs)
-            tuner = tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)
-        else:
-            print(
-                f"{experiment}: {len(specs)} trials, {len(specs) - len(todo)} already in {results}; "
-                f"Tune experiment {path}",
-                flush=True,
-            )
-            config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
-            tuner = (
-                tune.Tuner(
-                    resources,
-                    param_space={**config, "spec": tune.grid_search([asdict(spec) for spec in todo])},
-                    tune_config=tune.TuneConfig(
-                        max_concurrent_trials=workers,
-                        trial_name_creator=_trial_name,
-                        trial_dirname_creator=_trial_dirname,
-                    ),
-                    run_config=tune.RunConfig(
-                        name=name,
-                        storage_path=storage,
-                        verbose=0,
-                        failure_config=tune.FailureConfig(max_failures=max_failures),
-                        checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
-                        callbacks=[progress_callback(results, experiment, len(todo))],
-                    ),
-                )
-                if todo
-                else None
-            )
-            if tuner is not None:
-                sign_owner(path)
-        if tuner is not None:
-            if on_tuner is not None:
-                on_tuner(tuner)
-            grid = tuner.fit()
-            for index in range(len(grid)):
-                outcome = grid[index]
-                if outcome.checkpoint is not None:
-                    copy_result(outcome.checkpoint, results, experiment)
-                if outcome.error is not None and outcome.config:
-                    failed.append(spec_from_json(outcome.config["spec"]).run_name)
-            recover_results(path, results, experiment, specs)
+        config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
+        tuner = _open_tuner(
+            tune.with_resources(trainable, {"cpu": 1}),
+            config,
+            specs,
+            todo,
+            results,
+            storage=storage,
+            name=name,
+            workers=workers,
+            max_failures=max_failures,
+        )
+        failed = [] if tuner is None else _fit(tuner, on_tuner, results, experiment, specs, path)
     finally:
         if started:
             import ray
 
             ray.shutdown()
-    summary = sweep_summary(results, experiment, specs, name, settings)
-    summary["wall_seconds"] = time.perf_counter() - start
-    for trial in summary["trials"]:
-        if trial["status"] == "missing" and trial["run_name"] in failed:
-            trial["status"] = "failed"
-    unfinished = [t["run_name"] for t in summary["trials"] if t["status"] != "finished"]
-    write_json_atomically(results / experiment / "summary.json", summary)
+    return write_summary(results, experiment, specs, name, settings, failed, start)
+
+
+def _resolved_storage(storage: str | None) -> str:
+    """The Tune storage: ``runs/tune`` of the project by default; a local path made absolute, a URI as given."""
+    storage = storage or str((ROOT / "runs" / "tune").resolve())
+    if "://" not in storage:
+        storage = str(Path(storage).resolve())
+    return storage
+
+
+def _experiment_path(storage: str, name: str) -> str:
+    """Where the Tune experiment ``name`` lies under ``storage`` (a path or a URI)."""
+    return f"{storage.rstrip('/')}/{name}"
+
+
+def _open_tuner(
+    resources: Any,
+    config: Mapping[str, Any],
+    specs: Sequence[TrialSpec],
+    todo: Sequence[TrialSpec],
+    results: Path,
+    *,
+    storage: str,
+    name: str,
+    workers: int | None,
+    max_failures: int,
+) -> Any:
+    """The sweep's Tuner: its Tune experiment ``name`` under ``storage`` restored when there is one (the
+    result files of trials it finished recovered first), else a new one over ``todo`` signed as this user's,
+    else ``None`` (every trial already in ``results``)."""
+    from ray import tune
+
+    experiment, path = config["experiment"], _experiment_path(storage, name)
+    if tune.Tuner.can_restore(path):
+        print(f"resuming the sweep {path}", flush=True)
+        recover_results(path, results, experiment, specs)
+        return tune.Tuner.restore(path, trainable=resources, resume_unfinished=True, resume_errored=True)
     print(
-        f"{experiment}: {len(specs) - len(unfinished)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
-        + (f"; not finished: {unfinished} (failed: {sorted(set(failed) & set(unfinished))})" if unfinished else "")
-        + f"\nsummary: {results / experiment / 'summary.json'}"
+        f"{experiment}: {len(specs)} trials, {len(specs) - len(todo)} already in {results}; Tune experiment {path}",
+        flush=True,
     )
-    return summary
+    if not todo:
+        return None
+    tuner = _new_tuner(resources, config, todo, results, name, storage, workers, max_failures)
+    sign_owner(path)
+    return tuner
+
+
+def _new_tuner(
+    resources: Any,
+    config: Mapping[str, Any],
+    todo: Sequence[TrialSpec],
+    results: Path,
+    name: str,
+    storage: str,
+    workers: int | None,
+    max_failures: int,
+) -> Any:
+    """A new Tune experiment ``name`` under ``storage``: one trial of ``resources`` per spec of ``todo``, with
+    ``config`` shared by all, at most ``workers`` at once, each restarted up to ``max_failures`` times."""
+    from ray import tune
+
+    return tune.Tuner(
+        resources,
+        param_space={**config, "spec": tune.grid_search([asdict(spec) for spec in todo])},
+        tune_config=tune.TuneConfig(
+            max_concurrent_trials=workers,
+            trial_name_creator=_trial_name,
+            trial_dirname_creator=_trial_dirname,
+        ),
+        run_config=tune.RunConfig(
+            name=name,
+            storage_path=storage,
+            verbose=0,
+            failure_config=tune.FailureConfig(max_failures=max_failures),
+            checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+            callbacks=[progress_callback(results, config["experiment"], len(todo))],
+        ),
+    )
+
+
+def _fit(
+    tuner: Any,
+    on_tuner: Callable[[Any], None] | None,
+    results: Path,
+    experiment: str,
+    specs: Sequence[TrialSpec],
+    path: str,
+) -> list[str]:
+    """Run the Tuner's trials (``on_tuner`` sees it first); copy each finished trial's result file to
+    ``results``, then any that only the Tune experiment at ``path`` still holds.
+
+    :return: the run names of the trials Tune gave up on.
+    """
+    if on_tuner is not None:
+        on_tuner(tuner)
+    failed: list[str] = []
+    grid = tuner.fit()
+    for index in range(len(grid)):
+        outcome = grid[index]
+        if outcome.checkpoint is not None:
+            copy_result(outcome.checkpoint, results, experiment)
+        if outcome.error is not None and outcome.config:
+            failed.append(spec_from_json(outcome.config["spec"]).run_name)
+    recover_results(path, results, experiment, specs)
+    return failed
 
 
 def _trial_name(trial: Any) -> str:

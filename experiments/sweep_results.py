@@ -2,7 +2,8 @@
 
 ``<results>/<experiment>/<label>/seed_<s>/result.json`` per trial (:func:`result_path`); a file there of
 another trial (other scenario or hyperparameters under the same label) is never replaced silently
-(:func:`other_trials`); ``<results>/<experiment>/summary.json`` is :func:`sweep_summary`'s. Every file is
+(:func:`other_trials`, :func:`other_trials_error`); ``<results>/<experiment>/summary.json`` is
+:func:`sweep_summary`'s (:func:`write_summary` writes and prints it). Every file is
 read through :mod:`experiments.result_files`: a damaged one at a trial's path counts as not there (the trial
 runs again and replaces it, with a warning), and the summary's statistics leave out each file that fails its
 checks, listing it under ``skipped_result_files``.
@@ -11,12 +12,13 @@ checks, listing it under ``skipped_result_files``.
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from experiments.result_files import RESULT, OlderFormatError, ResultFileError, load_experiment, read_result, warn
-from experiments.trial import TrialSpec, git_commit, same_trial
+from experiments.trial import TrialSpec, git_commit, same_trial, write_json_atomically
 
 #: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
@@ -103,6 +105,17 @@ def other_trials(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> 
     return scan_trials(results, experiment, specs)[1]
 
 
+def other_trials_error(others: Sequence[Path]) -> SystemExit:
+    """What stops a sweep that found result files of other trials at its paths (:func:`scan_trials`), the first
+    five listed."""
+    listed = "\n  ".join(str(path) for path in others[:5]) + ("\n  ..." if len(others) > 5 else "")
+    return SystemExit(
+        f"{len(others)} result file(s) at this sweep's paths are of other trials (another scenario or other "
+        f"hyperparameters under the same label):\n  {listed}\nkeep them with --name <folder> or --results "
+        "<root>, or retrain and replace them with --replace"
+    )
+
+
 def _is_result_of(result: Mapping[str, Any] | None, spec: TrialSpec) -> bool:
     return result is not None and same_trial(result, spec)
 
@@ -178,3 +191,29 @@ def sweep_summary(
         ],
         "statistics": summarise_results(experiment, loaded.results),
     }
+
+
+def write_summary(
+    results: Path,
+    experiment: str,
+    specs: Sequence[TrialSpec],
+    tune_experiment: str,
+    settings: Mapping[str, Any] | None,
+    failed: Sequence[str],
+    start: float,
+) -> dict[str, Any]:
+    """Write and print the sweep's summary (:func:`sweep_summary`, its wall time since
+    ``start``, and the status ``failed`` for a missing trial Tune gave up on); return it."""
+    summary = sweep_summary(results, experiment, specs, tune_experiment, settings)
+    summary["wall_seconds"] = time.perf_counter() - start
+    for trial in summary["trials"]:
+        if trial["status"] == "missing" and trial["run_name"] in failed:
+            trial["status"] = "failed"
+    unfinished = [t["run_name"] for t in summary["trials"] if t["status"] != "finished"]
+    write_json_atomically(results / experiment / "summary.json", summary)
+    print(
+        f"{experiment}: {len(specs) - len(unfinished)}/{len(specs)} trials finished in {summary['wall_seconds']:.0f} s"
+        + (f"; not finished: {unfinished} (failed: {sorted(set(failed) & set(unfinished))})" if unfinished else "")
+        + f"\nsummary: {results / experiment / 'summary.json'}"
+    )
+    return summary

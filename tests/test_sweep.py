@@ -26,7 +26,7 @@ from typing import Any
 import pytest
 from result_fixtures import write_experiment
 
-from experiments import sweep, sweep_results
+from experiments import sweep, sweep_results, sweep_trainable
 from experiments.result_files import read_result
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
@@ -128,8 +128,8 @@ def test_sweep_paths_names_and_defaults() -> None:
     expected = Path("r/convergence/hmcd/seed_1/result.json")
     assert sweep_results.result_path(Path("r"), "convergence", specs[1]) == expected
     assert sweep.spec_from_json(json.loads(json.dumps(vars(specs[0]) | {}))) == specs[0]
-    assert sweep.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
-    assert sweep.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
+    assert sweep_trainable.default_checkpoint_every(specs[0]) == 40  # a tenth, on episode boundaries (horizon 20)
+    assert sweep_trainable.default_checkpoint_every(TrialSpec("hmcd", 0, 6000)) == 600
     with pytest.raises(SystemExit, match="not a multiple >= 0 of the horizon 20"):
         sweep.run_sweep("convergence", specs, checkpoint_every=30)
 
@@ -179,9 +179,9 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     references = EXPERIMENTS["convergence"].specs([0, 1, 2], 1000, eval_episodes=4, algos=["random"])
     write_experiment(tmp_path, "convergence", truth, seeds=(0, 1, 2), algos=["random"])
     learners_settings, references_settings = {"argv": ["convergence", "--algos", "hmcd"]}, {"argv": ["random"]}
-    first = sweep.sweep_summary(tmp_path, "convergence", references[:1], "tune/a", learners_settings)
+    first = sweep_results.sweep_summary(tmp_path, "convergence", references[:1], "tune/a", learners_settings)
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(first))
-    summary = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", references_settings)
+    summary = sweep_results.sweep_summary(tmp_path, "convergence", references, "tune/b", references_settings)
     assert [t["label"] for t in summary["trials"]] == ["random"] * 3  # this command's trials ...
     assert summary["result_files"] == 6 and set(summary["statistics"]) == {"hmcd", "random"}  # ... the folder's
     assert summary["statistics"]["hmcd"]["episode_reward"]["mean"] == pytest.approx(300.0, rel=0.05)
@@ -189,31 +189,31 @@ def test_the_summary_of_the_last_command_covers_every_result_file_of_the_folder(
     # the learners' command run again elsewhere (other workers and storage) replaces its first entry
     elsewhere = {"argv": ["convergence", "--workers", "2", "--algos", "hmcd", "--storage=/scratch/tune", "--replace"]}
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(summary))
-    rerun = sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", elsewhere)
+    rerun = sweep_results.sweep_summary(tmp_path, "convergence", references, "tune/b", elsewhere)
     portable = {"argv": [word for word in elsewhere["argv"] if not word.startswith("--storage=/")]}  # machine-local
     assert rerun["commands"] == [references_settings, portable]
     elsewhere = portable
     other_seeds = {"argv": ["convergence", "--algos", "hmcd", "--seeds", "3"], "seeds": [3]}
     (tmp_path / "convergence" / "summary.json").write_text(json.dumps(rerun))
-    assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/b", other_seeds)["commands"] == [
+    assert sweep_results.sweep_summary(tmp_path, "convergence", references, "tune/b", other_seeds)["commands"] == [
         references_settings,
         elsewhere,
         other_seeds,
     ]
     (tmp_path / "convergence" / "summary.json").write_text("{half-written")  # an unreadable summary
-    assert sweep.sweep_summary(tmp_path, "convergence", references, "tune/c", {})["commands"] == [{}]
+    assert sweep_results.sweep_summary(tmp_path, "convergence", references, "tune/c", {})["commands"] == [{}]
 
 
 def test_the_wandb_run_is_named_after_algorithm_value_and_seed(tmp_path: Path) -> None:
     spec = EXPERIMENTS["uav_count"].specs([2], 100, algos=["hmcd"], values=[8])[0]
     config = {"experiment": "uav_count", "wandb_project": "hmcd-sweeps"}
-    run = sweep._start_wandb(spec, config, tmp_path)  # offline (WANDB_MODE): nothing leaves the machine
+    run = sweep_trainable._start_wandb(spec, config, tmp_path)  # offline (WANDB_MODE): nothing leaves the machine
     try:
         assert (run.name, run.group, run.project) == ("hmcd_N_M=8_seed2", "uav_count", "hmcd-sweeps")
         assert run.config["label"] == "hmcd_N_M=8" and run.config["env_kwargs"] == {"n_uavs": 8}
     finally:
         run.finish()
-    again = sweep._start_wandb(spec, config, tmp_path)  # a restarted trial resumes the same run id
+    again = sweep_trainable._start_wandb(spec, config, tmp_path)  # a restarted trial resumes the same run id
     again.finish()
     assert again.id == run.id and len(list((tmp_path / "wandb").glob(f"offline-run-*-{run.id}"))) >= 1
 
