@@ -37,8 +37,8 @@ import numpy as np
 import star_ris_uvaa
 from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate
+from experiments.provenance import git_commit, write_json_atomically
 from experiments.references import RESULTS, SCENARIOS
-from experiments.trial import git_commit, write_json_atomically
 from star_ris_uvaa.config import ScenarioConfig
 from star_ris_uvaa.scripted_family import BestScriptedPolicy, FormationMemory
 

@@ -39,7 +39,7 @@ import numpy as np
 import star_ris_uvaa
 from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate, summarise
-from experiments.trial import git_commit, write_json_atomically
+from experiments.provenance import git_commit, write_json_atomically
 from sb3_hmcd.callbacks import EpisodeMetrics
 from star_ris_uvaa.oracle import ORACLE_KINDS, SlotOracle
 from star_ris_uvaa.scripted import make_scripted_policy

@@ -17,8 +17,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from experiments.provenance import git_commit, write_json_atomically
 from experiments.result_files import RESULT, OlderFormatError, ResultFileError, load_experiment, read_result, warn
-from experiments.trial import TrialSpec, git_commit, same_trial, write_json_atomically
+from experiments.trial import TrialSpec, same_trial
 
 #: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.

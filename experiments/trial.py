@@ -24,8 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -43,6 +41,7 @@ from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
+from experiments.provenance import git_commit
 from experiments.result_store import RESULT, write_result
 from experiments.trial_callbacks import EPISODE_KEYS, EvaluationCurveCallback, WholeBudgetProgress, episode_rows
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
@@ -160,46 +159,6 @@ def same_trial(result: Mapping[str, Any], spec: TrialSpec) -> bool:
     return recorded_scenario(result) == resolved_scenario(spec.env_kwargs)
 
 
-#: Paths whose changes do not make the code version dirty: what the sweep and the report write.
-GENERATED_PATHS = ("results", "docs/results.md", "docs/figures")
-
-
-def git_commit(root: Path | None = None) -> str:
-    """The repository's commit (with ``+dirty`` when tracked or new files outside :data:`GENERATED_PATHS`
-    differ from it), or ``unknown``.
-
-    :param root: the repository (default: this project's).
-    """
-    root = root or Path(__file__).resolve().parent.parent
-    excluded = [f":(exclude){path}" for path in GENERATED_PATHS]
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--", ".", *excluded], cwd=root, capture_output=True, text=True, check=True
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return commit.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-
-
-def write_json_atomically(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON to ``path`` through a temporary file, fsync and rename (never half-written)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(data, stream, separators=(",", ":"), default=str)  # compact: result files are committed
-            stream.flush()
-            os.fsync(stream.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp's 0600 would make result files private
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 def build_policy(spec: TrialSpec) -> Any:
     """The model (or scripted policy) of a trial, untrained, on a monitored env."""
     env = make_env(spec.env_kwargs)
@@ -276,58 +235,19 @@ def run_trial(
         raise ValueError(f"checkpoint_every={checkpoint_every} must be a multiple of the episode length {horizon}")
     seeds = eval_seeds(spec.eval_episodes, spec.eval_seed_start)
     env_kwargs = dict(spec.env_kwargs)
-    metrics = DomainMetricsCallback(keep_history=True)
+    metrics, curve = _progress_callbacks(spec, env_kwargs, seeds, report)
+    model, earlier_seconds, resumed_at = _model_to_train(spec, checkpoint_every, checkpoint_dir, metrics, curve)
 
-    def on_point(point: dict[str, float]) -> None:
-        if report is not None:
-            report(progress_metrics(spec, int(point["timesteps"]), metrics.history, curve.points), None)
+    def elapsed() -> float:
+        """Seconds this trial has run, those before a resume included."""
+        return earlier_seconds + time.perf_counter() - start
 
-    curve = EvaluationCurveCallback(
-        lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every, on_point
-    )
-    earlier_seconds, resumed_at = 0.0, []
-    found = checkpoint_folder(checkpoint_dir) if checkpoint_every and spec.trained and checkpoint_dir else None
-    if found is not None:
-        model, extra = load_checkpoint(found, algorithm_class(spec.algo))
-        if extra["spec"] != asdict(spec):
-            raise ValueError(f"{found} holds a checkpoint of {extra['spec']}, not of {asdict(spec)}")
-        metrics.history, curve.points = extra["history"], extra["curve"]
-        earlier_seconds, resumed_at = extra["train_seconds"], [*extra["resumed_at"], model.num_timesteps]
-    else:
-        model = build_policy(spec)
     if tensorboard_log is not None:
         model.tensorboard_log = str(tensorboard_log)
     if spec.trained and spec.timesteps > 0:
-        every = checkpoint_every or spec.timesteps
-        callbacks = CallbackList([metrics, curve, WholeBudgetProgress(spec.timesteps)])
-        with tempfile.TemporaryDirectory(prefix="trial-checkpoint-") as scratch:
-            folder = checkpoint_dir or Path(scratch) / "checkpoint"
-            while model.num_timesteps < spec.timesteps:
-                stop = min((model.num_timesteps // every + 1) * every, spec.timesteps)
-                model.learn(
-                    stop - model.num_timesteps,
-                    callback=callbacks,
-                    tb_log_name=spec.run_name,
-                    reset_num_timesteps=model.num_timesteps == 0,
-                )
-                if checkpoint_every and model.num_timesteps < spec.timesteps:
-                    seconds = earlier_seconds + time.perf_counter() - start
-                    extra = {
-                        "spec": asdict(spec),
-                        "history": metrics.history,
-                        "curve": curve.points,
-                        "train_seconds": seconds,
-                        "resumed_at": resumed_at,
-                    }
-                    save_checkpoint(folder, model, extra)
-                    if report is not None:
-                        report(progress_metrics(spec, model.num_timesteps, metrics.history, curve.points), folder)
-    train_seconds = earlier_seconds + time.perf_counter() - start
-    with tempfile.TemporaryDirectory(prefix="trial-episodes-") as recorded:
-        evaluated = evaluate(model, env_kwargs, seeds, record_folder=Path(recorded))
-        first = evaluated[0]
-        excitation = load_episode(first["episode_file"]).excitation
-    episodes = episode_rows(evaluated)
+        _train(spec, model, metrics, curve, checkpoint_every, checkpoint_dir, report, elapsed, resumed_at)
+    train_seconds = elapsed()
+    episodes, tracks = _final_evaluation(model, env_kwargs, seeds)
     result = {
         "spec": asdict(spec),
         "label": spec.label,
@@ -336,17 +256,10 @@ def run_trial(
         "episodes": episodes,
         "summary": {key: float(np.mean([row[key] for row in episodes])) for key in EPISODE_KEYS},
         "curve": curve.points,
-        # The first evaluation episode's tracks (m, to the centimetre), for trajectory figures without retraining,
-        # and the excitation weights I_m flown in each slot, (slots, N), to the thousandth.
-        "tracks": {
-            "seed": int(first["seed"]),
-            "uav_positions": np.round(first["uav_positions"], 2).tolist(),
-            "user_positions": np.round(first["user_positions"], 2).tolist(),
-            "excitation": np.round(excitation, 3).tolist(),
-        },
+        "tracks": tracks,
         "history": metrics.history,
         "train_seconds": train_seconds,
-        "total_seconds": earlier_seconds + time.perf_counter() - start,
+        "total_seconds": elapsed(),
         "commit": git_commit(),
         "env_id": star_ris_uvaa.ENV_ID,
         "checkpoint_every": checkpoint_every,
@@ -357,6 +270,106 @@ def run_trial(
         if save_model and spec.trained:
             model.save(out / "model.zip")
     return result
+
+
+def _progress_callbacks(
+    spec: TrialSpec, env_kwargs: dict[str, Any], seeds: Sequence[int], report: Report | None
+) -> tuple[DomainMetricsCallback, EvaluationCurveCallback]:
+    """The callbacks that record a trial's training episodes and its learning curve (the first
+    :data:`CURVE_EPISODES` evaluation seeds every ``eval_every`` slots), calling ``report`` after each point."""
+    metrics = DomainMetricsCallback(keep_history=True)
+
+    def on_point(point: dict[str, float]) -> None:
+        if report is not None:
+            report(progress_metrics(spec, int(point["timesteps"]), metrics.history, curve.points), None)
+
+    curve = EvaluationCurveCallback(
+        lambda m: evaluate(m, env_kwargs, seeds[:CURVE_EPISODES]), spec.eval_every, on_point
+    )
+    return metrics, curve
+
+
+def _model_to_train(
+    spec: TrialSpec,
+    checkpoint_every: int,
+    checkpoint_dir: Path | None,
+    metrics: DomainMetricsCallback,
+    curve: EvaluationCurveCallback,
+) -> tuple[Any, float, list[int]]:
+    """The trial's model, resumed from a checkpoint of this trial in ``checkpoint_dir`` (its history and curve
+    points put back into ``metrics`` and ``curve``) or new (:func:`build_policy`).
+
+    :return: the model, the training seconds before this run and the slot counts it was resumed from.
+    :raises ValueError: when the checkpoint is of another trial.
+    """
+    found = checkpoint_folder(checkpoint_dir) if checkpoint_every and spec.trained and checkpoint_dir else None
+    if found is None:
+        return build_policy(spec), 0.0, []
+    model, extra = load_checkpoint(found, algorithm_class(spec.algo))
+    if extra["spec"] != asdict(spec):
+        raise ValueError(f"{found} holds a checkpoint of {extra['spec']}, not of {asdict(spec)}")
+    metrics.history, curve.points = extra["history"], extra["curve"]
+    return model, extra["train_seconds"], [*extra["resumed_at"], model.num_timesteps]
+
+
+def _train(
+    spec: TrialSpec,
+    model: Any,
+    metrics: DomainMetricsCallback,
+    curve: EvaluationCurveCallback,
+    checkpoint_every: int,
+    checkpoint_dir: Path | None,
+    report: Report | None,
+    elapsed: Callable[[], float],
+    resumed_at: list[int],
+) -> None:
+    """Train ``model`` up to the trial's budget: SB3 ``learn`` calls of ``checkpoint_every`` slots (one call
+    when 0), each but the last followed by a checkpoint in ``checkpoint_dir`` (default: a temporary folder)
+    holding the history, curve, training seconds so far (``elapsed()``) and ``resumed_at``, then ``report``."""
+    every = checkpoint_every or spec.timesteps
+    callbacks = CallbackList([metrics, curve, WholeBudgetProgress(spec.timesteps)])
+    with tempfile.TemporaryDirectory(prefix="trial-checkpoint-") as scratch:
+        folder = checkpoint_dir or Path(scratch) / "checkpoint"
+        while model.num_timesteps < spec.timesteps:
+            stop = min((model.num_timesteps // every + 1) * every, spec.timesteps)
+            model.learn(
+                stop - model.num_timesteps,
+                callback=callbacks,
+                tb_log_name=spec.run_name,
+                reset_num_timesteps=model.num_timesteps == 0,
+            )
+            if checkpoint_every and model.num_timesteps < spec.timesteps:
+                extra = {
+                    "spec": asdict(spec),
+                    "history": metrics.history,
+                    "curve": curve.points,
+                    "train_seconds": elapsed(),
+                    "resumed_at": resumed_at,
+                }
+                save_checkpoint(folder, model, extra)
+                if report is not None:
+                    report(progress_metrics(spec, model.num_timesteps, metrics.history, curve.points), folder)
+
+
+def _final_evaluation(
+    model: Any, env_kwargs: dict[str, Any], seeds: Sequence[int]
+) -> tuple[list[dict[str, float]], dict[str, Any]]:
+    """The deterministic policy on every evaluation seed: one row per episode (:func:`episode_rows`) and the
+    first episode's tracks."""
+    with tempfile.TemporaryDirectory(prefix="trial-episodes-") as recorded:
+        evaluated = evaluate(model, env_kwargs, seeds, record_folder=Path(recorded))
+        first = evaluated[0]
+        excitation = load_episode(first["episode_file"]).excitation
+    episodes = episode_rows(evaluated)
+    # The first evaluation episode's tracks (m, to the centimetre), for trajectory figures without retraining,
+    # and the excitation weights I_m flown in each slot, (slots, N), to the thousandth.
+    tracks = {
+        "seed": int(first["seed"]),
+        "uav_positions": np.round(first["uav_positions"], 2).tolist(),
+        "user_positions": np.round(first["user_positions"], 2).tolist(),
+        "excitation": np.round(excitation, 3).tolist(),
+    }
+    return episodes, tracks
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
