@@ -99,7 +99,8 @@ def read_episodes(path: Path) -> dict[str, list[float]]:
     return {key: [float(row[key]) for row in rows] for key in (rows[0] if rows else {})}
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m experiments.main_job`` (the module's usage line)."""
     parser = argparse.ArgumentParser(
         description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -116,7 +117,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help="'paper': the paper's modelling and learner choices as written (docs/modelling.md)",
     )
     parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Train HMCD, evaluate it beside RandomAgent and the scripted references, draw the two figures.
+
+    :param argv: the command line (default ``sys.argv[1:]``), see :func:`build_parser`.
+    :return: what ``results.json`` holds: the settings, the run folder, the evaluation seeds, each policy's
+        summary and HMCD's paired differences to the others.
+    """
+    args = build_parser().parse_args(argv)
     env_id = PRESET_ENV_IDS[args.preset]
     env_kwargs = {**star_ris_uvaa.preset_scenario(args.preset), **parse_overrides(args.overrides)}
     out: Path = args.out
@@ -130,52 +141,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     seeds = eval_seeds(args.eval_episodes)
     hmcd = HMCD.load(run / f"{env_id}.zip", device="cpu")
-    reference_env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
-    policies: dict[str, Any] = {
-        "HMCD": hmcd,
-        "RandomAgent": RandomAgent("MlpPolicy", reference_env, seed=args.seed),
-        "hover": make_scripted_policy("hover", reference_env),
-        "toward_ris": make_scripted_policy("toward_ris", reference_env),
-        "best_scripted": make_scripted_policy("best_scripted", reference_env),
-    }
+    policies = _policies(hmcd, gym.make(star_ris_uvaa.ENV_ID, **env_kwargs), args.seed)
     results = {name: evaluate(policy, env_kwargs, seeds) for name, policy in policies.items()}
     summaries = {name: summarise(episodes) for name, episodes in results.items()}
     print(format_table(summaries, len(seeds)))
-    differences = {name: paired_difference(results["HMCD"], episodes) for name, episodes in results.items()}
-    del differences["HMCD"]
-    for name, difference in differences.items():
-        print(
-            f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
-            f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by evaluation episode)"
-        )
-    print(
-        f"These CIs cover this one trained model's {len(seeds)} evaluation episodes, not another training run; "
-        "a claim about HMCD needs several training seeds (python -m experiments.sweep convergence)."
-    )
-
-    env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
-    config = env.config  # type: ignore[attr-defined]
-    curve_path = out / "learning_curve.png"
-    evaluations = np.load(run / "evaluations.npz")
-    plot_learning_curve(
-        read_episodes(run / "episodes.csv"),
-        curve_path,
-        evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
-        baselines={
-            f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
-            for name in ("RandomAgent", "hover", "toward_ris", "best_scripted")
-        },
-        title=f"HMCD, {args.timesteps} training slots (seed {args.seed})",
-    )
-    trajectory_path = plot_trajectories(
-        {name: episodes[0]["uav_positions"] for name, episodes in results.items()},
-        out / "trajectories.png",
-        area_x=config.uav_area_x_m,
-        area_y=config.uav_area_y_m,
-        ris_xy=tuple(config.ris_center_m[:2]),
-        users={name: episodes[0]["user_positions"] for name, episodes in results.items()},
-        title=f"Top view, evaluation episode seed {seeds[0]}",
-    )
+    differences = _hmcd_differences(results, len(seeds))
+    curve_path, trajectory_path = _figures(run, out, env_kwargs, results, summaries, args.timesteps, args.seed, seeds)
     report = {
         "timesteps": args.timesteps,
         "seed": args.seed,
@@ -190,6 +161,76 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"learning curve:  {curve_path}\ntrajectories:    {trajectory_path}\nresults:         {out / 'results.json'}")
     print(f"model and logs:  {run}\ntensorboard:     tensorboard --logdir {out / 'tensorboard'}")
     return report
+
+
+def _policies(hmcd: HMCD, reference_env: gym.Env, seed: int) -> dict[str, Any]:
+    """The policies the main job compares, in its table's order: the trained HMCD, RandomAgent (``seed``) and
+    the scripted references on ``reference_env``."""
+    return {
+        "HMCD": hmcd,
+        "RandomAgent": RandomAgent("MlpPolicy", reference_env, seed=seed),
+        "hover": make_scripted_policy("hover", reference_env),
+        "toward_ris": make_scripted_policy("toward_ris", reference_env),
+        "best_scripted": make_scripted_policy("best_scripted", reference_env),
+    }
+
+
+def _hmcd_differences(results: dict[str, list[dict[str, Any]]], n_episodes: int) -> dict[str, dict[str, float]]:
+    """HMCD's episode reward minus each other policy's, paired by evaluation episode, printed with what the
+    CIs cover (the ``n_episodes`` evaluation episodes of one trained model)."""
+    differences = {name: paired_difference(results["HMCD"], episodes) for name, episodes in results.items()}
+    del differences["HMCD"]
+    for name, difference in differences.items():
+        print(
+            f"HMCD - {name:<12} episode reward {difference['mean']:+9.2f}  "
+            f"95% CI [{difference['low']:+.2f}, {difference['high']:+.2f}] (paired by evaluation episode)"
+        )
+    print(
+        f"These CIs cover this one trained model's {n_episodes} evaluation episodes, not another training run; "
+        "a claim about HMCD needs several training seeds (python -m experiments.sweep convergence)."
+    )
+    return differences
+
+
+def _figures(
+    run: Path,
+    out: Path,
+    env_kwargs: dict[str, Any],
+    results: dict[str, list[dict[str, Any]]],
+    summaries: dict[str, Any],
+    timesteps: int,
+    seed: int,
+    seeds: list[int],
+) -> tuple[Path, Path]:
+    """Draw the learning curve (training episodes and evaluations of ``run``, the other policies' evaluation
+    means as baselines) and the top view of the first evaluation episode of every policy, under ``out``.
+
+    :return: the two PNGs' paths.
+    """
+    env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs).unwrapped
+    config = env.config  # type: ignore[attr-defined]
+    curve_path = out / "learning_curve.png"
+    evaluations = np.load(run / "evaluations.npz")
+    plot_learning_curve(
+        read_episodes(run / "episodes.csv"),
+        curve_path,
+        evaluations={"timesteps": evaluations["timesteps"], "mean_reward": evaluations["results"].mean(axis=1)},
+        baselines={
+            f"{name} (evaluation)": {k: summaries[name][k]["mean"] for k in ("episode_reward", "rate_mbps")}
+            for name in ("RandomAgent", "hover", "toward_ris", "best_scripted")
+        },
+        title=f"HMCD, {timesteps} training slots (seed {seed})",
+    )
+    trajectory_path = plot_trajectories(
+        {name: episodes[0]["uav_positions"] for name, episodes in results.items()},
+        out / "trajectories.png",
+        area_x=config.uav_area_x_m,
+        area_y=config.uav_area_y_m,
+        ris_xy=tuple(config.ris_center_m[:2]),
+        users={name: episodes[0]["user_positions"] for name, episodes in results.items()},
+        title=f"Top view, evaluation episode seed {seeds[0]}",
+    )
+    return curve_path, trajectory_path
 
 
 if __name__ == "__main__":
