@@ -33,12 +33,9 @@ from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from . import zoo
-from .train import DEFAULT_ALGO, DEFAULT_ENV, patched_argv, read_options, with_env_package
+from .zoo_cli import DEFAULT_ALGO, DEFAULT_ENV, DEFAULT_LOG_FOLDER, patched_argv, read_options, with_env_package
 
 __all__ = ["DEFAULT_LOG_FOLDER", "check_model_fits_env", "main", "prepare_argv"]
-
-#: Where ``python -m sb3_hmcd.train`` saves runs by default (rl_zoo3's ``-f`` default).
-DEFAULT_LOG_FOLDER = "logs"
 
 
 def prepare_argv(argv: Sequence[str]) -> list[str]:

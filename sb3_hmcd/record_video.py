@@ -20,15 +20,14 @@ import sys
 from collections.abc import Sequence
 
 from . import zoo
-from .enjoy import DEFAULT_LOG_FOLDER
-from .train import DEFAULT_ALGO, DEFAULT_ENV, ENV_PACKAGE, patched_argv, read_options
+from .zoo_cli import DEFAULT_ALGO, DEFAULT_ENV, DEFAULT_LOG_FOLDER, ENV_PACKAGE, patched_argv, read_options
 
 __all__ = ["main", "prepare_argv"]
 
 
 def prepare_argv(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     """rl_zoo3 ``record_video`` arguments for ``argv`` (defaults first, so the user's flags win) without
-    ``--gym-packages``, and the modules to import (:data:`~sb3_hmcd.train.ENV_PACKAGE` first)."""
+    ``--gym-packages``, and the modules to import (:data:`~sb3_hmcd.zoo_cli.ENV_PACKAGE` first)."""
     args = list(argv)
     known = read_options(args, (("--gym-packages",), {"nargs": "+", "default": []}))
     packages = [ENV_PACKAGE, *(p for p in known.gym_packages if p != ENV_PACKAGE)]

@@ -25,15 +25,15 @@ Example: ``python -m sb3_hmcd.train --algo hmcd -n 2000 -P --env-kwargs n_uavs:2
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import netrc
 import os
 import sys
-from collections.abc import Iterator, MutableMapping, Sequence
+from collections.abc import MutableMapping, Sequence
 from pathlib import Path
 
 from . import checkpoints, zoo
+from .zoo_cli import DEFAULT_ALGO, DEFAULT_ENV, ENV_PACKAGE, patched_argv, read_options, with_env_package
 
 __all__ = [
     "CONFIG_DIR",
@@ -47,43 +47,11 @@ __all__ = [
     "wandb_offline_by_default",
 ]
 
-#: Module that registers the environment (passed to rl_zoo3 as ``--gym-packages``; never imported here).
-ENV_PACKAGE = "star_ris_uvaa"
-DEFAULT_ENV = "StarRisUvaa-v0"
-DEFAULT_ALGO = "hmcd"
 #: The rl-zoo configs with the paper's hyperparameters: the repository's ``zoo_configs/``, reached through the
 #: package's ``zoo_configs`` link (in a clone or an editable install) or its copy in a wheel.
 CONFIG_DIR = Path(__file__).resolve().parent / "zoo_configs"
 #: This launcher's flag (not rl_zoo3's): ``-i`` may continue without a (matching) replay buffer.
 RESUME_WITHOUT_BUFFER = "--resume-without-buffer"
-
-
-def read_options(argv: Sequence[str], *specs: tuple[tuple[str, ...], dict]) -> argparse.Namespace:
-    """Read a few options of ``argv`` the way rl_zoo3's parser will, ignoring the others."""
-    parser = argparse.ArgumentParser(add_help=False)
-    for flags, kwargs in specs:
-        parser.add_argument(*flags, **kwargs)
-    known, _ = parser.parse_known_args(list(argv))
-    return known
-
-
-@contextlib.contextmanager
-def patched_argv(argv: Sequence[str]) -> Iterator[None]:
-    """Run rl_zoo3's ``argparse``-based entry points on ``argv`` (restores ``sys.argv``)."""
-    saved = sys.argv
-    sys.argv = list(argv)
-    try:
-        yield
-    finally:
-        sys.argv = saved
-
-
-def with_env_package(argv: list[str], known_packages: list[str] | None) -> list[str]:
-    """``argv`` whose (last) ``--gym-packages`` list contains :data:`ENV_PACKAGE`."""
-    packages = list(known_packages or [])
-    if ENV_PACKAGE in packages:
-        return argv
-    return [*argv, "--gym-packages", ENV_PACKAGE, *packages]
 
 
 def prepare_argv(argv: Sequence[str]) -> list[str]:
