@@ -80,6 +80,8 @@ _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {
 _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
 #: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
+#: zoo_configs/hmcd.yml's learner choices, spelled out.
+_HMCD_TODAY = {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
 #: variant spelling out the action frame, hidden sizes, eq. 29's ramp and eq. 23's clamp so that it does not
 #: depend on the defaults.
@@ -134,6 +136,10 @@ _LEARNING_AB: dict[str, Variant] = {
         _HOLD,
         {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True},
     ),
+    # run with --timesteps 20000: today's hmcd.yml on the default scenario, and the same with each UAV's phase
+    # toward the users relative to the array's in its observation block (observe_phases)
+    "hmcd_20k": ("hmcd", _HOLD, _HMCD_TODAY),
+    "hmcd_phases_20k": ("hmcd", {**_HOLD, "observe_phases": True}, _HMCD_TODAY),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),

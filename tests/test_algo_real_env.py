@@ -111,3 +111,16 @@ def test_a_warmup_policy_flies_the_warmup_then_the_learner_acts(small_scenario: 
 def test_bad_warmup_arguments_raise(small_scenario: dict[str, Any], kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         HMCD("MlpPolicy", make_env(small_scenario), **SMALL, **kwargs)
+
+
+@pytest.mark.parametrize("cls", [HMCD, SAL], ids=["hmcd", "sal"])
+def test_learners_split_the_observation_with_phase_features(cls: type, small_scenario: dict[str, Any]) -> None:
+    """``observe_phases``: 7 values per UAV block; SAL's local actors see their own block and the users."""
+    env = make_env({**small_scenario, "observe_phases": True})
+    model = cls("MlpPolicy", env, seed=0, **SMALL)
+    model.learn(40)
+    assert model.observation_layout == {"per_agent": 7, "shared": 4}
+    n_uavs = small_scenario["n_uavs"]
+    assert model.observation_space.shape == (7 * n_uavs + 4,)
+    action, _ = model.predict(env.reset(seed=1)[0], deterministic=True)
+    assert env.action_space.contains(action.astype(np.float32))

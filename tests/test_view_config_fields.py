@@ -38,6 +38,7 @@ OTHER_VALUES: dict[str, Any] = {
     "separation_constraint": "penalty",
     "steering": "none",
     "array_model": "exact",
+    "observe_phases": True,
     "ris_rows": 3,
     "ris_cols": 4,
     "ris_center_m": (1500.0, 1500.0, 25.0),
@@ -107,6 +108,7 @@ VIEW_FIELDS = (
     "min_horizontal_speed_mps",
     "max_horizontal_speed_mps",
     "max_vertical_speed_mps",
+    "observe_phases",
 )
 
 #: Two actions of every UAV as fractions of its action box (one with a zero Cartesian velocity).

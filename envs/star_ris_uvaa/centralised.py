@@ -25,7 +25,8 @@ clipped to the box), ``separation_held`` (``(N,)`` bool: a move refused by ``sep
 ``uav_positions``, ``user_positions``, ``slot``.
 
 ## Learner-facing attributes
-``n_agents``, ``agent_action_dim`` (4), ``observation_layout`` (``{"per_agent": 3, "shared": 4}``),
+``n_agents``, ``agent_action_dim`` (4), ``observation_layout`` (``{"per_agent": 3, "shared": 4}``; 7 per agent
+with ``observe_phases``),
 ``velocity_guidance`` (horizontal speed index, bounds, ``v_me`` and ``sigma_b`` for eq. 29).
 
 ## Rendering
@@ -95,7 +96,7 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
         self._simulator = self.parallel_env.simulator
         n = self.config.n_uavs
         self.n_agents = n
-        self.observation_layout = {"per_agent": 3, "shared": 4}
+        self.observation_layout = {"per_agent": 7 if self.config.observe_phases else 3, "shared": 4}
         self.observation_space = self.parallel_env.observation_space("uav_0")
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
         self._scene = SceneView(self.config, self._simulator, render_mode) if render_mode else None

@@ -77,6 +77,10 @@ class ScenarioConfig:
     # * the UVAA's radiation: eq. 3's far-field array factor ("far_field", the paper), or each UAV's own spherical
     # wave to the STAR-RIS and to each user, steering co-phased at the STAR-RIS ("exact"); docs/modelling.md sec. 3
     array_model: str = _f("far_field", "-", choices=ARRAY_MODELS)
+    # * what a UAV's block of the observation holds: its position (eq. 18 as written, False), or also the cosine
+    # and sine of its phase toward each user relative to the array's (Scenario.user_phase_offsets), the geometry
+    # that decides whether it adds to or cancels the array's field (True); docs/modelling.md sec. 8
+    observe_phases: bool = _f(False, "-", boolean=True)
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)

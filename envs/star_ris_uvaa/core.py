@@ -151,7 +151,7 @@ class UvaaSimulator:
         )
         n = config.n_uavs
         self.action_low, self.action_high = physical_action_bounds(config)
-        self.observation_size = 3 * n + 4
+        self.observation_size = (7 if config.observe_phases else 3) * n + 4
         scn = self.scenario
         self._obs_mid, self._obs_half = observation_scaling(scn)
         self.rng = np.random.default_rng()
@@ -220,10 +220,26 @@ class UvaaSimulator:
         raise ValueError("could not place the UAVs with min_separation_m inside the flight area; enlarge it")
 
     def observation(self) -> np.ndarray:
-        """Normalised global state of eq. 18, shape ``(3 N + 4,)``, float32 in ``[-1, 1]``."""
+        """Normalised global state of eq. 18, float32 in ``[-1, 1]``: shape ``(3 N + 4,)``, or ``(7 N + 4,)`` with
+        ``observe_phases`` (:meth:`with_phase_features`)."""
         assert self.users is not None
         raw = np.concatenate([self.positions.reshape(-1), self.users.positions.reshape(-1)])
-        return np.clip((raw - self._obs_mid) / self._obs_half, -1.0, 1.0).astype(np.float32)
+        return self.with_phase_features(np.clip((raw - self._obs_mid) / self._obs_half, -1.0, 1.0).astype(np.float32))
+
+    def with_phase_features(self, state: np.ndarray) -> np.ndarray:
+        """The observation of the current positions from eq. 18's normalised state ``(3 N + 4,)``: the state
+        itself, or with ``observe_phases`` each UAV's block ``(x, y, z, cos d_K, sin d_K, cos d_J, sin d_J)``
+        (``d``: :meth:`.Scenario.user_phase_offsets`) followed by the users' ``(4,)``, shape ``(7 N + 4,)``."""
+        if not self.config.observe_phases:
+            return state
+        assert self.users is not None
+        n = self.config.n_uavs
+        offsets = self.scenario.user_phase_offsets(self.positions, self.users.positions)
+        blocks = np.empty((n, 7), dtype=np.float32)
+        blocks[:, :3] = state[: 3 * n].reshape(n, 3)
+        blocks[:, 3::2] = np.cos(offsets).T
+        blocks[:, 4::2] = np.sin(offsets).T
+        return np.concatenate([blocks.reshape(-1), state[3 * n :]])
 
     def step(self, actions: np.ndarray) -> SlotResult:
         """Advance one slot.
@@ -383,4 +399,4 @@ class UvaaSimulator:
             user_positions=users.positions,
             slot=self.slot,
         )
-        return SlotResult(observation, rewards, self.slot >= config.horizon, info)
+        return SlotResult(self.with_phase_features(observation), rewards, self.slot >= config.horizon, info)

@@ -168,6 +168,28 @@ class Scenario:
         integral = array.normalising_integral_closed_form(excitations, uav_positions - centre, self.wavenumber)
         return UvaaLinks(excitations, af_users, uvaa_ris, integral, uvaa_dist, ris_dist, responses)
 
+    def user_phase_offsets(self, uav_positions: np.ndarray, user_positions: np.ndarray) -> np.ndarray:
+        """Each UAV's phase toward users K and J relative to the whole array's, at unit currents, under
+        ``config.array_model`` and ``config.steering`` (:func:`.physics.array.phase_offsets` of each UAV's term
+        of eq. 3's sum, or of the exact model's).
+
+        :param uav_positions: shape ``(N, 3)`` (m).
+        :param user_positions: ``(x, y)`` of the K and J users, shape ``(2, 2)`` (m), at ground level.
+        :return: shape ``(2, N)`` (rad), K's row first.
+        """
+        config, k = self.config, self.wavenumber
+        users = np.column_stack([user_positions, np.zeros(2)])
+        centre = uav_positions.mean(axis=0)
+        steer = config.steering == "ris"
+        if config.array_model == "exact":
+            psi = nearfield.exact_steering_phases(uav_positions, self.ris_center, centre, k) if steer else 0.0
+            terms = nearfield.path_terms(uav_positions, users, centre, k, config.path_loss_exponent_direct)
+            return array.phase_offsets(terms * np.exp(1j * psi))
+        relative = uav_positions - centre
+        directions, _ = displacement(centre, np.vstack([self.ris_center, users]))
+        psi = array.steering_phases(relative, directions[0], k) if steer else 0.0
+        return array.phase_offsets(np.exp(1j * (psi + k * (directions[1:] @ relative.T))))
+
     def ris_response(self, directions: np.ndarray) -> np.ndarray:
         """The STAR-RIS's UPA response (eqs. 5, 9) toward each of ``directions`` (unit vectors from the RIS,
         shape ``(D, 3)``): complex shape ``(D, N_S)``."""

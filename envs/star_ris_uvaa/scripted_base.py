@@ -42,15 +42,26 @@ class ScriptedPolicy:
     def _raw(self, observation: np.ndarray) -> np.ndarray:
         return self._obs_mid + np.asarray(observation, dtype=float) * self._obs_half
 
+    def _state(self, observation: np.ndarray) -> np.ndarray:
+        """Eq. 18's normalised state ``(..., 3 N + 4)`` of an observation (without the phase features of
+        ``observe_phases``)."""
+        observation = np.asarray(observation, dtype=float)
+        if not self.config.observe_phases:
+            return observation
+        n = self.n_uavs
+        blocks = observation[..., : 7 * n].reshape(*observation.shape[:-1], n, 7)[..., :3]
+        return np.concatenate([blocks.reshape(*observation.shape[:-1], 3 * n), observation[..., 7 * n :]], axis=-1)
+
     def uav_positions(self, observation: np.ndarray) -> np.ndarray:
-        """UAV positions ``(..., N, 3)`` (m) from normalised observations ``(..., 3 N + 4)``."""
-        raw = self._raw(observation)[..., : 3 * self.n_uavs]
+        """UAV positions ``(..., N, 3)`` (m) from observations ``(..., 3 N + 4)`` (``(..., 7 N + 4)`` with
+        ``observe_phases``)."""
+        raw = self._raw(self._state(observation))[..., : 3 * self.n_uavs]
         return raw.reshape(*raw.shape[:-1], self.n_uavs, 3)
 
     def user_positions(self, observation: np.ndarray) -> np.ndarray:
         """Ground positions ``(x, y)`` of the K and J users, shape ``(..., 2, 2)`` (m), from observations
-        ``(..., 3 N + 4)``."""
-        raw = self._raw(observation)[..., 3 * self.n_uavs :]
+        ``(..., 3 N + 4)`` (``(..., 7 N + 4)`` with ``observe_phases``)."""
+        raw = self._raw(self._state(observation))[..., 3 * self.n_uavs :]
         return raw.reshape(*raw.shape[:-1], 2, 2)
 
     def physical_actions(self, positions: np.ndarray) -> np.ndarray:

@@ -60,6 +60,19 @@ def array_factor(
     return np.exp(1j * phase) @ excitations
 
 
+def phase_offsets(terms: np.ndarray) -> np.ndarray:
+    """Each element's phase relative to the resultant's: ``arg(t_m conj(sum_n t_n))`` per receiver.
+
+    With unit currents, ``cos`` of the offset says whether an element adds to (near 1) or cancels (near -1) the
+    array's field at that receiver, the quantity an excitation rule or a phase-aligning move acts on.
+
+    :param terms: each element's complex contribution toward each receiver, shape ``(R, N)``.
+    :return: offsets in ``(-pi, pi]``, shape ``(R, N)`` (rad); 0 for every element of a receiver whose resultant is 0.
+    """
+    terms = np.asarray(terms, dtype=complex)
+    return np.angle(terms * np.conj(terms.sum(axis=-1, keepdims=True)))
+
+
 def normalising_integral_closed_form(excitations: np.ndarray, positions: np.ndarray, wavenumber: float) -> float:
     """Exact ``int int |AF|^2 sin th dth dph`` for isotropic elements (``w = 1``).
 
