@@ -58,6 +58,90 @@ def _draw(weights: np.ndarray, uniform: float) -> int:
 
 
 @numba.njit(cache=True, fastmath=False)
+def _tempered_draw(metrics: np.ndarray, weights: np.ndarray, top: float, scale: float, uniform: float) -> int:
+    """Candidate drawn with weight ``exp((metric - top) / scale)`` (each weight computed once, into ``weights``)."""
+    for c in range(metrics.shape[0]):
+        weights[c] = np.exp((metrics[c] - top) / scale)
+    return _draw(weights, uniform)
+
+
+@numba.njit(cache=True, fastmath=False)
+def _contributions(
+    cascade_k: np.ndarray,
+    cascade_j: np.ndarray,
+    direct_k: complex,
+    direct_j: complex,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, complex, complex]:
+    """Each element's contribution at K and at J (complex shape ``(N_S,)`` each; ``exp(j x)`` as ``cos x +
+    j sin x``) and the received sums, the direct links first, in element order."""
+    n = cascade_k.shape[0]
+    contrib_k = np.empty(n, dtype=np.complex128)
+    contrib_j = np.empty(n, dtype=np.complex128)
+    sum_k, sum_j = direct_k, direct_j
+    for s in range(n):
+        contrib_k[s] = np.sqrt(split[s]) * _unit(phase_r[s]) * cascade_k[s]
+        contrib_j[s] = np.sqrt(1.0 - split[s]) * _unit(phase_t[s]) * cascade_j[s]
+        sum_k += contrib_k[s]
+        sum_j += contrib_j[s]
+    return contrib_k, contrib_j, sum_k, sum_j
+
+
+@numba.njit(cache=True, fastmath=False)
+def _candidate_metrics(
+    base_k: complex,
+    base_j: complex,
+    rot_r: np.ndarray,
+    rot_t: np.ndarray,
+    split: float,
+    temperature: float,
+    split_offsets: np.ndarray,
+    snr: float,
+    bandwidth: float,
+    paper_power: bool,
+    metrics: np.ndarray,
+    log_k: np.ndarray,
+    log_j: np.ndarray,
+) -> tuple[float, float, int]:
+    """The metric of each candidate ``(a, theta^R, theta^T)`` of one element into ``metrics`` (shape
+    ``(n_a n_p^2,)``, split-major), with ``log_k``, ``log_j`` (shape ``(n_a, n_p)``) as scratch.
+
+    :param base_k: the received sum at K without this element (complex); ``base_j`` likewise for J.
+    :param rot_r: ``exp(j theta^R_p) c_{K,s}`` of each phase candidate, complex shape ``(n_p,)``; ``rot_t``
+        likewise with ``theta^T_p`` and ``c_{J,s}``.
+    :param split: the element's ``a^R_s``; its candidates are ``clip(a + T offset, 0, 1)``.
+    :param temperature: the sweep's ``T`` at this element.
+    :return: ``(largest metric, smallest metric, index of the first largest)``.
+    """
+    n_a, n_p = split_offsets.shape[0], rot_r.shape[0]
+    index, top, bottom, choice = 0, -np.inf, np.inf, 0
+    for ia in range(n_a):
+        a = min(max(split + temperature * split_offsets[ia], 0.0), 1.0)
+        amp_r, amp_t = np.sqrt(a), np.sqrt(1.0 - a)
+        if not paper_power:
+            for p in range(n_p):  # the n_p K-terms and n_p J-terms of this split candidate
+                z_k = base_k + amp_r * rot_r[p]
+                z_j = base_j + amp_t * rot_t[p]
+                log_k[ia, p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
+                log_j[ia, p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
+        for ir in range(n_p):
+            z_k = base_k + amp_r * rot_r[ir]
+            for it in range(n_p):
+                if paper_power:
+                    value = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, True)
+                else:
+                    value = bandwidth * (log_k[ia, ir] + log_j[ia, it])
+                metrics[index] = value
+                if value > top:
+                    top, choice = value, index
+                bottom = min(bottom, value)
+                index += 1
+    return top, bottom, choice
+
+
+@numba.njit(cache=True, fastmath=False)
 def atso_sweep(
     cascade_k: np.ndarray,
     cascade_j: np.ndarray,
@@ -97,15 +181,9 @@ def atso_sweep(
     """
     n = cascade_k.shape[0]
     n_a, n_p = split_offsets.shape[0], phase_offsets.shape[0]
-    # Each element's current contribution, kept until the sweep reaches it (exp(j x) = cos x + j sin x).
-    contrib_k = np.empty(n, dtype=np.complex128)
-    contrib_j = np.empty(n, dtype=np.complex128)
-    sum_k, sum_j = direct_k, direct_j
-    for s in range(n):
-        contrib_k[s] = np.sqrt(split[s]) * _unit(phase_r[s]) * cascade_k[s]
-        contrib_j[s] = np.sqrt(1.0 - split[s]) * _unit(phase_t[s]) * cascade_j[s]
-        sum_k += contrib_k[s]
-        sum_j += contrib_j[s]
+    contrib_k, contrib_j, sum_k, sum_j = _contributions(
+        cascade_k, cascade_j, direct_k, direct_j, split, phase_r, phase_t
+    )
     start = _metric(sum_k, sum_j, snr, bandwidth, paper_power)
     best, best_step = start, -1
     old_split, old_r, old_t = split.copy(), phase_r.copy(), phase_t.copy()
@@ -122,33 +200,12 @@ def atso_sweep(
         for p in range(n_p):
             rot_r[p] = _unit(phase_r[s] + temperature * phase_offsets[p]) * cascade_k[s]
             rot_t[p] = _unit(phase_t[s] + temperature * phase_offsets[p]) * cascade_j[s]
-        index, top, bottom, choice = 0, -np.inf, np.inf, 0
-        for ia in range(n_a):
-            a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
-            amp_r, amp_t = np.sqrt(a), np.sqrt(1.0 - a)
-            if not paper_power:
-                for p in range(n_p):  # the n_p K-terms and n_p J-terms of this split candidate
-                    z_k = base_k + amp_r * rot_r[p]
-                    z_j = base_j + amp_t * rot_t[p]
-                    log_k[ia, p] = np.log2(1.0 + snr * (z_k.real * z_k.real + z_k.imag * z_k.imag))
-                    log_j[ia, p] = np.log2(1.0 + snr * (z_j.real * z_j.real + z_j.imag * z_j.imag))
-            for ir in range(n_p):
-                z_k = base_k + amp_r * rot_r[ir]
-                for it in range(n_p):
-                    if paper_power:
-                        value = _metric(z_k, base_j + amp_t * rot_t[it], snr, bandwidth, True)
-                    else:
-                        value = bandwidth * (log_k[ia, ir] + log_j[ia, it])
-                    metrics[index] = value
-                    if value > top:
-                        top, choice = value, index
-                    bottom = min(bottom, value)
-                    index += 1
+        top, bottom, choice = _candidate_metrics(
+            base_k, base_j, rot_r, rot_t, split[s], temperature, split_offsets, snr, bandwidth, paper_power,
+            metrics, log_k, log_j,
+        )  # fmt: skip
         if temperature > t_min and top > bottom:  # step 3: tempered draw; else the (first) best
-            scale = selection_scale * temperature * (top - bottom)
-            for c in range(metrics.shape[0]):  # each candidate's weight, computed once
-                weights[c] = np.exp((metrics[c] - top) / scale)
-            choice = _draw(weights, uniforms[s])
+            choice = _tempered_draw(metrics, weights, top, selection_scale * temperature * (top - bottom), uniforms[s])
         ia, rest = choice // (n_p * n_p), choice % (n_p * n_p)
         ir, it = rest // n_p, rest % n_p
         a = min(max(split[s] + temperature * split_offsets[ia], 0.0), 1.0)
