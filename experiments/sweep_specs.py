@@ -140,6 +140,10 @@ _LEARNING_AB: dict[str, Variant] = {
     # toward the users relative to the array's in its observation block (observe_phases)
     "hmcd_20k": ("hmcd", _HOLD, _HMCD_TODAY),
     "hmcd_phases_20k": ("hmcd", {**_HOLD, "observe_phases": True}, _HMCD_TODAY),
+    # run with --timesteps 20000: the phases and the cubic velocity map (small actions move centimetres), and
+    # the cubic map alone
+    "hmcd_phases_cubic_20k": ("hmcd", {**_HOLD, "observe_phases": True, "velocity_exponent": 3.0}, _HMCD_TODAY),
+    "hmcd_cubic_20k": ("hmcd", {**_HOLD, "velocity_exponent": 3.0}, _HMCD_TODAY),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),

@@ -34,6 +34,7 @@ OTHER_VALUES: dict[str, Any] = {
     "min_horizontal_speed_mps": 1.0,
     "max_vertical_speed_mps": 3.0,
     "horizontal_action": "polar",
+    "velocity_exponent": 3.0,
     "area_constraint": "penalty",
     "separation_constraint": "penalty",
     "steering": "none",
@@ -110,6 +111,8 @@ VIEW_FIELDS = (
     "max_vertical_speed_mps",
     "observe_phases",
 )
+#: The fields that only the views with normalised actions read (the map from [-1, 1] to a velocity).
+NORMALISED_VIEW_FIELDS = ("velocity_exponent",)
 
 #: Two actions of every UAV as fractions of its action box (one with a zero Cartesian velocity).
 RELATIVE_ACTIONS = np.array([[0.9, 0.5, 0.5, 0.7], [0.9, 0.8, 0.3, 0.7]])
@@ -182,6 +185,14 @@ def test_the_fields_a_view_reads_change_what_it_offers_or_flies(field: str, view
     default = _what_the_view_offers_and_flies(VIEWS[view](**SMALL))
     changed = _what_the_view_offers_and_flies(VIEWS[view](**{**SMALL, field: OTHER_VALUES[field]}))
     assert changed != default
+
+
+@pytest.mark.parametrize("view", list(VIEWS))
+@pytest.mark.parametrize("field", NORMALISED_VIEW_FIELDS)
+def test_the_normalised_action_fields_change_what_only_normalised_views_fly(field: str, view: str) -> None:
+    default = _what_the_view_offers_and_flies(VIEWS[view](**SMALL))
+    changed = _what_the_view_offers_and_flies(VIEWS[view](**{**SMALL, field: OTHER_VALUES[field]}))
+    assert (changed != default) == (view in ("parallel_normalised", "centralised"))
 
 
 @pytest.mark.parametrize("normalised", [False, True], ids=["physical", "normalised"])

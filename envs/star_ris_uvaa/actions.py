@@ -7,9 +7,11 @@ view's joint action is agent-major, four components in ``[-1, 1]`` per UAV, read
 
 - ``"polar"`` (eq. 19 as written): ``(I, v, phi, omega)``, each mapped affinely onto its bounds, e.g.
   ``v = v_min + (a + 1) / 2 (v_max - v_min)``.
-- ``"cartesian"``: ``(I, v_x, v_y, omega)`` with ``(v_x, v_y) = v_max (a_1, a_2)``; the horizontal speed is
-  ``|(v_x, v_y)|`` clipped to ``[v_min, v_max]`` and the heading ``atan2(v_y, v_x)``. Hovering is the
-  centre of the action box instead of a corner, and there is no wrap-around at ``phi = +-pi``.
+- ``"cartesian"``: ``(I, v_x, v_y, omega)`` with ``(v_x, v_y) = v_max r^(p - 1) (a_1, a_2)``, ``r = |(a_1,
+  a_2)|``, and ``omega = omega_max |a_3|^(p - 1) a_3`` (``p = velocity_exponent``; ``p = 1``: linear); the
+  horizontal speed is ``|(v_x, v_y)|`` clipped to ``[v_min, v_max]`` and the heading ``atan2(v_y, v_x)``.
+  Hovering is the centre of the action box instead of a corner, and there is no wrap-around at ``phi = +-pi``;
+  with ``p > 1`` actions near the centre move the UAV by millimetres to centimetres per slot.
 
 The PettingZoo views (:func:`agent_action_bounds`, :func:`agent_actions_to_physical`) take one UAV's action
 either in the same normalised block (``normalised_actions=True``) or in physical units in the same frame:
@@ -53,8 +55,14 @@ def normalised_to_physical(actions: np.ndarray, config: ScenarioConfig) -> np.nd
     scaled = np.clip(np.asarray(actions, dtype=float), -1.0, 1.0)
     physical = low + (scaled + 1.0) * 0.5 * (high - low)
     if config.horizontal_action == "cartesian":
-        v_max = config.max_horizontal_speed_mps
-        _fly_velocity(physical, v_max * scaled[..., 1], v_max * scaled[..., 2], config)
+        v_max, exponent = config.max_horizontal_speed_mps, config.velocity_exponent
+        gain = v_max
+        if exponent != 1.0:
+            gain = v_max * np.hypot(scaled[..., 1], scaled[..., 2]) ** (exponent - 1.0)
+            physical[..., 3] = (
+                config.max_vertical_speed_mps * np.abs(scaled[..., 3]) ** (exponent - 1.0) * scaled[..., 3]
+            )
+        _fly_velocity(physical, gain * scaled[..., 1], gain * scaled[..., 2], config)
     return physical
 
 
@@ -108,13 +116,17 @@ def physical_to_normalised(physical: np.ndarray, config: ScenarioConfig) -> np.n
     """Physical per-UAV actions ``(..., N, 4)`` (clipped to their bounds) to normalised ``(..., N, 4)``.
 
     The inverse of :func:`normalised_to_physical` inside the bounds (in the Cartesian frame, speeds up to
-    ``v_max`` in any heading).
+    ``v_max`` in any heading, through the ``1 / velocity_exponent`` power).
     """
     low, high = _uav_bounds(config)
     clipped = np.clip(np.asarray(physical, dtype=float), low, high)
     normalised = 2.0 * (clipped - low) / (high - low) - 1.0
     if config.horizontal_action == "cartesian":
         ratio = clipped[..., 1] / config.max_horizontal_speed_mps if config.max_horizontal_speed_mps > 0 else 0.0
-        normalised[..., 1] = ratio * np.cos(clipped[..., 2])
-        normalised[..., 2] = ratio * np.sin(clipped[..., 2])
+        inverse = 1.0 / config.velocity_exponent
+        length = np.power(ratio, inverse)
+        normalised[..., 1] = length * np.cos(clipped[..., 2])
+        normalised[..., 2] = length * np.sin(clipped[..., 2])
+        if config.velocity_exponent != 1.0:
+            normalised[..., 3] = np.sign(normalised[..., 3]) * np.abs(normalised[..., 3]) ** inverse
     return np.clip(normalised, -1.0, 1.0)

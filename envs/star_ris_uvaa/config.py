@@ -65,6 +65,10 @@ class ScenarioConfig:
     # * frame of every view's horizontal action: (v_x, v_y), or (speed, heading) as written in eq. 19 ("polar");
     # docs/modelling.md sec. 8
     horizontal_action: str = _f("cartesian", "-", choices=HORIZONTAL_ACTIONS)
+    # * exponent p of the Cartesian frame's normalised velocity: (v_x, v_y) = v_max r^(p - 1) (a_1, a_2) with
+    # r = |(a_1, a_2)|, and omega = omega_max |a_3|^(p - 1) a_3; 1 is linear, 3 turns small actions into
+    # centimetre moves while +-1 still flies at full speed; docs/modelling.md sec. 8
+    velocity_exponent: float = _f(1.0, "-", 1.0, 5.0)
     # * how 17c-17e hold: the flight controller's geofence clips a move leaving the box and eq. 21 does not
     # penalise it ("geofence"), or the move is clipped and also penalised by eq. 21 as O_m = 1 ("penalty");
     # info["out_of_bounds"] flags the clipped moves in both; docs/modelling.md sec. 6
@@ -171,6 +175,11 @@ class ScenarioConfig:
         for low_name, high_name in pairs:
             if getattr(self, low_name) > getattr(self, high_name):
                 raise ValueError(f"{low_name} must be <= {high_name}")
+        if self.velocity_exponent != 1.0 and self.horizontal_action != "cartesian":
+            raise ValueError(
+                f"velocity_exponent={self.velocity_exponent} needs horizontal_action='cartesian' (the polar frame's "
+                f"speed is affine), got horizontal_action={self.horizontal_action!r}"
+            )
         if self.atso_t_min > self.atso_t_init:
             raise ValueError(f"atso_t_min must be in [0, atso_t_init={self.atso_t_init}], got {self.atso_t_min}")
         ris_y = self.ris_center_m[1]

@@ -171,7 +171,8 @@ class UvaaSimulator:
     def velocity_guidance(self) -> dict[str, float | int | str]:
         """What the adaptive velocity transition (eq. 29) needs: index of the horizontal speed in a UAV's
         normalised action (in the ``"cartesian"`` frame, of ``v_x``, followed by ``v_y``), the frame, the speed
-        bounds and ``v_me`` (m/s), and the guidance spread ``sigma_b`` (m/s)."""
+        bounds and ``v_me`` (m/s), the guidance spread ``sigma_b`` (m/s) and the Cartesian frame's
+        ``velocity_exponent``."""
         return {
             "action_index": 1,
             "frame": self.config.horizontal_action,
@@ -179,6 +180,7 @@ class UvaaSimulator:
             "v_max": float(self.config.max_horizontal_speed_mps),
             "v_me": float(self.scenario.max_endurance_speed),
             "sigma": float(self.config.guidance_speed_std_mps),
+            "exponent": float(self.config.velocity_exponent),
         }
 
     def ris_configure(self) -> Configure:

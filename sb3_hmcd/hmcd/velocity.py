@@ -9,8 +9,9 @@ where ``v_m`` is the policy's speed, ``v_me`` the maximum-endurance speed of the
 replay buffer stores (Algorithm 2, lines 6 and 10).
 
 Two action frames are supported: ``"polar"`` (the speed is one normalised component, mapped affinely onto
-``[v_min, v_max]``) and ``"cartesian"`` (two components ``(v_x, v_y) / v_max``; the blend changes the length
-of that vector and keeps its direction).
+``[v_min, v_max]``) and ``"cartesian"`` (two components ``a = (a_x, a_y)`` whose length ``r`` flies the speed
+``v_max r^p``, ``p`` the frame's ``exponent``, 1 when linear; the blend changes the length of that vector and
+keeps its direction).
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ class VelocityGuidance:
     :param v_me: Maximum-endurance speed of the energy model (m/s), the mean of the guidance speed.
     :param sigma: Standard deviation ``sigma_b`` of the guidance speed (m/s).
     :param frame: ``"polar"`` or ``"cartesian"``.
+    :param exponent: In the ``"cartesian"`` frame, the power ``p`` of the action's length in the speed
+        ``v_max r^p`` (1: linear); the ``"polar"`` frame needs 1.
     """
 
     action_index: int
@@ -51,6 +54,7 @@ class VelocityGuidance:
     v_me: float
     sigma: float
     frame: str = "polar"
+    exponent: float = 1.0
 
     @classmethod
     def from_dict(cls, guidance: Mapping[str, Any], agent_action_dim: int) -> VelocityGuidance:
@@ -86,7 +90,14 @@ class VelocityGuidance:
             raise ValueError(
                 f"`velocity_guidance['action_index']`={index} leaves no room for v_y in a block of {agent_action_dim}."
             )
-        return cls(action_index=int(index), frame=str(frame), **values)
+        exponent = guidance.get("exponent", 1.0)
+        valid = isinstance(exponent, (int, float, np.number)) and not isinstance(exponent, bool)
+        if not (valid and math.isfinite(exponent) and exponent >= 1.0) or (frame == "polar" and exponent != 1.0):
+            raise ValueError(
+                f"`velocity_guidance['exponent']` must be a finite number >= 1 (1 in the polar frame), "
+                f"got {exponent!r}."
+            )
+        return cls(action_index=int(index), frame=str(frame), exponent=float(exponent), **values)
 
     def to_dict(self) -> dict[str, Any]:
         """The guidance as a plain dictionary (the form saved with a model)."""
@@ -100,7 +111,8 @@ class VelocityGuidance:
         """Horizontal speeds (m/s) of normalised per-agent blocks ``(..., agent_action_dim)``, shape ``(...)``."""
         i = self.action_index
         if self.frame == "cartesian":
-            return np.clip(self.v_max * np.hypot(blocks[..., i], blocks[..., i + 1]), self.v_min, self.v_max)
+            length = np.hypot(blocks[..., i], blocks[..., i + 1])
+            return np.clip(self.v_max * length**self.exponent, self.v_min, self.v_max)
         return self.speed_from_action(blocks[..., i])
 
     def action_from_speed(self, speed: np.ndarray) -> np.ndarray:
@@ -146,7 +158,9 @@ def blend_velocity(
         horizontal = blocks[..., i : i + 2].astype(np.float64)
         length = np.hypot(horizontal[..., 0], horizontal[..., 1])
         unit = np.where(length[..., None] > 0, horizontal / np.where(length > 0, length, 1.0)[..., None], [1.0, 0.0])
-        blocks[..., i : i + 2] = np.clip(unit * (speed / guidance.v_max)[..., None], -1.0, 1.0)
+        blocks[..., i : i + 2] = np.clip(
+            unit * ((speed / guidance.v_max) ** (1.0 / guidance.exponent))[..., None], -1.0, 1.0
+        )
     else:
         blocks[..., i] = np.clip(guidance.action_from_speed(speed), -1.0, 1.0)
     return actions, speed
