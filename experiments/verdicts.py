@@ -11,8 +11,10 @@ A claim about trained policies is judged only from configurations that pass the 
    scripted reference (the best of :data:`REFERENCES` run in the same experiment at the same swept value).
 
 A configuration that fails either gets the claim's verdict ``not converged at this budget``; one with too
-few seeds gets ``too few seeds``. Random, untrained, needs the seeds alone (its seed is its action seed).
-Neither verdict says anything about the claim. Past the gate, an effect is judged on the **decision
+few seeds gets ``too few seeds``, unless it fails *learned* at 95 % confidence (the upper bound of the 95 %
+t-interval of its seeds' final rewards is below the reference: more seeds would not lift it over), which is
+``not converged at this budget`` at any number of seeds. Random, untrained, needs the seeds alone (its seed
+is its action seed). Neither verdict says anything about the claim. Past the gate, an effect is judged on the **decision
 interval**, the union of its bootstrap CI and its t-interval (the more cautious of the two at every bound,
 :func:`decision_interval`):
 
@@ -62,6 +64,7 @@ class Gate:
     :ivar reference: the strongest scripted reference's name ('' when none was run).
     :ivar reference_mean: its mean final evaluation reward (NaN when none was run).
     :ivar trained: False for a policy that does not learn (Random): only its seeds are checked.
+    :ivar upper: upper bound of the 95 % t-interval of the seeds' final evaluation rewards (NaN below 2 seeds).
     """
 
     label: str
@@ -72,6 +75,7 @@ class Gate:
     reference: str = ""
     reference_mean: float = math.nan
     trained: bool = True
+    upper: float = math.nan
 
     @property
     def plateau(self) -> bool:
@@ -80,6 +84,11 @@ class Gate:
     @property
     def learned(self) -> bool:
         return not self.trained or bool(self.mean > self.reference_mean)
+
+    @property
+    def clearly_below(self) -> bool:
+        """Not *learned* at any number of seeds: the t-interval's upper bound is below the reference."""
+        return self.trained and bool(self.upper < self.reference_mean)
 
     @property
     def enough_seeds(self) -> bool:
@@ -147,6 +156,7 @@ def convergence_gate(label: str, results: Sequence[Mapping[str, Any]], reference
         mean=float(reward.mean()) if reward.size else math.nan,
         reference=name,
         reference_mean=references[name] if name else math.nan,
+        upper=stats.t_interval(reward)[1],
     )
 
 
@@ -167,6 +177,8 @@ def failures(gate: Gate) -> str:
             if not gate.reference
             else f"not above {gate.reference} ({gate.mean:.1f} <= {gate.reference_mean:.1f})"
         )
+        if gate.clearly_below:
+            reasons[-1] += f", t-interval below it (upper bound {gate.upper:.1f})"
     return ", ".join(reasons)
 
 
@@ -180,7 +192,10 @@ def summary(gates: Sequence[Gate]) -> str:
 
 
 def gate_verdict(gates: Sequence[Gate]) -> str | None:
-    """``too few seeds`` or ``not converged at this budget`` when any gate is not passed, else None."""
+    """``too few seeds`` or ``not converged at this budget`` when any gate is not passed, else None; a gate
+    clearly below its reference makes it ``not converged at this budget`` whatever the seeds."""
+    if any(gate.clearly_below for gate in gates):
+        return NOT_CONVERGED
     if any(not gate.enough_seeds for gate in gates):
         return TOO_FEW_SEEDS
     if any(not gate.passed for gate in gates):

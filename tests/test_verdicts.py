@@ -51,7 +51,10 @@ def test_below_the_strongest_reference_or_without_one_has_not_learned() -> None:
     results = [run([250.0] * 10, 250.0 + i) for i in range(5)]
     gate = verdicts.convergence_gate("sal", results, {"hover": 100.0, "toward_ris": 290.0})
     assert gate.plateau and not gate.learned
-    assert verdicts.failures(gate) == "not above toward_ris (252.0 <= 290.0)"
+    upper = 252.0 + 2.7764451 * np.std(range(5), ddof=1) / np.sqrt(5)
+    assert verdicts.failures(gate) == (
+        f"not above toward_ris (252.0 <= 290.0), t-interval below it (upper bound {upper:.1f})"
+    )
     alone = verdicts.convergence_gate("sal", results, {})
     assert not alone.passed and verdicts.failures(alone) == "no scripted reference run"
 
@@ -99,3 +102,22 @@ def test_a_claim_of_several_effects() -> None:
     assert verdicts.combine([verdicts.REPRODUCED, verdicts.INCONCLUSIVE]) == verdicts.INCONCLUSIVE
     assert verdicts.combine([verdicts.INCONCLUSIVE, verdicts.CONTRADICTED]) == verdicts.CONTRADICTED
     assert verdicts.combine([]) == verdicts.INCONCLUSIVE
+
+
+def test_three_seeds_clearly_below_the_reference_have_not_converged() -> None:
+    """Seeds at 366, 372 and 378: the t-interval [351.1, 392.9] lies below best_scripted's 1075, so more seeds
+    could not make the learner pass; the verdict is not converged, not too few seeds."""
+    three = [run([level] * 10, level) for level in (366.0, 372.0, 378.0)]
+    gate = verdicts.convergence_gate("hmcd", three, {"toward_ris": 269.0, "best_scripted": 1075.0})
+    half = 4.3026527 * 6.0 / np.sqrt(3)  # t(0.975, 2) s / sqrt(n)
+    assert gate.upper == pytest.approx(372.0 + half, rel=1e-6) and gate.clearly_below
+    assert verdicts.gate_verdict([gate]) == verdicts.NOT_CONVERGED
+    assert verdicts.failures(gate) == (
+        f"n=3 < 5, not above best_scripted (372.0 <= 1075.0), t-interval below it (upper bound {372.0 + half:.1f})"
+    )
+    # the same seeds against a reference inside their interval: more seeds could tell, so too few seeds
+    close = verdicts.convergence_gate("hmcd", three, {"toward_ris": 380.0})
+    assert not close.learned and not close.clearly_below
+    assert verdicts.gate_verdict([close]) == verdicts.TOO_FEW_SEEDS
+    # Random is untrained: its gate never fails on learning
+    assert not verdicts.Gate("random", 3, trained=False, upper=100.0, reference_mean=1075.0).clearly_below
