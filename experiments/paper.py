@@ -29,7 +29,7 @@ Usage: ``python -m experiments.paper FIGURE [key=value ...] [--timesteps N | --p
 after ``FIGURE`` or after ``--``: the list flags (``--seeds``, ``--values``, ``--algos``) take every
 following word.
 
-Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.paper_runs.zoo_hyperparams`),
+Hyperparameters are read from ``zoo_configs/<algo>.yml`` (:func:`experiments.zoo_config.zoo_hyperparams`),
 ``--param`` overrides them like rl_zoo3's ``-params``. The figures, their default budgets, seeds,
 algorithms and swept values are the registry :data:`experiments.figures.FIGURES`. The budgets are
 CPU-sized (docs/experiments.md): far below the paper's 300,000 slots (``--paper-budget``, the configs'
@@ -59,7 +59,7 @@ from experiments.algorithms import PAPER_ALGOS
 from experiments.cli import parse_overrides, plain_text
 from experiments.figures import FIGURES, run_figure
 from experiments.paper_figures import Settings
-from experiments.paper_runs import paper_timesteps
+from experiments.zoo_config import paper_timesteps
 
 #: Smoke setting of ``--quick`` (tests): a tiny scenario, learning after 50 slots, 100-slot runs.
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 3, "ris_rows": 2, "ris_cols": 3, "horizon": 10}

@@ -20,15 +20,10 @@ import numpy as np
 import star_ris_uvaa
 from experiments.algorithms import COLOURS, LABELS, algorithm_class
 from experiments.evaluation import eval_seeds, evaluate, format_table, pooled_summary, summarise
-from experiments.paper_runs import (
-    Run,
-    evaluate_run,
-    paper_timesteps,
-    reward_curves,
-    train_run,
-)
+from experiments.paper_runs import Run, evaluate_run, reward_curves, train_run
 from experiments.plotting import plot_convergence, plot_sweep, plot_trajectories_3d
 from experiments.stats import curve_band, interval
+from experiments.zoo_config import paper_timesteps
 from sb3_hmcd.run_folders import load_args_yaml
 from star_ris_uvaa.view import write_episode_html
 

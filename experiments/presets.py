@@ -12,7 +12,7 @@ from typing import Any
 
 import star_ris_uvaa
 from experiments.algorithms import UNTRAINED
-from experiments.paper_runs import read_zoo_config
+from experiments.zoo_config import read_zoo_config
 
 #: Preset name -> the Gymnasium id whose zoo-config section holds the learners' values.
 PRESET_ENV_IDS: dict[str, str] = {"default": star_ris_uvaa.ENV_ID, "paper": star_ris_uvaa.PAPER_ENV_ID}

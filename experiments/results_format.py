@@ -40,11 +40,11 @@ from typing import Any
 
 from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
-from experiments.paper_runs import zoo_hyperparams
 from experiments.result_files import ResultFileError, parse_result
 from experiments.result_store import RESULT, SERIES, SERIES_FIELDS, SERIES_FILE, read_series, result_bytes, write_result
 from experiments.sweep_results import portable_argv
 from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario
+from experiments.zoo_config import zoo_hyperparams
 from sb3_hmcd.common.model_files import atomic_file
 
 ROOT = Path(__file__).resolve().parent.parent

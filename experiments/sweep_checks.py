@@ -29,7 +29,7 @@ __all__ = ["check_learners", "check_writable", "preflight"]
 def _learner_problem(spec: TrialSpec) -> str | None:
     """Why the learner of ``spec`` cannot be built, or None."""
     from experiments.algorithms import algorithm_class
-    from experiments.paper_runs import make_env, zoo_hyperparams
+    from experiments.zoo_config import make_env, zoo_hyperparams
     from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy
 
     env = make_env(spec.env_kwargs)

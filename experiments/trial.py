@@ -39,12 +39,12 @@ import star_ris_uvaa
 from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
 from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE, eval_seeds, evaluate
-from experiments.paper_runs import make_env, zoo_hyperparams
 from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
 from experiments.provenance import git_commit
 from experiments.result_store import RESULT, write_result
 from experiments.trial_callbacks import EPISODE_KEYS, EvaluationCurveCallback, WholeBudgetProgress, episode_rows
 from experiments.trial_state import checkpoint_folder, load_checkpoint, save_checkpoint
+from experiments.zoo_config import make_env, zoo_hyperparams
 from sb3_hmcd.callbacks import DomainMetricsCallback
 from star_ris_uvaa.episode import load_episode
 from star_ris_uvaa.scripted import SCRIPTED_POLICIES, make_scripted_policy

@@ -20,7 +20,7 @@ import torch as th
 import yaml
 
 from experiments import paper
-from experiments.paper_runs import CONFIG_DIR, zoo_hyperparams
+from experiments.zoo_config import CONFIG_DIR, zoo_hyperparams
 from star_ris_uvaa.episode import Episode
 
 LABELS = ["HMCD", "MASAC", "MADDPG", "SAL"]

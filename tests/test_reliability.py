@@ -460,14 +460,14 @@ def test_args_yml_is_read_without_running_code(finished_run: Path, tmp_path: Pat
     ],
 )
 def test_hyperparameter_strings_are_read_not_run(text: str) -> None:
-    from experiments.paper_runs import safe_value
+    from experiments.zoo_config import safe_value
 
     with pytest.raises(ValueError, match="policy_kwargs"):
         safe_value(text, vars(rl_zoo3.exp_manager), "policy_kwargs")
 
 
 def test_hyperparameter_strings_keep_rl_zoo3s_forms() -> None:
-    from experiments.paper_runs import safe_value
+    from experiments.zoo_config import safe_value
 
     namespace = vars(rl_zoo3.exp_manager)
     value = safe_value(

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 import torch as th
 
-from experiments.paper_runs import make_env
 from experiments.trial import TrialSpec, run_trial
 from experiments.trial_state import load_checkpoint, rng_state, save_checkpoint
+from experiments.zoo_config import make_env
 from sb3_hmcd import HMCD
 
 TINY = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}

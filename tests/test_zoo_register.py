@@ -20,7 +20,7 @@ import yaml
 
 import sb3_hmcd
 import star_ris_uvaa
-from experiments.paper_runs import safe_value
+from experiments.zoo_config import safe_value
 from sb3_hmcd import enjoy, train, zoo
 from sb3_hmcd.callbacks import DomainMetricsCallback, OptionalWandbCallback
 
