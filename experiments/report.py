@@ -10,13 +10,17 @@ writes:
   budgets and verdicts (:mod:`experiments.claims`), then one table per experiment (per configuration:
   seeds, slots, IQM and mean of the evaluation reward with CIs, sum rate, energy, training time, code
   version), with "not run" where there are no result files;
-- ``<docs>/figures/<experiment>.png``: training curves with CI bands over seeds (``convergence``,
-  ``convergence_no_hold``, ``convergence_penalty``, ``lr``, ``gamma``), grouped bars with CI error bars (``uav_count*``,
-  ``ris_size*``, ``ablation``), and rliable performance profiles of the final evaluation reward
-  (``<experiment>_profiles.png``); for the convergence experiments also the top view of each learner's
+- ``<docs>/figures/<experiment>.png``: what the experiment's ``kind`` in the registry says, training curves with
+  CI bands over seeds (``convergence`` and ``curves``: the convergence experiments, ``lr``, ``gamma``) or
+  grouped bars of its ``panels`` with CI error bars (``bars``: ``uav_count*``, ``ris_size*``, ``ablation``,
+  ``learning_ab``), and rliable performance profiles of the final evaluation reward
+  (``<experiment>_profiles.png``); for the ``convergence`` kind also the top view of each learner's
   recorded evaluation episode (``<experiment>_trajectories.png``) and the swarm's mean distance to the
   STAR-RIS per slot over seeds (``<experiment>_approach.png``, with a table of where the swarms ended and
-  how fast they still flew).
+  how fast they still flew). A ``trajectory`` experiment (Fig. 6) has no section.
+
+:func:`figures` is also how ``python -m experiments.paper FIGURE`` draws a figure from the result files it
+has just written.
 
 The bootstrap is seeded, so the same result files give the same document.
 """
@@ -37,7 +41,7 @@ from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
 from experiments.report_swarms import approach, trajectories
-from experiments.sweep_specs import CONVERGENCE_EXPERIMENTS, EXPERIMENTS
+from experiments.sweep_specs import BARS, CONVERGENCE, EXPERIMENTS
 from experiments.trial import (
     TrialSpec,
     recorded_hyperparams,
@@ -54,15 +58,8 @@ EVALUATION_SET_TITLES = {
 }
 #: Episodes of the trailing moving average of the training curves.
 WINDOW = 5
-PANELS = {
-    "uav": [("rate_mbps", "average sum rate (Mbit/s)"), ("energy_kj", "total UAV energy per episode (kJ)")],
-    "ris": [("rate_mbps", "average sum rate (Mbit/s)")],
-    "ablation": [
-        ("episode_reward", "evaluation episode reward"),
-        ("rate_mbps", "average sum rate (Mbit/s)"),
-        ("energy_kj", "total UAV energy per episode (kJ)"),
-    ],
-}
+#: The experiments with a section in results.md, in the registry's order.
+REPORTED = {name: experiment for name, experiment in EXPERIMENTS.items() if experiment.reported}
 
 
 def load_results(root: Path) -> dict[str, list[dict[str, Any]]]:
@@ -77,15 +74,16 @@ def load_results(root: Path) -> dict[str, list[dict[str, Any]]]:
         raise SystemExit(f"the report reads only whole, consistent result files; fix or remove:\n{error}") from error
 
 
-def _curves(configs: Sequence[claims.Config]) -> dict[str, dict[str, Any]]:
-    """Smoothed training-reward curves per configuration, mean and 95 % CI band over seeds."""
+def _curves(configs: Sequence[claims.Config], window: int = WINDOW) -> dict[str, dict[str, Any]]:
+    """Training-reward curves per configuration, smoothed over ``window`` episodes, mean and 95 % CI band over
+    seeds."""
     curves = {}
     for config in configs:
         histories = [[row["episode_reward"] for row in r["history"]] for r in config.results]
         length = min(len(h) for h in histories)
         if length == 0:
             continue
-        smoothed = moving_average(np.array([h[:length] for h in histories], dtype=float), WINDOW)
+        smoothed = moving_average(np.array([h[:length] for h in histories], dtype=float), window)
         curves[config.label] = {"x": list(range(1, length + 1)), **stats.curve_band(smoothed, reps=1000)}
     return curves
 
@@ -96,73 +94,85 @@ def _interval_or_nan(config: claims.Config | None, metric: str) -> dict[str, flo
     return config.interval(metric)
 
 
-def figures(name: str, configs: Sequence[claims.Config], folder: Path) -> list[Path]:
-    """The figures of one experiment (see the module docstring)."""
+def figures(name: str, configs: Sequence[claims.Config], folder: Path, window: int = WINDOW) -> list[Path]:
+    """The figures of one experiment (see the module docstring), as its :attr:`~experiments.sweep_specs.Experiment.kind`
+    says: training curves (smoothed over ``window`` episodes) or grouped bars, and performance profiles."""
     experiment = EXPERIMENTS[name]
-    paths = []
     title = f"{name} ({experiment.figure})"
-    if name in (*CONVERGENCE_EXPERIMENTS, "lr", "gamma"):
-        learners = [c for c in configs if c.algo not in UNTRAINED]
-        curves = _curves(learners)
-        baselines = {}
-        for config in configs:
-            if config.algo in UNTRAINED:
-                value = config.interval("episode_reward")
-                baselines[f"{config.label} (evaluation)"] = {
-                    "mean": value["mean"],
-                    "low": value["mean_low"],
-                    "high": value["mean_high"],
-                }
-        if curves:
-            paths.append(
-                plot_convergence(
-                    curves,
-                    folder / f"{name}.png",
-                    baselines=baselines,
-                    ylabel=f"training episode reward (mean of {WINDOW}; 95% CI over seeds)",
-                    title=title,
-                )
-            )
-        if name in CONVERGENCE_EXPERIMENTS:
-            drawn = trajectories(name, configs, folder)
-            paths += [drawn] if drawn is not None else []
+    if experiment.kind == BARS:
+        paths = [_bars(name, configs, folder, title)]
     else:
-        kind = "uav" if experiment.key == "n_uavs" else "ris" if experiment.key else "ablation"
-        rows: dict[str, dict[float | None, claims.Config]] = {}
-        if kind == "ablation":
-            x: list[float] = [0.0]
-            rows = {c.label: {None: c} for c in configs}
-        else:
-            x = sorted({c.value for c in configs if c.value is not None})
-            for c in configs:
-                rows.setdefault(c.algo, {})[c.value] = c
-        series: dict[str, dict[str, dict[str, list[float]]]] = {}
-        for label, by_value in rows.items():
-            series[label] = {}
-            for metric, _ in PANELS[kind]:
-                values = [_interval_or_nan(by_value.get(None if kind == "ablation" else v), metric) for v in x]
-                series[label][metric] = {
-                    "mean": [v["mean"] for v in values],
-                    "low": [v["mean_low"] for v in values],
-                    "high": [v["mean_high"] for v in values],
-                }
-        xlabel = {"uav": "N_M (UAVs)", "ris": "N_S (STAR-RIS elements)", "ablation": "variant"}[kind]
-        paths.append(
-            plot_sweep(
-                x,
-                series,
-                folder / f"{name}.png",
-                PANELS[kind],
-                xlabel,
-                f"{title}: mean and 95% CI over seeds",
-                ticks=["variants"] if kind == "ablation" else None,
-            )
-        )
+        paths = _training_curves(name, configs, folder, title, window)
     scores = {c.label: c.scores("episode_reward") for c in configs if experiment.key is None}
     if len(scores) >= 2:
         profiles = stats.performance_profiles(scores, reps=1000)
         paths.append(plot_profiles(profiles, folder / f"{name}_profiles.png", title=f"{title}: performance profiles"))
     return paths
+
+
+def _training_curves(
+    name: str, configs: Sequence[claims.Config], folder: Path, title: str, window: int = WINDOW
+) -> list[Path]:
+    """The learners' training curves with the references' evaluation rewards as lines; for a
+    :data:`~experiments.sweep_specs.CONVERGENCE` experiment also the swarms' top views."""
+    paths = []
+    curves = _curves([c for c in configs if c.algo not in UNTRAINED], window)
+    baselines = {}
+    for config in configs:
+        if config.algo in UNTRAINED:
+            value = config.interval("episode_reward")
+            baselines[f"{config.label} (evaluation)"] = {
+                "mean": value["mean"],
+                "low": value["mean_low"],
+                "high": value["mean_high"],
+            }
+    if curves:
+        paths.append(
+            plot_convergence(
+                curves,
+                folder / f"{name}.png",
+                baselines=baselines,
+                ylabel=f"training episode reward (mean of {window}; 95% CI over seeds)",
+                title=title,
+            )
+        )
+    if EXPERIMENTS[name].kind == CONVERGENCE:
+        drawn = trajectories(name, configs, folder)
+        paths += [drawn] if drawn is not None else []
+    return paths
+
+
+def _bars(name: str, configs: Sequence[claims.Config], folder: Path, title: str) -> Path:
+    """Grouped bars of the experiment's panels: one group per swept value (or one for all the variants)."""
+    experiment = EXPERIMENTS[name]
+    variants = experiment.key is None
+    rows: dict[str, dict[float | None, claims.Config]] = {}
+    if variants:
+        x: list[float] = [0.0]
+        rows = {c.label: {None: c} for c in configs}
+    else:
+        x = sorted({c.value for c in configs if c.value is not None})
+        for c in configs:
+            rows.setdefault(c.algo, {})[c.value] = c
+    series: dict[str, dict[str, dict[str, list[float]]]] = {}
+    for label, by_value in rows.items():
+        series[label] = {}
+        for metric, _ in experiment.panels:
+            values = [_interval_or_nan(by_value.get(None if variants else v), metric) for v in x]
+            series[label][metric] = {
+                "mean": [v["mean"] for v in values],
+                "low": [v["mean_low"] for v in values],
+                "high": [v["mean_high"] for v in values],
+            }
+    return plot_sweep(
+        x,
+        series,
+        folder / f"{name}.png",
+        list(experiment.panels),
+        experiment.xlabel,
+        f"{title}: mean and 95% CI over seeds",
+        ticks=["variants"] if variants else None,
+    )
 
 
 def _env_flags(name: str, config: claims.Config) -> str:
@@ -353,7 +363,7 @@ def experiment_section(
             "```",
         ]
     paths = figures(name, configs, figures_dir)
-    if name in CONVERGENCE_EXPERIMENTS:
+    if EXPERIMENTS[name].kind == CONVERGENCE:
         drawn, table = approach(name, configs, figures_dir)
         paths += [drawn] if drawn is not None else []
         lines += ["", "Where the swarms went (the recorded evaluation episode, mean over seeds):", "", *table]
@@ -373,7 +383,7 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
     except ValueError:
         shown = results_root
     lines = [*_preamble(shown, sum(len(v) for v in results.values())), *claims_table(rows)]
-    for name, experiment in EXPERIMENTS.items():
+    for name, experiment in REPORTED.items():
         lines += ["", f"## {name} ({experiment.figure})", ""]
         if name not in results:
             lines.append(f"not run (no result files under `{shown}/{name}/`)")

@@ -1,4 +1,10 @@
-"""The experiments of the sweep runner, each a list of :class:`~experiments.trial.TrialSpec` (one registry).
+"""The experiments, each declared once (one registry, :data:`EXPERIMENTS`): the paper's figures and the studies.
+
+An :class:`Experiment` holds everything its commands need: the swept quantity and its default and
+``--quick`` values, the policies, the default budget and seeds, and what its figure draws from the result
+files (:attr:`Experiment.kind`, :attr:`Experiment.panels`). ``python -m experiments.sweep`` (on Ray) and
+``python -m experiments.paper`` (in-process, then the figure) run its trials, each a
+:class:`~experiments.trial.TrialSpec`, and :mod:`experiments.report` draws its figures.
 
 Every experiment crosses its configurations (algorithm x swept value, or the ablation's variants) with the
 seeds. Labels are file-name safe (``hmcd``, ``hmcd_lr=0.003``, ``maddpg_N_M=8``, ``hmcd_no_attention``):
@@ -25,6 +31,7 @@ experiment                 paper         configurations
                                          toward_ris and Random references
 ``learning_ab``            -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
                                          infeasible reward, reward scale, updates per slot); the references
+``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
 
@@ -39,6 +46,7 @@ from experiments.algorithms import SWEEP_ALGOS, UNTRAINED
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.presets import check_preset, preset_hyperparams, preset_scenario
 from experiments.trial import TrialSpec
+from experiments.zoo_config import paper_timesteps
 
 #: ``--quick``: the tiny scenario and learner settings of the tests (seconds per trial).
 QUICK_SCENARIO: dict[str, Any] = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
@@ -54,6 +62,16 @@ PENALTY: dict[str, Any] = {"area_constraint": "penalty"}
 SEPARATION_HOLD: dict[str, Any] = {"separation_constraint": "hold"}
 #: ... or by eq. 21's collision penalty alone, as the paper writes it.
 SEPARATION_PENALTY: dict[str, Any] = {"separation_constraint": "penalty"}
+#: What an experiment's figure draws from its result files (:attr:`Experiment.kind`): training curves with the
+#: references' evaluation rewards, and for :data:`CONVERGENCE` also the swarms' top views and approach (and
+#: the convergence claims); grouped bars of :attr:`Experiment.panels`; one episode in 3D (not in the report).
+CONVERGENCE, CURVES, BARS, TRAJECTORY = "convergence", "curves", "bars", "trajectory"
+KINDS = (CONVERGENCE, CURVES, BARS, TRAJECTORY)
+#: A panel of a bar figure: (evaluation metric, axis label).
+Panel = tuple[str, str]
+RATE: Panel = ("rate_mbps", "average sum rate (Mbit/s)")
+ENERGY: Panel = ("energy_kj", "total UAV energy per episode (kJ)")
+REWARD: Panel = ("episode_reward", "evaluation episode reward")
 #: Swept quantities that are a learner's hyperparameters (a reference, which has none, runs once).
 HYPERPARAMETER_KEYS = ("learning_rate", "gamma")
 #: A variant: (algorithm, scenario overrides, hyperparameter overrides).
@@ -173,6 +191,12 @@ class Experiment:
     :param preset: ``default`` or ``paper`` (:mod:`experiments.presets`): the scenario and, per learner, the
         zoo-config values every configuration starts from (the experiment's own fields and the command's
         ``--env`` / ``--param`` override them).
+    :param summary: what its figure shows (the help of its ``python -m experiments.paper`` subcommand).
+    :param kind: what its figure draws (:data:`KINDS`).
+    :param panels: the metrics of a :data:`BARS` figure, one panel each.
+    :param xlabel: the x axis of a :data:`BARS` figure.
+    :param timesteps: default training slots per learner (``--timesteps``).
+    :param seeds: default training seeds (``--seeds``; ``python -m experiments.paper --quick``: the first).
     """
 
     name: str
@@ -185,9 +209,22 @@ class Experiment:
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     variants: Mapping[str, Variant] = field(default_factory=dict)
     preset: str = "default"
+    summary: str = ""
+    kind: str = BARS
+    panels: tuple[Panel, ...] = (REWARD, RATE, ENERGY)
+    xlabel: str = "variant"
+    timesteps: int = 6000
+    seeds: tuple[int, ...] = (0, 1, 2)
 
     def __post_init__(self) -> None:
         check_preset(self.preset)
+        if self.kind not in KINDS:
+            raise ValueError(f"Experiment.kind must be one of {KINDS}, got {self.kind!r}")
+
+    @property
+    def reported(self) -> bool:
+        """Whether docs/results.md has a section for it (a :data:`TRAJECTORY` is one episode, not a statistic)."""
+        return self.kind != TRAJECTORY
 
     @property
     def scenario(self) -> dict[str, Any]:
@@ -232,7 +269,7 @@ class Experiment:
     def specs(
         self,
         seeds: Sequence[int],
-        timesteps: int,
+        timesteps: int | None,
         *,
         values: Sequence[float] | None = None,
         algos: Sequence[str] | None = None,
@@ -244,6 +281,8 @@ class Experiment:
     ) -> list[TrialSpec]:
         """The trials: every configuration x every seed (untrained policies get ``timesteps = 0``).
 
+        :param timesteps: training slots per learner; None: each learner's ``n_timesteps`` of its zoo config
+            (the paper's budget, :func:`experiments.zoo_config.paper_timesteps`).
         :param eval_every: slots between learning-curve evaluations; None: a tenth of the budget (a
             multiple of the episode length), 0: none.
         :param eval_seed_start: first env seed of the evaluation episodes (:class:`TrialSpec`).
@@ -252,14 +291,15 @@ class Experiment:
         specs = []
         for label, algo, scenario, extra, _ in rows:
             trained = algo not in UNTRAINED
+            budget = (timesteps if timesteps is not None else paper_timesteps(algo)) if trained else 0
             horizon = int(star_ris_uvaa.ScenarioConfig.from_kwargs(**scenario).horizon)
-            every = eval_every if eval_every is not None else (timesteps // 10) // horizon * horizon
+            every = eval_every if eval_every is not None else (budget // 10) // horizon * horizon
             for seed in seeds:
                 specs.append(
                     TrialSpec(
                         algo,
                         int(seed),
-                        timesteps if trained else 0,
+                        budget,
                         dict(scenario),
                         {**preset_hyperparams(self.preset, algo), **(params or {}), **extra} if trained else {},
                         eval_episodes,
@@ -284,23 +324,84 @@ class Experiment:
 #: The policies of the hyperparameter sweeps (Fig. 2(a)-(b)): HMCD at each value, the references once (the
 #: convergence gate's yardsticks).
 TUNING_ALGOS = ("hmcd", "random", "hover", "toward_ris", "best_scripted")
-#: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
-CONVERGENCE_EXPERIMENTS = ("convergence", "convergence_paper", "convergence_no_hold", "convergence_penalty")
-EXPERIMENTS: dict[str, Experiment] = {
-    "convergence": Experiment("convergence", "Fig. 2(c)"),
-    "convergence_paper": Experiment("convergence_paper", "Fig. 2(c)", preset="paper"),
-    "convergence_no_hold": Experiment("convergence_no_hold", "Fig. 2(c)", env_kwargs=SEPARATION_PENALTY),
-    "convergence_penalty": Experiment("convergence_penalty", "Fig. 2(c)", env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
-    "lr": Experiment("lr", "Fig. 2(a)", "learning_rate", "lr", (7e-4, 3e-3, 1e-4), (7e-4, 3e-3), TUNING_ALGOS),
-    "gamma": Experiment("gamma", "Fig. 2(b)", "gamma", "gamma", (0.90, 0.99, 0.999), (0.9, 0.999), TUNING_ALGOS),
-    "uav_count": Experiment("uav_count", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3)),
-    "ris_size": Experiment("ris_size", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9)),
-    "uav_count_blocked": Experiment(
-        "uav_count_blocked", "Figs. 3-4", "n_uavs", "N_M", (4, 8, 12, 16), (2, 3), env_kwargs=BLOCKED
-    ),
-    "ris_size_blocked": Experiment(
-        "ris_size_blocked", "Fig. 5", "ris_elements", "N_S", (60, 70, 80, 90, 100), (6, 9), env_kwargs=BLOCKED
-    ),
-    "ablation": Experiment("ablation", "Sec. VI", algos=tuple(ABLATION), variants=ABLATION),
-    "learning_ab": Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
+_CONVERGENCE: dict[str, Any] = {"figure": "Fig. 2(c)", "kind": CONVERGENCE}
+_SUMMARY = "training episode reward of the learners, the references' evaluation rewards beside them"
+_CPU_CURVES: dict[str, Any] = {"timesteps": 2000, "seeds": (0, 1)}
+_CPU_BARS: dict[str, Any] = {"timesteps": 1200, "seeds": (0,)}
+_LR: dict[str, Any] = {
+    "key": "learning_rate",
+    "symbol": "lr",
+    "values": (7e-4, 3e-3, 1e-4),
+    "quick_values": (7e-4, 3e-3),
 }
+_GAMMA: dict[str, Any] = {
+    "key": "gamma",
+    "symbol": "gamma",
+    "values": (0.90, 0.99, 0.999),
+    "quick_values": (0.9, 0.999),
+}
+_UAVS: dict[str, Any] = {
+    "figure": "Figs. 3-4",
+    "key": "n_uavs",
+    "symbol": "N_M",
+    "values": (4, 8, 12, 16),
+    "quick_values": (2, 3),
+    "panels": (RATE, ENERGY),
+    "xlabel": "N_M (UAVs)",
+}
+_RIS: dict[str, Any] = {
+    "figure": "Fig. 5",
+    "key": "ris_elements",
+    "symbol": "N_S",
+    "values": (60, 70, 80, 90, 100),
+    "quick_values": (6, 9),
+    "panels": (RATE,),
+    "xlabel": "N_S (STAR-RIS elements)",
+}
+_EXPERIMENTS = (
+    Experiment("convergence", **_CONVERGENCE, summary=_SUMMARY, **_CPU_CURVES),
+    Experiment("convergence_paper", **_CONVERGENCE, preset="paper"),
+    Experiment("convergence_no_hold", **_CONVERGENCE, env_kwargs=SEPARATION_PENALTY),
+    Experiment("convergence_penalty", **_CONVERGENCE, env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
+    Experiment(
+        "lr",
+        "Fig. 2(a)",
+        **_LR,
+        algos=TUNING_ALGOS,
+        kind=CURVES,
+        summary="HMCD for several learning rates",
+        **_CPU_CURVES,
+    ),
+    Experiment(
+        "gamma",
+        "Fig. 2(b)",
+        **_GAMMA,
+        algos=TUNING_ALGOS,
+        kind=CURVES,
+        summary="HMCD for several discount factors",
+        **_CPU_CURVES,
+    ),
+    Experiment(
+        "uav_count",
+        **_UAVS,
+        summary="average sum rate and total UAV energy per episode against the number of UAVs N_M",
+        **_CPU_BARS,
+    ),
+    Experiment("ris_size", **_RIS, summary="average sum rate against the number of STAR-RIS elements N_S", **_CPU_BARS),
+    Experiment("uav_count_blocked", **_UAVS, env_kwargs=BLOCKED),
+    Experiment("ris_size_blocked", **_RIS, env_kwargs=BLOCKED),
+    Experiment("ablation", "Sec. VI", algos=tuple(ABLATION), variants=ABLATION),
+    Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
+    Experiment(
+        "trajectory",
+        "Fig. 6",
+        algos=("hmcd",),
+        kind=TRAJECTORY,
+        summary="3D and top-view UAV trajectories of one evaluation episode (and an HTML viewer)",
+        timesteps=2000,
+        seeds=(0,),
+    ),
+)
+EXPERIMENTS: dict[str, Experiment] = {experiment.name: experiment for experiment in _EXPERIMENTS}
+#: The experiments of Fig. 2(c): the convergence study on each way of holding the constraints.
+CONVERGENCE_EXPERIMENTS = tuple(name for name, experiment in EXPERIMENTS.items() if experiment.kind == CONVERGENCE)

@@ -197,7 +197,7 @@ def test_without_result_files_every_claim_is_not_run(tmp_path: Path) -> None:
     written = report.build_report(tmp_path / "results", tmp_path / "docs")
     assert {row["verdict"] for row in written["claims"]} == {verdicts.NOT_RUN}
     text = (tmp_path / "docs" / "results.md").read_text()
-    assert text.count("not run (no result files") == len(report.EXPERIMENTS)
+    assert text.count("not run (no result files") == len(report.REPORTED) == len(report.EXPERIMENTS) - 1
     assert not (tmp_path / "docs" / "figures").exists()
 
 
