@@ -49,14 +49,14 @@ from experiments.presets import PRESET_ENV_IDS
 from experiments.ray_reaper import start_reaper
 from experiments.sweep_checks import preflight
 from experiments.sweep_progress import SweepProgress, copy_result, progress_callback, spec_from_json
-from experiments.sweep_results import other_trials_error, scan_trials, write_summary
+from experiments.sweep_results import other_trials_error, result_path, scan_trials, write_summary
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.sweep_storage import check_owner, recover_results, sign_owner
 from experiments.sweep_trainable import trainable
-from experiments.trial import TrialSpec
+from experiments.trial import TrialSpec, run_trial
 
 #: Named here too: the Tune experiments that earlier sweeps stored pickled their callback as this module's.
-__all__ = ["SweepProgress", "build_parser", "main", "run_sweep", "spec_from_json", "trainable"]
+__all__ = ["SweepProgress", "build_parser", "main", "run_in_process", "run_sweep", "spec_from_json", "trainable"]
 ROOT = Path(__file__).resolve().parent.parent
 #: Tune settings (environment defaults): its own console output off (this module prints one line per trial
 #: state change instead); the experiment state saved at least every 5 s, besides the snapshot that each
@@ -117,15 +117,21 @@ def run_sweep(
     on_tuner: Callable[[Any], None] | None = None,
     replace: bool = False,
     trust_storage: bool = False,
+    threads: int = 1,
+    save_models: bool = False,
 ) -> dict[str, Any]:
-    """Run ``specs`` as Tune trials (resuming this sweep's Tune experiment if it exists); write the summary.
+    """Run ``specs`` as Tune trials (resuming this sweep's Tune experiment if it exists), or one after another in
+    this process (``workers=0``); write the summary.
 
     :param experiment: results folder name (an :data:`EXPERIMENTS` key for :mod:`experiments.report`).
     :param specs: the trials.
     :param results: root of the result files.
     :param storage: Tune storage (path or URI; default ``runs/tune`` here).
     :param address: Ray cluster address (default ``RAY_ADDRESS``, else a local Ray instance).
-    :param workers: local CPUs (trials at once); on a cluster, a cap on concurrent trials.
+    :param workers: local CPUs (trials at once); on a cluster, a cap on concurrent trials; 0: no Ray, the trials
+        run in this process one after another, each in one go (no checkpoint, no Tune experiment: ``storage``,
+        ``address``, ``checkpoint_every``, ``max_failures`` and ``wandb_project`` are not used), and a
+        trial that raises stops the command.
     :param checkpoint_every: slots between checkpoints (0: about ten per trial).
     :param max_failures: restarts of a trial whose worker died.
     :param wandb_project: also log each trial to this wandb project.
@@ -134,6 +140,8 @@ def run_sweep(
         they stop the sweep before it starts, with their paths).
     :param trust_storage: restore a Tune experiment without checking that this user wrote it
         (:func:`experiments.sweep_storage.check_owner`).
+    :param threads: torch threads of each in-process trial (Ray's trials run on one).
+    :param save_models: keep each in-process trial's trained model beside its result file (``model.zip``).
     :return: the summary (also written to ``<results>/<experiment>/summary.json``); a trial that did not
         finish has the status ``failed`` (Tune gave up on it) or ``missing``.
     :raises SystemExit: for anything :func:`experiments.sweep_checks.preflight` finds, before Ray starts.
@@ -144,7 +152,8 @@ def run_sweep(
 
     start = time.perf_counter()
     results = results.resolve()
-    storage = _resolved_storage(storage)
+    in_process = workers == 0
+    storage = None if in_process else _resolved_storage(storage)
     preflight(
         specs,
         results,
@@ -157,6 +166,10 @@ def run_sweep(
     todo, others = scan_trials(results, experiment, specs)
     if others and not replace:
         raise other_trials_error(others)
+    if in_process:
+        run_in_process(todo, results, experiment, threads=threads, save_models=save_models)
+        return write_summary(results, experiment, specs, None, settings, [], start)
+    assert storage is not None
     name = f"{experiment}-{fingerprint(specs)}"
     path = _experiment_path(storage, name)
     check_owner(path, trust_storage)  # before Ray starts: a planted tuner.pkl is never unpickled
@@ -181,6 +194,27 @@ def run_sweep(
 
             ray.shutdown()
     return write_summary(results, experiment, specs, name, settings, failed, start)
+
+
+def run_in_process(
+    specs: Sequence[TrialSpec], results: Path, experiment: str, *, threads: int = 1, save_models: bool = False
+) -> None:
+    """Run each trial with :func:`experiments.trial.run_trial` here, one after another, its result file written
+    straight to its place in the results tree (:func:`experiments.sweep_results.result_path`).
+
+    :param threads: torch threads of each trial.
+    :param save_models: also save each trained model as ``model.zip`` beside its result file.
+    """
+    for number, spec in enumerate(specs, 1):
+        print(f"{time.strftime('%H:%M:%S')} [{number - 1}/{len(specs)}] {spec.run_name}: running", flush=True)
+        folder = result_path(results, experiment, spec).parent
+        result = run_trial(spec, folder, threads, save_model=save_models)
+        reward = result["summary"]["episode_reward"]
+        print(
+            f"{time.strftime('%H:%M:%S')} [{number}/{len(specs)}] {spec.run_name}: finished, evaluation reward "
+            f"{reward:.2f}",
+            flush=True,
+        )
 
 
 def _resolved_storage(storage: str | None) -> str:
@@ -304,8 +338,10 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("experiment", choices=sorted(EXPERIMENTS))
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--timesteps", type=int, help="training slots per learner (default 6000; --quick 100)")
+    parser.add_argument("--seeds", type=int, nargs="+", help="training seeds (default: the experiment's)")
+    parser.add_argument(
+        "--timesteps", type=int, help="training slots per learner (default: the experiment's; --quick 100)"
+    )
     parser.add_argument("--values", type=float, nargs="+", help="swept values (default: the experiment's)")
     parser.add_argument("--algos", nargs="+", help="algorithms (ablation: variant labels)")
     parser.add_argument("--env", nargs="*", default=[], metavar="KEY=VALUE", help="ScenarioConfig overrides")
@@ -323,7 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="first env seed of the evaluation episodes (100000: tuning; 200000: held out)",
     )
     parser.add_argument("--eval-every", type=int, help="slots between curve evaluations (default: a tenth)")
-    parser.add_argument("--workers", type=int, help="local CPUs = trials at once (default: all cores)")
+    parser.add_argument(
+        "--workers", type=int, help="local CPUs = trials at once (default: all cores; 0: in this process, no Ray)"
+    )
     parser.add_argument("--address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
     parser.add_argument("--storage", help="Tune storage path or URI, shared by all nodes (default runs/tune)")
     parser.add_argument("--checkpoint-every", type=int, default=0, help="slots between checkpoints (default: ~10)")
@@ -352,11 +390,14 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         name = args.name or f"{args.experiment}_{args.preset}"
     env_kwargs = {**(QUICK_SCENARIO if args.quick else {}), **parse_overrides(args.env)}
     params = {**(QUICK_PARAMS if args.quick else {}), **parse_overrides(args.param)}
-    timesteps = args.timesteps if args.timesteps is not None else (QUICK_TIMESTEPS if args.quick else 6000)
+    timesteps = (
+        args.timesteps if args.timesteps is not None else (QUICK_TIMESTEPS if args.quick else experiment.timesteps)
+    )
+    seeds = args.seeds or list(experiment.seeds)
     values = args.values or (experiment.quick_values if args.quick else None)
     try:
         specs = experiment.specs(
-            args.seeds,
+            seeds,
             timesteps,
             values=values,
             algos=args.algos,
@@ -371,7 +412,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     settings = {
         "argv": argv,
         "timesteps": timesteps,
-        "seeds": args.seeds,
+        "seeds": seeds,
         "env_kwargs": env_kwargs,
         "params": params,
         "eval_episodes": args.eval_episodes,

@@ -92,7 +92,7 @@ def preflight(
     specs: Sequence[TrialSpec],
     results: Path,
     experiment: str,
-    storage: str,
+    storage: str | None,
     *,
     checkpoint_every: int,
     workers: int | None,
@@ -102,15 +102,16 @@ def preflight(
 
     :param specs: the trials.
     :param results: root of the result files (``<results>/<experiment>`` must be writable).
-    :param storage: the Tune storage (a local path must be writable; a URI is checked by Tune).
+    :param storage: the Tune storage (a local path must be writable; a URI is checked by Tune); None: none (the
+        trials run in-process).
     :param checkpoint_every: slots between checkpoints (a multiple of every trial's horizon, >= 0).
-    :param workers: local CPUs / concurrent trials (>= 1 when given).
+    :param workers: local CPUs / concurrent trials (>= 0 when given; 0: in-process).
     :param max_failures: restarts of a trial (>= 0).
     :raises SystemExit: listing every problem found.
     """
     problems = []
-    if workers is not None and workers < 1:
-        problems.append(f"--workers must be >= 1, got {workers}")
+    if workers is not None and workers < 0:
+        problems.append(f"--workers must be >= 0, got {workers}")
     if max_failures < 0:
         problems.append(f"--max-failures must be >= 0, got {max_failures}")
     horizons = sorted({spec.horizon for spec in specs})
@@ -118,7 +119,7 @@ def preflight(
         shown = ", ".join(map(str, horizons))
         problems.append(f"--checkpoint-every {checkpoint_every} is not a multiple >= 0 of the horizon {shown}")
     problems += filter(None, [check_writable(results / experiment, "--results")])
-    if "://" not in storage:
+    if storage is not None and "://" not in storage:
         problems += filter(None, [check_writable(Path(storage), "--storage")])
     problems += check_learners(specs)
     if problems:

@@ -138,13 +138,17 @@ def command_key(settings: Mapping[str, Any]) -> str:
 
 
 def sweep_summary(
-    results: Path, experiment: str, specs: Sequence[TrialSpec], tune_experiment: str, settings: Mapping[str, Any] | None
+    results: Path,
+    experiment: str,
+    specs: Sequence[TrialSpec],
+    tune_experiment: str | None,
+    settings: Mapping[str, Any] | None,
 ) -> dict[str, Any]:
     """The summary of one sweep command: its settings and trial states, and the statistics of the folder.
 
     Nothing in it names a place on one machine: ``tune_experiment`` is the Tune experiment's name (not its
-    storage path), the command line's paths are :func:`portable_argv`, the skipped files' paths are relative
-    to the folder.
+    storage path; None for trials run in-process), the command line's paths are :func:`portable_argv`, the
+    skipped files' paths are relative to the folder.
 
     ``trials`` are this command's; ``statistics`` (:func:`experiments.stats.summarise_results`) cover every
     result file under ``<results>/<experiment>/``, so that the summary written by the last of several
@@ -198,7 +202,7 @@ def write_summary(
     results: Path,
     experiment: str,
     specs: Sequence[TrialSpec],
-    tune_experiment: str,
+    tune_experiment: str | None,
     settings: Mapping[str, Any] | None,
     failed: Sequence[str],
     start: float,

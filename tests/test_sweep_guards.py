@@ -38,7 +38,7 @@ def run(tmp_path: Path, *extra: str) -> Any:
         (["--param", "batch_size=-5"], r"hmcd \(hmcd, --param .*batch_size=-5.*\): ValueError: `batch_size` must be"),
         (["--param", "gamma=1.5"], "`gamma` must lie in \\[0, 1\\], got 1.5"),
         (["--param", "warmup_policy='nope'"], "warmup_policy must name a scripted policy"),
-        (["--workers", "0"], "--workers must be >= 1, got 0"),
+        (["--workers", "-1"], "--workers must be >= 0, got -1"),
         (["--max-failures", "-1"], "--max-failures must be >= 0, got -1"),
         (["--checkpoint-every", "30"], "--checkpoint-every 30 is not a multiple >= 0 of the horizon 20"),
     ],
