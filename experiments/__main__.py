@@ -8,7 +8,7 @@ Each verb is a command of its own module, run with the remaining arguments (``py
 - ``headline``: the README's headline table from the result files (experiments.headline);
 - ``trial``: one training run and its result file (experiments.trial);
 - ``train``: the main job of ``make train`` (experiments.main_job);
-- ``figure``: a paper figure trained in-process on a CPU-sized budget (experiments.paper);
+- ``figure``: a paper figure's trials run in-process by the sweep's runner, then its figure (experiments.paper);
 - ``episode``: one episode with random UAV actions (experiments.one_episode);
 - ``landscape``: the reward of fixed formations across the flight box (experiments.landscape);
 - ``references``: the strongest scripted references and the oracle bounds (experiments.references);

@@ -440,7 +440,7 @@ def test_args_yml_is_read_without_running_code(finished_run: Path, tmp_path: Pat
     evil.write_text(f"env_kwargs: !!python/object/apply:os.system ['touch {marker}']\nsize: !!python/tuple [1, 2]\n")
     loaded = load_args_yaml(evil)
     assert not marker.exists() and loaded["size"] == (1, 2) and isinstance(loaded["env_kwargs"], str)
-    from experiments.paper_figures import saved_env_kwargs
+    from experiments.paper_trajectory import saved_env_kwargs
 
     assert saved_env_kwargs(finished_run / "StarRisUvaa-v0.zip") == args["env_kwargs"]
 
