@@ -146,10 +146,6 @@ def run_sweep(
         finish has the status ``failed`` (Tune gave up on it) or ``missing``.
     :raises SystemExit: for anything :func:`experiments.sweep_checks.preflight` finds, before Ray starts.
     """
-    for variable, value in TUNE_ENV.items():
-        os.environ.setdefault(variable, value)
-    from ray import tune
-
     start = time.perf_counter()
     results = results.resolve()
     in_process = workers == 0
@@ -166,16 +162,49 @@ def run_sweep(
     todo, others = scan_trials(results, experiment, specs)
     if others and not replace:
         raise other_trials_error(others)
-    if in_process:
+    if storage is None:
         run_in_process(todo, results, experiment, threads=threads, save_models=save_models)
         return write_summary(results, experiment, specs, None, settings, [], start)
-    assert storage is not None
+    config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
     name = f"{experiment}-{fingerprint(specs)}"
-    path = _experiment_path(storage, name)
-    check_owner(path, trust_storage)  # before Ray starts: a planted tuner.pkl is never unpickled
+    check_owner(_experiment_path(storage, name), trust_storage)  # before Ray: a planted tuner.pkl is never unpickled
+    failed = _run_on_ray(
+        config,
+        specs,
+        todo,
+        results,
+        storage=storage,
+        name=name,
+        address=address,
+        workers=workers,
+        max_failures=max_failures,
+        on_tuner=on_tuner,
+    )
+    return write_summary(results, experiment, specs, name, settings, failed, start)
+
+
+def _run_on_ray(
+    config: Mapping[str, Any],
+    specs: Sequence[TrialSpec],
+    todo: Sequence[TrialSpec],
+    results: Path,
+    *,
+    storage: str,
+    name: str,
+    address: str | None,
+    workers: int | None,
+    max_failures: int,
+    on_tuner: Callable[[Any], None] | None,
+) -> list[str]:
+    """Run ``todo`` as the Tune experiment ``name`` under ``storage`` (resumed if it exists) on Ray at
+    ``address`` (a local instance, started and shut down here, without one); return the run names of the
+    trials Tune gave up on."""
+    for variable, value in TUNE_ENV.items():
+        os.environ.setdefault(variable, value)
+    from ray import tune
+
     started = init_ray(address, workers)
     try:
-        config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
         tuner = _open_tuner(
             tune.with_resources(trainable, {"cpu": 1}),
             config,
@@ -187,13 +216,13 @@ def run_sweep(
             workers=workers,
             max_failures=max_failures,
         )
-        failed = [] if tuner is None else _fit(tuner, on_tuner, results, experiment, specs, path)
+        path = _experiment_path(storage, name)
+        return [] if tuner is None else _fit(tuner, on_tuner, results, config["experiment"], specs, path)
     finally:
         if started:
             import ray
 
             ray.shutdown()
-    return write_summary(results, experiment, specs, name, settings, failed, start)
 
 
 def run_in_process(
