@@ -416,6 +416,18 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
         "hmcd_hold_clip_targets_50k",
+        "hmcd_20k",
+        "hmcd_phases_20k",
+        "hmcd_phases_cubic_20k",
+        "hmcd_cubic_20k",
+    }
+    # the observation and velocity-map A/B: today's hmcd.yml with one scenario field changed at a time
+    assert by_label["hmcd_20k"].hyperparams == by_label["hmcd_phases_20k"].hyperparams
+    assert by_label["hmcd_phases_20k"].env_kwargs == {**by_label["hmcd_20k"].env_kwargs, "observe_phases": True}
+    assert by_label["hmcd_cubic_20k"].env_kwargs == {**by_label["hmcd_20k"].env_kwargs, "velocity_exponent": 3.0}
+    assert by_label["hmcd_phases_cubic_20k"].env_kwargs == {
+        **by_label["hmcd_phases_20k"].env_kwargs,
+        "velocity_exponent": 3.0,
     }
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
@@ -424,14 +436,15 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
     hmcd = [s for s in learners if s.algo == "hmcd"]
     assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1, 0.12}
-    assert [s.label for s in hmcd if s.hyperparams["clip_target_q"]] == ["hmcd_hold_clip_targets_50k"]
+    today = ["hmcd_hold_clip_targets_50k", "hmcd_20k", "hmcd_phases_20k", "hmcd_phases_cubic_20k", "hmcd_cubic_20k"]
+    assert [s.label for s in hmcd if s.hyperparams["clip_target_q"]] == today
     assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
         "hmcd_geofence_hold",
         "sal_geofence_hold",
         "masac_geofence_hold",
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
-        "hmcd_hold_clip_targets_50k",
+        *today,
     }
     assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}
     assert set(constraints.values()) == {"penalty", "geofence"}
