@@ -162,6 +162,8 @@ _LEARNING_AB: dict[str, Variant] = {
     # the cubic map alone
     "hmcd_phases_cubic_20k": ("hmcd", {**_HOLD, "observe_phases": True, "velocity_exponent": 3.0}, _HMCD_TODAY),
     "hmcd_cubic_20k": ("hmcd", {**_HOLD, "velocity_exponent": 3.0}, _HMCD_TODAY),
+    # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
+    "best_scripted": ("best_scripted", _HOLD, {}),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),

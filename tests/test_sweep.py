@@ -393,7 +393,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     defaults, which this study changed), and the references are untrained."""
     specs = EXPERIMENTS["learning_ab"].specs([0], 600, eval_episodes=2)
     learners = [s for s in specs if s.trained]
-    assert len(learners) == len(specs) - 3 and {s.algo for s in learners} == {"hmcd", "sal", "masac", "maddpg"}
+    assert len(learners) == len(specs) - 4 and {s.algo for s in learners} == {"hmcd", "sal", "masac", "maddpg"}
     for spec in learners:
         assert spec.env_kwargs["horizontal_action"] in ("polar", "cartesian"), spec.label
         assert spec.hyperparams["policy_kwargs"]["net_arch"] in ([64, 64], [256, 256]), spec.label
@@ -403,7 +403,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert by_label["hmcd_cart_net64_local"].hyperparams["actor_observation"] == "local"
     assert by_label["hmcd_cart_net64_critic_local"].hyperparams["policy_kwargs"]["critic_observation"] == "local"
     assert by_label["hmcd_cart_net64_warmup"].hyperparams["warmup_policy"] == "toward_ris"
-    assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random")} == {0}
+    assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random", "best_scripted")} == {0}
     # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
     constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
     assert {label for label, mode in constraints.items() if mode == "geofence"} == {
@@ -420,6 +420,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_20k",
         "hmcd_phases_cubic_20k",
         "hmcd_cubic_20k",
+        "best_scripted",
     }
     # the observation and velocity-map A/B: today's hmcd.yml with one scenario field changed at a time
     assert by_label["hmcd_20k"].hyperparams == by_label["hmcd_phases_20k"].hyperparams
