@@ -3,8 +3,9 @@
 Every reader of the sweep's result files (the report, the sweep's resume check and its summary) goes through
 this module:
 
-- :func:`read_result` reads one file and its training history and tracks (the sidecar ``series.json.gz``
-  beside it, :mod:`experiments.result_store`) and checks them on their own: readable UTF-8 JSON, an object
+- :func:`read_result` reads one file and its series (evaluation episodes, curve, training history and
+  tracks: the sidecar ``series.json.xz`` beside it, :mod:`experiments.result_store`) and checks them on
+  their own: readable UTF-8 JSON, an object
   with a valid and whole ``spec`` (every :class:`~experiments.trial.TrialSpec` field), its ``label``, the
   whole scenario (every :class:`~star_ris_uvaa.ScenarioConfig` field) and resolved ``hyperparams`` it was
   made with (:data:`REQUIRED`), at least one evaluation episode with every metric of
@@ -12,8 +13,8 @@ this module:
   the trial trained for at least one episode, and only finite real numbers in ``episodes``, ``summary``,
   ``curve``, ``history``, ``tracks`` and the timings. It raises :class:`ResultFileError` naming the file
   (or the sidecar), and the field where there is one (``episodes[3].episode_reward is nan``). A file in an
-  older format (an inline history, a scenario without a field added since) is refused with the command
-  that converts it (:mod:`experiments.results_format`).
+  older format (an inline history, an earlier sidecar, a scenario without a field added since) is refused
+  with the command that converts it (:mod:`experiments.results_format`).
 - :func:`folder_problems` checks the files of one experiment folder against each other and against the
   folder: each file at ``<label>/seed_<seed>/`` of its own spec, a label the experiment can make
   (:func:`expected_label`) on the experiment's fixed scenario fields, no seed of a configuration twice,
@@ -157,14 +158,6 @@ def _check_result(data: Any) -> TrialSpec:
     if not isinstance(data, Mapping):
         raise _Invalid(f"a JSON {type(data).__name__}, not an object")
     spec = _spec(data)
-    episodes = _rows(data, "episodes")
-    if not episodes:
-        raise _Invalid("no evaluation episodes")
-    for index, row in enumerate(episodes):
-        missing = [key for key in ("seed", *METRICS) if key not in row]
-        if missing:
-            raise _Invalid(f"episodes[{index}] has no {', '.join(missing)}")
-    _rows(data, "curve")
     _recorded(data)
     summary = data.get("summary")
     if not isinstance(summary, Mapping):
@@ -177,12 +170,25 @@ def _check_result(data: Any) -> TrialSpec:
     return spec
 
 
+def _episodes(series: Mapping[str, Any]) -> None:
+    """The evaluation episodes (at least one, each with every metric) and the curve: rows of finite numbers."""
+    episodes = _rows(series, "episodes")
+    if not episodes:
+        raise _Invalid("no evaluation episodes")
+    for index, row in enumerate(episodes):
+        missing = [key for key in ("seed", *METRICS) if key not in row]
+        if missing:
+            raise _Invalid(f"episodes[{index}] has no {', '.join(missing)}")
+    _rows(series, "curve")
+
+
 def _with_series(path: Path, data: dict[str, Any], spec: TrialSpec, read: Reader | None) -> dict[str, Any]:
-    """``data`` with the checked ``tracks`` and ``history`` of its sidecar
-    (:func:`~experiments.result_store.read_series`) in place of its record."""
+    """``data`` with the checked series of its sidecar (:func:`~experiments.result_store.read_series`) in
+    place of its record."""
     series = read_series(path, data, read)
     sidecar = path.parent / data[SERIES_FILE]["name"]
     try:
+        _episodes(series)
         _rows(series, "history")
         _tracks(series)
     except _Invalid as problem:
@@ -200,8 +206,8 @@ def _with_series(path: Path, data: dict[str, Any], spec: TrialSpec, read: Reader
 
 
 def parse_result(raw: bytes, path: Path, read: Reader | None = None) -> dict[str, Any]:
-    """Parse the bytes of one result file and check it on its own (:func:`_check_result`), with its ``history``
-    and ``tracks`` read from its sidecar (:func:`~experiments.result_store.read_series`).
+    """Parse the bytes of one result file and check it on its own (:func:`_check_result`), with its series
+    read from its sidecar and checked (:func:`~experiments.result_store.read_series`).
 
     :param raw: the file's content.
     :param path: where it was read (for the message, and the folder of its sidecar).

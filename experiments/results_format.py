@@ -7,8 +7,12 @@ Usage::
 Each ``PATH`` is a ``result.json``, a ``summary.json`` or a folder (every one of both below it). Running it
 again changes nothing: a file already in today's format is left as it is, byte for byte. What it converts:
 
-- **result files** (:mod:`experiments.result_store`): an inline training ``history`` and ``tracks`` move to
-  the sidecar ``series.json.gz``; a file without its whole scenario gets it, rebuilt from its ``env_kwargs`` over the
+- **result files** (:mod:`experiments.result_store`): the series move to today's sidecar ``series.json.xz``
+  (format 2: see :mod:`experiments.result_store` for its precision), from where they were: ``episodes``
+  and ``curve`` inline in ``result.json`` until format 2, the training ``history`` and ``tracks`` inline
+  before format 1 and in format 1's sidecar ``series.json.gz`` (gzip of JSON with sorted keys, its record
+  ``{"name", "sha256"}`` without a ``format``), which is checked against its SHA-256 and then removed; a
+  file without its whole scenario gets it, rebuilt from its ``env_kwargs`` over the
   defaults of the time before files recorded it (:data:`SCENARIO_BEFORE_RECORD`), and a recorded scenario
   without a field added since gets the value the field had when added (:data:`SCENARIO_FIELDS_ADDED`, else
   today's default, which by the project's rule reproduces the behaviour from before the field); a file
@@ -31,9 +35,12 @@ Each converted result file is checked (:func:`experiments.result_files.parse_res
 from __future__ import annotations
 
 import argparse
+import gzip
+import hashlib
 import json
 import subprocess
 import tempfile
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -42,13 +49,24 @@ from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.paper_runs import zoo_hyperparams
 from experiments.result_files import ResultFileError, parse_result
-from experiments.result_store import RESULT, SERIES, SERIES_FIELDS, SERIES_FILE, read_series, result_bytes, write_result
+from experiments.result_store import (
+    RESULT,
+    SERIES,
+    SERIES_FIELDS,
+    SERIES_FILE,
+    SERIES_FORMAT,
+    read_series,
+    result_bytes,
+    write_result,
+)
 from experiments.sweep_results import portable_argv
 from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario
 from sb3_hmcd.common.model_files import atomic_file
 
 ROOT = Path(__file__).resolve().parent.parent
 SUMMARY = "summary.json"
+#: Format 1's sidecar: the training history and tracks, gzip of JSON.
+SERIES_V1 = "series.json.gz"
 #: Scenario defaults that had changed by the time result files recorded their whole scenario, with the value
 #: they had before: a file without a ``scenario`` was made under these, its ``env_kwargs`` on top.
 SCENARIO_BEFORE_RECORD: dict[str, Any] = {"area_constraint": "penalty"}
@@ -121,11 +139,10 @@ def _hyperparams(data: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, 
 
 
 def convert_result(data: Mapping[str, Any], series: Mapping[str, Any]) -> dict[str, Any]:
-    """A result in today's format (in memory, with its ``history`` and ``tracks``) from a parsed result file of
-    any format.
+    """A result in today's format (in memory, with its series) from a parsed result file of any format.
 
     :param data: the parsed ``result.json``.
-    :param series: its history and tracks (inline or from its sidecar).
+    :param series: its series (inline, or from its sidecar of either format).
     """
     stored = {"eval_seed_start": EVAL_SEED_BASE, **data["spec"]}
     spec = {name: stored[name] for name in [*TrialSpec.__dataclass_fields__, *stored] if name in stored}
@@ -141,6 +158,37 @@ def convert_result(data: Mapping[str, Any], series: Mapping[str, Any]) -> dict[s
     return {key: whole[key] for key in [*ORDER, *whole] if key in whole}
 
 
+def _format_1_series(path: Path, record: Mapping[str, Any]) -> dict[str, Any]:
+    """The history and tracks of a format-1 sidecar (:data:`SERIES_V1`), checked against the SHA-256 that
+    ``record`` gives it."""
+    entry = record[SERIES_FILE]
+    sidecar = path.parent / str(entry["name"])
+    try:
+        raw = sidecar.read_bytes()
+    except OSError as error:
+        raise ResultFileError([(sidecar, f"unreadable ({error.strerror or error})")]) from error
+    if hashlib.sha256(raw).hexdigest() != entry.get("sha256"):
+        raise ResultFileError([(sidecar, f"damaged or replaced: not the SHA-256 that {path.name} records")])
+    try:
+        series = json.loads(gzip.decompress(raw).decode())
+    except (OSError, EOFError, zlib.error, UnicodeDecodeError, ValueError) as error:
+        raise ResultFileError([(sidecar, f"not gzip-compressed JSON ({error})")]) from error
+    if not isinstance(series, dict):
+        raise ResultFileError([(sidecar, "not an object of a 'history' and, optionally, 'tracks'")])
+    return series
+
+
+def _series(path: Path, data: Mapping[str, Any]) -> dict[str, Any]:
+    """A result file's series wherever its format keeps them: inline, in a format-1 or today's sidecar."""
+    inline = {key: data[key] for key in SERIES_FIELDS if key in data}
+    entry = data.get(SERIES_FILE)
+    if not isinstance(entry, Mapping):
+        return inline
+    if entry.get("format") == SERIES_FORMAT:
+        return read_series(path, data)
+    return {**inline, **_format_1_series(path, data)}
+
+
 def convert_result_file(path: Path) -> bool:
     """Rewrite one ``result.json`` (and its sidecar) in today's format; return whether a byte changed.
 
@@ -152,14 +200,15 @@ def convert_result_file(path: Path) -> bool:
         raise ResultFileError([(path, f"not a readable JSON result file ({error})")]) from error
     if not isinstance(data, dict) or not isinstance(data.get("spec"), dict):
         raise ResultFileError([(path, "not a result file (no 'spec' object)")])
-    inline = {key: data[key] for key in SERIES_FIELDS if key in data}
-    converted = convert_result(data, read_series(path, data) if SERIES_FILE in data else inline)
+    converted = convert_result(data, _series(path, data))
     record, sidecar = result_bytes(converted)
     parse_result(record, path, lambda name: sidecar if name == SERIES else (path.parent / name).read_bytes())
     before = [target.read_bytes() if target.is_file() else None for target in (path, path.parent / SERIES)]
-    if before == [record, sidecar]:
+    earlier = path.parent / SERIES_V1
+    if before == [record, sidecar] and not earlier.is_file():
         return False
     write_result(path, converted)
+    earlier.unlink(missing_ok=True)  # format 1's sidecar, now in today's
     return True
 
 

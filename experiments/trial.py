@@ -4,7 +4,7 @@ A trial is the unit every experiment is made of (algorithm x seed x swept value)
 project's normal path (the algorithm's ``zoo_configs/<algo>.yml`` with rl_zoo3's conversion, SB3's own
 ``learn`` loop and :class:`~sb3_hmcd.callbacks.DomainMetricsCallback`), evaluates the deterministic policy
 every ``eval_every`` slots and at the end on the shared evaluation seeds, and writes ``result.json`` and its
-training history and tracks, ``series.json.gz`` (:mod:`experiments.result_store`: the sidecar first, each atomically).
+series, ``series.json.xz`` (:mod:`experiments.result_store`: the sidecar first, each atomically).
 Scripted references (``hover``, ``toward_ris``) and ``random`` are trials without training.
 
 With ``checkpoint_every = K`` (a multiple of the episode length) the training runs as consecutive SB3
@@ -214,7 +214,7 @@ def run_trial(
     """Train (where the policy learns) and evaluate one trial; write ``out / "result.json"`` when ``out`` is given.
 
     :param spec: the trial.
-    :param out: result folder (created): ``result.json`` and its sidecar ``series.json.gz``
+    :param out: result folder (created): ``result.json`` and its sidecar ``series.json.xz``
         (:func:`~experiments.result_store.write_result`); ``None`` writes nothing.
     :param threads: torch threads of this process.
     :param checkpoint_every: slots between checkpoints (a multiple of the episode length); 0: one ``learn``

@@ -17,7 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from experiments.result_store import RESULT, SERIES, SERIES_FILE, read_series, write_result
+from experiments.result_store import (
+    RESULT,
+    SERIES,
+    SERIES_FIELDS,
+    SERIES_FILE,
+    decode_series,
+    encode_series,
+    read_series,
+    write_result,
+)
 from experiments.sweep_results import result_path
 from experiments.sweep_specs import EXPERIMENTS
 from experiments.trial import EPISODE_KEYS, resolved_hyperparams, resolved_scenario
@@ -97,6 +106,12 @@ def result_file(
         "checkpoint_every": 0,
         "resumed_at": [],
     }
+
+
+def as_stored(result: Mapping[str, Any]) -> dict[str, Any]:
+    """``result`` as its files give it back: its series at their stored precision."""
+    series = {key: result[key] for key in SERIES_FIELDS if key in result}
+    return {**result, **decode_series(encode_series(series))}
 
 
 def whole_result(path: Path) -> dict[str, Any]:

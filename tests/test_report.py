@@ -11,7 +11,6 @@ several experiments are absent ("not run").
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +19,7 @@ import pytest
 from result_fixtures import write_experiment
 
 from experiments import claims, paper, report, stats, verdicts
+from experiments.result_files import read_result
 from experiments.trial import resolved_scenario
 
 REWARDS = {
@@ -266,7 +266,7 @@ def test_held_out_seeds_are_reported_and_tuning_seeds_shown_apart(tmp_path: Path
 
 def test_summary_statistics_group_by_configuration(tmp_path: Path) -> None:
     paths = write_experiment(tmp_path, "uav_count", uav_count, seeds=(0, 1), algos=["hmcd", "random"], values=[4, 8])
-    results = [json.loads(path.read_text()) for path in paths]
+    results = [read_result(path) for path in paths]
     summary = stats.summarise_results("uav_count", results, reps=100)
     assert list(summary) == ["hmcd_N_M=4", "hmcd_N_M=8", "random_N_M=4", "random_N_M=8"]
     entry = summary["hmcd_N_M=8"]

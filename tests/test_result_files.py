@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from result_fixtures import copy_result, edit, whole_result, write_experiment
+from result_fixtures import as_stored, copy_result, edit, whole_result, write_experiment
 
 from experiments import report, result_files, result_store, sweep_results
 from experiments.result_files import ResultFileError, load_experiment, read_result
+from experiments.result_store import SERIES
 from experiments.sweep_specs import EXPERIMENTS
 
 
@@ -43,17 +44,10 @@ DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
     "binary": (lambda p: p.write_bytes(bytes(range(256)) * 4), r"not UTF-8 text \(binary or damaged at byte 128\)"),
     "a JSON list": (lambda p: p.write_text("[1, 2]"), "a JSON list, not an object"),
     "no spec": (lambda p: edit(p, lambda d: d.pop("spec")), "no 'spec' object"),
-    "string reward": (lambda p: edit(p, set_reward("300.0")), r"episodes\[1\]\.episode_reward is '300.0' \(str\)"),
-    "NaN reward": (lambda p: edit(p, set_reward(float("nan"))), r"episodes\[1\]\.episode_reward is nan"),
     "inf summary": (lambda p: edit(p, lambda d: d["summary"].update(rate_mbps=-1e999)), r"summary\.rate_mbps is -inf"),
-    "no episodes": (lambda p: edit(p, lambda d: d.update(episodes=[])), "no evaluation episodes"),
-    "episode without a metric": (
-        lambda p: edit(p, lambda d: d["episodes"][0].pop("qos_rate")),
-        r"episodes\[0\] has no qos_rate",
-    ),
     "empty history": (
         lambda p: edit(p, lambda d: d.update(history=[])),
-        "empty history in series.json.gz: a learner trained for 1000",
+        "empty history in series.json.xz: a learner trained for 1000",
     ),
     "label not its spec's": (lambda p: edit(p, lambda d: d.update(label="masac")), "label 'masac' is not its spec's"),
     "unknown algorithm": (
@@ -71,21 +65,21 @@ DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
     ),
     "inline history (older format)": (
         lambda p: p.write_text(json.dumps(whole_result(p))),
-        "an inline 'history' .*series.json.gz; convert it with python -m experiments results-format PATH",
+        "an inline 'history' .*series.json.xz; convert it with python -m experiments results-format PATH",
     ),
 }
 
 
 def flip_a_byte(path: Path) -> None:
-    sidecar = path.parent / "series.json.gz"
+    sidecar = path.parent / SERIES
     raw = bytearray(sidecar.read_bytes())
     raw[40] ^= 1
     sidecar.write_bytes(bytes(raw))
 
 
-def not_gzip(path: Path) -> None:
+def not_xz(path: Path) -> None:
     """A sidecar of other bytes, recorded with their SHA-256: the hash passes, the content does not."""
-    (path.parent / "series.json.gz").write_bytes(b'{"history": []}')
+    (path.parent / SERIES).write_bytes(b'{"history": []}')
     edit_record = json.loads(path.read_text())
     edit_record["series_file"]["sha256"] = hashlib.sha256(b'{"history": []}').hexdigest()
     path.write_text(json.dumps(edit_record))
@@ -93,13 +87,20 @@ def not_gzip(path: Path) -> None:
 
 #: (damage, the problem the error must name) in the sidecar, which it names.
 SIDECAR_DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
-    "missing": (lambda p: (p.parent / "series.json.gz").unlink(), r"missing \(the history and tracks that result.json"),
+    "missing": (lambda p: (p.parent / SERIES).unlink(), r"missing \(the series that result.json records"),
     "a flipped byte": (flip_a_byte, "damaged or replaced: SHA-256 [0-9a-f]{64}, not the [0-9a-f]{64} that result.json"),
     "another trial's": (
-        lambda p: shutil.copy(p.parents[1] / "seed_1" / "series.json.gz", p.parent / "series.json.gz"),
+        lambda p: shutil.copy(p.parents[1] / "seed_1" / SERIES, p.parent / SERIES),
         "damaged or replaced: SHA-256",
     ),
-    "not gzip": (not_gzip, "not gzip-compressed JSON"),
+    "not xz": (not_xz, "not xz-compressed JSON"),
+    "string reward": (lambda p: edit(p, set_reward("300.0")), r"episodes\[1\]\.episode_reward is '300.0' \(str\)"),
+    "NaN reward": (lambda p: edit(p, set_reward(float("nan"))), r"episodes\[1\]\.episode_reward is nan"),
+    "no episodes": (lambda p: edit(p, lambda d: d.update(episodes=[])), "no evaluation episodes"),
+    "episode without a metric": (
+        lambda p: edit(p, lambda d: d["episodes"][0].pop("qos_rate")),
+        r"episodes\[0\] has no qos_rate",
+    ),
     "inf in history": (
         lambda p: edit(p, lambda d: d["history"][2].update(episode_reward=float("inf"))),
         r"history\[2\]\.episode_reward is inf",
@@ -115,12 +116,12 @@ SIDECAR_DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
     ("damage", "in_sidecar"), [*((d, False) for d in sorted(DAMAGES)), *((d, True) for d in sorted(SIDECAR_DAMAGES))]
 )
 def test_a_damaged_file_is_named_with_its_problem(files: list[Path], damage: str, in_sidecar: bool) -> None:
-    """Each damage is named with the file at fault: the history and tracks live in ``series.json.gz`` beside
-    ``result.json``, so a missing, changed or replaced sidecar, or a non-finite number inside it, names the
-    sidecar; nothing reaches results.md."""
+    """Each damage is named with the file at fault: the episodes, curve, history and tracks live in
+    ``series.json.xz`` beside ``result.json``, so a missing, changed or replaced sidecar, or a wrong number
+    inside it, names the sidecar; nothing reaches results.md."""
     path = files[0]
     assert path.parts[-3:] == ("hmcd", "seed_0", "result.json")
-    named = path.parent / "series.json.gz" if in_sidecar else path
+    named = path.parent / SERIES if in_sidecar else path
     apply, problem = (SIDECAR_DAMAGES if in_sidecar else DAMAGES)[damage]
     apply(path)
     with pytest.raises(ResultFileError, match=f"^{named}: {problem}") as error:
@@ -137,12 +138,9 @@ def test_the_sidecar_is_written_first_and_the_same_result_gives_the_same_bytes(f
     path = files[0]
     result = read_result(path)
     assert len(result["history"]) == 10 and result["tracks"]["uav_positions"]
-    before = {name: (path.parent / name).read_bytes() for name in ("result.json", "series.json.gz")}
-    sidecar = path.parent / "series.json.gz"
-    assert (
-        hashlib.sha256(before["series.json.gz"]).hexdigest()
-        == json.loads(before["result.json"])["series_file"]["sha256"]
-    )
+    before = {name: (path.parent / name).read_bytes() for name in ("result.json", SERIES)}
+    sidecar = path.parent / SERIES
+    assert hashlib.sha256(before[SERIES]).hexdigest() == json.loads(before["result.json"])["series_file"]["sha256"]
     assert "history" not in json.loads(before["result.json"]) and "tracks" not in json.loads(before["result.json"])
     stamps = {name: (path.parent / name).stat().st_mtime_ns for name in before}
     result_store.write_result(path, result)  # rewriting changes no byte, and touches no file
@@ -160,8 +158,8 @@ def test_the_sidecar_is_written_first_and_the_same_result_gives_the_same_bytes(f
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(result_store, "atomic_file", recording)
         result_store.write_result(path, result)
-    assert written == ["series.json.gz", "result.json"]  # never a result.json pointing to a missing sidecar
-    assert read_result(path)["history"][0]["episode_reward"] == result["history"][0]["episode_reward"]
+    assert written == [SERIES, "result.json"]  # never a result.json pointing to a missing sidecar
+    assert read_result(path)["history"][0]["episode_reward"] == as_stored(result)["history"][0]["episode_reward"]
 
 
 def test_every_committed_result_file_passes() -> None:

@@ -8,17 +8,21 @@ the Tune storage and results folders of the machine they ran on.
 
 from __future__ import annotations
 
+import gzip
+import hashlib
 import json
 import subprocess
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
-from result_fixtures import edit, whole_result, write_experiment
+from result_fixtures import as_stored, edit, result_file, whole_result, write_experiment
 
 from experiments import results_format, sweep_results
 from experiments.__main__ import main as front_door
 from experiments.result_files import OlderFormatError, ResultFileError, read_result
+from experiments.result_store import SERIES, SERIES_FORMAT
 from experiments.sweep_specs import EXPERIMENTS
 from experiments.trial import TrialSpec, recorded_hyperparams, resolved_hyperparams, resolved_scenario, same_trial
 
@@ -33,7 +37,7 @@ def old_files(root: Path) -> tuple[list[Path], list[dict[str, Any]]]:
     today = [read_result(path) for path in paths]
     for index, path in enumerate(paths):
         data = whole_result(path)  # history and tracks inline
-        (path.parent / "series.json.gz").unlink()
+        (path.parent / SERIES).unlink()
         if index == 0:  # the oldest: no scenario, zoo configuration, eval_seed_start, checkpointing
             for key in ("scenario", "hyperparams", "checkpoint_every", "resumed_at"):
                 del data[key]
@@ -106,6 +110,49 @@ def test_converting_again_changes_nothing(tmp_path: Path, capsys: pytest.Capture
     # today's files (as the trial writes them) are already in today's format
     fresh = write_experiment(tmp_path / "fresh", "convergence", truth, seeds=(0,), algos=["hmcd"])
     assert results_format.convert(fresh) == []
+
+
+def format_1(path: Path, data: dict[str, Any]) -> None:
+    """``data`` written as format 1 wrote it: ``episodes`` and ``curve`` inline in compact JSON, the history
+    and tracks in ``series.json.gz`` (gzip with mtime 0 of JSON with sorted keys), recorded by name and SHA-256."""
+    sidecar = gzip.compress(
+        json.dumps({"history": data["history"], "tracks": data["tracks"]}, sort_keys=True).encode(), mtime=0
+    )
+    (path.parent / results_format.SERIES_V1).write_bytes(sidecar)
+    (path.parent / SERIES).unlink(missing_ok=True)
+    entry = {"name": results_format.SERIES_V1, "sha256": hashlib.sha256(sidecar).hexdigest()}
+    record = {key: value for key, value in data.items() if key not in ("history", "tracks", "series_file")}
+    path.write_text(json.dumps({**record, "series_file": entry}, separators=(",", ":")))
+
+
+def test_a_format_1_file_is_refused_then_converted_at_the_stored_precision(tmp_path: Path) -> None:
+    """Format 1 (the gzip sidecar of the full-precision history and tracks, episodes and curve inline): the
+    reader refuses it; the converter checks its SHA-256, writes today's sidecar (episodes, curve and the
+    training reward exactly, the other history metrics to 5 significant digits) and removes the old one."""
+    (path,) = write_experiment(tmp_path, "convergence", truth, seeds=(0,), algos=["hmcd"])
+    spec = TrialSpec(**read_result(path)["spec"])
+    data = result_file(spec, truth("hmcd", None), np.random.default_rng(0), 0.02)
+    for index, row in enumerate(data["history"]):  # a reward as the Monitor logs it, a metric at full precision
+        row.update(episode_reward=round(row["episode_reward"], 6), energy_kj=120.0 + index / 7)
+    format_1(path, data)
+    with pytest.raises(OlderFormatError, match=f"^{path}: a sidecar of format 1, not {SERIES_FORMAT} .*results-format"):
+        read_result(path)
+    damaged = path.parent / results_format.SERIES_V1
+    kept = damaged.read_bytes()
+    damaged.write_bytes(kept[:-1] + bytes([kept[-1] ^ 1]))
+    with pytest.raises(ResultFileError, match=f"^{damaged}: damaged or replaced"):
+        results_format.convert([path])
+    damaged.write_bytes(kept)
+    assert results_format.convert([tmp_path]) == [path] and results_format.convert([tmp_path]) == []
+    assert not damaged.exists() and json.loads(path.read_text())["series_file"]["format"] == SERIES_FORMAT
+    converted = read_result(path)
+    for key in ("episodes", "curve", "summary"):
+        assert converted[key] == data[key], key
+    assert (converted["history"], converted["tracks"]) == (as_stored(data)["history"], as_stored(data)["tracks"])
+    assert [row["episode_reward"] for row in converted["history"]] == [row["episode_reward"] for row in data["history"]]
+    energies = np.array([row["energy_kj"] for row in converted["history"]])
+    np.testing.assert_allclose(energies, [row["energy_kj"] for row in data["history"]], rtol=0, atol=0.005)
+    assert not np.array_equal(energies, [row["energy_kj"] for row in data["history"]])
 
 
 def test_what_cannot_be_converted_is_named(tmp_path: Path) -> None:

@@ -13,7 +13,6 @@ Coverage: over K simulated experiments a 95 % interval's coverage is binomial, s
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ import scipy.stats
 from rliable import library, metrics
 
 from experiments import stats
+from experiments.result_files import read_result
 
 REPS = 20_000
 TOLERANCE = 0.03
@@ -92,7 +92,7 @@ def test_the_committed_hmcd_runs_give_the_interval_over_their_three_seeds() -> N
     """The known case: HMCD's three 50,000-slot seeds (results/convergence) score 411.06, 409.34 and 393.71;
     their t-interval is [380.96, 428.45] (the interval over episodes-as-tasks was [397.9, 411.2])."""
     files = [ROOT / "results" / "convergence" / "hmcd" / f"seed_{seed}" / "result.json" for seed in (0, 1, 2)]
-    results = [json.loads(path.read_text()) for path in files]
+    results = [read_result(path) for path in files]
     result = stats.interval(stats.units(results, "episode_reward"))
     assert result["n"] == 3
     assert result["values"] == pytest.approx([411.0594, 409.3416, 393.7124], abs=1e-3)

@@ -24,10 +24,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from result_fixtures import write_experiment
+from result_fixtures import as_stored, write_experiment
 
 from experiments import sweep, sweep_results, sweep_trainable
 from experiments.result_files import read_result
+from experiments.result_store import SERIES
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 from experiments.trial import (
     TrialSpec,
@@ -44,7 +45,8 @@ UNSTABLE = ("train_seconds", "total_seconds", "checkpoint_every", "resumed_at", 
 
 
 def stable(result: dict[str, Any]) -> str:
-    return json.dumps({k: v for k, v in result.items() if k not in UNSTABLE}, sort_keys=True)
+    """The result's reproducible fields, its series at their stored precision (as its files give them)."""
+    return json.dumps({k: v for k, v in as_stored(result).items() if k not in UNSTABLE}, sort_keys=True)
 
 
 def read(path: Path) -> dict[str, Any]:
@@ -256,7 +258,7 @@ def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFix
     digests = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in results.rglob("seed_*/*")}
     lost, damaged = (sweep_results.result_path(results, "convergence", spec) for spec in specs[:2])
     lost.unlink()
-    (lost.parent / "series.json.gz").unlink()
+    (lost.parent / SERIES).unlink()
     damaged.write_bytes(damaged.read_bytes()[:1000])
     sweep.run_sweep("convergence", specs, results=results, storage=storage, workers=2, checkpoint_every=40)
     again = capsys.readouterr().out

@@ -24,7 +24,7 @@ def test_a_learner_trial_writes_curve_evaluation_and_tracks(tmp_path: Path) -> N
     result = run_trial(spec, tmp_path, tensorboard_log=tmp_path / "tb", save_model=True)
     saved = read_result(tmp_path / "result.json")  # the record and its sidecar, checked
     record = json.loads((tmp_path / "result.json").read_text())
-    assert "history" not in record and "tracks" not in record and record["series_file"]["name"] == "series.json.gz"
+    assert "history" not in record and "tracks" not in record and record["series_file"]["name"] == "series.json.xz"
     assert saved["summary"] == pytest.approx(result["summary"])
     assert [row["seed"] for row in saved["episodes"]] == [100_000, 100_001, 100_002]
     assert [point["timesteps"] for point in saved["curve"]] == [40.0, 80.0]
