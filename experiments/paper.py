@@ -22,7 +22,7 @@ Every other experiment of :data:`experiments.sweep_specs.EXPERIMENTS` (``ablatio
 ...) is a subcommand too. Each runs the experiment's trials with the sweep's runner in this process
 (:func:`experiments.sweep.run_sweep` with ``workers=0``: :func:`experiments.trial.run_trial`, one trial after
 another), so its result files land in the sweep's layout, ``<out>/<figure>/<label>/seed_<s>/result.json``
-with its ``series.json.gz`` and ``<out>/<figure>/summary.json``; a trial whose file is already there is not
+with its ``series.json.xz`` and ``<out>/<figure>/summary.json``; a trial whose file is already there is not
 run again. The figure is then drawn from every result file of ``<out>/<figure>/`` by the report's code
 (:func:`experiments.report.figures`) as ``<out>/<figure>/<figure>.png`` (with the report's other figures of
 that experiment), and the per-configuration table is printed. Many seeds run in parallel (and on a cluster)

@@ -177,7 +177,7 @@ def failures(gate: Gate) -> str:
             if not gate.reference
             else f"not above {gate.reference} ({gate.mean:.1f} <= {gate.reference_mean:.1f})"
         )
-        if gate.clearly_below:
+        if gate.clearly_below and not gate.enough_seeds:  # why the verdict is not "too few seeds"
             reasons[-1] += f", t-interval below it (upper bound {gate.upper:.1f})"
     return ", ".join(reasons)
 

@@ -2,7 +2,7 @@
 
 Each command runs its experiment's trials through :func:`experiments.trial.run_trial` in this process
 (:func:`experiments.sweep.run_sweep` with ``workers=0``), writes the sweep's layout
-(``<out>/<figure>/<label>/seed_<s>/result.json``, its ``series.json.gz``, ``summary.json``) and draws
+(``<out>/<figure>/<label>/seed_<s>/result.json``, its ``series.json.xz``, ``summary.json``) and draws
 ``<figure>.png`` from those files with the report's code. The tests check the files, that every number is
 finite, and some behaviour: hyperparameters come from the zoo configs, ``ris_size`` builds the env with the
 requested element counts, the UAV energy of the Random policy is linear in N_M, ``trajectory`` restores the
@@ -59,7 +59,7 @@ def run(figure: str, out: Path, *flags: str) -> tuple[dict[str, Any], dict[str, 
     for trial in summary["trials"]:  # <out>/<figure>/<label>/seed_<s>/result.json with its sidecar
         result = folder / trial["result"]
         assert result == folder / trial["label"] / f"seed_{trial['seed']}" / "result.json"
-        assert result.is_file() and (result.parent / "series.json.gz").is_file()
+        assert result.is_file() and (result.parent / "series.json.xz").is_file()
     assert (folder / f"{figure}.png").stat().st_size > 1000 and str(folder / f"{figure}.png") in written["figures"]
     by_label: dict[str, list[dict[str, Any]]] = {}
     for result in load_experiment(folder, figure).results:
@@ -222,7 +222,7 @@ def test_trajectory_trains_briefly_without_a_model(tmp_path: Path) -> None:
     trial = tmp_path / "trajectory" / "hmcd" / "seed_0"
     assert Path(written["model"]) == trial / "model.zip" and Path(written["model"]).is_file()
     result = json.loads((trial / "result.json").read_text())
-    assert result["train_seconds"] > 0 and (trial / "series.json.gz").is_file()
+    assert result["train_seconds"] > 0 and (trial / "series.json.xz").is_file()
     assert written["summary"]["trials"][0]["status"] == "finished"
     assert (tmp_path / "trajectory" / "trajectory.png").stat().st_size > 1000
     assert_finite(written["uav_positions"])

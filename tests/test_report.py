@@ -240,9 +240,7 @@ def test_a_learner_below_the_strongest_scripted_reference_has_not_learned(tmp_pa
     rows = _convergence_rows(tmp_path, truth=strong_reference, noise=0.0)
     row = rows["HMCD reward +125% vs MASAC"]
     assert row.verdict == verdicts.NOT_CONVERGED
-    assert row.gate == (
-        "1 of 2 pass; masac: not above toward_ris (100.0 <= 150.0), t-interval below it (upper bound 100.0)"
-    )
+    assert row.gate == "1 of 2 pass; masac: not above toward_ris (100.0 <= 150.0)"
 
 
 def test_held_out_seeds_are_reported_and_tuning_seeds_shown_apart(tmp_path: Path) -> None:

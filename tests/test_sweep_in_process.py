@@ -41,6 +41,6 @@ def test_workers_0_runs_the_trials_here_into_the_sweep_layout(tmp_path: Path) ->
     )
     for spec in specs:  # each file is the trial's, as run_trial makes it anywhere
         path = result_path(results, "convergence", spec)
-        assert (path.parent / "series.json.gz").is_file()
+        assert (path.parent / "series.json.xz").is_file()
         stored, again = read_result(path), run_trial(spec)
         assert stored["episodes"] == again["episodes"] and stored["spec"] == again["spec"]

@@ -51,10 +51,8 @@ def test_below_the_strongest_reference_or_without_one_has_not_learned() -> None:
     results = [run([250.0] * 10, 250.0 + i) for i in range(5)]
     gate = verdicts.convergence_gate("sal", results, {"hover": 100.0, "toward_ris": 290.0})
     assert gate.plateau and not gate.learned
-    upper = 252.0 + 2.7764451 * np.std(range(5), ddof=1) / np.sqrt(5)
-    assert verdicts.failures(gate) == (
-        f"not above toward_ris (252.0 <= 290.0), t-interval below it (upper bound {upper:.1f})"
-    )
+    assert gate.clearly_below  # with 5 seeds the gate cell needs no word on the interval
+    assert verdicts.failures(gate) == "not above toward_ris (252.0 <= 290.0)"
     alone = verdicts.convergence_gate("sal", results, {})
     assert not alone.passed and verdicts.failures(alone) == "no scripted reference run"
 
