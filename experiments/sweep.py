@@ -311,6 +311,7 @@ def _new_tuner(
         param_space={**config, "spec": tune.grid_search([asdict(spec) for spec in todo])},
         tune_config=tune.TuneConfig(
             max_concurrent_trials=workers,
+            reuse_actors=True,  # a finished trial's worker runs the next: its imports and compiled kernels stay
             trial_name_creator=_trial_name,
             trial_dirname_creator=_trial_dirname,
         ),
