@@ -40,6 +40,7 @@ from experiments.algorithms import UNTRAINED
 from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
+from experiments.report_scale import scale_section
 from experiments.report_swarms import approach, trajectories
 from experiments.sweep_specs import BARS, CONVERGENCE, EXPERIMENTS
 from experiments.trial import (
@@ -391,7 +392,7 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
         section, paths = experiment_section(
             name, results[name], sets[name], reported[name], configs_of[name], docs / "figures"
         )
-        lines += section
+        lines += [*section, *scale_section(name, configs_of[name], results_root / "references")]
         written["figures"][name] = [str(p) for p in paths]
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "results.md").write_text("\n".join(lines) + "\n")
