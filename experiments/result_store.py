@@ -9,8 +9,8 @@ bytes and format::
 
     "series_file": {"name": "series.json.xz", "sha256": "<64 hex digits>", "format": 2}
 
-The sidecar (format :data:`SERIES_FORMAT`) is xz (:mod:`lzma`, preset 6) of compact JSON with sorted keys,
-one object per series, so the same series always give the same bytes:
+The sidecar (format :data:`SERIES_FORMAT`) is xz (the standard library's ``lzma``, preset 6) of compact JSON
+with sorted keys, one object per series, so the same series always give the same bytes:
 
 - ``episodes`` and ``curve``: one list per field, the rows' values exactly as they are (a field a row lacks
   is ``null``);

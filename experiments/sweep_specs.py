@@ -1,4 +1,5 @@
-"""The experiments, each declared once (one registry, :data:`EXPERIMENTS`): the paper's figures and the studies.
+"""The experiments, each declared once: the paper's figures and the studies (the registry
+:data:`~experiments.sweep_specs.EXPERIMENTS`).
 
 An :class:`Experiment` holds everything its commands need: the swept quantity and its default and
 ``--quick`` values, the policies, the default budget and seeds, and what its figure draws from the result
