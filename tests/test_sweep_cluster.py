@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from result_fixtures import as_stored
 
 from experiments.result_files import read_result
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
@@ -143,7 +144,8 @@ def reports(storage: Path) -> list[dict[str, Any]]:
 
 
 def stable(result: dict[str, Any]) -> str:
-    return json.dumps({k: v for k, v in result.items() if k not in UNSTABLE}, sort_keys=True)
+    """The result's fields that must not depend on the run, its series at their stored precision."""
+    return json.dumps({k: v for k, v in as_stored(result).items() if k not in UNSTABLE}, sort_keys=True)
 
 
 @pytest.mark.slow
