@@ -6,8 +6,8 @@ re-parented to init. :func:`start_reaper` starts a small watcher in a session of
 the driver's descendants (each with its start time, so that a reused process id is never touched) and, once
 the driver is gone, kills those still running. After a normal end (``ray.shutdown``) nothing is left to kill.
 
-The watcher is ``python -m experiments.ray_reaper DRIVER_PID [--interval S]``; it needs ``psutil``, which
-Ray installs.
+The watcher is ``python -m experiments.ray_reaper DRIVER_PID [--interval S]``; it needs ``psutil`` (a
+dependency of the package).
 """
 
 from __future__ import annotations

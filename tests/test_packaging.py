@@ -94,15 +94,18 @@ def _closure(requirements: list[str], extras: tuple[str, ...]) -> set[str]:
         marker = requirement.marker
         return marker is None or any(marker.evaluate({"extra": extra}) for extra in ("", *chosen))
 
-    found: set[str] = set()
+    found: set[tuple[str, str]] = set()  # (distribution, extra or "")
     pending = [Requirement(r) for r in requirements if applies(Requirement(r), extras)]
     while pending:
-        name = pending.pop().name.lower().replace("_", "-")
-        if name not in found:
-            found.add(name)
-            required = [Requirement(r) for r in importlib.metadata.distribution(name).requires or []]
-            pending += [r for r in required if applies(r, ())]
-    return found
+        requirement = pending.pop()
+        name = requirement.name.lower().replace("_", "-")
+        chosen = tuple(sorted(requirement.extras))
+        if {(name, extra) for extra in ("", *chosen)} <= found:
+            continue
+        found |= {(name, extra) for extra in ("", *chosen)}
+        required = [Requirement(r) for r in importlib.metadata.distribution(name).requires or []]
+        pending += [r for r in required if applies(r, chosen)]  # a requirement's own extras (ray[tune]) count
+    return {name for name, _ in found}
 
 
 def _link_distributions(names: set[str], folder: Path) -> None:
@@ -299,3 +302,22 @@ def test_the_gymnasium_env_follows_the_conventions() -> None:
     with pytest.raises(ValueError, match=r"max_episode_steps=200: .* horizon=100 .* pass horizon=200"):
         gymnasium.make(star_ris_uvaa.ENV_ID, max_episode_steps=200)
     assert gymnasium.make(star_ris_uvaa.ENV_ID, **tiny, max_episode_steps=-1).spec.max_episode_steps is None
+
+
+def test_every_third_party_import_is_a_declared_dependency() -> None:
+    """A plain ``pip install`` (no dev extra) has every package that the library, the simulator, the
+    experiments and the benchmarks import at module level: each imported top-level module belongs to a
+    distribution in the closure of the root's declared dependencies (psutil, imported by the sweep's Ray
+    watcher, was missing once: Ray stopped installing it)."""
+    root = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    allowed = _closure(root["dependencies"], extras=())
+    owners = importlib.metadata.packages_distributions()
+    own = {"sb3_hmcd", "star_ris_uvaa", "experiments", "benchmarks", "tests"}
+    missing: dict[str, set[str]] = {}
+    for folder in ("sb3_hmcd", "envs/star_ris_uvaa", "experiments", "benchmarks"):
+        for module, names in _imported_packages(ROOT / folder).items():
+            for name in names - own - set(sys.stdlib_module_names):
+                distributions = {d.lower().replace("_", "-") for d in owners.get(name, [])}
+                if not distributions & allowed:
+                    missing.setdefault(name, set()).add(module)
+    assert not missing, f"imported but not a declared dependency (or one of theirs): {missing}"
