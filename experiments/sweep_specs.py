@@ -21,6 +21,8 @@ experiment                 paper         configurations
 ``convergence_paper``      Fig. 2(c)     ``convergence`` with the paper as written (``preset="paper"``: polar
                                          actions, eq. 21's penalties, one critic, eq. 29 over the run, no clamp)
 ``convergence_penalty``    Fig. 2(c)     ``convergence`` with eq. 21's penalties (Cartesian actions, twin critics)
+``convergence_exact``      Fig. 2(c)     ``convergence`` under the exact array model (``array_model="exact"``:
+                                         each UAV's own spherical wave instead of eq. 3's far field)
 ``lr``                     Fig. 2(a)     HMCD with learning rates 7e-4, 3e-3, 1e-4; the references once
 ``gamma``                  Fig. 2(b)     HMCD with discount factors 0.90, 0.99, 0.999; the references once
 ``uav_count``              Figs. 3-4     the five and the two scripted references at N_M = 4, 8, 12, 16
@@ -370,6 +372,7 @@ _EXPERIMENTS = (
     Experiment("convergence_paper", **_CONVERGENCE, preset="paper"),
     Experiment("convergence_no_hold", **_CONVERGENCE, env_kwargs=SEPARATION_PENALTY),
     Experiment("convergence_penalty", **_CONVERGENCE, env_kwargs={**PENALTY, **SEPARATION_PENALTY}),
+    Experiment("convergence_exact", **_CONVERGENCE, env_kwargs={"array_model": "exact"}),
     Experiment(
         "lr",
         "Fig. 2(a)",
