@@ -165,6 +165,11 @@ _LEARNING_AB: dict[str, Variant] = {
     # the cubic map alone
     "hmcd_phases_cubic_20k": ("hmcd", {**_HOLD, "observe_phases": True, "velocity_exponent": 3.0}, _HMCD_TODAY),
     "hmcd_cubic_20k": ("hmcd", {**_HOLD, "velocity_exponent": 3.0}, _HMCD_TODAY),
+    # run with --timesteps 20000: the gradient step's products in bfloat16 (update_precision), against hmcd_20k;
+    # MASAC's zoo config with and without it
+    "hmcd_bf16_20k": ("hmcd", _HOLD, {**_HMCD_TODAY, "update_precision": "bfloat16"}),
+    "masac_20k": ("masac", _HOLD, _NET64),
+    "masac_bf16_20k": ("masac", _HOLD, {**_NET64, "update_precision": "bfloat16"}),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
     "best_scripted": ("best_scripted", _HOLD, {}),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),

@@ -422,8 +422,15 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_20k",
         "hmcd_phases_cubic_20k",
         "hmcd_cubic_20k",
+        "hmcd_bf16_20k",
+        "masac_20k",
+        "masac_bf16_20k",
         "best_scripted",
     }
+    # the precision A/B: the same learner and scenario, only update_precision changed
+    for full, low in (("hmcd_20k", "hmcd_bf16_20k"), ("masac_20k", "masac_bf16_20k")):
+        assert by_label[low].env_kwargs == by_label[full].env_kwargs
+        assert by_label[low].hyperparams == {**by_label[full].hyperparams, "update_precision": "bfloat16"}
     # the observation and velocity-map A/B: today's hmcd.yml with one scenario field changed at a time
     assert by_label["hmcd_20k"].hyperparams == by_label["hmcd_phases_20k"].hyperparams
     assert by_label["hmcd_phases_20k"].env_kwargs == {**by_label["hmcd_20k"].env_kwargs, "observe_phases": True}
@@ -439,7 +446,14 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
     hmcd = [s for s in learners if s.algo == "hmcd"]
     assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1, 0.12}
-    today = ["hmcd_hold_clip_targets_50k", "hmcd_20k", "hmcd_phases_20k", "hmcd_phases_cubic_20k", "hmcd_cubic_20k"]
+    today = [
+        "hmcd_hold_clip_targets_50k",
+        "hmcd_20k",
+        "hmcd_phases_20k",
+        "hmcd_phases_cubic_20k",
+        "hmcd_cubic_20k",
+        "hmcd_bf16_20k",
+    ]
     assert [s.label for s in hmcd if s.hyperparams["clip_target_q"]] == today
     assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
         "hmcd_geofence_hold",
@@ -447,6 +461,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "masac_geofence_hold",
         "maddpg_geofence_hold",
         "hmcd_hold_no_vt_50k",
+        "masac_20k",
+        "masac_bf16_20k",
         *today,
     }
     assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}

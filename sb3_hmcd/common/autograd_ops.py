@@ -5,9 +5,10 @@ and by the count of small operations more than by FLOPs. Each function here comp
 plain torch operations would, with fewer passes or fewer operations in its backward pass;
 ``tests/test_algo_fused_ops.py`` checks each against the plain definition with ``gradcheck``.
 
-Under ``torch.compile`` (:func:`torch.compiler.is_compiling`) each function runs its plain definition
-instead: inductor fuses those operations itself, and Dynamo cannot trace an autograd function that
-overwrites its input in place.
+Under ``torch.compile`` (:func:`torch.compiler.is_compiling`) and under ``torch.autocast`` (the learners'
+``update_precision="bfloat16"``) each function runs its plain definition instead (:func:`plain_path`):
+inductor fuses those operations itself, Dynamo cannot trace an autograd function that overwrites its input
+in place, and autocast chooses each plain operation's dtype and its backward pass's with it.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 
 import torch as th
 
-__all__ = ["mask_by_relu_", "relu_linear", "scalar_output"]
+__all__ = ["mask_by_relu_", "plain_path", "relu_linear", "scalar_output"]
 
 _relu_backward_ = th.ops.aten.threshold_backward.grad_input
 
@@ -24,6 +25,12 @@ _relu_backward_ = th.ops.aten.threshold_backward.grad_input
 def mask_by_relu_(grad: th.Tensor, relu_output: th.Tensor) -> th.Tensor:
     """ReLU's backward in place: zero ``grad`` where the ReLU's output is 0 (one pass, no new tensor)."""
     return _relu_backward_(grad, relu_output, 0, grad_input=grad)
+
+
+def plain_path(x: th.Tensor) -> bool:
+    """Whether the functions here run their plain definitions for input ``x``: under ``torch.compile`` or
+    under ``torch.autocast`` for ``x``'s device."""
+    return th.compiler.is_compiling() or th.is_autocast_enabled(x.device.type)
 
 
 def _input_gradient(grad: th.Tensor, weight: th.Tensor) -> th.Tensor:
@@ -59,8 +66,12 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     :param x: Inputs, shape ``(K, B, H)``.
     :param weight: Weights, shape ``(K, H, 1)``.
     :param bias: Biases, shape ``(K, 1, 1)``, or ``None``.
-    :return: Outputs, shape ``(K, B, 1)``.
+    :return: Outputs, shape ``(K, B, 1)``; float32 under ``torch.autocast`` (Q-values and other scalar heads
+        keep their precision: a bfloat16 Q-value near 40 is rounded to 0.25).
     """
+    if th.is_autocast_enabled(x.device.type):
+        with th.autocast(x.device.type, enabled=False):
+            return _affine(x.float(), weight, bias)
     if th.compiler.is_compiling():
         return _affine(x, weight, bias)
     return _ScalarOutput.apply(x, weight, bias)
@@ -115,6 +126,7 @@ def relu_linear(pre_activation: th.Tensor, weight: th.Tensor, bias: th.Tensor | 
     :param bias: Biases, shape ``(K, 1, F)``, or ``None``.
     :return: Outputs, shape ``(K, B, F)``.
     """
-    if th.compiler.is_compiling():
-        return _affine(th.relu(pre_activation), weight, bias)
+    if plain_path(pre_activation):
+        activation = th.relu(pre_activation)
+        return scalar_output(activation, weight, bias) if weight.shape[2] == 1 else _affine(activation, weight, bias)
     return _ReluLinear.apply(pre_activation, weight, bias)[0]

@@ -14,15 +14,18 @@ from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
 import numpy as np
+import torch as th
 
 from sb3_hmcd.common.warmup import check_warmup
 
-__all__ = ["ACTOR_OBSERVATIONS", "REWARD_CREDITS", "MultiAgentSACHyperparameters"]
+__all__ = ["ACTOR_OBSERVATIONS", "REWARD_CREDITS", "UPDATE_PRECISIONS", "MultiAgentSACHyperparameters"]
 
 #: Values of ``actor_observation``.
 ACTOR_OBSERVATIONS = ("global", "local")
 #: Values of ``reward_credit``.
 REWARD_CREDITS = ("own", "team")
+#: Values of ``update_precision``: the dtype of a gradient step's matrix products (``torch.autocast``).
+UPDATE_PRECISIONS: dict[str, th.dtype] = {"float32": th.float32, "bfloat16": th.bfloat16}
 
 SelfHyperparameters = TypeVar("SelfHyperparameters", bound="MultiAgentSACHyperparameters")
 
@@ -43,6 +46,7 @@ class MultiAgentSACHyperparameters:
     :param reward_scale: A finite number > 0.
     :param clip_target_q: ``True`` or ``False``; ``True`` needs ``gamma < 1``.
     :param compile_networks: ``True`` or ``False``.
+    :param update_precision: One of :data:`UPDATE_PRECISIONS`.
     :param warmup_policy: ``None`` or an object with ``predict``.
     :param warmup_noise_std: A finite number >= 0.
     """
@@ -57,6 +61,7 @@ class MultiAgentSACHyperparameters:
     reward_scale: float
     clip_target_q: bool
     compile_networks: bool
+    update_precision: str
     warmup_policy: Any
     warmup_noise_std: float
 
@@ -97,6 +102,10 @@ class MultiAgentSACHyperparameters:
             raise ValueError(f"`clip_target_q` needs `gamma` < 1 (no return range exists), got {self.gamma}.")
         if not isinstance(self.compile_networks, bool):
             raise ValueError(f"`compile_networks` must be True or False, got {self.compile_networks!r}.")
+        if not (isinstance(self.update_precision, str) and self.update_precision in UPDATE_PRECISIONS):
+            raise ValueError(
+                f"`update_precision` must be one of {list(UPDATE_PRECISIONS)}, got {self.update_precision!r}."
+            )
         check_warmup(self.warmup_policy, self.warmup_noise_std)
 
 

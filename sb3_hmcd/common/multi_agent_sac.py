@@ -115,6 +115,11 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         and eager with a warning where it cannot compile. The learned result differs from the eager one by
         float rounding only. ``False`` (the default) runs them eagerly (docs/performance.md compares the
         two).
+    :param update_precision: Precision of the matrix products of each gradient step: ``"float32"`` (the
+        default) or ``"bfloat16"``, which runs the step's forward passes under :func:`torch.autocast`
+        (bfloat16 products with float32 accumulation; the weights, the optimizers' states, the losses'
+        reductions and the rollout's actions stay float32). The learned result then differs from the
+        float32 one by more than rounding (docs/performance.md has the speed and the learning A/B).
     :param _init_setup_model: Whether to build the networks at construction.
     """
 
@@ -168,6 +173,7 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         warmup_policy: Any = None,
         warmup_noise_std: float = 0.0,
         compile_networks: bool = False,
+        update_precision: str = "float32",
         _init_setup_model: bool = True,
     ):
         super().__init__(
@@ -208,6 +214,7 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         self.warmup_policy = warmup_policy
         self.warmup_noise_std = warmup_noise_std
         self.compile_networks = compile_networks
+        self.update_precision = update_precision
         self.actor_target = None
         if _init_setup_model:
             self._setup_model()
@@ -345,7 +352,8 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             # log_prob is None for deterministic actors (MADDPG): then no term below involves ent_coef.
-            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
+            with self._forward_precision():
+                actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
             ent_coef = self._entropy_coefficients(log_prob, stats)
             if log_prob is not None:
                 stats["ent_coef"].append(ent_coef.detach())

@@ -161,7 +161,9 @@ class MultiAgentActor(PerAgentActorMixin, Actor):
         else:
             heads = th.baddbmm(bias, self.latent_pi(features), weight)
         heads = MembersToBatch()(heads)  # (B * N, 2 d)
-        mean_actions, log_std = heads.split(self.agent_action_dim, dim=1)
+        # float32 under torch.autocast (update_precision="bfloat16"): the squashed Gaussian's log-probability
+        # stays in full precision (`.float()` is a no-op otherwise).
+        mean_actions, log_std = heads.float().split(self.agent_action_dim, dim=1)
         return mean_actions, th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX), {}
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:

@@ -15,6 +15,7 @@ import torch as th
 
 from sb3_hmcd.common.critics import MultiAgentCritic
 from sb3_hmcd.common.divergence import clamp_to_return_range, widen_return_range
+from sb3_hmcd.common.hyperparameters import UPDATE_PRECISIONS
 from sb3_hmcd.common.layout import AgentLayout
 from sb3_hmcd.common.policies import PerAgentActorMixin
 from sb3_hmcd.common.rollout import SATURATED, GuidedRolloutSAC
@@ -35,7 +36,14 @@ class PerAgentUpdates(GuidedRolloutSAC):
     reward_scale: float
     clip_target_q: bool
     return_range: th.Tensor
+    update_precision: str
     _critic_parameters: list[th.Tensor]
+
+    def _forward_precision(self) -> th.autocast:
+        """The context of the step's forward passes: ``torch.autocast`` to ``update_precision``'s dtype, off
+        for ``"float32"`` (the backward passes run outside it, in the dtypes their forward passes chose)."""
+        dtype = UPDATE_PRECISIONS[self.update_precision]
+        return th.autocast(self.device.type, dtype=dtype, enabled=dtype != th.float32)
 
     def _agent_rewards(self, replay_data: Any) -> th.Tensor:
         agent_rewards = getattr(replay_data, "agent_rewards", None)
@@ -62,8 +70,9 @@ class PerAgentUpdates(GuidedRolloutSAC):
         discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
         next_actor = self.actor_target if self.actor_target is not None else self.actor
         with th.no_grad():
-            next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
-            next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
+            with self._forward_precision():
+                next_actions, next_log_prob = next_actor.action_log_prob(replay_data.next_observations)
+                next_q = th.stack(self.critic_target(replay_data.next_observations, next_actions)).amin(dim=0)
             bonus = None if next_log_prob is None else ent_coef * next_log_prob
             # One range serves both the divergence check and clip_target_q's clamp.
             widen_return_range(self.return_range, rewards, bonus)
@@ -84,7 +93,8 @@ class PerAgentUpdates(GuidedRolloutSAC):
         stats: dict[str, list[th.Tensor]],
     ) -> None:
         """One optimizer step of the critic loss (eq. 24), recording the step's Q and policy statistics."""
-        current_q = self.critic(replay_data.observations, replay_data.actions)
+        with self._forward_precision():
+            current_q = self.critic(replay_data.observations, replay_data.actions)
         stats["q_value"].append(current_q[0].detach().mean(dim=0))
         stats["target_q"].append(target_q.mean(dim=0))
         if log_prob is not None:
@@ -113,7 +123,9 @@ class PerAgentUpdates(GuidedRolloutSAC):
         the critics are frozen so that no gradient is computed for their weights.
         """
         _set_requires_grad(self._critic_parameters, False)
-        q_pi = th.stack(self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)).amin(dim=0)
+        with self._forward_precision():
+            q_pi = self.critic(replay_data.observations, replay_data.actions, own_actions=actions_pi)
+        q_pi = th.stack(q_pi).amin(dim=0)
         _set_requires_grad(self._critic_parameters, True)
         actor_loss = -q_pi.mean(dim=0)
         if log_prob is not None:
@@ -125,7 +137,7 @@ class PerAgentUpdates(GuidedRolloutSAC):
 
     def _record_per_agent(self, name: str, values: list[th.Tensor]) -> np.ndarray:
         """Log the mean over the gradient steps as ``train/<name>`` (and per agent); return it."""
-        mean = th.stack(values).mean(dim=0).cpu().numpy()
+        mean = th.stack([value.float() for value in values]).mean(dim=0).cpu().numpy()  # bfloat16 under autocast
         self.logger.record(f"train/{name}", float(np.mean(mean)))
         if mean.ndim == 1:
             for agent, value in enumerate(mean):

@@ -169,7 +169,9 @@ class AttentionCritic(MultiAgentCritic):
         )
         ones = hidden.new_ones(1, 1, 1).expand(self.n_members, batch, 1)
         mixed = th.cat([self._mix(projected, actions), ones], dim=2)
-        pre_activation = pre_activation.baddbmm_(mixed, mixed_weight)
+        # Under autocast (update_precision="bfloat16") the products around come in bfloat16; the sum stays in
+        # the first product's dtype (`.to` is a no-op in float32).
+        pre_activation = pre_activation.baddbmm_(mixed.to(pre_activation.dtype), mixed_weight.to(pre_activation.dtype))
         return self._split_members(self.f_out(pre_activation))
 
     def attention_entropy(self) -> th.Tensor | None:
