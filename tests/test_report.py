@@ -133,8 +133,9 @@ def test_claims_get_the_verdicts_their_data_imply(rebuilt: tuple[dict[str, Any],
         ("Convergence ranking (final reward): HMCD > MASAC > MADDPG > SAL > Random", penalties): verdicts.NOT_CONVERGED,
     }
     assert {key: found.get(key) for key in expected} == expected
-    # four convergence experiments (convergence_paper among them), Fig. 2(a) and 2(b), N_M, N_S, the ablation
-    assert len(found) == 4 * 4 + 3 + 2 + 2 * 4 + 2 * 5 + 5
+    # five convergence experiments (convergence_paper and convergence_exact among them), Fig. 2(a) and 2(b), N_M,
+    # N_S, the ablation
+    assert len(found) == 5 * 4 + 3 + 2 + 2 * 4 + 2 * 5 + 5
 
 
 def test_results_md_lists_claims_tables_and_figures(rebuilt: tuple[dict[str, Any], Path]) -> None:
