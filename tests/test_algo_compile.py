@@ -6,7 +6,7 @@ import warnings
 
 import pytest
 import torch as th
-from toy_env import make_toy_env, single_thread
+from toy_env import make_toy_env, single_thread, toy_learner
 
 from sb3_hmcd import HMCD, MASAC
 from sb3_hmcd.common import compile as compile_module
@@ -22,19 +22,7 @@ PARAMETER_ATOL = 1e-4
 
 def build(cls: type, **kwargs) -> HMCD | MASAC:
     """A toy-env learner after 32 random slots and 8 gradient steps, from seed 3."""
-    model = cls(
-        "MlpPolicy",
-        make_toy_env(n_uavs=3),
-        learning_starts=32,
-        batch_size=32,
-        policy_kwargs=dict(net_arch=[16, 16]),
-        learning_rate=1e-3,
-        buffer_size=1000,
-        seed=3,
-        **kwargs,
-    )
-    model.learn(40)
-    return model
+    return toy_learner(cls, 40, **kwargs)
 
 
 def wrapped(model: HMCD | MASAC) -> list[str]:

@@ -7,9 +7,11 @@ rollout and the saved model in float32, and the float32 default must not be touc
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 import torch as th
-from toy_env import make_toy_env, single_thread
+from toy_env import make_toy_env, single_thread, toy_learner
 
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
 from sb3_hmcd.common.autograd_ops import relu_linear, scalar_output
@@ -18,21 +20,9 @@ _single_thread = pytest.fixture(autouse=True)(single_thread)
 LEARNERS = [HMCD, MASAC, MADDPG, SAL]
 
 
-def build(cls: type, **kwargs):
+def build(cls: type, **kwargs) -> Any:
     """A toy-env learner with 32 random warm-up slots in its buffer and no update yet, from seed 3."""
-    model = cls(
-        "MlpPolicy",
-        make_toy_env(n_uavs=3),
-        learning_starts=32,
-        batch_size=32,
-        policy_kwargs=dict(net_arch=[16, 16]),
-        learning_rate=1e-3,
-        buffer_size=1000,
-        seed=3,
-        **kwargs,
-    )
-    model.learn(32)
-    return model
+    return toy_learner(cls, 32, **kwargs)
 
 
 def one_step_gradients(model) -> tuple[th.Tensor, th.Tensor]:

@@ -408,24 +408,31 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random", "best_scripted")} == {0}
     # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
     constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
-    assert {label for label, mode in constraints.items() if mode == "geofence"} == {
-        "hmcd_cart_net64_geofence",
-        "hmcd_critic_local_geofence",
-        "hmcd_critic_local_50k",
-        "hmcd_geofence_hold",
-        "sal_geofence_hold",
-        "masac_geofence_hold",
-        "maddpg_geofence_hold",
-        "hmcd_hold_no_vt_50k",
+    # today's hmcd.yml (eq. 29's ramp over 12% of the run, eq. 23's clamp) on today's scenario (the hold)
+    today = [
         "hmcd_hold_clip_targets_50k",
         "hmcd_20k",
         "hmcd_phases_20k",
         "hmcd_phases_cubic_20k",
         "hmcd_cubic_20k",
         "hmcd_bf16_20k",
+    ]
+    held = {  # 17f held by the flight controller, 17c-17e by the geofence
+        "hmcd_geofence_hold",
+        "sal_geofence_hold",
+        "masac_geofence_hold",
+        "maddpg_geofence_hold",
+        "hmcd_hold_no_vt_50k",
         "masac_20k",
         "masac_bf16_20k",
+        *today,
+    }
+    assert {label for label, mode in constraints.items() if mode == "geofence"} == {
+        "hmcd_cart_net64_geofence",
+        "hmcd_critic_local_geofence",
+        "hmcd_critic_local_50k",
         "best_scripted",
+        *held,
     }
     # the precision A/B: the same learner and scenario, only update_precision changed
     for full, low in (("hmcd_20k", "hmcd_bf16_20k"), ("masac_20k", "masac_bf16_20k")):
@@ -446,25 +453,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     # ... and with eq. 21's collision penalty and eq. 29's whole-run ramp, spelled out since those defaults changed
     hmcd = [s for s in learners if s.algo == "hmcd"]
     assert {s.hyperparams["velocity_transition_fraction"] for s in hmcd} == {1.0, 0.5, 0.1, 0.12}
-    today = [
-        "hmcd_hold_clip_targets_50k",
-        "hmcd_20k",
-        "hmcd_phases_20k",
-        "hmcd_phases_cubic_20k",
-        "hmcd_cubic_20k",
-        "hmcd_bf16_20k",
-    ]
     assert [s.label for s in hmcd if s.hyperparams["clip_target_q"]] == today
-    assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == {
-        "hmcd_geofence_hold",
-        "sal_geofence_hold",
-        "masac_geofence_hold",
-        "maddpg_geofence_hold",
-        "hmcd_hold_no_vt_50k",
-        "masac_20k",
-        "masac_bf16_20k",
-        *today,
-    }
+    assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == held
     assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}
     assert set(constraints.values()) == {"penalty", "geofence"}
 

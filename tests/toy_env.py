@@ -96,6 +96,24 @@ SMALL: dict[str, Any] = {
 }
 
 
+def toy_learner(cls: type, slots: int, **kwargs: Any) -> Any:
+    """A learner on the 3-UAV toy env (hidden [16, 16], batch 32, 32 random warm-up slots, lr 1e-3, seed 3)
+    after ``learn(slots)``."""
+    model = cls(
+        "MlpPolicy",
+        make_toy_env(n_uavs=3),
+        learning_starts=32,
+        batch_size=32,
+        policy_kwargs=dict(net_arch=[16, 16]),
+        learning_rate=1e-3,
+        buffer_size=1000,
+        seed=3,
+        **kwargs,
+    )
+    model.learn(slots)
+    return model
+
+
 def single_thread() -> Iterator[None]:
     """Run a test with one torch thread (tiny networks; ``pytest -n 2`` already uses both cores)."""
     threads = torch.get_num_threads()
