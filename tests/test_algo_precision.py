@@ -15,6 +15,7 @@ from toy_env import make_toy_env, single_thread, toy_learner
 
 from sb3_hmcd import HMCD, MADDPG, MASAC, SAL
 from sb3_hmcd.common.autograd_ops import relu_linear, scalar_output
+from sb3_hmcd.hmcd.attention_ops import masked_attention_mix, shared_input_products
 
 _single_thread = pytest.fixture(autouse=True)(single_thread)
 LEARNERS = [HMCD, MASAC, MADDPG, SAL]
@@ -69,19 +70,34 @@ def test_the_critics_heads_and_the_log_probabilities_stay_float32(cls: type) -> 
     assert th.allclose(q_values[0].detach(), exact, rtol=0.05, atol=0.05 * float(exact.abs().max()))
 
 
-def test_the_fused_layers_take_the_plain_path_under_autocast() -> None:
-    x = th.randn(3, 8, 5, requires_grad=True)
-    weight, bias = th.randn(3, 5, 4, requires_grad=True), th.randn(3, 1, 4, requires_grad=True)
-    head = th.randn(3, 5, 1, requires_grad=True)
+def test_the_fused_layers_under_autocast() -> None:
+    """``relu_linear`` runs plain bfloat16 products, its scalar heads float32; ``shared_input_products`` runs its
+    fused function in bfloat16 (the gradients come back in float32); the attention mix stays float32. Each
+    against float32 to bfloat16's rounding."""
+    generator = th.Generator().manual_seed(0)
+    x = th.randn(4, 8, 5, generator=generator, requires_grad=True)
+    weight, bias = th.randn(4, 5, 6, generator=generator, requires_grad=True), th.randn(4, 1, 6, generator=generator)
+    head = th.randn(4, 5, 1, generator=generator, requires_grad=True)
+    side = th.randn(2, 5, 3, generator=generator, requires_grad=True)
+    queries, actions = th.randn(2, 2 * 8, 3, generator=generator), th.rand(8, 2 * 3, generator=generator)
+    mask = th.eye(2, dtype=th.bool)
     with th.autocast("cpu", dtype=th.bfloat16):
         hidden = relu_linear(x.clone(), weight, bias)
         q = scalar_output(x, head, None)
-    assert hidden.dtype == th.bfloat16 and q.dtype == th.float32
-    (hidden.float().sum() + q.sum()).backward()
-    assert x.grad is not None and weight.grad is not None and head.grad is not None
-    assert x.grad.dtype == weight.grad.dtype == th.float32
-    expected = th.relu(x.detach()).to(th.bfloat16).float() @ weight.detach().to(th.bfloat16).float()
-    assert th.allclose(hidden.float(), expected + bias.detach(), rtol=2e-2, atol=2e-2)
+        product, side_product = shared_input_products(x, weight, side)
+        mixed, _ = masked_attention_mix(queries, actions, mask)
+    assert hidden.dtype == product.dtype == side_product.dtype == th.bfloat16
+    assert q.dtype == mixed.dtype == th.float32
+    (hidden.float().sum() + q.sum() + product.float().sum() + side_product.float().sum()).backward()
+    assert x.grad is not None and weight.grad is not None and head.grad is not None and side.grad is not None
+    assert x.grad.dtype == weight.grad.dtype == side.grad.dtype == th.float32
+    with th.no_grad():
+        exact_products = shared_input_products(x, weight, side)
+        exact_mixed, _ = masked_attention_mix(queries, actions, mask)
+        exact_hidden = th.relu(x) @ weight + bias
+    for low, exact in ((hidden, exact_hidden), (product, exact_products[0]), (side_product, exact_products[1])):
+        assert th.allclose(low.float(), exact, rtol=3e-2, atol=3e-2 * float(exact.abs().max()))
+    assert th.equal(mixed, exact_mixed)
 
 
 def test_update_precision_saves_and_loads(tmp_path) -> None:

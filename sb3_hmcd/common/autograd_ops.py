@@ -5,10 +5,12 @@ and by the count of small operations more than by FLOPs. Each function here comp
 plain torch operations would, with fewer passes or fewer operations in its backward pass;
 ``tests/test_algo_fused_ops.py`` checks each against the plain definition with ``gradcheck``.
 
-Under ``torch.compile`` (:func:`torch.compiler.is_compiling`) and under ``torch.autocast`` (the learners'
-``update_precision="bfloat16"``) each function runs its plain definition instead (:func:`plain_path`):
-inductor fuses those operations itself, Dynamo cannot trace an autograd function that overwrites its input
-in place, and autocast chooses each plain operation's dtype and its backward pass's with it.
+Under ``torch.compile`` (:func:`torch.compiler.is_compiling`) each function runs its plain definition
+instead: inductor fuses those operations itself, and Dynamo cannot trace an autograd function that overwrites
+its input in place. Under ``torch.autocast`` (the learners' ``update_precision="bfloat16"``) the scalar heads
+run in float32 and :func:`relu_linear` as plain operations in autocast's dtypes; a fused function may instead
+run whole in autocast's dtype through :func:`in_autocast_dtype` (inputs cast once, autocast off inside, so
+that its backward pass runs in that dtype too), as HMCD's shared-input products do.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 
 import torch as th
 
-__all__ = ["mask_by_relu_", "plain_path", "relu_linear", "scalar_output"]
+__all__ = ["autocast_dtype", "in_autocast_dtype", "mask_by_relu_", "relu_linear", "scalar_output"]
 
 _relu_backward_ = th.ops.aten.threshold_backward.grad_input
 
@@ -27,10 +29,24 @@ def mask_by_relu_(grad: th.Tensor, relu_output: th.Tensor) -> th.Tensor:
     return _relu_backward_(grad, relu_output, 0, grad_input=grad)
 
 
-def plain_path(x: th.Tensor) -> bool:
-    """Whether the functions here run their plain definitions for input ``x``: under ``torch.compile`` or
-    under ``torch.autocast`` for ``x``'s device."""
-    return th.compiler.is_compiling() or th.is_autocast_enabled(x.device.type)
+def autocast_dtype(x: th.Tensor) -> th.dtype | None:
+    """The dtype ``torch.autocast`` runs matrix products in on ``x``'s device, or ``None`` outside autocast."""
+    device = x.device.type
+    return th.get_autocast_dtype(device) if th.is_autocast_enabled(device) else None
+
+
+def in_autocast_dtype(
+    function: type[th.autograd.Function], dtype: th.dtype, tensors: tuple[th.Tensor | None, ...], *constants: Any
+) -> Any:
+    """``function.apply(*tensors, *constants)`` with every tensor cast to ``dtype`` and autocast off inside.
+
+    The casts are autograd operations (each gradient comes back in its input's own dtype), and with autocast
+    off the function's forward and hand-written backward passes both run in ``dtype``.
+    """
+    cast = tuple(None if t is None else t.to(dtype) for t in tensors)
+    device = next(t for t in tensors if t is not None).device.type
+    with th.autocast(device, enabled=False):
+        return function.apply(*cast, *constants)
 
 
 def _input_gradient(grad: th.Tensor, weight: th.Tensor) -> th.Tensor:
@@ -69,7 +85,7 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     :return: Outputs, shape ``(K, B, 1)``; float32 under ``torch.autocast`` (Q-values and other scalar heads
         keep their precision: a bfloat16 Q-value near 40 is rounded to 0.25).
     """
-    if th.is_autocast_enabled(x.device.type):
+    if autocast_dtype(x) is not None:
         with th.autocast(x.device.type, enabled=False):
             return _affine(x.float(), weight, bias)
     if th.compiler.is_compiling():
@@ -126,7 +142,9 @@ def relu_linear(pre_activation: th.Tensor, weight: th.Tensor, bias: th.Tensor | 
     :param bias: Biases, shape ``(K, 1, F)``, or ``None``.
     :return: Outputs, shape ``(K, B, F)``.
     """
-    if plain_path(pre_activation):
+    if th.compiler.is_compiling():
+        return _affine(th.relu(pre_activation), weight, bias)
+    if autocast_dtype(pre_activation) is not None:  # plain operations (faster here than the fused ones in bf16)
         activation = th.relu(pre_activation)
         return scalar_output(activation, weight, bias) if weight.shape[2] == 1 else _affine(activation, weight, bias)
     return _ReluLinear.apply(pre_activation, weight, bias)[0]

@@ -1,10 +1,10 @@
 """HMCD's attention critic's autograd functions with hand-written backward passes (paper eqs. 27-28).
 
 Like the layers' functions in :mod:`sb3_hmcd.common.autograd_ops`, each computes what a few plain torch
-operations would, with fewer passes or fewer operations in its backward pass, and runs its plain
-definition under ``torch.compile`` and ``torch.autocast`` (:func:`~sb3_hmcd.common.autograd_ops.plain_path`);
-``tests/test_algo_fused_ops.py`` checks each against the plain
-definition with ``gradcheck``.
+operations would, with fewer passes or fewer operations in its backward pass, runs its plain definition
+under ``torch.compile`` and runs in autocast's dtype under ``torch.autocast``
+(:func:`~sb3_hmcd.common.autograd_ops.in_autocast_dtype`); ``tests/test_algo_fused_ops.py`` checks each
+against the plain definition with ``gradcheck``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any
 
 import torch as th
 
-from sb3_hmcd.common.autograd_ops import mask_by_relu_, plain_path
+from sb3_hmcd.common.autograd_ops import autocast_dtype, in_autocast_dtype, mask_by_relu_
 
 __all__ = ["masked_attention_mix", "shared_input_products"]
 
@@ -71,11 +71,15 @@ def shared_input_products(
     :param relu_input: Apply ReLU to ``hidden`` first, in place (``hidden`` holds pre-activations).
     :return: ``(K, B, F)`` and ``(C, M * B, D)`` (group ``c``'s members stacked along the rows).
     """
-    if plain_path(hidden):
+    if th.compiler.is_compiling():
         if relu_input:
             hidden = th.relu(hidden)
         return th.bmm(hidden, weight), th.bmm(hidden.reshape(side_weight.shape[0], -1, hidden.shape[2]), side_weight)
-    outputs = _SharedInputProducts.apply(hidden, weight, side_weight, relu_input)
+    dtype = autocast_dtype(hidden)
+    if dtype is not None:
+        outputs = in_autocast_dtype(_SharedInputProducts, dtype, (hidden, weight, side_weight), relu_input)
+    else:
+        outputs = _SharedInputProducts.apply(hidden, weight, side_weight, relu_input)
     return outputs[0], outputs[1]
 
 
@@ -132,8 +136,11 @@ def masked_attention_mix(queries: th.Tensor, actions: th.Tensor, mask: th.Tensor
     :return: ``abar``, shape ``(C * M, B, d)`` (member ``c * M + m``), and the weights (not
         differentiable), shape ``(B, C * M, M)``.
     """
-    if plain_path(queries):
+    if th.compiler.is_compiling():
         return _masked_attention_mix_plain(queries, actions, mask)
+    if autocast_dtype(queries) is not None:  # float32: a softmax over 7 agents is no place for 8-bit mantissas
+        with th.autocast(queries.device.type, enabled=False):
+            return _MaskedAttentionMix.apply(queries.float(), actions.float(), mask)
     return _MaskedAttentionMix.apply(queries, actions, mask)
 
 
@@ -144,8 +151,5 @@ def _masked_attention_mix_plain(queries: th.Tensor, actions: th.Tensor, mask: th
     per_agent = actions.reshape(batch, n_agents, dim)
     rows = queries.reshape(n_groups, n_agents, batch, dim).permute(2, 0, 1, 3).reshape(batch, -1, dim)
     scores = th.bmm(rows, per_agent.transpose(1, 2)).view(batch, n_groups, n_agents, n_agents)
-    # The softmax at least in float32 (under autocast the scores come in bfloat16): faster on the CPU, and the
-    # weights exact.
-    scores = scores.to(th.promote_types(scores.dtype, th.float32))
     weights = th.softmax(scores.masked_fill(mask, float("-inf")), dim=3).view(batch, n_groups * n_agents, n_agents)
     return th.bmm(weights, per_agent).permute(1, 0, 2), weights.detach()
