@@ -12,12 +12,17 @@ left of its reward:
 - ``axis``: the line's axis is turned by a fixed angle (degrees) about a random direction drawn once per
   episode (90: a compact line with an arbitrary orientation);
 - ``excitation``: each slot, every UAV's excitation weight is ``1 - |e|`` with ``e`` Gaussian of standard
-  deviation ``sigma``, clipped to ``[0, 1]`` (the spread of a stochastic policy's excitation action).
+  deviation ``sigma``, clipped to ``[0, 1]`` (the spread of a stochastic policy's excitation action);
+- ``off_line``: ``k`` of the UAVs (the first ``k``) fly with the ``position`` error of
+  :data:`OFF_LINE_SIGMA_M` per slot and axis (off the line: their phases toward the users are random), the
+  others precisely: what part of the gain a partly formed line keeps, and so whether one UAV's move onto the
+  line pays before the others are there.
 
 Usage::
 
     python -m experiments.precision [--scenario default] [--episodes 10] [--held-out]
         [--position 0 0.005 0.01 0.02 0.05 0.1 0.5] [--axis 0 0.1 0.5 1 2 5 90] [--excitation 0 0.1 0.3]
+        [--off_line 0 1 2 4 6 8]
 
 It writes ``results/references/precision_<scenario>.json`` (the perturbation, its level, the per-episode
 rewards and their mean) and prints a Markdown table. Each episode's perturbation is seeded by its env seed,
@@ -47,7 +52,11 @@ DEFAULT_LEVELS: dict[str, tuple[float, ...]] = {
     "position": (0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.5),
     "axis": (0.0, 0.1, 0.5, 1.0, 2.0, 5.0, 90.0),
     "excitation": (0.0, 0.1, 0.3),
+    "off_line": (0.0, 1.0, 2.0, 4.0, 6.0, 8.0),
 }
+#: Position error per slot and axis of the UAVs that the ``off_line`` perturbation takes off the line (m): on the
+#: plateau of the ``position`` perturbation, where an element's phase toward a user is uniformly random.
+OFF_LINE_SIGMA_M = 0.5
 PERTURBATIONS = tuple(DEFAULT_LEVELS)
 
 
@@ -66,10 +75,9 @@ class PerturbedBestScripted(BestScriptedPolicy):
     def __init__(self, config: ScenarioConfig, perturbation: str, level: float, seed: int = 0) -> None:
         if perturbation not in PERTURBATIONS:
             raise ValueError(f"perturbation must be one of {PERTURBATIONS}, got {perturbation!r}")
-        if not np.isfinite(level) or level < 0.0 or (perturbation == "axis" and level > 90.0):
-            raise ValueError(
-                f"level of {perturbation!r} must be finite, >= 0 (and <= 90 degrees for axis), got {level}"
-            )
+        problem = level_problem(perturbation, level, config.n_uavs)
+        if problem:
+            raise ValueError(f"level of {perturbation!r}: {problem}")
         super().__init__(config)
         self.perturbation, self.level = perturbation, float(level)
         self.rng = np.random.default_rng(seed)
@@ -93,19 +101,34 @@ class PerturbedBestScripted(BestScriptedPolicy):
         if self.perturbation == "excitation":
             error = np.abs(self.rng.normal(scale=self.level, size=self.n_uavs))
             actions[:, 0] = np.clip(actions[:, 0] - error, 0.0, 1.0)
-        elif self.perturbation == "position":
+        elif self.perturbation in ("position", "off_line"):  # the flown displacement off by a Gaussian error
             config, dt = self.config, self.config.slot_s
+            # position: every UAV; off_line: the first k (the others keep their actions, bit for bit)
+            count = self.n_uavs if self.perturbation == "position" else int(self.level)
+            sigma = self.level if self.perturbation == "position" else OFF_LINE_SIGMA_M
             speed, heading, climb = actions[:, 1], actions[:, 2], actions[:, 3]
             moved = dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb])
-            moved += self.rng.normal(scale=self.level, size=moved.shape)
-            actions[:, 1] = np.clip(
+            moved = (moved + sigma * self.rng.normal(size=moved.shape))[:count]
+            actions[:count, 1] = np.clip(
                 np.hypot(moved[:, 0], moved[:, 1]) / dt,
                 config.min_horizontal_speed_mps,
                 config.max_horizontal_speed_mps,
             )
-            actions[:, 2] = np.arctan2(moved[:, 1], moved[:, 0])
-            actions[:, 3] = np.clip(moved[:, 2] / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
+            actions[:count, 2] = np.arctan2(moved[:, 1], moved[:, 0])
+            climb_limit = config.max_vertical_speed_mps
+            actions[:count, 3] = np.clip(moved[:, 2] / dt, -climb_limit, climb_limit)
         return actions
+
+
+def level_problem(perturbation: str, level: float, n_uavs: int) -> str | None:
+    """What is wrong with a perturbation's level (``None`` when it is valid)."""
+    if not np.isfinite(level) or level < 0.0:
+        return f"must be finite and >= 0, got {level}"
+    if perturbation == "axis" and level > 90.0:
+        return f"an angle must be <= 90 degrees, got {level}"
+    if perturbation == "off_line" and (level != int(level) or level > n_uavs):
+        return f"a number of UAVs must be a whole number <= n_uavs = {n_uavs}, got {level}"
+    return None
 
 
 def episode_rewards(env_kwargs: dict[str, Any], seeds: Sequence[int], perturbation: str, level: float) -> list[float]:
@@ -145,7 +168,7 @@ def measure(
     return result
 
 
-UNITS = {"position": "sigma, m", "axis": "degrees", "excitation": "sigma"}
+UNITS = {"position": "sigma, m", "axis": "degrees", "excitation": "sigma", "off_line": "UAVs off the line"}
 
 
 def table(result: dict[str, Any]) -> str:
@@ -177,10 +200,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     levels = {name: getattr(args, name) for name in PERTURBATIONS}
+    n_uavs = ScenarioConfig.from_kwargs(**SCENARIOS[args.scenario]).n_uavs
     for name, values in levels.items():
-        bad = [v for v in values if not np.isfinite(v) or v < 0.0 or (name == "axis" and v > 90.0)]
-        if bad:
-            parser.error(f"--{name} levels must be finite and >= 0 (axis <= 90), got {bad}")
+        problems = [problem for v in values if (problem := level_problem(name, v, n_uavs))]
+        if problems:
+            parser.error(f"--{name}: {problems[0]}")
     print(table(measure(args.scenario, args.episodes, levels, args.held_out)))
 
 

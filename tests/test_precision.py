@@ -90,6 +90,8 @@ def test_measure_writes_its_file_and_table(tmp_path: Path, monkeypatch: pytest.M
         ("position", -0.1, "level of 'position'"),
         ("axis", 120.0, "level of 'axis'"),
         ("excitation", float("nan"), "level of 'excitation'"),
+        ("off_line", 1.5, "level of 'off_line': a number of UAVs must be a whole number"),
+        ("off_line", 9.0, "n_uavs = 8"),
     ],
 )
 def test_bad_perturbations_are_refused(perturbation: str, level: float, message: str) -> None:
@@ -100,7 +102,53 @@ def test_bad_perturbations_are_refused(perturbation: str, level: float, message:
 def test_cli_refuses_bad_levels(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         precision.main(["--axis", "100"])
-    assert "--axis levels must be finite" in capsys.readouterr().err
+    assert "--axis: an angle must be <= 90 degrees" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        precision.main(["--off_line", "2.5"])
+    assert "--off_line: a number of UAVs must be a whole number" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         precision.main(["--episodes", "0"])
     assert "--episodes must be >= 1" in capsys.readouterr().err
+
+
+def test_every_uav_off_the_line_is_the_plateau_position_error() -> None:
+    """``off_line`` with all N UAVs draws the errors of ``position`` at OFF_LINE_SIGMA_M: the same episodes;
+    with one UAV off, an episode differs from both ends."""
+    seeds = [100_000, 100_001]
+    n_uavs = ScenarioConfig(**SHORT).n_uavs
+    every = precision.episode_rewards(SHORT, seeds, "off_line", float(n_uavs))
+    assert every == precision.episode_rewards(SHORT, seeds, "position", precision.OFF_LINE_SIGMA_M)
+    one = precision.episode_rewards(SHORT, seeds, "off_line", 1.0)
+    assert one != every and one != precision.episode_rewards(SHORT, seeds, "off_line", 0.0)
+
+
+class _CountingGenerator:
+    """A numpy generator that counts its ``normal`` draws."""
+
+    def __init__(self, seed: int) -> None:
+        self.generator, self.normal_calls = np.random.default_rng(seed), 0
+
+    def normal(self, *args: Any, **kwargs: Any) -> Any:
+        self.normal_calls += 1
+        return self.generator.normal(*args, **kwargs)
+
+
+@pytest.mark.parametrize(("perturbation", "level"), [("axis", 2.0), ("excitation", 0.1), ("off_line", 3.0)])
+def test_each_perturbation_draws_only_its_own_errors(perturbation: str, level: float) -> None:
+    """The axis is turned once per episode; the excitation error and the off-line UAVs' position error are drawn
+    once per slot. An excitation error leaves the flight alone, and off-line errors move only the first k UAVs
+    (a turned axis once also moved UAVs off their displacements)."""
+    config = ScenarioConfig()
+    plain, policy = BestScriptedPolicy(config), precision.PerturbedBestScripted(config, perturbation, level, seed=0)
+    counter = _CountingGenerator(0)
+    policy.rng = counter  # type: ignore[assignment]
+    users = np.array([[1300.0, 1300.0], [1400.0, 1350.0]])
+    positions = np.array([1350.0, 1420.0, 70.0]) + np.arange(config.n_uavs)[:, None] * np.array([1.0, 0.0, 0.0])
+    slots = 3
+    for _ in range(slots):
+        moved = policy.formation_actions(positions, users, FormationMemory(users.copy()))
+        if perturbation != "axis":
+            unperturbed = plain.formation_actions(positions, users, FormationMemory(users.copy()))
+            flight_kept = (slice(None), slice(1, None)) if perturbation == "excitation" else (slice(int(level), None),)
+            np.testing.assert_array_equal(moved[flight_kept], unperturbed[flight_kept])
+    assert counter.normal_calls == (1 if perturbation == "axis" else slots)
