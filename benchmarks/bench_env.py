@@ -233,7 +233,7 @@ def breakdown_section(base: dict[str, Any], calls: int, repeats: int) -> dict[st
     rng = np.random.default_rng(1)
     normals = rng.standard_normal(fast.n_normals)
     before_args = sim._before_ris_arguments(physical, normals, 0.5, fast)
-    _, block, _, _, _, _, cascade, direct, _, snr_scale, integral, _ = fast_slot.slot_before_ris(*before_args)
+    _, _, block, _, _, _, _, cascade, direct, _, snr_scale, integral, _ = fast_slot.slot_before_ris(*before_args)
     problem = RisProblem(cascade, direct, snr_scale, sim.config.bandwidth_hz)
     controller = sim.controller
     configure = sim.ris_configure()  # the controller's kernel (the fast path's choice)

@@ -103,6 +103,8 @@ _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 #: zoo_configs/hmcd.yml's learner choices, spelled out.
 _HMCD_TODAY = {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True}
+#: The buffer stores each agent's difference reward (the env's difference_rewards) as its critic's reward.
+_DIFFERENCE = {"replay_buffer_kwargs": {"agent_rewards_key": "difference_rewards"}}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
 #: variant spelling out the action frame, hidden sizes, eq. 29's ramp and eq. 23's clamp so that it does not
 #: depend on the defaults.
@@ -170,6 +172,14 @@ _LEARNING_AB: dict[str, Variant] = {
     "hmcd_bf16_20k": ("hmcd", _HOLD, {**_HMCD_TODAY, "update_precision": "bfloat16"}),
     "masac_20k": ("masac", _HOLD, _NET64),
     "masac_bf16_20k": ("masac", _HOLD, {**_NET64, "update_precision": "bfloat16"}),
+    # run with --timesteps 20000: each UAV's critic learns its difference reward (eq. 21 with its own share of
+    # the sum rate, R - R_-m, as the rate term), alone and with the phases observed, against hmcd_20k
+    "hmcd_difference_20k": ("hmcd", {**_HOLD, "difference_rewards": True}, {**_HMCD_TODAY, **_DIFFERENCE}),
+    "hmcd_phases_difference_20k": (
+        "hmcd",
+        {**_HOLD, "observe_phases": True, "difference_rewards": True},
+        {**_HMCD_TODAY, **_DIFFERENCE},
+    ),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
     "best_scripted": ("best_scripted", _HOLD, {}),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),

@@ -124,3 +124,34 @@ def test_learners_split_the_observation_with_phase_features(cls: type, small_sce
     assert model.observation_space.shape == (7 * n_uavs + 4,)
     action, _ = model.predict(env.reset(seed=1)[0], deterministic=True)
     assert env.action_space.contains(action.astype(np.float32))
+
+
+def test_critics_learn_the_difference_rewards_when_the_buffer_reads_them(small_scenario: dict[str, Any]) -> None:
+    """``difference_rewards=True`` in the env and ``agent_rewards_key="difference_rewards"`` in the buffer: each
+    agent's stored reward is its difference reward, the team reward stays eq. 21's mean."""
+    env = make_env({**small_scenario, "difference_rewards": True})
+    seen: list[np.ndarray] = []
+    step = env.step
+
+    def recording_step(action: np.ndarray) -> Any:
+        result = step(action)
+        seen.append(np.asarray(result[-1]["difference_rewards"], dtype=np.float32))
+        return result
+
+    env.step = recording_step  # type: ignore[method-assign]
+    model = HMCD("MlpPolicy", env, seed=0, replay_buffer_kwargs={"agent_rewards_key": "difference_rewards"}, **SMALL)
+    model.learn(30)
+    buffer = model.replay_buffer
+    assert isinstance(buffer, MultiAgentReplayBuffer)
+    stored = buffer.agent_rewards[: buffer.pos, 0]
+    np.testing.assert_array_equal(stored, np.array(seen[: buffer.pos]))
+    assert not np.allclose(stored.mean(axis=1), buffer.rewards[: buffer.pos, 0], atol=1e-3)
+
+    with pytest.raises(KeyError, match="difference_rewards"):  # the key without the env field
+        HMCD(
+            "MlpPolicy",
+            make_env(small_scenario),
+            seed=0,
+            replay_buffer_kwargs={"agent_rewards_key": "difference_rewards"},
+            **SMALL,
+        ).learn(5)

@@ -416,6 +416,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_cubic_20k",
         "hmcd_cubic_20k",
         "hmcd_bf16_20k",
+        "hmcd_difference_20k",
+        "hmcd_phases_difference_20k",
     ]
     held = {  # 17f held by the flight controller, 17c-17e by the geofence
         "hmcd_geofence_hold",
@@ -446,6 +448,11 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         **by_label["hmcd_phases_20k"].env_kwargs,
         "velocity_exponent": 3.0,
     }
+    # the credit A/B: the env reports the difference rewards and the buffer stores them, nothing else changed
+    reads_differences = {"replay_buffer_kwargs": {"agent_rewards_key": "difference_rewards"}}
+    for base, credited in (("hmcd_20k", "hmcd_difference_20k"), ("hmcd_phases_20k", "hmcd_phases_difference_20k")):
+        assert by_label[credited].env_kwargs == {**by_label[base].env_kwargs, "difference_rewards": True}
+        assert by_label[credited].hyperparams == {**by_label[base].hyperparams, **reads_differences}
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
     clipped = by_label["hmcd_hold_clip_targets_50k"].hyperparams

@@ -98,6 +98,7 @@ OTHER_VALUES: dict[str, Any] = {
     "penalty_epsilon": 0.3,
     "penalty_ramp_slots": 10,
     "infeasible_reward": "add",
+    "difference_rewards": True,
     "guidance_speed_std_mps": 2.0,
     "fast_path": False,
 }

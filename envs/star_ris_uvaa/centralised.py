@@ -22,7 +22,8 @@ Every step: ``rate_bps``, ``rate_k_bps``, ``rate_j_bps`` (bit/s), ``energy_j`` (
 ``collisions`` (``(N,)`` number of UAVs closer than ``D_min``), ``out_of_bounds`` (``(N,)`` bool: a move
 clipped to the box), ``separation_held`` (``(N,)`` bool: a move refused by ``separation_constraint="hold"``),
 ``qos_met``, ``ris_objective``, ``ris_reflection_split_mean``, ``constraints`` (eq. 17 checks),
-``uav_positions``, ``user_positions``, ``slot``.
+``uav_positions``, ``user_positions``, ``slot``; with ``difference_rewards=True`` also
+``difference_rewards`` (``(N,)``: each UAV's eq. 21 reward with its own share of the sum rate as the rate term).
 
 ## Learner-facing attributes
 ``n_agents``, ``agent_action_dim`` (4), ``observation_layout`` (``{"per_agent": 3, "shared": 4}``; 7 per agent

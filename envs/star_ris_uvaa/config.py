@@ -157,6 +157,10 @@ class ScenarioConfig:
     # "replace": an infeasible UAV gets only the penalties (eq. 21 as written); "add": it keeps eta and the
     # guidance terms and the penalties are added (docs/modelling.md, "Infeasible slots")
     infeasible_reward: str = _f("replace", "-", choices=INFEASIBLE_REWARDS)
+    # * also report each UAV's difference reward in info["difference_rewards"]: eq. 21's reward with the rate term
+    # lambda_1 (R - R_-m) / R_0, R_-m the slot's sum rate with UAV m silent and the STAR-RIS held (N more rate
+    # evaluations a slot); the env's own reward stays eq. 21's; docs/modelling.md sec. 6
+    difference_rewards: bool = _f(False, "-", boolean=True)
     # --- adaptive velocity transition (eq. 29), published for the learner ---
     guidance_speed_std_mps: float = _f(1.0, "m/s", 0.0, 100.0)  # * sigma_b
     # --- simulation ---

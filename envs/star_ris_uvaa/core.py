@@ -22,7 +22,7 @@ from .fast.layout import ROW_ENERGY, ROW_SPEED, ROW_TERMS, ROW_TOTAL, U_DIR, U_M
 from .physics.geometry import close_pairs
 from .physics.mobility import GaussMarkovParameters, UserMotionState, gauss_markov_step, initial_user_state
 from .reference_slot import fly, reference_feasibility, slot_reward_terms
-from .reward import TERM_NAMES, penalty_weight
+from .reward import TERM_NAMES, difference_rewards, penalty_weight
 from .ris_control import Configure, RisConfiguration, RisController, RisProblem, make_controller, slot_configure
 from .scenario import Scenario
 from .validation import checked_seed, real_array
@@ -75,6 +75,7 @@ def slot_info(
     positions: np.ndarray,
     user_positions: np.ndarray,
     slot: int,
+    difference_rewards: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """The info dict of one slot, the same on both paths (the QoS constraints 17g-17h are checked here).
 
@@ -95,6 +96,8 @@ def slot_info(
     :param positions: UAV positions after the move, shape ``(N, 3)`` (m); copied.
     :param user_positions: user positions after the move, shape ``(2, 2)`` (m); copied.
     :param slot: the slot just completed (1-based).
+    :param difference_rewards: per-UAV difference rewards (``difference_rewards=True``), shape ``(N,)``; reported
+        as ``info["difference_rewards"]`` when given.
     """
     qos_k = bool(rate_k >= config.qos_min_rate_k_bps)
     qos_j = bool(rate_j >= config.qos_min_rate_j_bps)
@@ -108,7 +111,7 @@ def slot_info(
         "ris_phases_17i": feasible["ris_phases_17i"],
         "ris_split_17j_17k": feasible["ris_split_17j_17k"],
     }
-    return {
+    info = {
         "rate_bps": rate_k + rate_j,
         "rate_k_bps": rate_k,
         "rate_j_bps": rate_j,
@@ -126,6 +129,9 @@ def slot_info(
         "user_positions": user_positions.copy(),
         "slot": slot,
     }
+    if difference_rewards is not None:
+        info["difference_rewards"] = difference_rewards
+    return info
 
 
 class UvaaSimulator:
@@ -287,8 +293,13 @@ class UvaaSimulator:
         flight = fly(config, scn, self.positions, self.previous_speed, actions)
         users = gauss_markov_step(self.users, scn.user_regions, self.mobility, config.slot_s, self.rng)
         radio = scn.radio_slot(flight.positions, currents, users.positions, self.controller, self.rng)
-        terms = slot_reward_terms(config, scn, flight, float(radio.rates_bps.sum()), self.slot + 1)
+        sum_rate = float(radio.rates_bps.sum())
+        terms = slot_reward_terms(config, scn, flight, sum_rate, self.slot + 1)
         rewards = terms.pop("total")
+        differences = None
+        if config.difference_rewards:
+            without = scn.sum_rates_without_each_uav(flight.positions, currents, users.positions, radio)
+            differences = difference_rewards(rewards, terms["rate"], sum_rate, without)
         self.positions, self.previous_speed, self.users = flight.positions, flight.speed_3d, users
         self.slot += 1
         ris = radio.ris
@@ -308,6 +319,7 @@ class UvaaSimulator:
             positions=flight.positions,
             user_positions=users.positions,
             slot=self.slot,
+            difference_rewards=differences,
         )
         return SlotResult(self.observation(), rewards, self.slot >= config.horizon, info)
 
@@ -347,6 +359,7 @@ class UvaaSimulator:
         penalty = penalty_weight(config.penalty_epsilon, self.slot + 1, config.penalty_ramp_slots or config.horizon)
         (
             positions,
+            currents,
             block,
             collisions,
             out_of_bounds,
@@ -371,6 +384,22 @@ class UvaaSimulator:
             fast.params,
             block,
         )
+        differences = None
+        if config.difference_rewards:
+            without = fast_slot.sum_rates_without_each_uav(
+                positions,
+                currents,
+                packed,
+                normals,
+                fast.rows,
+                fast.cols,
+                fast.steer,
+                fast.params,
+                ris.reflection_split,
+                ris.reflection_phase,
+                ris.transmission_phase,
+            )
+            differences = difference_rewards(block[ROW_TOTAL], block[ROW_TERMS], rate_k + rate_j, without)
         users = UserMotionState(
             packed[U_POS:U_SPEED].reshape(2, 2), packed[U_SPEED:U_DIR], packed[U_DIR:U_MEAN_DIR], packed[U_MEAN_DIR:]
         )
@@ -400,5 +429,6 @@ class UvaaSimulator:
             positions=positions,
             user_positions=users.positions,
             slot=self.slot,
+            difference_rewards=differences,
         )
         return SlotResult(self.with_phase_features(observation), rewards, self.slot >= config.horizon, info)

@@ -89,3 +89,25 @@ def reward_terms(
     }
     terms["total"] = np.sum([terms[name] for name in TERM_NAMES], axis=0)
     return terms
+
+
+def difference_rewards(
+    total: np.ndarray, rate_term: np.ndarray, sum_rate_bps: float, rates_without_bps: np.ndarray
+) -> np.ndarray:
+    """Each UAV's difference reward (Wolpert and Tumer's wonderful-life utility): eq. 21's reward with the
+    rate term ``lambda_1 R / R_0`` replaced by ``lambda_1 (R - R_-m) / R_0``.
+
+    ``R_-m`` is the sum rate of the same slot with UAV m's excitation weight at 0, the UAVs where they are,
+    the same fading and the STAR-RIS configuration held: UAV m's own contribution to the rate, which eq. 21's
+    shared term buries under the other UAVs' moves. A UAV that does not earn eq. 21's first case has a zero
+    rate term and keeps its reward.
+
+    :param total: eq. 21's per-UAV rewards ``r_m``, shape ``(N,)``.
+    :param rate_term: their rate terms ``lambda_1 R / R_0`` (0 where a UAV does not earn it), shape ``(N,)``.
+    :param sum_rate_bps: ``R``, the slot's sum rate (bit/s).
+    :param rates_without_bps: ``R_-m``, shape ``(N,)`` (bit/s).
+    :return: shape ``(N,)``.
+    """
+    if sum_rate_bps <= 0.0:  # no rate, no rate term to share out
+        return np.asarray(total, dtype=float).copy()
+    return total - rate_term * (np.asarray(rates_without_bps, dtype=float) / sum_rate_bps)

@@ -34,6 +34,7 @@ class RadioSlot:
     :param ris: the STAR-RIS configuration chosen for the slot.
     :param problem: the slot's STAR-RIS problem (channels as seen by the controller).
     :param normalising_integral: denominator of eqs. 11-12.
+    :param fading: the slot's unit complex Gaussians (:meth:`Scenario.channels`), complex shape ``(2 + 2 N_S,)``.
     """
 
     rates_bps: np.ndarray
@@ -41,6 +42,7 @@ class RadioSlot:
     ris: RisConfiguration
     problem: RisProblem
     normalising_integral: float
+    fading: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -114,9 +116,27 @@ class Scenario:
         """
         config = self.config
         links = self.uvaa_links(uav_positions, currents, user_positions)
+        fading = channels.sample_complex_gaussian(rng, (2 + 2 * config.n_ris_elements,))
+        cascade, direct = self.channels(links, fading)
         integral = links.integral
-        n_elements = config.n_ris_elements
-        fading = channels.sample_complex_gaussian(rng, (2 + 2 * n_elements,))
+        snr_scale = 0.0
+        if integral > 0.0:
+            snr_scale = self.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency / integral
+        problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
+        ris_config = controller.configure(problem, rng)
+        rates, gains = self.rates(cascade, direct, integral, ris_config)
+        return RadioSlot(rates, gains, ris_config, problem, integral, fading)
+
+    def channels(self, links: UvaaLinks, fading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The slot's channels for the UVAA's links and the drawn fading: the cascade through each STAR-RIS
+        element (eqs. 4, 8-10) and the direct UVAA-user links (eqs. 6-7).
+
+        :param links: the UVAA's side of the slot (:meth:`uvaa_links`).
+        :param fading: unit complex Gaussians, the direct links' 2 then the STAR-RIS-user links' ``2 N_S``,
+            complex shape ``(2 + 2 N_S,)``.
+        :return: ``(cascade (2, N_S), direct (2,))``, complex.
+        """
+        config = self.config
         direct = channels.uvaa_user_channel(
             links.af_users,
             links.uvaa_dist[1:],
@@ -131,18 +151,48 @@ class Scenario:
             config.path_loss_exponent_ris_user,
             config.rician_factor,
             links.responses[1:],
-            fading[2:].reshape(2, n_elements),
+            fading[2:].reshape(2, config.n_ris_elements),
         )
-        cascade = rate.cascade_coefficients(links.uvaa_ris, ris_users)
-        snr_scale = 0.0
-        if integral > 0.0:
-            snr_scale = self.snr_per_unit_gain * 4.0 * np.pi * config.array_efficiency / integral
-        problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
-        ris_config = controller.configure(problem, rng)
+        return rate.cascade_coefficients(links.uvaa_ris, ris_users), direct
+
+    def rates(
+        self, cascade: np.ndarray, direct: np.ndarray, integral: float, ris_config: RisConfiguration
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per-user rates and gains under a STAR-RIS configuration (eqs. 1-2, 11-13).
+
+        :param cascade: complex shape ``(2, N_S)``; ``direct``: complex shape ``(2,)``.
+        :param integral: the normalising integral of eqs. 11-12.
+        :param ris_config: the STAR-RIS configuration.
+        :return: ``(rates (2,) bit/s, gains (2,) linear)``.
+        """
+        config = self.config
         received = rate.received_amplitudes(cascade, ris_config.coefficients(), direct)
         gains = rate.beamforming_gains(received, integral, config.array_efficiency)
-        rates = rate.user_rates(gains, config.transmit_power_w, self.noise_power, config.bandwidth_hz)
-        return RadioSlot(rates, gains, ris_config, problem, integral)
+        return rate.user_rates(gains, config.transmit_power_w, self.noise_power, config.bandwidth_hz), gains
+
+    def sum_rates_without_each_uav(
+        self,
+        uav_positions: np.ndarray,
+        currents: np.ndarray,
+        user_positions: np.ndarray,
+        radio: RadioSlot,
+    ) -> np.ndarray:
+        """``R_-m``: the slot's sum rate with UAV m's excitation weight at 0, for each m, the UAVs where they
+        are, the slot's fading and its STAR-RIS configuration held (the numpy reference of the difference
+        rewards, :func:`.reward.difference_rewards`).
+
+        :param uav_positions: shape ``(N, 3)`` (m); ``currents``: ``I_m``, shape ``(N,)``.
+        :param user_positions: shape ``(2, 2)`` (m).
+        :param radio: the slot as :meth:`radio_slot` produced it (its fading and STAR-RIS configuration).
+        :return: shape ``(N,)`` (bit/s).
+        """
+        silenced = np.where(np.eye(len(currents), dtype=bool), 0.0, np.asarray(currents, dtype=float))
+        sums = np.empty(len(currents))
+        for m, row in enumerate(silenced):  # the reference path; the compiled twin is fast.credit
+            links = self.uvaa_links(uav_positions, row, user_positions)
+            cascade, direct = self.channels(links, radio.fading)
+            sums[m] = self.rates(cascade, direct, links.integral, radio.ris)[0].sum()
+        return sums
 
     def uvaa_links(self, uav_positions: np.ndarray, currents: np.ndarray, user_positions: np.ndarray) -> UvaaLinks:
         """The UVAA's side of one slot under ``config.array_model``: geometry, excitations, the array factor

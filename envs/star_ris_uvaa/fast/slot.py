@@ -83,6 +83,7 @@ __all__ = [
     "ROW_TOTAL",
     "slot_after_ris",
     "slot_before_ris",
+    "sum_rates_without_each_uav",
 ]
 
 
@@ -252,8 +253,9 @@ def slot_before_ris(
     :param rows: ``N_S^R``; ``cols``: ``N_S^C``.
     :param steer: steer the UVAA toward the RIS (``steering == "ris"``).
     :param penalty: ``eps_i`` of eq. 21 for this slot.
-    :return: ``(positions (N, 3), block (N_ROWS, N), collisions (N,) int64, out_of_bounds (N,) bool,
-        separation held (N,) bool, users (N_USER,), cascade (2, N_S) complex, direct (2,) complex,
+    :return: ``(positions (N, 3), excitation weights I_m as flown (N,), block (N_ROWS, N), collisions (N,) int64,
+        out_of_bounds (N,) bool, separation held (N,) bool, users (N_USER,), cascade (2, N_S) complex,
+        direct (2,) complex,
         observation (3 N + 4,) float32, snr_scale, normalising integral,
         (constraint 17b holds, 17c-17e hold, 17f holds))``.
     """
@@ -286,6 +288,7 @@ def slot_before_ris(
     flags = (excitation_ok, not out_of_bounds.any(), not collisions.any())
     return (
         new_positions,
+        currents,
         block,
         collisions,
         out_of_bounds,
@@ -322,24 +325,13 @@ def slot_after_ris(
         in ``[0, 1]`` (17j-17k), and the mean split.
     """
     n_s = split.shape[0]
-    received_k, received_j = direct[0], direct[1]
-    sum_k, sum_j = 0j, 0j
     phases_ok, split_ok, split_sum = True, True, 0.0
     for s in range(n_s):
         a = split[s]
-        sum_k += cascade[0, s] * (math.sqrt(a) * unit_phasor(phase_r[s]))  # Theta^R (eq. 1)
-        sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * unit_phasor(phase_t[s]))  # Theta^T (eq. 2)
         phases_ok = phases_ok and 0.0 <= phase_r[s] < TWO_PI and 0.0 <= phase_t[s] < TWO_PI
         split_ok = split_ok and 0.0 <= a <= 1.0
         split_sum += a
-    received_k += sum_k
-    received_j += sum_j
-    rates = np.empty(2)
-    for u, received in enumerate((received_k, received_j)):
-        gain = 0.0
-        if integral > 0.0:  # eqs. 11-12
-            gain = params[P_GAIN_NUM] * abs(received) ** 2 / integral
-        rates[u] = params[P_BANDWIDTH] * math.log2(1.0 + params[P_PT] * gain / params[P_NOISE])  # eq. 13
+    rates = _user_rates(cascade, direct, split, phase_r, phase_t, integral, params)
     rate_term = params[P_RATE_W] * (rates[0] + rates[1]) / params[P_RATE_SCALE]
     for m in range(block.shape[1]):
         block[ROW_TERMS, m] = rate_term if block[ROW_EARNS, m] > 0.0 else 0.0
@@ -348,3 +340,67 @@ def slot_after_ris(
             total += block[ROW_TERMS + row, m]
         block[ROW_TOTAL, m] = total
     return rates[0], rates[1], phases_ok, split_ok, split_sum / n_s
+
+
+@numba.njit(cache=True)
+def _user_rates(
+    cascade: np.ndarray,
+    direct: np.ndarray,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+    integral: float,
+    params: np.ndarray,
+) -> np.ndarray:
+    """``(R_K, R_J)`` (bit/s) under the STAR-RIS coefficients of eqs. 1-2 (gains of eqs. 11-12, rates of eq. 13)."""
+    sum_k, sum_j = 0j, 0j
+    for s in range(split.shape[0]):
+        a = split[s]
+        sum_k += cascade[0, s] * (math.sqrt(a) * unit_phasor(phase_r[s]))  # Theta^R (eq. 1)
+        sum_j += cascade[1, s] * (math.sqrt(1.0 - a) * unit_phasor(phase_t[s]))  # Theta^T (eq. 2)
+    rates = np.empty(2)
+    for u, received in enumerate((direct[0] + sum_k, direct[1] + sum_j)):
+        gain = 0.0
+        if integral > 0.0:  # eqs. 11-12
+            gain = params[P_GAIN_NUM] * abs(received) ** 2 / integral
+        rates[u] = params[P_BANDWIDTH] * math.log2(1.0 + params[P_PT] * gain / params[P_NOISE])  # eq. 13
+    return rates
+
+
+@numba.njit(cache=True)
+def sum_rates_without_each_uav(
+    positions: np.ndarray,
+    currents: np.ndarray,
+    users: np.ndarray,
+    normals: np.ndarray,
+    rows: int,
+    cols: int,
+    steer: bool,
+    params: np.ndarray,
+    split: np.ndarray,
+    phase_r: np.ndarray,
+    phase_t: np.ndarray,
+) -> np.ndarray:
+    """``R_-m`` of the difference rewards (reward.difference_rewards; scenario.Scenario.sum_rates_without_each_uav):
+    the slot's sum rate with UAV m's excitation weight at 0, for each m, the UAVs where they are, the slot's
+    fading (``normals``) and its STAR-RIS coefficients held.
+
+    :param positions: UAV positions after the move, shape ``(N, 3)`` (m); ``currents``: ``I_m``, shape ``(N,)``.
+    :param users: the users' state after their move, shape ``(N_USER,)``; ``normals``: the slot's standard normals.
+    :param rows: ``N_S^R``; ``cols``: ``N_S^C``; ``steer``: steer the UVAA toward the RIS.
+    :param params: constants, shape ``(N_PARAMS,)``.
+    :param split: ``a^R_s``, shape ``(N_S,)``; ``phase_r``, ``phase_t``: ``theta^R_s``, ``theta^T_s`` (rad).
+    :return: shape ``(N,)`` (bit/s).
+    """
+    n = positions.shape[0]
+    sums = np.empty(n)
+    silenced = currents.copy()
+    cascade = np.empty((2, rows * cols), dtype=np.complex128)
+    direct = np.empty(2, dtype=np.complex128)
+    for m in range(n):
+        silenced[m] = 0.0
+        _, integral = _channels(positions, silenced, users, normals, rows, cols, steer, params, cascade, direct)
+        rates = _user_rates(cascade, direct, split, phase_r, phase_t, integral, params)
+        sums[m] = rates[0] + rates[1]
+        silenced[m] = currents[m]
+    return sums
