@@ -409,14 +409,24 @@ def scenario_label(name: str, configs: Sequence[Config]) -> str:
     """How an experiment's scenario differs from today's defaults (``field=value, ...``, or ``default``).
 
     Read from its result files (:func:`experiments.trial.recorded_scenario`), so that files made before a
-    default changed say so; with no files, from the experiment's fixed overrides. Files of different
-    scenarios in one experiment are listed apart, joined by ``" | "``.
+    default changed say so; with no files, from the experiment's fixed overrides. The fields a variant sets
+    itself (``ris_controller`` of the ablation's ``hmcd_ris_fixed``) are its configuration, not the scenario,
+    and are left out like the swept fields. Files of different scenarios in one experiment are listed apart,
+    joined by ``"; "`` (the label stands in a table cell).
     """
     defaults = resolved_scenario({})
+    variants = EXPERIMENTS[name].variants
     results = [result for config in configs for result in config.results]
-    scenarios = [recorded_scenario(r) for r in results] or [resolved_scenario(EXPERIMENTS[name].scenario)]
-    labels = {", ".join(scenario_differences(scenario, defaults)) or "default" for scenario in scenarios}
-    return " | ".join(sorted(labels))
+    labels = set()
+    for result in results:
+        own = variants[result["label"]][1] if result.get("label") in variants else {}
+        differences = scenario_differences(recorded_scenario(result), defaults)
+        labels.add(", ".join(d for d in differences if d.split("=", 1)[0] not in own) or "default")
+    if not results:
+        labels.add(
+            ", ".join(scenario_differences(resolved_scenario(EXPERIMENTS[name].scenario), defaults)) or "default"
+        )
+    return "; ".join(sorted(labels))
 
 
 def all_claims(configs_of: Mapping[str, Sequence[Config]], sets_of: Mapping[str, str] | None = None) -> list[ClaimRow]:

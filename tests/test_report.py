@@ -293,7 +293,14 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
     for result in random.results:
         result["scenario"] = made_earlier  # made under the defaults of an earlier commit
     old_defaults = "area_constraint=penalty, separation_constraint=penalty"
-    assert claims.scenario_label("convergence", configs["convergence"]) == f"{old_defaults} | default"
+    assert claims.scenario_label("convergence", configs["convergence"]) == f"{old_defaults}; default"
+    # a variant's own fields (the ablation's STAR-RIS controllers) are its configuration, not the scenario
+    write_experiment(
+        tmp_path, "ablation", convergence, seeds=(0,), algos=["hmcd", "hmcd_ris_cophase", "hmcd_ris_fixed"]
+    )
+    ablation = claims.configurations("ablation", report.load_results(tmp_path)["ablation"])
+    assert {c.results[0]["scenario"]["ris_controller"] for c in ablation} == {"atso", "cophase", "fixed"}
+    assert claims.scenario_label("ablation", ablation) == "default"
     # the commands that remake the files, the older one with the scenario it was made on spelled out
     assert report.commands("convergence", configs["convergence"]) == [
         "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
