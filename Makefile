@@ -31,16 +31,16 @@ install-dev: $(STAMP)
 
 # The main job: train HMCD through rl_zoo3 (about 10 min on 2 CPU cores), compare with RandomAgent, plot.
 train: $(VENV)/.installed
-	$(PY) -m experiments.main_job
+	$(PY) -m experiments train
 
 # One episode of the default scenario with random UAV actions (a quick look at the physics).
 episode: $(VENV)/.installed
-	$(PY) -m experiments.one_episode
+	$(PY) -m experiments episode
 
 # docs/results.md, docs/figures/ and the README's headline table from the result files under results/ (no training).
 report: $(VENV)/.installed
-	$(PY) -m experiments.paper report --docs docs
-	$(PY) -m experiments.headline
+	$(PY) -m experiments report --docs docs
+	$(PY) -m experiments headline
 
 test: $(STAMP)
 	$(PY) -m ruff check .

@@ -1,6 +1,6 @@
 """Sweep throughput: the same tiny 4-trial sweep with 1 and with 2 local Ray workers, side by side.
 
-Each run is a fresh ``python -m experiments.sweep`` process (its own local Ray, its own results and storage
+Each run is a fresh ``python -m experiments sweep`` process (its own local Ray, its own results and storage
 folders), so nothing is shared between runs; the worker counts alternate over the repeats so that a change
 of the machine's load hits both. Printed per run: the whole command's wall time (Ray's start included) and
 the sum of the trials' own times (``total_seconds`` of each ``result.json``); then the median wall time
@@ -35,7 +35,7 @@ def run_once(workers: int, seeds: int, timesteps: int, checkpoint_every: int) ->
     """Wall seconds of one sweep, the sum of its trials' seconds, and each result file's evaluation reward."""
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as folder:
         root = Path(folder)
-        command = [sys.executable, "-m", "experiments.sweep", EXPERIMENT, "--quick", "--algos", "hmcd"]
+        command = [sys.executable, "-m", "experiments", "sweep", EXPERIMENT, "--quick", "--algos", "hmcd"]
         command += ["--seeds", *map(str, range(seeds)), "--timesteps", str(timesteps)]
         command += ["--checkpoint-every", str(checkpoint_every), "--workers", str(workers)]
         command += ["--results", str(root / "results"), "--storage", str(root / "ray")]

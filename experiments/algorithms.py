@@ -75,7 +75,7 @@ UNTRAINED: tuple[str, ...] = (*SCRIPTED_POLICIES, RANDOM)
 #: The paper's five (the learners and Random): :mod:`experiments.paper`'s choices, the claims' ranking.
 PAPER_ALGOS: tuple[str, ...] = (*LEARNERS, RANDOM)
 #: The strongest scripted reference: the parametrised family at its parameters found per scenario
-#: (:class:`star_ris_uvaa.scripted.BestScriptedPolicy`, ``python -m experiments.references``).
+#: (:class:`star_ris_uvaa.scripted.BestScriptedPolicy`, ``python -m experiments references``).
 BEST_SCRIPTED = "best_scripted"
 #: The sweeps' default policies: the paper's five, then the scripted references (``best_scripted`` among them,
 #: so that the convergence gate counts the strongest one).

@@ -1,8 +1,8 @@
 """Command-line parsing shared by the experiment and benchmark commands.
 
-Every command that takes scenario or hyperparameter overrides (``python -m experiments.main_job``,
-``experiments.one_episode``, ``experiments.paper``, ``experiments.sweep``, ``experiments.trial``,
-``benchmarks.bench_render``) reads its ``key=value`` words with :func:`parse_overrides`.
+Every command that takes scenario or hyperparameter overrides (the verbs ``train``, ``episode``, ``figure``,
+``sweep``, ``trial`` and ``landscape`` of ``python -m experiments``, and ``benchmarks.bench_render``) reads its
+``key=value`` words with :func:`parse_overrides`; each verb's ``--help`` text is :func:`verb_help`'s.
 """
 
 from __future__ import annotations
@@ -26,6 +26,13 @@ def plain_text(doc: str | None) -> str:
         return target.rsplit(".", 1)[-1] if match.group(0).startswith(":") and "`~" in match.group(0) else target
 
     return _LITERAL.sub(r"\1", _ROLE.sub(role, doc or "")).replace("::\n", ":\n")
+
+
+def verb_help(library_doc: str | None, command_doc: str | None) -> str:
+    """A verb's ``--help`` text, as plain text: its library module's docstring (what the work is), then its
+    command module's (:mod:`experiments.commands`) after the first paragraph (the usage)."""
+    usage = (command_doc or "").strip().split("\n\n", 1)[1:]
+    return plain_text("\n\n".join([(library_doc or "").strip(), *usage]))
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:

@@ -4,18 +4,14 @@ A learner that has not reached the best place of the box has either not found it
 this probe tells which place is best without any learning. For each anchor ``(y, z)`` on a grid (``x``
 fixed), the scripted :class:`~star_ris_uvaa.scripted.TowardRisPolicy` flies its line formation to that
 anchor (at ``v_me``, exactly, never leaving the box) and holds it; the table is the mean deterministic
-episode reward (eq. 21) and sum rate over the shared evaluation seeds ``100000 ..``.
-
-Usage: ``python -m experiments.landscape [--y 1400 1449] [--z 61 70] [--x 1500] [--episodes 10]
-[--out landscape.json] [--results results/convergence] [--figure landscape.png] [KEY=VALUE ...]`` where each
-``KEY=VALUE`` overrides a :class:`star_ris_uvaa.ScenarioConfig` field. ``--results`` marks on the figure
-where each configuration's swarm ended: the mean ``(y, z)`` of its UAVs over the last
-:data:`LAST_SLOTS` slots of the recorded evaluation episode, averaged over seeds.
+episode reward (eq. 21) and sum rate over the shared evaluation seeds ``100000 ..`` (:func:`landscape`);
+:func:`end_positions` gives where each configuration of an experiment's result files ended: the mean
+``(y, z)`` of its UAVs over the last :data:`LAST_SLOTS` slots of the recorded evaluation episode, averaged
+over seeds. The command line is the ``landscape`` verb (:mod:`experiments.commands.landscape`).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,11 +21,10 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import eval_seeds, evaluate
 from experiments.plotting import plot_landscape
 from experiments.result_store import RESULT, read_series
-from star_ris_uvaa.scripted import HOLD_MODES, TowardRisPolicy
+from star_ris_uvaa.scripted import TowardRisPolicy
 
 DEFAULT_Y = (1400.0, 1415.0, 1430.0, 1440.0, 1449.0)
 DEFAULT_Z = (61.0, 65.0, 70.0, 75.0, 80.0)
@@ -128,49 +123,11 @@ def format_grid(rows: Sequence[dict[str, float]], key: str = "episode_reward") -
     return "\n".join(lines)
 
 
-def main(argv: Sequence[str] | None = None) -> list[dict[str, float]]:
-    parser = argparse.ArgumentParser(
-        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
+def draw_landscape(rows: Sequence[dict[str, float]], figure: Path, ends: dict[str, tuple[float, float]]) -> Path:
+    """The ``y`` x ``z`` grid of the rows' episode reward as ``figure`` (a PNG), with the end positions ``ends``
+    (:func:`end_positions`) marked; return its path."""
+    ys, zs = sorted({r["y_m"] for r in rows}), sorted({r["z_m"] for r in rows})
+    grid = np.array(
+        [[next(r["episode_reward"] for r in rows if (r["y_m"], r["z_m"]) == (y, z)) for z in zs] for y in ys]
     )
-    parser.add_argument("--y", type=float, nargs="+", default=list(DEFAULT_Y), help="anchor y values (m)")
-    parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_Z), help="anchor altitudes (m)")
-    parser.add_argument("--x", type=float, default=1500.0, help="anchor x (m)")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--hold", choices=HOLD_MODES, default="hover", help="how a formation holds once arrived")
-    parser.add_argument("--out", type=Path, help="also write the rows as JSON")
-    parser.add_argument("--results", type=Path, help="an experiment's results folder: mark where its swarms ended")
-    parser.add_argument("--figure", type=Path, help="also draw the grid (and the end positions) as a PNG")
-    parser.add_argument("--lone", type=float, nargs=2, metavar=("Y", "Z"), help="also: one UAV alone at (Y, Z) ...")
-    parser.add_argument("--rest", type=float, nargs=2, metavar=("Y", "Z"), help="... the others at (Y, Z)")
-    parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="ScenarioConfig overrides")
-    args = parser.parse_args(argv)
-    overrides = parse_overrides(args.overrides)
-    if (args.lone is None) != (args.rest is None):
-        parser.error("--lone and --rest go together")
-    if args.lone is not None:
-        alone = lone_uav(tuple(args.lone), tuple(args.rest), args.x, args.episodes, env_kwargs=overrides)
-        together = lone_uav(tuple(args.rest), tuple(args.rest), args.x, args.episodes, env_kwargs=overrides)
-        for name, result in (("all at --rest", together), ("one at --lone", alone)):
-            print(f"{name}: " + ", ".join(f"{key} {value:.3f}" for key, value in result.items()) + " per slot")
-        print(f"the lone UAV's own reward changes by {alone['lone_reward'] - together['lone_reward']:+.3f} per slot")
-    rows = landscape(args.y, args.z, args.x, args.episodes, overrides, args.hold)
-    print(format_grid(rows))
-    print()
-    print(format_grid(rows, "rate_mbps"))
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"anchor_x_m": args.x, "episodes": args.episodes, "rows": rows}) + "\n")
-    ends = end_positions(args.results) if args.results is not None else {}
-    for label, (y, z) in ends.items():
-        print(f"{label} ended at y = {y:.1f} m, z = {z:.1f} m")
-    if args.figure is not None:
-        ys, zs = sorted({r["y_m"] for r in rows}), sorted({r["z_m"] for r in rows})
-        grid = np.array(
-            [[next(r["episode_reward"] for r in rows if (r["y_m"], r["z_m"]) == (y, z)) for z in zs] for y in ys]
-        )
-        print(plot_landscape(ys, zs, grid, args.figure, ends))
-    return rows
-
-
-if __name__ == "__main__":
-    main()
+    return plot_landscape(ys, zs, grid, figure, ends)

@@ -9,18 +9,14 @@
 3. Prints a table (sum rate, energy, reward), the difference of HMCD's episode reward to each other policy
    with a 95% bootstrap CI paired by evaluation episode (the CI covers this one trained model's evaluation
    episodes, not another training run: a claim about HMCD needs several training seeds, see
-   ``python -m experiments.sweep``), writes ``results.json``, a learning-curve PNG and
+   ``python -m experiments sweep``), writes ``results.json``, a learning-curve PNG and
    a top-view trajectory PNG, and prints where everything went.
 
-Usage: ``python -m experiments.main_job [--timesteps 20000] [--eval-episodes 5] [--seed 0]
-[--out outputs/main_job] [--track] [--preset paper] [key=value ...]`` where each ``key=value`` overrides a
-:class:`star_ris_uvaa.ScenarioConfig` field (e.g. ``n_uavs=4``) and ``--preset paper`` runs the paper's
-modelling and learner choices as written (``StarRisUvaaPaper-v0`` and its zoo-config section).
+:func:`run_main_job` does it all; its command line is the ``train`` verb (:mod:`experiments.commands.train`).
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import time
@@ -31,7 +27,6 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import eval_seeds, evaluate, format_table, paired_difference, summarise
 from experiments.plotting import plot_learning_curve, plot_trajectories
 from sb3_hmcd import HMCD, RandomAgent
@@ -99,57 +94,51 @@ def read_episodes(path: Path) -> dict[str, list[float]]:
     return {key: [float(row[key]) for row in rows] for key in (rows[0] if rows else {})}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The command line of ``python -m experiments.main_job`` (the module's usage line)."""
-    parser = argparse.ArgumentParser(
-        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS, help="training budget (slots)")
-    parser.add_argument("--eval-episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("outputs/main_job"))
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (see docs/training.md)")
-    parser.add_argument("--track", action="store_true", help="also track the run in wandb (offline by default)")
-    parser.add_argument(
-        "--preset",
-        choices=sorted(PRESET_ENV_IDS),
-        default="default",
-        help="'paper': the paper's modelling and learner choices as written (docs/modelling.md)",
-    )
-    parser.add_argument("overrides", nargs="*", help="ScenarioConfig overrides as key=value")
-    return parser
-
-
-def main(argv: list[str] | None = None) -> dict[str, Any]:
+def run_main_job(
+    out: Path,
+    *,
+    timesteps: int = DEFAULT_TIMESTEPS,
+    eval_episodes: int = 10,
+    seed: int = 0,
+    threads: int = 1,
+    track: bool = False,
+    preset: str = "default",
+    overrides: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Train HMCD, evaluate it beside RandomAgent and the scripted references, draw the two figures.
 
-    :param argv: the command line (default ``sys.argv[1:]``), see :func:`build_parser`.
+    :param out: the job's folder (run, figures, ``results.json``).
+    :param timesteps: training budget (slots).
+    :param eval_episodes: evaluation episodes of every policy (the shared evaluation seeds).
+    :param seed: training seed (and RandomAgent's).
+    :param threads: torch threads (see docs/training.md).
+    :param track: also track the run in wandb.
+    :param preset: a key of :data:`PRESET_ENV_IDS` (``paper``: the paper's modelling and learner choices).
+    :param overrides: :class:`star_ris_uvaa.ScenarioConfig` overrides, over the preset's scenario.
     :return: what ``results.json`` holds: the settings, the run folder, the evaluation seeds, each policy's
         summary and HMCD's paired differences to the others.
     """
-    args = build_parser().parse_args(argv)
-    env_id = PRESET_ENV_IDS[args.preset]
-    env_kwargs = {**star_ris_uvaa.preset_scenario(args.preset), **parse_overrides(args.overrides)}
-    out: Path = args.out
+    env_id = PRESET_ENV_IDS[preset]
+    env_kwargs = {**star_ris_uvaa.preset_scenario(preset), **(overrides or {})}
 
     print(
         f"== main job: HMCD on {env_id} {env_kwargs or '(default scenario)'}, "
-        f"{args.timesteps} training slots (paper: 300000), seed {args.seed} =="
+        f"{timesteps} training slots (paper: 300000), seed {seed} =="
     )
-    run, train_seconds = train_hmcd(out, args.timesteps, args.seed, env_kwargs, args.threads, args.track, env_id)
-    print(f"trained in {train_seconds:.0f} s ({args.timesteps / train_seconds:.1f} slots/s); run folder {run}")
+    run, train_seconds = train_hmcd(out, timesteps, seed, env_kwargs, threads, track, env_id)
+    print(f"trained in {train_seconds:.0f} s ({timesteps / train_seconds:.1f} slots/s); run folder {run}")
 
-    seeds = eval_seeds(args.eval_episodes)
+    seeds = eval_seeds(eval_episodes)
     hmcd = HMCD.load(run / f"{env_id}.zip", device="cpu")
-    policies = _policies(hmcd, gym.make(star_ris_uvaa.ENV_ID, **env_kwargs), args.seed)
+    policies = _policies(hmcd, gym.make(star_ris_uvaa.ENV_ID, **env_kwargs), seed)
     results = {name: evaluate(policy, env_kwargs, seeds) for name, policy in policies.items()}
     summaries = {name: summarise(episodes) for name, episodes in results.items()}
     print(format_table(summaries, len(seeds)))
     differences = _hmcd_differences(results, len(seeds))
-    curve_path, trajectory_path = _figures(run, out, env_kwargs, results, summaries, args.timesteps, args.seed, seeds)
+    curve_path, trajectory_path = _figures(run, out, env_kwargs, results, summaries, timesteps, seed, seeds)
     report = {
-        "timesteps": args.timesteps,
-        "seed": args.seed,
+        "timesteps": timesteps,
+        "seed": seed,
         "train_seconds": train_seconds,
         "run": str(run),
         "eval_seeds": seeds,
@@ -187,7 +176,7 @@ def _hmcd_differences(results: dict[str, list[dict[str, Any]]], n_episodes: int)
         )
     print(
         f"These CIs cover this one trained model's {n_episodes} evaluation episodes, not another training run; "
-        "a claim about HMCD needs several training seeds (python -m experiments.sweep convergence)."
+        "a claim about HMCD needs several training seeds (python -m experiments sweep convergence)."
     )
     return differences
 
@@ -231,7 +220,3 @@ def _figures(
         title=f"Top view, evaluation episode seed {seeds[0]}",
     )
     return curve_path, trajectory_path
-
-
-if __name__ == "__main__":
-    main()

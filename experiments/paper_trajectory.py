@@ -28,7 +28,7 @@ from star_ris_uvaa.view import write_episode_html
 
 def saved_env_kwargs(model: Path) -> dict[str, Any]:
     """The scenario a saved model was trained on: the ``spec`` of the trial's ``result.json`` beside it
-    (``python -m experiments.paper --save-models`` and ``trajectory``), ``<stem>.env_kwargs.json`` or, for an
+    (``python -m experiments figure --save-models`` and ``trajectory``), ``<stem>.env_kwargs.json`` or, for an
     rl_zoo3 run folder, the ``env_kwargs`` of ``<run>/StarRisUvaa-v0/args.yml``; else ``{}``."""
     result = model.parent / RESULT
     if model.name == "model.zip" and result.is_file():

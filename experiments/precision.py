@@ -18,20 +18,14 @@ left of its reward:
   others precisely: what part of the gain a partly formed line keeps, and so whether one UAV's move onto the
   line pays before the others are there.
 
-Usage::
-
-    python -m experiments.precision [--scenario default] [--episodes 10] [--held-out]
-        [--position 0 0.005 0.01 0.02 0.05 0.1 0.5] [--axis 0 0.1 0.5 1 2 5 90] [--excitation 0 0.1 0.3]
-        [--off_line 0 1 2 4 6 8]
-
-It writes ``results/references/precision_<scenario>.json`` (the perturbation, its level, the per-episode
-rewards and their mean) and prints a Markdown table. Each episode's perturbation is seeded by its env seed,
-so a rerun gives the same numbers.
+:func:`measure` writes ``results/references/precision_<scenario>.json`` (the perturbation, its level, the
+per-episode rewards and their mean); :func:`table` is its Markdown table, which the ``precision`` verb
+(:mod:`experiments.commands.precision`) prints. Each episode's perturbation is seeded by its env seed, so a
+rerun gives the same numbers.
 """
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -40,7 +34,6 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.provenance import git_commit, write_json_atomically
 from experiments.references import RESULTS, SCENARIOS
@@ -181,32 +174,3 @@ def table(result: dict[str, Any]) -> str:
         label = f"{row['perturbation']} ({UNITS[row['perturbation']]})"
         lines.append(f"| {label} | {row['level']:g} | {row['mean']:.1f} | {share} |")
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        prog="python -m experiments.precision",
-        description=plain_text(__doc__ or ""),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--scenario", default="default", choices=sorted(SCENARIOS))
-    parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default 10)")
-    parser.add_argument("--held-out", action="store_true", help="held-out episodes (default: tuning episodes)")
-    for perturbation, values in DEFAULT_LEVELS.items():
-        parser.add_argument(
-            f"--{perturbation}", type=float, nargs="*", default=list(values), help=f"levels ({UNITS[perturbation]})"
-        )
-    args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    levels = {name: getattr(args, name) for name in PERTURBATIONS}
-    n_uavs = ScenarioConfig.from_kwargs(**SCENARIOS[args.scenario]).n_uavs
-    for name, values in levels.items():
-        problems = [problem for v in values if (problem := level_problem(name, v, n_uavs))]
-        if problems:
-            parser.error(f"--{name}: {problems[0]}")
-    print(table(measure(args.scenario, args.episodes, levels, args.held_out)))
-
-
-if __name__ == "__main__":
-    main()

@@ -6,13 +6,12 @@ re-parented to init. :func:`start_reaper` starts a small watcher in a session of
 the driver's descendants (each with its start time, so that a reused process id is never touched) and, once
 the driver is gone, kills those still running. After a normal end (``ray.shutdown``) nothing is left to kill.
 
-The watcher is ``python -m experiments.ray_reaper DRIVER_PID [--interval S]``; it needs ``psutil`` (a
-dependency of the package).
+The watcher is a Python process that runs :func:`watch` (:data:`WATCHER`, not a command of its own); it
+needs ``psutil`` (a dependency of the package).
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -22,6 +21,8 @@ import psutil
 
 #: Seconds between two looks at the driver's descendants.
 INTERVAL_S = 1.0
+#: The watcher's program (``python -c WATCHER DRIVER_PID INTERVAL_S``).
+WATCHER = "import sys; from experiments.ray_reaper import watch; watch(int(sys.argv[1]), float(sys.argv[2]))"
 
 
 def descendants(pid: int) -> dict[int, float]:
@@ -91,24 +92,10 @@ def start_reaper(driver: int, interval_s: float = INTERVAL_S) -> subprocess.Pope
     if running is not None and running.poll() is None:
         return running
     _STARTED[driver] = subprocess.Popen(
-        [sys.executable, "-m", "experiments.ray_reaper", str(driver), "--interval", str(interval_s)],
+        [sys.executable, "-c", WATCHER, str(driver), str(interval_s)],
         start_new_session=True,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     return _STARTED[driver]
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m experiments.ray_reaper", description=__doc__.split("\n\n")[0])
-    parser.add_argument("driver", type=int, help="process id of the sweep's driver")
-    parser.add_argument("--interval", type=float, default=INTERVAL_S, help="seconds between two looks")
-    args = parser.parse_args(argv)
-    if args.interval <= 0:
-        parser.error(f"--interval must be > 0, got {args.interval}")
-    watch(args.driver, args.interval)
-
-
-if __name__ == "__main__":
-    main()

@@ -1,24 +1,20 @@
 """The strongest scripted references and two oracle bounds, per scenario (docs/references.md).
 
-Usage::
+The four steps, each a subcommand of the ``references`` verb (:mod:`experiments.commands.references`):
 
-    python -m experiments.references search  [--scenario default blocked ...] [--trials 100] [--episodes 10]
-    python -m experiments.references measure [--scenario ...] [--episodes 20]
-    python -m experiments.references oracle  [--scenario ...] [--episodes 3] [--controllers atso cophase]
-    python -m experiments.references report  [--scenario ...]
-
-- ``search`` tunes :class:`~star_ris_uvaa.scripted_family.FormationPolicy` with Optuna (TPE, seeded) on the
-  TUNING episodes (env seeds from :data:`~experiments.evaluation.EVAL_SEED_BASE`) and writes the best
-  parameters per scenario into ``best_scripted``'s parameters file
+- ``search`` (:func:`search`) tunes :class:`~star_ris_uvaa.scripted_family.FormationPolicy` with Optuna (TPE,
+  seeded) on the TUNING episodes (env seeds from :data:`~experiments.evaluation.EVAL_SEED_BASE`) and writes
+  the best parameters per scenario into ``best_scripted``'s parameters file
   (:data:`~star_ris_uvaa.scripted_family.PARAMETERS_FILE`). It is resumable and cheap to rerun: a scenario
-  already in the file is skipped unless ``--force``; ``--storage sqlite:///FILE`` keeps the studies, so that
-  a rerun with more ``--trials`` continues one.
-- ``measure`` evaluates ``hover``, ``toward_ris`` and ``best_scripted`` on the HELD-OUT episodes (env seeds
-  from :data:`~experiments.evaluation.HELD_OUT_EVAL_SEED_BASE`) into ``results/references/<scenario>.json``.
-- ``oracle`` runs the full-knowledge and causal oracles (:mod:`star_ris_uvaa.oracle`) with each STAR-RIS
-  controller on the first held-out episodes, with the references on the same episodes, into
-  ``results/references/oracle_<scenario>.json``; every reference is reported as a share of each oracle.
-- ``report`` prints the tables of those files (Markdown).
+  already in the file is skipped unless ``--force`` (:func:`search_done`); ``--storage sqlite:///FILE``
+  keeps the studies, so that a rerun with more ``--trials`` continues one.
+- ``measure`` (:func:`measure`) evaluates ``hover``, ``toward_ris`` and ``best_scripted`` on the HELD-OUT
+  episodes (env seeds from :data:`~experiments.evaluation.HELD_OUT_EVAL_SEED_BASE`) into
+  ``results/references/<scenario>.json``.
+- ``oracle`` (:func:`measure_oracles`) runs the full-knowledge and causal oracles (:mod:`star_ris_uvaa.oracle`)
+  with each STAR-RIS controller on the first held-out episodes, with the references on the same episodes,
+  into ``results/references/oracle_<scenario>.json``; every reference is reported as a share of each oracle.
+- ``report`` (:func:`report`) prints the tables of those files (Markdown).
 
 Scenarios (:data:`SCENARIOS`): ``default``, ``blocked`` (``direct_blockage_db=10``), ``uav<N>`` and
 ``ris<N_S>`` (the swept values of the ``uav_count`` and ``ris_size`` experiments), each also ``..._blocked``.
@@ -26,7 +22,6 @@ Scenarios (:data:`SCENARIOS`): ``default``, ``blocked`` (``direct_blockage_db=10
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from collections.abc import Sequence
@@ -37,7 +32,6 @@ import gymnasium as gym
 import numpy as np
 
 import star_ris_uvaa
-from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate, summarise
 from experiments.provenance import git_commit, write_json_atomically
 from sb3_hmcd.callbacks import EpisodeMetrics
@@ -105,6 +99,13 @@ def _trial_values(parameters: FormationParameters) -> dict[str, Any]:
         () if values["excitation_rule"] == "aligned" else ("excitation_threshold", "excitation_floor")
     )
     return {key: value for key, value in values.items() if key not in dropped}
+
+
+def search_done(name: str) -> str | None:
+    """The parameters file's key of scenario ``name`` when ``best_scripted``'s parameters for it are already
+    found (:func:`search` skips it then unless told otherwise), else ``None``."""
+    key = scenario_key(_config(SCENARIOS[name]))
+    return key if key in found_parameters() else None
 
 
 def search(
@@ -288,42 +289,3 @@ def report(names: Sequence[str], folder: Path = RESULTS) -> str:
         + "\n\nEach reference's mean reward as a share of each oracle's, same episodes:\n\n"
         + "\n".join(shares)
     )
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        prog="python -m experiments.references",
-        description=plain_text(__doc__ or ""),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("command", choices=["search", "measure", "oracle", "report"])
-    parser.add_argument("--scenario", nargs="+", default=["default", "blocked"], choices=sorted(SCENARIOS))
-    parser.add_argument("--episodes", type=int, default=None, help="search 10, measure 20, oracle 3")
-    parser.add_argument("--trials", type=int, default=100, help="search: Optuna trials per scenario")
-    parser.add_argument("--force", action="store_true", help="search: redo a scenario already in the file")
-    parser.add_argument("--storage", default=None, help="search: an Optuna storage (sqlite:///FILE) to resume from")
-    parser.add_argument("--controllers", nargs="+", default=["atso", "cophase"], help="oracle: STAR-RIS controllers")
-    parser.add_argument("--draws", type=int, default=3, help="oracle: fresh channel draws of the causal oracle")
-    parser.add_argument("--horizon", type=int, default=1, help="oracle: slots each candidate is scored over")
-    args = parser.parse_args(argv)
-    if args.episodes is not None and args.episodes < 1:
-        parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    for name in args.scenario:
-        if args.command == "search":
-            key = scenario_key(_config(SCENARIOS[name]))
-            if key in found_parameters() and not args.force and args.storage is None:
-                print(f"{name}: parameters already found ({key}); --force to search again")
-                continue
-            entry = search(name, args.trials, args.episodes or 10, args.storage)
-            print(f"{name}: best tuning reward {entry['tuning']['mean_episode_reward']:.1f}: {entry['parameters']}")
-        elif args.command == "measure":
-            result = measure(name, args.episodes or 20)
-            print(name, {n: r["mean"]["episode_reward"] for n, r in result["references"].items()})
-        elif args.command == "oracle":
-            measure_oracles(name, args.episodes or 3, args.controllers, draws=args.draws, horizon=args.horizon)
-    if args.command == "report":
-        print(report(args.scenario))
-
-
-if __name__ == "__main__":
-    main()

@@ -1,7 +1,7 @@
 """The scale of a scenario on docs/results.md: every learner and reference of an experiment beside the oracle
 bounds, on the oracles' own evaluation episodes.
 
-The oracles (:mod:`star_ris_uvaa.oracle`, ``python -m experiments.references oracle``) are run on the first few
+The oracles (:mod:`star_ris_uvaa.oracle`, ``python -m experiments references oracle``) are run on the first few
 held-out episodes (``results/references/oracle_<scenario>.json``). Each configuration's reward is taken on
 exactly those episodes: the mean over its seeds of each seed's mean over them. The shares divide by the oracle's
 mean on the same episodes, so a learner, a reference and an oracle are compared on the same draws.
@@ -25,7 +25,7 @@ ORACLES = {"causal_atso": "causal oracle", "full_atso": "full-knowledge oracle"}
 
 
 def oracle_file(references: Path, scenario: str) -> Path:
-    """Where ``python -m experiments.references oracle`` writes a scenario's oracle bounds."""
+    """Where ``python -m experiments references oracle`` writes a scenario's oracle bounds."""
     return references / f"oracle_{scenario}.json"
 
 

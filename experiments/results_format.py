@@ -1,10 +1,7 @@
 """Convert result files and sweep summaries of an older format into today's; the one place that knows them.
 
-Usage::
-
-    python -m experiments results-format PATH [PATH ...]
-
-Each ``PATH`` is a ``result.json``, a ``summary.json`` or a folder (every one of both below it). Running it
+:func:`convert` takes ``result.json`` and ``summary.json`` files and folders (every one of both below them);
+its command line is the ``results-format`` verb (:mod:`experiments.commands.results_format`). Running it
 again changes nothing: a file already in today's format is left as it is, byte for byte. What it converts:
 
 - **result files** (:mod:`experiments.result_store`): the series move to today's sidecar ``series.json.xz``
@@ -34,18 +31,16 @@ Each converted result file is checked (:func:`experiments.result_files.parse_res
 
 from __future__ import annotations
 
-import argparse
 import gzip
 import hashlib
 import json
 import subprocess
 import tempfile
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from experiments.cli import plain_text
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.result_files import ResultFileError, parse_result
 from experiments.result_store import (
@@ -293,25 +288,3 @@ def convert(paths: Iterable[Path]) -> list[Path]:
     if problems:
         raise ResultFileError(problems)
     return changed
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m experiments results-format",
-        description=plain_text(__doc__),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("paths", type=Path, nargs="+", help="result.json / summary.json files or folders")
-    args = parser.parse_args(argv)
-    try:
-        changed = convert(args.paths)
-    except ResultFileError as error:
-        raise SystemExit(f"not converted:\n{error}") from error
-    for path in changed:
-        print(f"converted {path}")
-    print(f"{len(changed)} file(s) converted, {len(files(args.paths)) - len(changed)} already in today's format")
-    return 0
-
-
-if __name__ == "__main__":
-    main()

@@ -21,7 +21,7 @@ from experiments.provenance import git_commit, write_json_atomically
 from experiments.result_files import RESULT, OlderFormatError, ResultFileError, load_experiment, read_result, warn
 from experiments.trial import TrialSpec, same_trial
 
-#: Options of ``python -m experiments.sweep`` that say where and how a sweep runs, not which trials it runs;
+#: Options of ``python -m experiments sweep`` that say where and how a sweep runs, not which trials it runs;
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
 EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
 #: The same for the flags without a value.

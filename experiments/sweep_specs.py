@@ -3,8 +3,8 @@
 
 An :class:`Experiment` holds everything its commands need: the swept quantity and its default and
 ``--quick`` values, the policies, the default budget and seeds, and what its figure draws from the result
-files (:attr:`Experiment.kind`, :attr:`Experiment.panels`). ``python -m experiments.sweep`` (on Ray) and
-``python -m experiments.paper`` (in-process, then the figure) run its trials, each a
+files (:attr:`Experiment.kind`, :attr:`Experiment.panels`). ``python -m experiments sweep`` (on Ray) and
+``python -m experiments figure`` (in-process, then the figure) run its trials, each a
 :class:`~experiments.trial.TrialSpec`, and :mod:`experiments.report` draws its figures.
 
 Every experiment crosses its configurations (algorithm x swept value, or the ablation's variants) with the
@@ -205,12 +205,12 @@ class Experiment:
     :param preset: ``default`` or ``paper`` (:mod:`experiments.presets`): the scenario and, per learner, the
         zoo-config values every configuration starts from (the experiment's own fields and the command's
         ``--env`` / ``--param`` override them).
-    :param summary: what its figure shows (the help of its ``python -m experiments.paper`` subcommand).
+    :param summary: what its figure shows (the help of its ``python -m experiments figure`` subcommand).
     :param kind: what its figure draws (:data:`KINDS`).
     :param panels: the metrics of a :data:`BARS` figure, one panel each.
     :param xlabel: the x axis of a :data:`BARS` figure.
     :param timesteps: default training slots per learner (``--timesteps``).
-    :param seeds: default training seeds (``--seeds``; ``python -m experiments.paper --quick``: the first).
+    :param seeds: default training seeds (``--seeds``; ``python -m experiments figure --quick``: the first).
     """
 
     name: str

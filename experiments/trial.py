@@ -11,18 +11,12 @@ With ``checkpoint_every = K`` (a multiple of the episode length) the training ru
 ``learn`` calls of K slots (``reset_num_timesteps=False``; the schedules and eq. 29's progress still count
 against the whole budget) and a checkpoint (:mod:`experiments.trial_state`) is written after each; a
 trial started again on a folder holding one continues from it, with the same numbers as an
-uninterrupted run. :mod:`experiments.sweep` runs trials as Ray Tune trials this way.
-
-Usage (one trial)::
-
-    python -m experiments.trial --algo hmcd --seed 0 --timesteps 6000 --out results/ab/hmcd_s0 \\
-        [--param velocity_transition=False ...] [--env n_uavs=4 ...] \\
-        [--checkpoint-every 2000 --checkpoint-dir runs/ab/hmcd_s0] [--tensorboard runs/tb]
+uninterrupted run. :mod:`experiments.sweep` runs trials as Ray Tune trials this way; the ``trial`` verb
+(:mod:`experiments.commands.trial`) runs one.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import tempfile
 import time
@@ -37,9 +31,7 @@ from stable_baselines3.common.callbacks import CallbackList
 
 import star_ris_uvaa
 from experiments.algorithms import ALGORITHMS, UNTRAINED, algorithm_class
-from experiments.cli import parse_overrides, plain_text
 from experiments.evaluation import EVAL_SEED_BASE, eval_seeds, evaluate
-from experiments.presets import PRESET_ENV_IDS, preset_hyperparams, preset_scenario
 from experiments.provenance import git_commit
 from experiments.result_store import RESULT, write_result
 from experiments.trial_callbacks import EPISODE_KEYS, EvaluationCurveCallback, WholeBudgetProgress, episode_rows
@@ -370,63 +362,3 @@ def _final_evaluation(
         "excitation": np.round(excitation, 3).tolist(),
     }
     return episodes, tracks
-
-
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(
-        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--algo", required=True, help=f"learner or one of {list(UNTRAINED)}")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--timesteps", type=int, default=6000)
-    parser.add_argument("--eval-episodes", type=int, default=10)
-    parser.add_argument(
-        "--eval-seed-start",
-        type=int,
-        default=EVAL_SEED_BASE,
-        help="first env seed of the evaluation episodes (100000: tuning; 200000: held out)",
-    )
-    parser.add_argument("--eval-every", type=int, default=0, help="slots between learning-curve evaluations")
-    parser.add_argument("--param", nargs="*", default=[], help="zoo hyperparameter overrides key=value")
-    parser.add_argument("--env", nargs="*", default=[], help="ScenarioConfig overrides key=value")
-    parser.add_argument(
-        "--preset",
-        choices=sorted(PRESET_ENV_IDS),
-        default="default",
-        help="'paper': the paper's modelling and learner choices as written (--env / --param override it)",
-    )
-    parser.add_argument("--label", default="")
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--checkpoint-every", type=int, default=0, help="slots between checkpoints (0: none)")
-    parser.add_argument("--checkpoint-dir", type=Path, help="checkpoint folder; a trial restarted on it continues")
-    parser.add_argument("--tensorboard", type=Path, help="TensorBoard folder (run named after algo, value, seed)")
-    parser.add_argument("--save-model", action="store_true", help="save the trained model as OUT/model.zip")
-    parser.add_argument("--out", type=Path, required=True)
-    args = parser.parse_args(argv)
-    spec = TrialSpec(
-        args.algo,
-        args.seed,
-        args.timesteps,
-        {**preset_scenario(args.preset), **parse_overrides(args.env)},
-        {**preset_hyperparams(args.preset, args.algo), **parse_overrides(args.param)},
-        args.eval_episodes,
-        args.eval_every,
-        args.label,
-        args.eval_seed_start,
-    )
-    result = run_trial(
-        spec,
-        args.out,
-        args.threads,
-        checkpoint_every=args.checkpoint_every,
-        checkpoint_dir=args.checkpoint_dir,
-        tensorboard_log=args.tensorboard,
-        save_model=args.save_model,
-    )
-    summary = "  ".join(f"{key} {value:.3f}" for key, value in result["summary"].items())
-    print(f"{spec.label} seed {spec.seed}: {summary}  ({result['total_seconds']:.0f} s)")
-    return result
-
-
-if __name__ == "__main__":
-    main()

@@ -1,7 +1,7 @@
 """Synthetic result files in the exact layout and format the sweep writes, for the report tests.
 
 :func:`write_experiment` takes the trial specs of a registry experiment (so labels, paths and specs are
-those of ``python -m experiments.sweep``) and writes one ``result.json`` per trial in
+those of ``python -m experiments sweep``) and writes one ``result.json`` per trial in
 :func:`experiments.trial.run_trial`'s format, with metric values from a ``truth`` function of
 ``(algo, swept value)`` plus seeded noise.
 """

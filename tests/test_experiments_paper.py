@@ -1,4 +1,4 @@
-"""``python -m experiments.paper``: the figures on the ``--quick`` smoke setting, run in-process by the sweep's runner.
+"""``python -m experiments figure``: the figures on the ``--quick`` smoke setting, run in-process by the sweep's runner.
 
 Each command runs its experiment's trials through :func:`experiments.trial.run_trial` in this process
 (:func:`experiments.sweep.run_sweep` with ``workers=0``), writes the sweep's layout
@@ -25,6 +25,7 @@ import yaml
 
 from experiments import paper, sweep
 from experiments.algorithms import LEARNERS, UNTRAINED
+from experiments.commands import figure as figure_command
 from experiments.result_files import load_experiment
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO, QUICK_TIMESTEPS
 from experiments.zoo_config import CONFIG_DIR, zoo_hyperparams
@@ -51,7 +52,7 @@ def _no_ray(*args: Any) -> bool:
 def run(figure: str, out: Path, *flags: str) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
     """Run one subcommand with ``--quick``; check the sweep layout and the figure; return what it returned and
     the result files by label."""
-    written = paper.main([figure, "--quick", "--out", str(out), *flags])
+    written = figure_command.main([figure, "--quick", "--out", str(out), *flags])
     folder = out / figure
     summary = json.loads((folder / "summary.json").read_text())
     assert summary == json.loads(json.dumps(written["summary"])) and summary["tune_experiment"] is None
@@ -190,7 +191,7 @@ def test_ris_size_builds_the_requested_element_counts(tmp_path: Path, capsys: py
         assert (result["scenario"]["ris_rows"], result["scenario"]["ris_cols"]) == (value // 3, 3)
         assert_finite(result["summary"])
     with pytest.raises(SystemExit, match="not a multiple of ris_cols"):
-        paper.main(["ris_size", "--quick", "--out", str(tmp_path), "--values", "7"])
+        figure_command.main(["ris_size", "--quick", "--out", str(tmp_path), "--values", "7"])
 
 
 def test_trajectory_of_a_saved_model_restores_its_scenario(
@@ -200,7 +201,7 @@ def test_trajectory_of_a_saved_model_restores_its_scenario(
     model = out / "convergence" / "hmcd" / "seed_0" / "model.zip"  # --save-models: beside its result file
     assert model.is_file()
     # no scenario overrides: the quick scenario comes from the trial's result file beside the model
-    results = paper.main(["trajectory", "--model", str(model), "--out", str(tmp_path), "--eval-episodes", "1"])
+    results = figure_command.main(["trajectory", "--model", str(model), "--out", str(tmp_path), "--eval-episodes", "1"])
     assert results["env_kwargs"] == QUICK_SCENARIO
     horizon, n_uavs = QUICK_SCENARIO["horizon"], QUICK_SCENARIO["n_uavs"]
     uavs = results["uav_positions"]
@@ -218,7 +219,7 @@ def test_trajectory_of_a_saved_model_restores_its_scenario(
 
 
 def test_trajectory_trains_briefly_without_a_model(tmp_path: Path) -> None:
-    written = paper.main(["trajectory", "--quick", "--out", str(tmp_path)])
+    written = figure_command.main(["trajectory", "--quick", "--out", str(tmp_path)])
     trial = tmp_path / "trajectory" / "hmcd" / "seed_0"
     assert Path(written["model"]) == trial / "model.zip" and Path(written["model"]).is_file()
     result = json.loads((trial / "result.json").read_text())
@@ -240,15 +241,15 @@ def test_a_finished_trial_is_not_run_again(tmp_path: Path, capsys: pytest.Captur
 
 
 def test_paper_budget_and_overrides_resolve(tmp_path: Path) -> None:
-    parser = paper.build_parser()
-    specs = paper.trial_specs(parser.parse_args(["uav_count", "--paper-budget", "direct_blockage_db=10"]))
+    parser = figure_command.build_parser()
+    specs = figure_command.trial_specs(parser.parse_args(["uav_count", "--paper-budget", "direct_blockage_db=10"]))
     assert {spec.timesteps for spec in specs if spec.trained} == {300_000}
     assert {spec.timesteps for spec in specs if not spec.trained} == {0}
     assert all(spec.env_kwargs["direct_blockage_db"] == 10 for spec in specs)
     assert sorted({spec.env_kwargs["n_uavs"] for spec in specs}) == [4, 8, 12, 16]
     assert sorted({spec.seed for spec in specs}) == list(EXPERIMENTS["uav_count"].seeds)
     assert all(spec.hyperparams == {} for spec in specs if spec.algo == "random")
-    specs = paper.trial_specs(parser.parse_args(["convergence", "--timesteps", "7", "--param", "tau=0.01"]))
+    specs = figure_command.trial_specs(parser.parse_args(["convergence", "--timesteps", "7", "--param", "tau=0.01"]))
     (sal, *_) = [spec for spec in specs if spec.algo == "sal"]
     assert sal.timesteps == 7 and sal.hyperparams["tau"] == 0.01
     with pytest.raises(SystemExit):
@@ -264,9 +265,9 @@ def test_every_default_comes_from_the_one_registry(name: str) -> None:
     """No second registry of the figures: the subcommands are the experiments, their defaults the registry's."""
     assert importlib.util.find_spec("experiments.figures") is None
     experiment = EXPERIMENTS[name]
-    parser = paper.build_parser()
+    parser = figure_command.build_parser()
     for quick in (False, True):
-        specs = paper.trial_specs(parser.parse_args([name, *(["--quick"] if quick else [])]))
+        specs = figure_command.trial_specs(parser.parse_args([name, *(["--quick"] if quick else [])]))
         seeds = experiment.seeds[:1] if quick else experiment.seeds
         wanted = experiment.specs(
             seeds,

@@ -8,10 +8,11 @@ import pytest
 from result_fixtures import write_experiment
 
 from experiments import headline
+from experiments.commands import headline as headline_command
 
 
 def test_the_readme_table_is_the_committed_result_files() -> None:
-    assert headline.main(["--check"]) == 0, "run python -m experiments.headline"
+    assert headline_command.main(["--check"]) == 0, "run python -m experiments headline"
 
 
 def test_the_table_comes_from_held_out_files_when_there_are_any(tmp_path: Path) -> None:
@@ -38,4 +39,4 @@ def test_the_block_needs_its_markers(tmp_path: Path) -> None:
     assert headline.replace_block(readme.read_text(), "new") == expected
     with pytest.raises(ValueError, match="needs the markers"):
         headline.replace_block("# no markers\n", "new")
-    assert headline.main(["--readme", str(readme), "--results", str(tmp_path / "none"), "--check"]) == 1
+    assert headline_command.main(["--readme", str(readme), "--results", str(tmp_path / "none"), "--check"]) == 1

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from experiments import landscape
+from experiments.commands import landscape as landscape_command
 from experiments.result_store import write_result
 
 
 def test_the_corner_nearest_the_star_ris_beats_the_middle_of_the_box(tmp_path) -> None:
     out = tmp_path / "landscape.json"
-    rows = landscape.main(["--y", "1400", "1449", "--z", "61", "75", "--episodes", "2", "--out", str(out)])
+    rows = landscape_command.main(["--y", "1400", "1449", "--z", "61", "75", "--episodes", "2", "--out", str(out)])
     assert [(r["y_m"], r["z_m"]) for r in rows] == [(1400, 61), (1400, 75), (1449, 61), (1449, 75)]
     best = max(rows, key=lambda r: r["episode_reward"])
     assert (best["y_m"], best["z_m"]) == (1449, 61)  # nearest the STAR-RIS, lowest altitude
@@ -34,7 +35,7 @@ def test_end_positions_of_recorded_swarms_are_marked_on_the_figure(tmp_path) -> 
     np.testing.assert_allclose(ends["hmcd"], (1441.0, 64.0))
     figure = tmp_path / "landscape.png"
     argv = ["--y", "1449", "--z", "61", "--episodes", "1", "--results", str(tmp_path / "results")]
-    landscape.main([*argv, "--figure", str(figure), "n_uavs=2", "horizon=20"])
+    landscape_command.main([*argv, "--figure", str(figure), "n_uavs=2", "horizon=20"])
     assert figure.stat().st_size > 10_000
 
 

@@ -12,7 +12,9 @@ import torch as th
 import yaml
 
 import star_ris_uvaa
-from experiments import main_job, sweep, trial
+from experiments.commands import sweep as sweep_command
+from experiments.commands import train as train_command
+from experiments.commands import trial as trial_command
 from experiments.presets import preset_hyperparams, preset_scenario
 from experiments.sweep_specs import EXPERIMENTS
 from sb3_hmcd import HMCD
@@ -94,11 +96,11 @@ def test_the_sweep_and_the_trial_take_the_preset(tmp_path: Path, capsys: pytest.
     )[0]
     assert override.env_kwargs["horizontal_action"] == "cartesian" and override.hyperparams["clip_target_q"] is True
     with pytest.raises(SystemExit):
-        sweep.build_parser().parse_args(["convergence", "--preset", "papers"])
+        sweep_command.build_parser().parse_args(["convergence", "--preset", "papers"])
     assert "argument --preset: invalid choice: 'papers'" in capsys.readouterr().err
     tiny = [f"{k}={v}" for k, v in TINY.items()]
     args = ["--algo", "toward_ris", "--preset", "paper", "--timesteps", "0", "--eval-episodes", "1", "--out", "t"]
-    result = trial.main([*args, "--env", *tiny])
+    result = trial_command.main([*args, "--env", *tiny])
     recorded = json.loads((tmp_path / "t" / "result.json").read_text())
     assert recorded["scenario"]["area_constraint"] == "penalty" == result["scenario"]["separation_constraint"]
 
@@ -106,7 +108,9 @@ def test_the_sweep_and_the_trial_take_the_preset(tmp_path: Path, capsys: pytest.
 def test_the_main_job_trains_the_paper_preset(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "job"
     overrides = [f"{k}={v}" for k, v in TINY.items()]
-    main_job.main(["--preset", "paper", "--timesteps", "40", "--eval-episodes", "1", "--out", str(out), *overrides])
+    train_command.main(
+        ["--preset", "paper", "--timesteps", "40", "--eval-episodes", "1", "--out", str(out), *overrides]
+    )
     printed = capsys.readouterr().out
     assert f"HMCD on {star_ris_uvaa.PAPER_ENV_ID} { ({**preset_scenario('paper'), **TINY}) }" in printed
     results = json.loads((out / "results.json").read_text())

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from experiments import precision
+from experiments.commands import precision as precision_command
 from experiments.evaluation import evaluate
 from star_ris_uvaa import ScenarioConfig
 from star_ris_uvaa.scripted_family import BestScriptedPolicy, FormationMemory
@@ -101,13 +102,13 @@ def test_bad_perturbations_are_refused(perturbation: str, level: float, message:
 
 def test_cli_refuses_bad_levels(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
-        precision.main(["--axis", "100"])
+        precision_command.main(["--axis", "100"])
     assert "--axis: an angle must be <= 90 degrees" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        precision.main(["--off_line", "2.5"])
+        precision_command.main(["--off_line", "2.5"])
     assert "--off_line: a number of UAVs must be a whole number" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        precision.main(["--episodes", "0"])
+        precision_command.main(["--episodes", "0"])
     assert "--episodes must be >= 1" in capsys.readouterr().err
 
 

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from result_fixtures import write_experiment
 
-from experiments import claims, paper, report, stats, verdicts
+from experiments import claims, report, stats, verdicts
+from experiments.commands import figure as figure_command
 from experiments.result_files import read_result
 from experiments.trial import resolved_scenario
 
@@ -98,7 +99,7 @@ def rebuilt(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], P
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("MPLBACKEND", "Agg")
         patch.setattr(stats, "REPS", 200)
-        written = paper.main(["report", "--results", str(results), "--docs", str(docs)])
+        written = figure_command.main(["report", "--results", str(results), "--docs", str(docs)])
     return written, docs
 
 
@@ -296,13 +297,13 @@ def test_an_experiment_says_which_scenario_its_files_were_made_on(tmp_path: Path
     assert claims.scenario_label("convergence", configs["convergence"]) == f"{old_defaults} | default"
     # the commands that remake the files, the older one with the scenario it was made on spelled out
     assert report.commands("convergence", configs["convergence"]) == [
-        "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "python -m experiments sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4",
-        "python -m experiments.sweep convergence --algos random --seeds 0 1 2 --eval-episodes 4 "
+        "python -m experiments sweep convergence --algos random --seeds 0 1 2 --eval-episodes 4 "
         "--env area_constraint=penalty separation_constraint=penalty",
     ]
     assert report.commands("uav_count_blocked", configs["uav_count_blocked"]) == [
-        "python -m experiments.sweep uav_count_blocked --algos random --seeds 0 1 2 --values 4 8 12 16 "
+        "python -m experiments sweep uav_count_blocked --algos random --seeds 0 1 2 --values 4 8 12 16 "
         "--eval-episodes 4"
     ]
 
@@ -314,14 +315,14 @@ def test_the_commands_spell_out_a_zoo_value_that_has_changed_since_the_files(tmp
     write_experiment(tmp_path, "convergence", convergence, seeds=(0, 1, 2), algos=["hmcd", "masac"])
     configs = claims.configurations("convergence", report.load_results(tmp_path)["convergence"])
     hmcd = next(c for c in configs if c.algo == "hmcd")
-    plain = "python -m experiments.sweep convergence --algos hmcd masac --seeds 0 1 2 --timesteps 1000 --eval-every 100"
+    plain = "python -m experiments sweep convergence --algos hmcd masac --seeds 0 1 2 --timesteps 1000 --eval-every 100"
     assert report.commands("convergence", configs) == [plain + " --eval-episodes 4"]
     for result in hmcd.results:
         result["hyperparams"]["velocity_transition_fraction"] = 1.0  # as trained before hmcd.yml set it
     assert report.commands("convergence", configs) == [
-        "python -m experiments.sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "python -m experiments sweep convergence --algos hmcd --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4 --param velocity_transition_fraction=1",
-        "python -m experiments.sweep convergence --algos masac --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
+        "python -m experiments sweep convergence --algos masac --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4",
     ]
 

@@ -21,6 +21,7 @@ from result_fixtures import as_stored, edit, result_file, whole_result, write_ex
 
 from experiments import results_format, sweep_results
 from experiments.__main__ import main as front_door
+from experiments.commands import results_format as results_format_command
 from experiments.result_files import OlderFormatError, ResultFileError, read_result
 from experiments.result_store import SERIES, SERIES_FORMAT
 from experiments.sweep_specs import EXPERIMENTS
@@ -104,7 +105,7 @@ def test_converting_again_changes_nothing(tmp_path: Path, capsys: pytest.Capture
     files = sorted(p for p in folder.rglob("*") if p.is_file())
     state = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in files}
     assert results_format.convert([folder]) == [] and results_format.convert([paths[0]]) == []
-    assert results_format.main([str(folder)]) == 0
+    assert results_format_command.main([str(folder)]) == 0
     assert "0 file(s) converted, 5 already in today's format" in capsys.readouterr().out
     assert {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in folder.rglob("*") if p.is_file()} == state
     # today's files (as the trial writes them) are already in today's format
@@ -160,9 +161,9 @@ def test_what_cannot_be_converted_is_named(tmp_path: Path) -> None:
     not_a_result.parent.mkdir(parents=True)
     not_a_result.write_text("[1, 2]")
     with pytest.raises(SystemExit, match=f"not converted:\n{not_a_result}: not a result file"):
-        results_format.main([str(tmp_path)])
+        results_format_command.main([str(tmp_path)])
     with pytest.raises(SystemExit, match=r"neither a folder nor a result\.json or summary\.json"):
-        results_format.main([str(tmp_path / "notes.txt")])
+        results_format_command.main([str(tmp_path / "notes.txt")])
 
 
 def test_a_result_file_without_its_whole_record_is_refused_not_guessed(tmp_path: Path) -> None:

@@ -27,6 +27,7 @@ import pytest
 from result_fixtures import as_stored, write_experiment
 
 from experiments import sweep, sweep_results, sweep_trainable
+from experiments.commands import sweep as sweep_command
 from experiments.result_files import read_result
 from experiments.result_store import SERIES
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
@@ -152,7 +153,7 @@ def test_a_result_file_of_another_trial_stops_the_sweep_unless_replace(tmp_path:
         sweep.run_sweep("convergence", other, results=tmp_path, storage=str(tmp_path / "tune"))
     assert made.read_text() == before
     with pytest.raises(SystemExit, match="other trials"):  # the same through the command line
-        sweep.main(
+        sweep_command.main(
             [
                 "convergence",
                 "--algos",
@@ -305,7 +306,8 @@ def command(tmp_path: Path) -> Iterator[Any]:
         args = [
             sys.executable,
             "-m",
-            "experiments.sweep",
+            "experiments",
+            "sweep",
             *SLOW_ARGS,
             "--results",
             str(tmp_path / "results"),
@@ -507,6 +509,6 @@ def test_a_result_file_of_another_zoo_configuration_is_another_trial() -> None:
 def test_the_summary_s_execution_options_are_options_of_the_sweep_command() -> None:
     from experiments.sweep_results import EXECUTION_FLAGS, EXECUTION_OPTIONS
 
-    actions = {option: action for action in sweep.build_parser()._actions for option in action.option_strings}
+    actions = {option: action for action in sweep_command.build_parser()._actions for option in action.option_strings}
     assert all(actions[option].nargs is None and actions[option].const is None for option in EXECUTION_OPTIONS)
     assert all(actions[flag].nargs == 0 for flag in EXECUTION_FLAGS)  # store_true: no value to skip

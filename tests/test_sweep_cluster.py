@@ -157,7 +157,7 @@ def test_a_sweep_survives_losing_a_node_mid_trial(tmp_path: Path, cluster: dict[
     env = dict(os.environ, SB3_HMCD_SWEEP_KEY=str(tmp_path / "key"), WANDB_MODE="offline")
     where = ["--address", cluster["address"], "--storage", str(storage), "--results", str(results)]
     driver = subprocess.Popen(
-        [sys.executable, "-m", "experiments.sweep", *SWEEP, *where],
+        [sys.executable, "-m", "experiments", "sweep", *SWEEP, *where],
         cwd=ROOT,
         env=env,
         stdout=open(tmp_path / "log", "wb"),  # noqa: SIM115

@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from experiments import sweep, sweep_storage
+from experiments.commands import sweep as sweep_command
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
 
 QUICK = ["convergence", "--quick", "--algos", "hmcd", "--seeds", "0"]
@@ -28,7 +29,9 @@ def _no_ray(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
 
 
 def run(tmp_path: Path, *extra: str) -> Any:
-    return sweep.main([*QUICK, "--results", str(tmp_path / "results"), "--storage", str(tmp_path / "tune"), *extra])
+    return sweep_command.main(
+        [*QUICK, "--results", str(tmp_path / "results"), "--storage", str(tmp_path / "tune"), *extra]
+    )
 
 
 @pytest.mark.parametrize(
@@ -53,9 +56,9 @@ def test_an_unwritable_results_folder_stops_the_sweep_before_training(tmp_path: 
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     with pytest.raises(SystemExit, match=f"--results {blocker}/convergence is not writable"):
-        sweep.main([*QUICK, "--results", str(blocker), "--storage", str(tmp_path / "tune")])
+        sweep_command.main([*QUICK, "--results", str(blocker), "--storage", str(tmp_path / "tune")])
     with pytest.raises(SystemExit, match=f"--storage {blocker}/tune is not writable"):
-        sweep.main([*QUICK, "--results", str(tmp_path / "results"), "--storage", str(blocker / "tune")])
+        sweep_command.main([*QUICK, "--results", str(tmp_path / "results"), "--storage", str(blocker / "tune")])
 
 
 def test_the_command_exits_non_zero_when_a_trial_did_not_finish(

@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 
 from experiments import sweep
+from experiments.commands import sweep as sweep_command
 from experiments.result_files import read_result
 from experiments.sweep_results import result_path
 from experiments.sweep_specs import EXPERIMENTS, QUICK_PARAMS, QUICK_SCENARIO
@@ -27,7 +28,9 @@ def _no_ray(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_workers_0_runs_the_trials_here_into_the_sweep_layout(tmp_path: Path) -> None:
     results = tmp_path / "results"
     argv = ["convergence", "--quick", "--algos", "random", "hover", "--seeds", "0", "1", "--workers", "0"]
-    summary = sweep.main([*argv, "--eval-episodes", "2", "--results", str(results), "--storage", str(tmp_path / "t")])
+    summary = sweep_command.main(
+        [*argv, "--eval-episodes", "2", "--results", str(results), "--storage", str(tmp_path / "t")]
+    )
     assert summary["tune_experiment"] is None and not (tmp_path / "t").exists()  # no Tune experiment
     assert [(t["run_name"], t["status"]) for t in summary["trials"]] == [
         ("random_seed0", "finished"),

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from experiments.commands.trial import main
 from experiments.provenance import git_commit, write_json_atomically
 from experiments.result_files import read_result
-from experiments.trial import TrialSpec, main, run_trial
+from experiments.trial import TrialSpec, run_trial
 
 TINY_ENV = {"n_uavs": 2, "ris_rows": 2, "ris_cols": 3, "horizon": 20}
 TINY_PARAMS = {"learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_arch": [16]}}

@@ -25,7 +25,7 @@ NAME = "04_sweeps_and_results"
 WATCHED = ["results", "runs", "docs", "tutorials", "logs", "episodes"]
 #: What the tutorial must print (its results, not just that it ran).
 EXPECTED = [
-    "python -m experiments.sweep convergence --quick --seeds 0 1 --algos hmcd random hover --workers 2",
+    "python -m experiments sweep convergence --quick --seeds 0 1 --algos hmcd random hover --workers 2",
     "hmcd_seed0: finished, evaluation reward",
     "convergence: 6/6 trials finished",
     "hmcd" + " " * 18 + "2 ",  # n seeds

@@ -166,9 +166,9 @@ def test_the_figure_has_a_frame_and_a_slider_step_per_slot(episode_file: Path) -
 
 
 def test_one_episode_writes_the_episode_and_its_viewer(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from experiments import one_episode
+    from experiments.commands import episode as episode_command
 
-    one_episode.main(["--seed", "3", "--html", str(tmp_path / "one.html"), *(f"{k}={v}" for k, v in TINY.items())])
+    episode_command.main(["--seed", "3", "--html", str(tmp_path / "one.html"), *(f"{k}={v}" for k, v in TINY.items())])
     out = capsys.readouterr().out
     assert f"viewer:  {tmp_path / 'one.html'}" in out and "Plotly.newPlot" in (tmp_path / "one.html").read_text()
     episode = Episode.load(tmp_path / "one.npz")

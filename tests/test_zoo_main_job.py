@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import torch as th
 
-from experiments import main_job
+from experiments.commands import train as train_command
 from experiments.evaluation import EVAL_SEED_BASE
 
 
@@ -25,7 +25,7 @@ def _isolated(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]
 
 def test_main_job_writes_table_figures_and_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "job"
-    report = main_job.main(
+    report = train_command.main(
         [
             "--timesteps",
             "40",

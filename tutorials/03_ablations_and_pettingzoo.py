@@ -28,7 +28,7 @@
 # The budget is read from `SB3_HMCD_TUTORIAL_TIMESTEPS` (default 2000 slots per run, a few minutes on a
 # laptop CPU); the test suite runs this notebook and the script with 150 slots, well under a minute each.
 # At such budgets the numbers below show that every variant runs, not which one is better: compare
-# them with `python -m experiments.paper convergence` budgets and several seeds for that.
+# them with `python -m experiments figure convergence` budgets and several seeds for that.
 
 # %%
 import os

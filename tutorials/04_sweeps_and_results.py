@@ -57,7 +57,9 @@ import gymnasium as gym
 import matplotlib.pyplot as plt
 
 import star_ris_uvaa
-from experiments import paper, report, stats, sweep
+from experiments import report, stats
+from experiments.commands import report as report_command
+from experiments.commands import sweep as sweep_command
 from experiments.sweep_specs import EXPERIMENTS, QUICK_SCENARIO
 from star_ris_uvaa.episode import load_episode
 from star_ris_uvaa.scripted import make_scripted_policy
@@ -76,9 +78,9 @@ print(f"convergence ({EXPERIMENTS['convergence'].figure}): default algorithms {E
 # starts here with `--workers` CPUs, so that many trials run at once. Each finished trial's
 # `result.json` lands in `<results>/convergence/<label>/seed_<s>/`, beside a `summary.json`.
 #
-# `sweep.main(argv)` is the command line `python -m experiments.sweep ...` called in this process (the
-# Python API below it is `sweep.run_sweep(experiment, specs, ...)`). Running the same command again
-# finds its Tune experiment finished and repeats nothing.
+# `sweep_command.main(argv)` (`experiments.commands.sweep`) is the command line `python -m experiments sweep ...`
+# called in this process (the Python API below it is `experiments.sweep.run_sweep(experiment, specs, ...)`).
+# Running the same command again finds its Tune experiment finished and repeats nothing.
 
 # %%
 argv = [
@@ -98,7 +100,7 @@ argv = [
     "--storage",
     str(STORAGE),
 ]
-print("python -m experiments.sweep", shlex.join(argv))
+print("python -m experiments sweep", shlex.join(argv))
 
 # %% [markdown]
 # The sweep prints one line per trial state change, then its summary. (Tune may clear the output of the
@@ -106,7 +108,7 @@ print("python -m experiments.sweep", shlex.join(argv))
 
 # %%
 os.environ.pop("RAY_ADDRESS", None)  # a local Ray instance, even where a cluster address is set
-summary = sweep.main(argv)
+summary = sweep_command.main(argv)
 print("trials:", [(t["run_name"], t["status"]) for t in summary["trials"]])
 
 # %% [markdown]
@@ -124,7 +126,7 @@ print("trials:", [(t["run_name"], t["status"]) for t in summary["trials"]])
 # reach (an NFS path, or an `s3://` / `gs://` URI):
 #
 # ```bash
-# python -m experiments.sweep convergence --seeds 0 1 2 3 4 --timesteps 300000 \
+# python -m experiments sweep convergence --seeds 0 1 2 3 4 --timesteps 300000 \
 #     --address auto --storage /shared/tune --results results
 # ```
 #
@@ -160,7 +162,7 @@ print(
 # %% [markdown]
 # ## 4. Rebuild the report
 #
-# `python -m experiments.paper report --results RESULTS --docs DOCS` (here `paper.main([...])`; the
+# `python -m experiments report --results RESULTS --docs DOCS` (here `report_command.main([...])`; the
 # function is `experiments.report.build_report`) writes `DOCS/results.md`: the paper's Sec. VI-C claims
 # beside the measured values and a verdict, then one table per experiment ("not run" where there are no
 # result files), and the figures under `DOCS/figures/`. Only the convergence ranking can be checked with
@@ -170,7 +172,7 @@ print(
 # of 100 training slots the verdict reads *too few seeds*, and the gate column says what else is missing.
 
 # %%
-written = paper.main(["report", "--results", str(RESULTS), "--docs", str(DOCS)])
+written = report_command.main(["--results", str(RESULTS), "--docs", str(DOCS)])
 claims = [row for row in written["claims"] if row["verdict"] != "not run"]
 print(f"{len(written['claims'])} claims, {len(claims)} checked by these result files:")
 for row in claims:

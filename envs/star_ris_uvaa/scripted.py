@@ -70,7 +70,7 @@ class TowardRisPolicy(ScriptedPolicy):
         whose lower energy per metre does not pay on paths of a few tens of metres).
     :param anchor_m: centre ``(x, y, z)`` of the formation (m); ``None`` is the point of the box nearest the
         STAR-RIS at the lowest altitude. Any other point makes the policy a probe of the reward landscape
-        (``python -m experiments.landscape``); it is clipped into the box less ``margin_m``.
+        (``python -m experiments landscape``); it is clipped into the box less ``margin_m``.
     :param hold: how the formation holds its place once every UAV has arrived: ``"hover"`` or ``"shuttle"``
         (all UAVs together fly one slot at the cruise speed along x, towards the box centre, and back, so
         that they spend the cruise speed's propulsion power instead of the hover power of eq. 14).

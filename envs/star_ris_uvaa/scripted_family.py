@@ -22,7 +22,7 @@
   ``excitation_floor`` (``excitation_threshold = -1``: every UAV at full excitation).
 
 :class:`BestScriptedPolicy` (``"best_scripted"``) is the family at the parameters found for the scenario by
-``python -m experiments.references search`` (on the tuning episodes), read from the package's
+``python -m experiments references search`` (on the tuning episodes), read from the package's
 :data:`PARAMETERS_FILE`.
 """
 
@@ -54,7 +54,7 @@ __all__ = [
 
 #: The line formation's axis rules (see the module docstring).
 SHAPES = ("coherent", "k_coherent", "fixed")
-#: The parameters of ``best_scripted`` per scenario (written by ``python -m experiments.references search``).
+#: The parameters of ``best_scripted`` per scenario (written by ``python -m experiments references search``).
 PARAMETERS_FILE = Path(__file__).with_name("best_scripted.json")
 #: The scenario fields that key :data:`PARAMETERS_FILE` (the fields the experiments sweep).
 KEY_FIELDS = ("n_uavs", "ris_rows", "ris_cols", "direct_blockage_db")
@@ -311,7 +311,7 @@ def _nearest_key(config: ScenarioConfig, keys: list[str]) -> str:
 
 
 class BestScriptedPolicy(FormationPolicy):
-    """The family at the parameters found for the scenario (``python -m experiments.references search``).
+    """The family at the parameters found for the scenario (``python -m experiments references search``).
 
     :param config: the scenario.
     :param strict: refuse a scenario without its own found parameters (``ValueError`` naming its key and the
@@ -330,7 +330,7 @@ class BestScriptedPolicy(FormationPolicy):
             if strict or not found:
                 raise ValueError(
                     f"best_scripted has no parameters for the scenario {key} in {path} (found: {sorted(found)}); "
-                    f"run `python -m experiments.references search` for it"
+                    f"run `python -m experiments references search` for it"
                 )
             used = _nearest_key(config, list(found))
             warnings.warn(f"best_scripted: no parameters for {key}; using those found for {used}", stacklevel=2)

@@ -1,0 +1,60 @@
+"""``python -m experiments references``: the command line of :mod:`experiments.references`.
+
+Usage::
+
+    python -m experiments references search  [--scenario default blocked ...] [--trials 100] [--episodes 10]
+    python -m experiments references measure [--scenario ...] [--episodes 20]
+    python -m experiments references oracle  [--scenario ...] [--episodes 3] [--controllers atso cophase]
+    python -m experiments references report  [--scenario ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+from experiments import references
+from experiments.cli import verb_help
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments references",
+        description=verb_help(references.__doc__, __doc__),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("command", choices=["search", "measure", "oracle", "report"])
+    parser.add_argument("--scenario", nargs="+", default=["default", "blocked"], choices=sorted(references.SCENARIOS))
+    parser.add_argument("--episodes", type=int, default=None, help="search 10, measure 20, oracle 3")
+    parser.add_argument("--trials", type=int, default=100, help="search: Optuna trials per scenario")
+    parser.add_argument("--force", action="store_true", help="search: redo a scenario already in the file")
+    parser.add_argument("--storage", default=None, help="search: an Optuna storage (sqlite:///FILE) to resume from")
+    parser.add_argument("--controllers", nargs="+", default=["atso", "cophase"], help="oracle: STAR-RIS controllers")
+    parser.add_argument("--draws", type=int, default=3, help="oracle: fresh channel draws of the causal oracle")
+    parser.add_argument("--horizon", type=int, default=1, help="oracle: slots each candidate is scored over")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run the subcommand of the command line on each of its scenarios."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    for name in args.scenario:
+        if args.command == "search":
+            key = references.search_done(name)
+            if key is not None and not args.force and args.storage is None:
+                print(f"{name}: parameters already found ({key}); --force to search again")
+                continue
+            entry = references.search(name, args.trials, args.episodes or 10, args.storage)
+            print(f"{name}: best tuning reward {entry['tuning']['mean_episode_reward']:.1f}: {entry['parameters']}")
+        elif args.command == "measure":
+            result = references.measure(name, args.episodes or 20)
+            print(name, {n: r["mean"]["episode_reward"] for n, r in result["references"].items()})
+        elif args.command == "oracle":
+            references.measure_oracles(
+                name, args.episodes or 3, args.controllers, draws=args.draws, horizon=args.horizon
+            )
+    if args.command == "report":
+        print(references.report(args.scenario))
