@@ -34,6 +34,8 @@ experiment                 paper         configurations
                                          toward_ris and Random references
 ``learning_ab``            -             HMCD's open choices one at a time (action frame, hidden sizes, eq. 29,
                                          infeasible reward, reward scale, updates per slot); the references
+``credit``                 -             HMCD with the difference rewards and the phases observed against
+                                         HMCD as shipped, held-out seeds; the references
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -195,6 +197,14 @@ _LEARNING_AB: dict[str, Variant] = {
 LEARNING_AB: dict[str, Variant] = {
     label: (algo, scenario, {**_HMCD_BEFORE_THE_STUDY, **params} if algo == "hmcd" else params)
     for label, (algo, scenario, params) in _LEARNING_AB.items()
+}
+#: The learning study's best variant on the held-out seeds (docs/learning.md): each UAV's own share of the
+#: rate (the env's difference_rewards, read by the buffer) with its phases observed, against HMCD as shipped
+#: (the ablation's configuration) and the references.
+CREDIT: dict[str, Variant] = {
+    "hmcd": ABLATION["hmcd"],
+    "hmcd_phases_difference_20k": LEARNING_AB["hmcd_phases_difference_20k"],
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }
 
 
@@ -423,6 +433,7 @@ _EXPERIMENTS = (
     Experiment("ris_size_blocked", **_RIS, env_kwargs=BLOCKED),
     Experiment("ablation", "Sec. VI", algos=tuple(ABLATION), variants=ABLATION),
     Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
+    Experiment("credit", "learning study", algos=tuple(CREDIT), variants=CREDIT, timesteps=20000),
     Experiment(
         "trajectory",
         "Fig. 6",
