@@ -1,0 +1,52 @@
+"""The numbers the README's prose quotes are the committed result files' (the table is generated, the prose is not)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text()
+
+
+def _held_out_mean(experiment: str, label: str, metric: str = "episode_reward") -> float:
+    """Mean over the held-out seeds (100-104, evaluation episodes from 200000) of one configuration's files."""
+    values = []
+    for path in sorted((ROOT / "results" / experiment / label).glob("seed_10[0-4]/result.json")):
+        result = json.loads(path.read_text())
+        assert result["spec"]["eval_seed_start"] == 200000, path
+        values.append(result["summary"][metric])
+    assert len(values) == 5, f"{experiment}/{label}: {len(values)} held-out seeds"
+    return float(np.mean(values))
+
+
+def _reference_mean(scenario: str, name: str) -> float:
+    data = json.loads((ROOT / "results" / "references" / f"{scenario}.json").read_text())
+    return float(np.mean(data["references"][name]["episode_reward"]))
+
+
+QUOTED = [
+    # the paper as written on the held-out seeds
+    ("HMCD (143.6)", lambda: _held_out_mean("convergence_paper", "hmcd")),
+    ("MASAC (135.7)", lambda: _held_out_mean("convergence_paper", "masac")),
+    ("MADDPG (114.3)", lambda: _held_out_mean("convergence_paper", "maddpg")),
+    ("SAL at 214.3", lambda: _held_out_mean("convergence_paper", "sal")),
+    # the exact array model
+    ("below `toward_ris`: 259.5", lambda: _held_out_mean("convergence_exact", "hmcd")),
+    ("against 307.8", lambda: _held_out_mean("convergence_exact", "toward_ris")),
+    # the references' 20 held-out episodes
+    ("it earns 1140.1", lambda: _reference_mean("default", "best_scripted")),
+    ("`toward_ris`'s 285.8", lambda: _reference_mean("default", "toward_ris")),
+    # the difference rewards with the phases observed
+    ("HMCD ends at 390.9", lambda: _held_out_mean("credit", "hmcd_phases_difference_20k")),
+]
+
+
+@pytest.mark.parametrize(("quote", "measured"), QUOTED, ids=[quote.split()[-1] for quote, _ in QUOTED])
+def test_the_readme_quotes_the_result_files(quote: str, measured) -> None:
+    assert quote in README, f"the README no longer says {quote!r}; update this test with it"
+    quoted = float(quote.split()[-1].strip("()`'s"))
+    assert quoted == round(measured(), 1), f"{quote!r}: the result files give {measured():.2f}"
