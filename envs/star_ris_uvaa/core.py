@@ -134,6 +134,11 @@ def slot_info(
     return info
 
 
+def _ris_arrays(ris: RisConfiguration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A STAR-RIS configuration as the compiled kernels take it: ``(a^R_s, theta^R_s, theta^T_s)``."""
+    return ris.reflection_split, ris.reflection_phase, ris.transmission_phase
+
+
 class UvaaSimulator:
     """State and dynamics of the STAR-RIS-assisted UVAA system.
 
@@ -375,30 +380,12 @@ class UvaaSimulator:
         problem = RisProblem(cascade, direct, snr_scale, config.bandwidth_hz)
         ris = self.ris_configure()(problem, self.rng)
         rate_k, rate_j, phases_ok, split_ok, split_mean = fast_slot.slot_after_ris(
-            cascade,
-            direct,
-            ris.reflection_split,
-            ris.reflection_phase,
-            ris.transmission_phase,
-            integral,
-            fast.params,
-            block,
+            cascade, direct, *_ris_arrays(ris), integral, fast.params, block
         )
         differences = None
         if config.difference_rewards:
-            without = fast_slot.sum_rates_without_each_uav(
-                positions,
-                currents,
-                packed,
-                normals,
-                fast.rows,
-                fast.cols,
-                fast.steer,
-                fast.params,
-                ris.reflection_split,
-                ris.reflection_phase,
-                ris.transmission_phase,
-            )
+            rates_without = (positions, currents, packed, normals, fast.rows, fast.cols, fast.steer, fast.params)
+            without = fast_slot.sum_rates_without_each_uav(*rates_without, *_ris_arrays(ris))
             differences = difference_rewards(block[ROW_TOTAL], block[ROW_TERMS], rate_k + rate_j, without)
         users = UserMotionState(
             packed[U_POS:U_SPEED].reshape(2, 2), packed[U_SPEED:U_DIR], packed[U_DIR:U_MEAN_DIR], packed[U_MEAN_DIR:]

@@ -67,7 +67,8 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
     :param action_noise: Extra exploration noise added to the normalised action.
     :param replay_buffer_class: Replay buffer class; ``None`` for :class:`MultiAgentReplayBuffer`.
         With a plain ``ReplayBuffer`` every agent learns from the scalar (team) reward.
-    :param replay_buffer_kwargs: Keyword arguments of the replay buffer (``n_agents`` is filled in).
+    :param replay_buffer_kwargs: Keyword arguments of the replay buffer (``n_agents`` is filled in); copied,
+        like ``policy_kwargs``, so that a caller may reuse its dict.
     :param optimize_memory_usage: Memory-efficient replay buffer variant (see SB3).
     :param ent_coef: Entropy coefficient ``alpha_m`` of every agent: a float (the paper's 0.01) or
         ``"auto"`` / ``"auto_<init>"`` to tune one coefficient per agent towards ``target_entropy``.
@@ -189,7 +190,6 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
             gradient_steps=gradient_steps,
             action_noise=action_noise,
             replay_buffer_class=replay_buffer_class,
-            # Copies: the algorithm fills in layout keys, and callers may reuse their dicts.
             replay_buffer_kwargs=dict(replay_buffer_kwargs or {}),
             optimize_memory_usage=optimize_memory_usage,
             ent_coef=ent_coef,
