@@ -1,4 +1,4 @@
-"""The command lines of ``python -m experiments VERB`` (:mod:`experiments.__main__`), one module per verb.
+"""The command lines of ``python -m experiments VERB`` (``experiments/__main__.py``), one module per verb.
 
 Each module is named after its verb (``results-format``: :mod:`experiments.commands.results_format`) and holds
 only the verb's command line: its parser (``build_parser``), ``main(argv)`` and the glue from arguments to the
