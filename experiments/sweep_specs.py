@@ -182,12 +182,17 @@ _LEARNING_AB: dict[str, Variant] = {
         {**_HOLD, "observe_phases": True, "difference_rewards": True},
         {**_HMCD_TODAY, **_DIFFERENCE},
     ),
-    # the same two changes for MASAC (its zoo config), against masac_20k
-    "masac_phases_difference_20k": (
-        "masac",
-        {**_HOLD, "observe_phases": True, "difference_rewards": True},
-        {**_NET64, **_DIFFERENCE},
-    ),
+    # the same two changes for MASAC, SAL and MADDPG (their zoo configs), against masac_20k and sal_20k, maddpg_20k
+    **{
+        f"{algo}_phases_difference_20k": (
+            algo,
+            {**_HOLD, "observe_phases": True, "difference_rewards": True},
+            {**_NET64, **_DIFFERENCE},
+        )
+        for algo in ("masac", "sal", "maddpg")
+    },
+    "sal_20k": ("sal", _HOLD, _NET64),
+    "maddpg_20k": ("maddpg", _HOLD, _NET64),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
     "best_scripted": ("best_scripted", _HOLD, {}),
     "hover": ("hover", {**PENALTY, **SEPARATION_PENALTY}, {}),

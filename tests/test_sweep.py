@@ -430,6 +430,10 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "masac_20k",
         "masac_bf16_20k",
         "masac_phases_difference_20k",
+        "sal_20k",
+        "sal_phases_difference_20k",
+        "maddpg_20k",
+        "maddpg_phases_difference_20k",
         *today,
     }
     assert {label for label, mode in constraints.items() if mode == "geofence"} == {
@@ -457,9 +461,11 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert by_label[credited].env_kwargs == {**by_label[base].env_kwargs, "difference_rewards": True}
         assert by_label[credited].hyperparams == {**by_label[base].hyperparams, **reads_differences}
     phases_and_differences = {"observe_phases": True, "difference_rewards": True}
-    masac = by_label["masac_phases_difference_20k"]
-    assert masac.env_kwargs == {**by_label["masac_20k"].env_kwargs, **phases_and_differences}
-    assert masac.hyperparams == {**by_label["masac_20k"].hyperparams, **reads_differences}
+    for algo in ("masac", "sal", "maddpg"):
+        credited, base = by_label[f"{algo}_phases_difference_20k"], by_label[f"{algo}_20k"]
+        assert credited.algo == base.algo == algo
+        assert credited.env_kwargs == {**base.env_kwargs, **phases_and_differences}
+        assert credited.hyperparams == {**base.hyperparams, **reads_differences}
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
     clipped = by_label["hmcd_hold_clip_targets_50k"].hyperparams
