@@ -105,6 +105,8 @@ _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 #: zoo_configs/hmcd.yml's learner choices, spelled out.
 _HMCD_TODAY = {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True}
+#: The residual frame on best_scripted (star_ris_uvaa.residual) over today's default scenario.
+_RESIDUAL = {**_HOLD, "residual_base": "best_scripted"}
 #: The buffer stores each agent's difference reward (the env's difference_rewards) as its critic's reward.
 _DIFFERENCE = {"replay_buffer_kwargs": {"agent_rewards_key": "difference_rewards"}}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
@@ -191,6 +193,11 @@ _LEARNING_AB: dict[str, Variant] = {
         )
         for algo in ("masac", "sal", "maddpg")
     },
+    # run with --timesteps 20000: the residual frame (residual_base): every UAV's action a correction of at most
+    # residual_offset_m (2 cm) a slot to best_scripted's move, and of its excitation; eq. 29 off (a residual holds
+    # no speed to guide), against best_scripted and hmcd_20k
+    "hmcd_residual_20k": ("hmcd", _RESIDUAL, {**_HMCD_TODAY, "velocity_transition": False}),
+    **{f"{algo}_residual_20k": (algo, _RESIDUAL, _NET64) for algo in ("masac", "sal", "maddpg")},
     "sal_20k": ("sal", _HOLD, _NET64),
     "maddpg_20k": ("maddpg", _HOLD, _NET64),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)

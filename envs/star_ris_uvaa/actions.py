@@ -80,10 +80,16 @@ def agent_action_bounds(config: ScenarioConfig, normalised: bool) -> tuple[np.nd
     :param config: the scenario (its ``horizontal_action`` frame and speed bounds).
     :param normalised: ``[-1, 1]`` in every component (the centralised view's per-UAV block); otherwise
         physical: ``(I, v (m/s), phi (rad), omega (m/s))`` in the polar frame, ``(I, v_x (m/s), v_y (m/s),
-        omega (m/s))`` with ``|v_x|, |v_y| <= v_max`` in the Cartesian one.
+        omega (m/s))`` with ``|v_x|, |v_y| <= v_max`` in the Cartesian one; in a residual frame
+        (``residual_base``, :mod:`star_ris_uvaa.residual`) the residual ``(dI, dx, dy, dz)`` within
+        ``+-(residual_excitation, residual_offset_m, residual_offset_m, residual_offset_m)`` (-, m, m, m).
     """
     if normalised:
         return -np.ones(4), np.ones(4)
+    if config.residual_base != "none":
+        offset = config.residual_offset_m
+        high = np.array([config.residual_excitation, offset, offset, offset])
+        return -high, high
     low, high = _uav_bounds(config)
     if config.horizontal_action == "cartesian":
         v_max = config.max_horizontal_speed_mps

@@ -5,7 +5,8 @@
 speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the per-UAV bounds of eq. 19
 (:func:`~star_ris_uvaa.actions.physical_action_bounds`, e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``)
 with ``horizontal_action="polar"``; with ``"cartesian"`` (the default) the middle two are ``(v_x, v_y) / v_max``
-instead (:mod:`star_ris_uvaa.actions`). The PettingZoo views with ``normalised_actions=True`` take each
+instead (:mod:`star_ris_uvaa.actions`). With ``residual_base`` naming a scripted policy the block is a
+normalised residual ``(dI, dx, dy, dz)`` on that policy's action of the slot (:mod:`star_ris_uvaa.residual`). The PettingZoo views with ``normalised_actions=True`` take each
 UAV's block of this action.
 
 ## Observation Space
@@ -73,6 +74,7 @@ from .config import ScenarioConfig
 from .episode import EpisodeRecorder
 from .parallel_env import StarRisUvaaParallelEnv
 from .render import RENDER_FPS, RENDER_MODES, SceneRendering, SceneView, check_render_mode
+from .residual import ResidualFrame
 from .validation import checked_seed, real_array
 
 
@@ -101,6 +103,7 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
         self.observation_space = self.parallel_env.observation_space("uav_0")
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.agent_action_dim * n,), dtype=np.float32)
         self._scene = SceneView(self.config, self._simulator, render_mode) if render_mode else None
+        self._residual = ResidualFrame(self.config) if self.config.residual_base != "none" else None
         self.record_episodes = None if record_episodes is None else Path(record_episodes)
         self.recorded_episodes: list[Path] = []
         self._recorder: EpisodeRecorder | None = None
@@ -110,14 +113,18 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
             self._recorder = EpisodeRecorder(self.config, label="recorded by StarRisUvaaEnv(record_episodes=...)")
 
     @property
-    def velocity_guidance(self) -> dict[str, float | int | str]:
-        """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29)."""
-        return self._simulator.velocity_guidance
+    def velocity_guidance(self) -> dict[str, float | int | str] | None:
+        """Horizontal speed index, bounds and ``v_me`` for the adaptive velocity transition (eq. 29); None in a
+        residual frame (``residual_base``), whose actions hold no speed to guide."""
+        return None if self._residual is not None else self._simulator.velocity_guidance
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
         """Joint ``[-1, 1]`` action ``(4 N,)`` to physical per-UAV actions ``(N, 4)`` (clipped first; the frame of
-        ``horizontal_action``, see :mod:`star_ris_uvaa.actions`)."""
+        ``horizontal_action``, see :mod:`star_ris_uvaa.actions`; in a residual frame the residual on the base
+        policy's actions of the coming slot, :mod:`star_ris_uvaa.residual`)."""
         per_uav = np.asarray(action, dtype=float).reshape(self.n_agents, self.agent_action_dim)
+        if self._residual is not None:
+            return self._residual.normalised_to_physical(per_uav)
         return normalised_to_physical(per_uav, self.config)
 
     def reset(
@@ -130,6 +137,8 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
         if self._scene is not None:
             self._scene.after_reset()
         info = self._simulator.reset_info()
+        if self._residual is not None:
+            self._residual.observe(observation, episode_start=True)
         if self._recorder is not None:
             self._recorder.reset(info)
             self._record_seed = seed
@@ -144,6 +153,8 @@ class StarRisUvaaEnv(SceneRendering, gymnasium.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"action entries of UAV(s) {bad} are NaN or infinite; actions must be finite")
         physical = self.to_physical(action)
         result = self._simulator.step(physical)
+        if self._residual is not None:
+            self._residual.observe(result.observation, episode_start=False)
         if self._scene is not None:
             self._scene.after_step(result.info, physical)
         if self._recorder is not None:

@@ -30,6 +30,8 @@ INFEASIBLE_REWARDS = ("replace", "add")
 HORIZONTAL_ACTIONS = ("polar", "cartesian")
 AREA_CONSTRAINTS = ("penalty", "geofence")
 SEPARATION_CONSTRAINTS = ("penalty", "hold")
+#: ``residual_base``: no base (absolute actions), or the scripted policy a residual action corrects.
+RESIDUAL_BASES = ("none", "hover", "toward_ris", "best_scripted")
 
 #: Largest ``|coordinate|`` of an area, the STAR-RIS or the reference point (m): 1000 km.
 MAX_COORDINATE_M = 1e6
@@ -85,6 +87,12 @@ class ScenarioConfig:
     # and sine of its phase toward each user relative to the array's (Scenario.user_phase_offsets), the geometry
     # that decides whether it adds to or cancels the array's field (True); docs/modelling.md sec. 8
     observe_phases: bool = _f(False, "-", boolean=True)
+    # * the frame of every view's action: absolute (eq. 19, "none"), or a correction to what the named scripted
+    # policy does in the slot (residual policy learning): UAV m's block is (dI, dx, dy, dz), I_m = clip(I_base +
+    # dI, 0, 1) and its move the base's plus (dx, dy, dz) m; docs/modelling.md sec. 8
+    residual_base: str = _f("none", "-", choices=RESIDUAL_BASES)
+    residual_offset_m: float = _f(0.02, "m", 0.0, 100.0)  # * largest |dx|, |dy|, |dz| of a residual action
+    residual_excitation: float = _f(1.0, "-", 0.0, 1.0)  # * largest |dI| of a residual action
     # --- STAR-RIS ---
     ris_rows: int = _f(6, "elements", 1, 1024, integer=True)  # * 6 x 10 = 60 elements
     ris_cols: int = _f(10, "elements", 1, 1024, integer=True)

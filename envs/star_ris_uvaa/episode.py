@@ -299,8 +299,9 @@ class RecordEpisode(gymnasium.Wrapper):
         return observation, info
 
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
-        observation, reward, terminated, truncated, info = self.env.step(action)
+        # Before the step: in a residual frame the physical action depends on the slot's observation.
         excitation = self.env.unwrapped.to_physical(action)[:, 0]  # type: ignore[attr-defined]
+        observation, reward, terminated, truncated, info = self.env.step(action)
         self.recorder.step(info, excitation)
         if terminated or truncated:
             path = self.folder / f"{self.prefix}_{len(self.saved):04d}.npz"

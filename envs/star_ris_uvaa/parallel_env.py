@@ -68,6 +68,7 @@ from pettingzoo import ParallelEnv
 from .actions import agent_action_bounds, agent_actions_to_physical
 from .config import ScenarioConfig
 from .core import SlotResult, UvaaSimulator
+from .residual import ResidualFrame
 from .render import RENDER_FPS, RENDER_MODES, SceneRendering, SceneView, check_render_mode
 from .validation import real_array
 
@@ -108,6 +109,7 @@ class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
         self.action_spaces = {a: self._action_space for a in self.possible_agents}
         self.state_space = self._observation_space
         self._scene = SceneView(self.config, self.simulator, render_mode) if render_mode else None
+        self._residual = ResidualFrame(self.config) if self.config.residual_base != "none" else None
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
         return self.observation_spaces[agent]
@@ -117,8 +119,13 @@ class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
 
     def to_physical(self, actions: np.ndarray) -> np.ndarray:
         """Per-agent actions of this view, shape ``(N, 4)`` in agent order (finite), to the physical
-        ``(I, v, phi, omega)`` the UAVs fly, shape ``(N, 4)`` (:func:`~.actions.agent_actions_to_physical`)."""
-        return agent_actions_to_physical(actions, self.config, self.normalised_actions)
+        ``(I, v, phi, omega)`` the UAVs fly, shape ``(N, 4)`` (:func:`~.actions.agent_actions_to_physical`; in a
+        residual frame, :class:`~.residual.ResidualFrame` on the base policy's actions of the coming slot)."""
+        if self._residual is None:
+            return agent_actions_to_physical(actions, self.config, self.normalised_actions)
+        if self.normalised_actions:
+            return self._residual.normalised_to_physical(actions)
+        return self._residual.physical(actions)
 
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
@@ -126,6 +133,8 @@ class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
         observation = self.simulator.reset(seed)
         self.agents = list(self.possible_agents)
         info = self.simulator.reset_info()
+        if self._residual is not None:
+            self._residual.observe(observation, episode_start=True)
         if self._scene is not None:
             self._scene.after_reset()
         return self._per_agent(observation, info)
@@ -137,6 +146,8 @@ class StarRisUvaaParallelEnv(SceneRendering, ParallelEnv):
             raise RuntimeError("step() called on a finished episode; call reset() first")
         physical = self.to_physical(self._joint_action(actions))
         result: SlotResult = self.simulator.step(physical)
+        if self._residual is not None:
+            self._residual.observe(result.observation, episode_start=False)
         if self._scene is not None:
             self._scene.after_step(result.info, physical)
         agents = self.agents

@@ -28,12 +28,18 @@ class ScriptedPolicy:
     observations of the same env; ``row`` tells the envs of a batch apart).
 
     :param config: the scenario the policy acts in (the env's ``config`` attribute).
+    :raises ValueError: for a config with a residual frame (``residual_base``), whose actions it cannot write.
     """
 
     #: Name used in comparison tables and by :func:`~star_ris_uvaa.scripted.make_scripted_policy`.
     name = "scripted"
 
     def __init__(self, config: ScenarioConfig) -> None:
+        if config.residual_base != "none":
+            raise ValueError(
+                f"a scripted policy acts in the absolute action frame, but residual_base={config.residual_base!r}; "
+                "build it for config.replace(residual_base='none') and run it on an env without the residual frame"
+            )
         self.config = config
         self.scenario = Scenario(config)
         self.n_uavs = config.n_uavs
