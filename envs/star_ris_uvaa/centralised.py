@@ -6,8 +6,8 @@ speed, heading, vertical speed), each mapped affinely from ``[-1, 1]`` onto the 
 (:func:`~star_ris_uvaa.actions.physical_action_bounds`, e.g. ``v = v_min + (a + 1) / 2 (v_max - v_min)``)
 with ``horizontal_action="polar"``; with ``"cartesian"`` (the default) the middle two are ``(v_x, v_y) / v_max``
 instead (:mod:`star_ris_uvaa.actions`). With ``residual_base`` naming a scripted policy the block is a
-normalised residual ``(dI, dx, dy, dz)`` on that policy's action of the slot (:mod:`star_ris_uvaa.residual`). The PettingZoo views with ``normalised_actions=True`` take each
-UAV's block of this action.
+normalised residual ``(dI, dx, dy, dz)`` on that policy's action of the slot (:mod:`star_ris_uvaa.residual`).
+The PettingZoo views with ``normalised_actions=True`` take each UAV's block of this action.
 
 ## Observation Space
 The normalised global state of eq. 18, ``Box(-1, 1, (3 N + 4,), float32)``:

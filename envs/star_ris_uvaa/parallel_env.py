@@ -68,8 +68,8 @@ from pettingzoo import ParallelEnv
 from .actions import agent_action_bounds, agent_actions_to_physical
 from .config import ScenarioConfig
 from .core import SlotResult, UvaaSimulator
-from .residual import ResidualFrame
 from .render import RENDER_FPS, RENDER_MODES, SceneRendering, SceneView, check_render_mode
+from .residual import ResidualFrame
 from .validation import real_array
 
 
