@@ -107,6 +107,7 @@ _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
 _HMCD_TODAY = {**_NET64, "velocity_transition_fraction": 0.12, "clip_target_q": True}
 #: The residual frame on best_scripted (star_ris_uvaa.residual) over today's default scenario.
 _RESIDUAL = {**_HOLD, "residual_base": "best_scripted"}
+_RESIDUAL_5MM = {**_RESIDUAL, "residual_offset_m": 0.005}
 #: The buffer stores each agent's difference reward (the env's difference_rewards) as its critic's reward.
 _DIFFERENCE = {"replay_buffer_kwargs": {"agent_rewards_key": "difference_rewards"}}
 #: The learning study (docs/results.md, "learning_ab"): HMCD's open choices changed one at a time, each
@@ -198,6 +199,10 @@ _LEARNING_AB: dict[str, Variant] = {
     # no speed to guide), against best_scripted and hmcd_20k
     "hmcd_residual_20k": ("hmcd", _RESIDUAL, {**_HMCD_TODAY, "velocity_transition": False}),
     **{f"{algo}_residual_20k": (algo, _RESIDUAL, _NET64) for algo in ("masac", "sal", "maddpg")},
+    # the same with residuals of at most 5 mm: best_scripted's neighbours fly 0.52 m apart, 2 cm over D_min, so
+    # two 2 cm residuals toward each other meet the separation hold (the UAV stays put for the slot)
+    "hmcd_residual_5mm_20k": ("hmcd", _RESIDUAL_5MM, {**_HMCD_TODAY, "velocity_transition": False}),
+    **{f"{algo}_residual_5mm_20k": (algo, _RESIDUAL_5MM, _NET64) for algo in ("masac", "sal", "maddpg")},
     "sal_20k": ("sal", _HOLD, _NET64),
     "maddpg_20k": ("maddpg", _HOLD, _NET64),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
