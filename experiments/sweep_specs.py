@@ -36,6 +36,8 @@ experiment                 paper         configurations
                                          infeasible reward, reward scale, updates per slot); the references
 ``credit``                 -             HMCD with the difference rewards and the phases observed against
                                          HMCD as shipped, held-out seeds; the references
+``residual``               -             the four learners in the residual frame on ``best_scripted`` (5 mm),
+                                         held-out seeds; the references
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -221,6 +223,16 @@ LEARNING_AB: dict[str, Variant] = {
 CREDIT: dict[str, Variant] = {
     "hmcd": ABLATION["hmcd"],
     "hmcd_phases_difference_20k": LEARNING_AB["hmcd_phases_difference_20k"],
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}
+
+#: The four learners in the residual frame on best_scripted (5 mm residuals; docs/learning.md) on the held-out
+#: seeds, against the references.
+RESIDUAL: dict[str, Variant] = {
+    **{
+        f"{algo}_residual_5mm_20k": LEARNING_AB[f"{algo}_residual_5mm_20k"]
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }
 
@@ -451,6 +463,7 @@ _EXPERIMENTS = (
     Experiment("ablation", "Sec. VI", algos=tuple(ABLATION), variants=ABLATION),
     Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
     Experiment("credit", "learning study", algos=tuple(CREDIT), variants=CREDIT, timesteps=20000),
+    Experiment("residual", "learning study", algos=tuple(RESIDUAL), variants=RESIDUAL, timesteps=20000),
     Experiment(
         "trajectory",
         "Fig. 6",

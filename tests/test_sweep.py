@@ -420,6 +420,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_bf16_20k",
         "hmcd_difference_20k",
         "hmcd_phases_difference_20k",
+        "hmcd_residual_20k",
+        "hmcd_residual_5mm_20k",
     ]
     held = {  # 17f held by the flight controller, 17c-17e by the geofence
         "hmcd_geofence_hold",
@@ -434,6 +436,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "sal_phases_difference_20k",
         "maddpg_20k",
         "maddpg_phases_difference_20k",
+        *(f"{algo}_residual{size}_20k" for algo in ("hmcd", "masac", "sal", "maddpg") for size in ("", "_5mm")),
         *today,
     }
     assert {label for label, mode in constraints.items() if mode == "geofence"} == {
@@ -466,6 +469,17 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert credited.algo == base.algo == algo
         assert credited.env_kwargs == {**base.env_kwargs, **phases_and_differences}
         assert credited.hyperparams == {**base.hyperparams, **reads_differences}
+    # the residual A/B: each learner's 20,000-slot configuration in the residual frame on best_scripted (HMCD without
+    # eq. 29, which has no speed to guide there), at 2 cm and at 5 mm
+    for algo in ("hmcd", "masac", "sal", "maddpg"):
+        base = by_label[f"{algo}_20k"]
+        for size, offset in (("", 0.02), ("_5mm", 0.005)):
+            residual = by_label[f"{algo}_residual{size}_20k"]
+            assert residual.algo == algo and residual.env_kwargs["residual_base"] == "best_scripted"
+            assert {**residual.env_kwargs, "residual_offset_m": offset}.items() >= base.env_kwargs.items()
+            assert residual.env_kwargs.get("residual_offset_m", 0.02) == offset
+            no_eq_29 = {"velocity_transition": False} if algo == "hmcd" else {}
+            assert residual.hyperparams == {**base.hyperparams, **no_eq_29}
     assert by_label["hmcd_geofence_hold"].env_kwargs["separation_constraint"] == "hold"
     assert by_label["hmcd_hold_no_vt_50k"].hyperparams["velocity_transition"] is False
     clipped = by_label["hmcd_hold_clip_targets_50k"].hyperparams
