@@ -18,8 +18,8 @@ RIS_SHAPES = {60: (6, 10), 100: (10, 10), 256: (16, 16), 1024: (32, 32)}
 
 def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference_steps: int) -> dict[str, Any]:
     """Steps/s at ``base`` with the atso, cophase and fixed controllers (fast path), atso under the exact array
-    model (``array_model="exact"``), atso with the difference rewards (``difference_rewards=True``) and atso on
-    the reference path, timed round robin (``repeats`` rounds of
+    model (``array_model="exact"``), atso with the difference rewards (``difference_rewards=True``), atso in the
+    residual frame on ``best_scripted`` (``residual_base``) and atso on the reference path, timed round robin (``repeats`` rounds of
     ``steps`` steps each, ``reference_steps`` on the reference)."""
     cases = {
         "atso": {**base, "ris_controller": "atso"},
@@ -27,6 +27,7 @@ def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference
         "fixed": {**base, "ris_controller": "fixed"},
         "atso_exact_array": {**base, "ris_controller": "atso", "array_model": "exact"},
         "atso_difference_rewards": {**base, "ris_controller": "atso", "difference_rewards": True},
+        "atso_residual_best_scripted": {**base, "ris_controller": "atso", "residual_base": "best_scripted"},
         "atso_reference_path": {**base, "ris_controller": "atso", "fast_path": False},
     }
     counts = {name: reference_steps if name.endswith("reference_path") else steps for name in cases}
@@ -38,6 +39,9 @@ def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference
     results["exact_over_far_field"] = results["atso_exact_array"]["us_per_step"] / results["atso"]["us_per_step"]
     results["difference_over_plain"] = (
         results["atso_difference_rewards"]["us_per_step"] / results["atso"]["us_per_step"]
+    )
+    results["residual_over_plain"] = (
+        results["atso_residual_best_scripted"]["us_per_step"] / results["atso"]["us_per_step"]
     )
     return results
 

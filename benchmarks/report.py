@@ -76,7 +76,8 @@ def render(results: dict[str, Any]) -> str:
             f"Cases timed round robin; load after: {env['load_after']}. Fast path / reference path (atso): "
             f"{_f(env['fast_over_reference'])}x. Step cost, exact / far-field array model (atso): "
             f"{_f(env.get('exact_over_far_field'))}x. Step cost with / without the difference rewards (atso): "
-            f"{_f(env.get('difference_over_plain'))}x.",
+            f"{_f(env.get('difference_over_plain'))}x. Step cost in / without the residual frame on best_scripted "
+            f"(atso): {_f(env.get('residual_over_plain'))}x.",
             "",
         ]
     if "breakdown" in s and not _skipped("breakdown", s["breakdown"]):

@@ -59,9 +59,10 @@ def test_quick_env_part_has_the_schema(results: dict) -> None:
     assert set(results["sections"]) == {"env", "breakdown", "atso", "naive", "scaling"}
     assert all(section["status"] == "ok" for section in results["sections"].values()), results["sections"]
     env = results["sections"]["env"]
-    for case in ("atso", "cophase", "fixed", "atso_exact_array", "atso_reference_path"):
+    for case in ("atso", "cophase", "fixed", "atso_exact_array", "atso_residual_best_scripted", "atso_reference_path"):
         rates = env[case]["steps_per_s"]
         assert rates["median"] > 0 and len(rates["repeats"]) == TINY_PLAN["env_repeats"]
+    assert env["residual_over_plain"] > 0
     assert set(results["sections"]["breakdown"]["us_min"]) == set(results["sections"]["breakdown"]["us_median"])
     atso = results["sections"]["atso"]
     assert atso["agreement"]["same_choices"] == atso["agreement"]["slots"]
