@@ -38,6 +38,7 @@ experiment                 paper         configurations
                                          HMCD as shipped, held-out seeds; the references
 ``residual``               -             the four learners in the residual frame on ``best_scripted`` (5 mm),
                                          held-out seeds; the references
+``residual_blocked``       -             ``residual`` with ``direct_blockage_db=10``
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -464,6 +465,14 @@ _EXPERIMENTS = (
     Experiment("learning_ab", "learning study", algos=tuple(LEARNING_AB), variants=LEARNING_AB),
     Experiment("credit", "learning study", algos=tuple(CREDIT), variants=CREDIT, timesteps=20000),
     Experiment("residual", "learning study", algos=tuple(RESIDUAL), variants=RESIDUAL, timesteps=20000),
+    Experiment(
+        "residual_blocked",
+        "learning study",
+        algos=tuple(RESIDUAL),
+        variants=RESIDUAL,
+        timesteps=20000,
+        env_kwargs=BLOCKED,
+    ),
     Experiment(
         "trajectory",
         "Fig. 6",
