@@ -154,3 +154,22 @@ def test_hmcd_trains_in_a_residual_frame_without_eq_29_and_says_why_it_needs_tha
     model.learn(40)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+
+
+def test_residuals_inside_the_formations_slack_never_meet_the_separation_hold() -> None:
+    """``best_scripted``'s neighbours fly ``D_min + 2 cm`` apart: random 2 cm residuals meet the hold, 5 mm ones
+    never do, and then keep almost all of the base's reward (docs/learning.md, "The residual frame")."""
+    rng = np.random.default_rng(0)
+    outcome = {}
+    for offset in (0.0, 0.02, 0.005):
+        env = gymnasium.make(star_ris_uvaa.ENV_ID, residual_base="best_scripted", residual_offset_m=offset)
+        env.reset(seed=100000)
+        reward = held = 0.0
+        for _ in range(100):
+            action = rng.uniform(-1.0, 1.0, env.action_space.shape)
+            action[0::4] = 0.0
+            _, r, _, _, info = env.step(action.astype(np.float32))
+            reward, held = reward + r, held + info["separation_held"].sum()
+        outcome[offset] = (reward, held)
+    assert outcome[0.0][1] == 0 and outcome[0.005][1] == 0 and outcome[0.02][1] > 50
+    assert outcome[0.005][0] > 0.99 * outcome[0.0][0] > outcome[0.02][0] / 0.9
