@@ -19,7 +19,12 @@ import numpy as np
 from experiments import claims
 
 #: The experiments whose held-out configurations are set against a scenario's oracles: experiment -> scenario.
-SCALED_EXPERIMENTS = {"convergence": "default", "convergence_exact": "default_exact"}
+SCALED_EXPERIMENTS = {
+    "convergence": "default",
+    "convergence_exact": "default_exact",
+    "residual": "default",
+    "residual_blocked": "blocked",
+}
 #: The oracles a share is given against (the file's keys) and their column titles.
 ORACLES = {"causal_atso": "causal oracle", "full_atso": "full-knowledge oracle"}
 
