@@ -42,6 +42,11 @@ QUOTED = [
     ("`toward_ris`'s 285.8", lambda: _reference_mean("default", "toward_ris")),
     # the difference rewards with the phases observed
     ("HMCD ends at 390.9", lambda: _held_out_mean("credit", "hmcd_phases_difference_20k")),
+    # the residual frame on best_scripted
+    ("HMCD\nends at 1042.1", lambda: _held_out_mean("residual", "hmcd_residual_5mm_20k")),
+    ("MASAC at 1034.8", lambda: _held_out_mean("residual", "masac_residual_5mm_20k")),
+    ("SAL at 1050.7", lambda: _held_out_mean("residual", "sal_residual_5mm_20k")),
+    ("MADDPG at 1003.3", lambda: _held_out_mean("residual", "maddpg_residual_5mm_20k")),
 ]
 
 
