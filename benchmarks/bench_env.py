@@ -19,8 +19,8 @@ RIS_SHAPES = {60: (6, 10), 100: (10, 10), 256: (16, 16), 1024: (32, 32)}
 def throughput_section(base: dict[str, Any], steps: int, repeats: int, reference_steps: int) -> dict[str, Any]:
     """Steps/s at ``base`` with the atso, cophase and fixed controllers (fast path), atso under the exact array
     model (``array_model="exact"``), atso with the difference rewards (``difference_rewards=True``), atso in the
-    residual frame on ``best_scripted`` (``residual_base``) and atso on the reference path, timed round robin (``repeats`` rounds of
-    ``steps`` steps each, ``reference_steps`` on the reference)."""
+    residual frame on ``best_scripted`` (``residual_base``) and atso on the reference path, timed round robin
+    (``repeats`` rounds of ``steps`` steps each, ``reference_steps`` on the reference)."""
     cases = {
         "atso": {**base, "ris_controller": "atso"},
         "cophase": {**base, "ris_controller": "cophase"},
