@@ -31,6 +31,7 @@ __all__ = [
     "normalised_to_physical",
     "physical_action_bounds",
     "physical_to_normalised",
+    "residual_bounds",
 ]
 
 
@@ -74,6 +75,13 @@ def _fly_velocity(physical: np.ndarray, vx: np.ndarray, vy: np.ndarray, config: 
     physical[..., 2] = np.arctan2(vy, vx)
 
 
+def residual_bounds(config: ScenarioConfig) -> np.ndarray:
+    """The largest residual of one UAV in a residual frame (:mod:`star_ris_uvaa.residual`),
+    ``(residual_excitation, d, d, d)`` with ``d = residual_offset_m``, shape ``(4,)`` (-, m, m, m)."""
+    offset = config.residual_offset_m
+    return np.array([config.residual_excitation, offset, offset, offset])
+
+
 def agent_action_bounds(config: ScenarioConfig, normalised: bool) -> tuple[np.ndarray, np.ndarray]:
     """One UAV's action bounds in the PettingZoo views, each shape ``(4,)``.
 
@@ -87,8 +95,7 @@ def agent_action_bounds(config: ScenarioConfig, normalised: bool) -> tuple[np.nd
     if normalised:
         return -np.ones(4), np.ones(4)
     if config.residual_base != "none":
-        offset = config.residual_offset_m
-        high = np.array([config.residual_excitation, offset, offset, offset])
+        high = residual_bounds(config)
         return -high, high
     low, high = _uav_bounds(config)
     if config.horizontal_action == "cartesian":

@@ -25,17 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .actions import residual_bounds
 from .config import ScenarioConfig
 from .scripted import SCRIPTED_POLICIES, ScriptedPolicy
 
 __all__ = ["ResidualFrame", "residual_bounds"]
-
-
-def residual_bounds(config: ScenarioConfig) -> np.ndarray:
-    """The largest residual of one UAV, ``(residual_excitation, d, d, d)`` with ``d = residual_offset_m``,
-    shape ``(4,)`` (-, m, m, m)."""
-    offset = config.residual_offset_m
-    return np.array([config.residual_excitation, offset, offset, offset])
 
 
 class ResidualFrame:
@@ -73,7 +67,7 @@ class ResidualFrame:
 
     def physical(self, residual: np.ndarray) -> np.ndarray:
         """Physical actions ``(I, v, phi, omega)``, shape ``(N, 4)``, of physical residuals ``(dI, dx, dy, dz)``
-        ``(N, 4)`` (-, m, m, m; clipped to :func:`residual_bounds` first) on the base's actions of the slot."""
+        ``(N, 4)`` (-, m, m, m; clipped to :func:`~.actions.residual_bounds` first) on the base's actions of the slot."""
         config, base = self.config, self.base_actions
         residual = np.clip(np.asarray(residual, dtype=float), -self.bounds, self.bounds)
         dt = config.slot_s
