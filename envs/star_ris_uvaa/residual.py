@@ -67,7 +67,8 @@ class ResidualFrame:
 
     def physical(self, residual: np.ndarray) -> np.ndarray:
         """Physical actions ``(I, v, phi, omega)``, shape ``(N, 4)``, of physical residuals ``(dI, dx, dy, dz)``
-        ``(N, 4)`` (-, m, m, m; clipped to :func:`~.actions.residual_bounds` first) on the base's actions of the slot."""
+        ``(N, 4)`` (-, m, m, m; clipped to :func:`~.actions.residual_bounds` first) on the base's actions of the
+        slot."""
         config, base = self.config, self.base_actions
         residual = np.clip(np.asarray(residual, dtype=float), -self.bounds, self.bounds)
         dt = config.slot_s
