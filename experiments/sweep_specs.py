@@ -198,14 +198,19 @@ _LEARNING_AB: dict[str, Variant] = {
         for algo in ("masac", "sal", "maddpg")
     },
     # run with --timesteps 20000: the residual frame (residual_base): every UAV's action a correction of at most
-    # residual_offset_m (2 cm) a slot to best_scripted's move, and of its excitation; eq. 29 off (a residual holds
-    # no speed to guide), against best_scripted and hmcd_20k
-    "hmcd_residual_20k": ("hmcd", _RESIDUAL, {**_HMCD_TODAY, "velocity_transition": False}),
-    **{f"{algo}_residual_20k": (algo, _RESIDUAL, _NET64) for algo in ("masac", "sal", "maddpg")},
-    # the same with residuals of at most 5 mm: best_scripted's neighbours fly 0.52 m apart, 2 cm over D_min, so
-    # two 2 cm residuals toward each other meet the separation hold (the UAV stays put for the slot)
-    "hmcd_residual_5mm_20k": ("hmcd", _RESIDUAL_5MM, {**_HMCD_TODAY, "velocity_transition": False}),
-    **{f"{algo}_residual_5mm_20k": (algo, _RESIDUAL_5MM, _NET64) for algo in ("masac", "sal", "maddpg")},
+    # residual_offset_m (2 cm; _5mm: 5 mm) a slot to best_scripted's move, and of its excitation, each learner's
+    # 20,000-slot configuration (HMCD's without eq. 29: a residual holds no speed to guide), against best_scripted
+    # and <algo>_20k. best_scripted's neighbours fly 0.52 m apart, 2 cm over D_min, so two 2 cm residuals toward
+    # each other meet the separation hold (the UAV stays put for the slot); 5 mm ones never do
+    **{
+        f"{algo}_residual{size}_20k": (
+            algo,
+            frame,
+            {**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64,
+        )
+        for size, frame in (("", _RESIDUAL), ("_5mm", _RESIDUAL_5MM))
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     "sal_20k": ("sal", _HOLD, _NET64),
     "maddpg_20k": ("maddpg", _HOLD, _NET64),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)
