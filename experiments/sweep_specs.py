@@ -103,6 +103,8 @@ _POLAR = {"horizontal_action": "polar", **PENALTY, **SEPARATION_PENALTY}
 _CARTESIAN = {"horizontal_action": "cartesian", **PENALTY, **SEPARATION_PENALTY}
 _HMCD_BEFORE_THE_STUDY = {"velocity_transition_fraction": 1.0, "clip_target_q": False}
 _NET64, _NET256 = {"policy_kwargs": {"net_arch": [64, 64]}}, {"policy_kwargs": {"net_arch": [256, 256]}}
+#: The actors' mean layer at zero (their deterministic action 0 until the first update), hidden [64, 64].
+_ZERO_INIT = {"policy_kwargs": {"net_arch": [64, 64], "zero_action_init": True}}
 _CRITIC_LOCAL = {"policy_kwargs": {"net_arch": [64, 64], "critic_observation": "local"}}
 #: 17c-17e held by the geofence and 17f by the flight controller's separation hold.
 _HOLD = {**_CARTESIAN, **GEOFENCE, **SEPARATION_HOLD}
@@ -209,6 +211,16 @@ _LEARNING_AB: dict[str, Variant] = {
             {**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64,
         )
         for size, frame in (("", _RESIDUAL), ("_5mm", _RESIDUAL_5MM))
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
+    # the same 5 mm runs with the actors' mean layer started at zero (zero_action_init): each learner starts as
+    # best_scripted itself, as residual policy learning does, against <algo>_residual_5mm_20k
+    **{
+        f"{algo}_residual_5mm_zero_20k": (
+            algo,
+            _RESIDUAL_5MM,
+            {**_HMCD_TODAY, "velocity_transition": False, **_ZERO_INIT} if algo == "hmcd" else {**_NET64, **_ZERO_INIT},
+        )
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
     "sal_20k": ("sal", _HOLD, _NET64),

@@ -173,3 +173,33 @@ def test_residuals_inside_the_formations_slack_never_meet_the_separation_hold() 
         outcome[offset] = (reward, held)
     assert outcome[0.0][1] == 0 and outcome[0.005][1] == 0 and outcome[0.02][1] > 50
     assert outcome[0.005][0] > 0.99 * outcome[0.0][0] > outcome[0.02][0] / 0.9
+
+
+@pytest.mark.parametrize("name", ["hmcd", "masac", "sal", "maddpg"])
+def test_zero_action_init_starts_every_learner_as_the_base_policy(name: str, tmp_path: Path) -> None:
+    """``zero_action_init`` zeroes the actors' mean layer: before any update every deterministic action is 0, so
+    the learner flies ``best_scripted``'s episode; the other parameters are SB3's draw for the seed, and the flag
+    survives save/load."""
+    import torch as th
+
+    import sb3_hmcd
+
+    cls = {"hmcd": sb3_hmcd.HMCD, "masac": sb3_hmcd.MASAC, "sal": sb3_hmcd.SAL, "maddpg": sb3_hmcd.MADDPG}[name]
+    extra: dict[str, Any] = {"velocity_transition": False} if name == "hmcd" else {}
+    env = gymnasium.make(star_ris_uvaa.ENV_ID, residual_base="best_scripted", residual_offset_m=0.005)
+    zeroed = cls("MlpPolicy", env, seed=0, policy_kwargs={"zero_action_init": True}, **extra)
+    drawn = cls("MlpPolicy", env, seed=0, **extra)
+    head = zeroed.policy.actor.mean_head()
+    assert not head.weight.any() and head.bias is not None and not head.bias.any()
+    assert drawn.policy.actor.mean_head().weight.abs().min() > 0
+    mean_names = {f"actor.{n}" for n, p in zeroed.policy.actor.named_parameters() if p is head.weight or p is head.bias}
+    for (key, zero_value), drawn_value in zip(zeroed.policy.state_dict().items(), drawn.policy.state_dict().values()):
+        if key not in mean_names and not key.startswith("actor_target."):
+            assert th.equal(zero_value, drawn_value), key
+    rewards, _ = _episode(env, 100000, lambda observation, t: zeroed.predict(observation, deterministic=True)[0])
+    base = gymnasium.make(star_ris_uvaa.ENV_ID, residual_base="best_scripted", residual_offset_m=0.005)
+    zero = np.zeros(base.action_space.shape, dtype=np.float32)
+    expected, _ = _episode(base, 100000, lambda observation, t: zero)
+    np.testing.assert_array_equal(rewards, expected)
+    zeroed.save(tmp_path / "model")
+    assert cls.load(tmp_path / "model").policy.zero_action_init is True

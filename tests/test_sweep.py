@@ -422,6 +422,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_difference_20k",
         "hmcd_residual_20k",
         "hmcd_residual_5mm_20k",
+        "hmcd_residual_5mm_zero_20k",
     ]
     held = {  # 17f held by the flight controller, 17c-17e by the geofence
         "hmcd_geofence_hold",
@@ -436,7 +437,11 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "sal_phases_difference_20k",
         "maddpg_20k",
         "maddpg_phases_difference_20k",
-        *(f"{algo}_residual{size}_20k" for algo in ("hmcd", "masac", "sal", "maddpg") for size in ("", "_5mm")),
+        *(
+            f"{algo}_residual{size}_20k"
+            for algo in ("hmcd", "masac", "sal", "maddpg")
+            for size in ("", "_5mm", "_5mm_zero")
+        ),
         *today,
     }
     assert {label for label, mode in constraints.items() if mode == "geofence"} == {
@@ -446,6 +451,12 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "best_scripted",
         *held,
     }
+    # the residual start A/B: only the actors' mean layer's initialisation changed
+    for algo in ("hmcd", "masac", "sal", "maddpg"):
+        drawn, zeroed = by_label[f"{algo}_residual_5mm_20k"], by_label[f"{algo}_residual_5mm_zero_20k"]
+        assert zeroed.env_kwargs == drawn.env_kwargs
+        policy_kwargs = {**drawn.hyperparams["policy_kwargs"], "zero_action_init": True}
+        assert zeroed.hyperparams == {**drawn.hyperparams, "policy_kwargs": policy_kwargs}
     # the precision A/B: the same learner and scenario, only update_precision changed
     for full, low in (("hmcd_20k", "hmcd_bf16_20k"), ("masac_20k", "masac_bf16_20k")):
         assert by_label[low].env_kwargs == by_label[full].env_kwargs

@@ -82,6 +82,20 @@ class PerAgentActorMixin(BasePolicy):
         data.update(n_agents=self.n_agents, local_obs_indices=self.local_obs_indices)
         return data
 
+    def mean_head(self) -> BatchedLinear:
+        """The per-agent layer whose output is the actors' mean (pre-squash) action."""
+        raise NotImplementedError
+
+    def zero_mean_head(self) -> None:
+        """Set :meth:`mean_head`'s weights and bias to zero: every actor's deterministic action becomes 0, the
+        centre of the normalised action box, for any input (a residual policy that starts as its base).
+        Only the mean's parameters change; the other layers and any random stream are untouched."""
+        head = self.mean_head()
+        with th.no_grad():
+            head.weight.zero_()
+            if head.bias is not None:
+                head.bias.zero_()
+
     if TYPE_CHECKING:
 
         def action_log_prob(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor | None]:
@@ -142,6 +156,12 @@ class MultiAgentActor(PerAgentActorMixin, Actor):
         # One row per (sample, agent): log-probabilities come out per agent.
         self.action_dist = SquashedDiagGaussianDistribution(self.agent_action_dim)  # type: ignore[assignment]
 
+    def mean_head(self) -> BatchedLinear:
+        """The mean head of the squashed Gaussian (the log-std head beside it keeps its initialisation)."""
+        head = cast(nn.Sequential, self.mu)[0]
+        assert isinstance(head, BatchedLinear)
+        return head
+
     def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
         """
         SB3's parameters of the action distribution, per agent: means and log standard deviations
@@ -191,6 +211,9 @@ class MultiAgentPolicy(SACPolicy):
     :param local_observations: Whether the actors see only their local observation (needs the
         layout's observation blocks).
     :param target_actor: Whether to keep target actors (eq. 23 samples the next action from them).
+    :param zero_action_init: Whether the actors' mean layer starts at zero, so that every actor's deterministic
+        action is 0 until the first gradient step (in the env's residual frame, ``residual_base``, the scripted
+        base policy itself, as residual policy learning starts). ``False`` keeps SB3's initialisation.
 
     This class builds stochastic actors and centralised MLP critics (:attr:`critic_class`); an
     algorithm with other networks subclasses it and overrides :meth:`make_actor` or :meth:`make_critic`
@@ -227,6 +250,7 @@ class MultiAgentPolicy(SACPolicy):
         layout: AgentLayout | None = None,
         local_observations: bool = False,
         target_actor: bool = False,
+        zero_action_init: bool = False,
     ):
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise ValueError(f"The multi-agent policies need a flat Box state space, got {observation_space}.")
@@ -245,6 +269,7 @@ class MultiAgentPolicy(SACPolicy):
         self.layout = layout
         self.local_observations = local_observations
         self.target_actor = target_actor
+        self.zero_action_init = bool(zero_action_init)
         if local_observations:
             layout.local_obs_indices()  # raises a clear error when the layout has no observation blocks
         super().__init__(
@@ -277,6 +302,8 @@ class MultiAgentPolicy(SACPolicy):
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
+        if self.zero_action_init:
+            self.actor.zero_mean_head()
         self.actor_target = None
         if self.target_actor:
             # Target actors (eq. 26); no optimizer, always in eval mode.
@@ -290,6 +317,7 @@ class MultiAgentPolicy(SACPolicy):
             layout=self.layout,
             local_observations=self.local_observations,
             target_actor=self.target_actor,
+            zero_action_init=self.zero_action_init,
             share_features_extractor=self.share_features_extractor,
         )
         return data

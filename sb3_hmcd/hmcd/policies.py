@@ -224,6 +224,7 @@ class HMCDPolicy(MultiAgentPolicy):
         layout: AgentLayout | None = None,
         local_observations: bool = False,
         target_actor: bool = False,
+        zero_action_init: bool = False,
         attention: bool = True,
         attention_dim: int = 64,
         critic_observation: str = "global",
@@ -258,6 +259,7 @@ class HMCDPolicy(MultiAgentPolicy):
             layout=layout,
             local_observations=local_observations,
             target_actor=target_actor,
+            zero_action_init=zero_action_init,
         )
 
     def _get_constructor_parameters(self) -> dict[str, Any]:

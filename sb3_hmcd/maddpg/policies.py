@@ -12,7 +12,7 @@ from stable_baselines3.td3.policies import Actor as TD3Actor
 from torch import nn
 
 from sb3_hmcd.common.policies import MultiAgentPolicy, PerAgentActorMixin
-from sb3_hmcd.common.torch_layers import BatchedSequential, MembersToBatch, create_batched_mlp
+from sb3_hmcd.common.torch_layers import BatchedLinear, BatchedSequential, MembersToBatch, create_batched_mlp
 
 __all__ = ["MADDPGPolicy", "MultiAgentDeterministicActor"]
 
@@ -51,6 +51,11 @@ class MultiAgentDeterministicActor(PerAgentActorMixin, TD3Actor):
             n_agents, input_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
         )
         self.mu = BatchedSequential(inputs, *layers, MembersToBatch())
+
+    def mean_head(self) -> BatchedLinear:
+        """The last per-agent layer, before the ``Tanh``."""
+        head = [module for module in self.mu if isinstance(module, BatchedLinear)][-1]
+        return head
 
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
         """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""
