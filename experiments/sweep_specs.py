@@ -223,6 +223,20 @@ _LEARNING_AB: dict[str, Variant] = {
         )
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
+    # and with the actors' first update after 5,000 gradient steps of the critics alone (actor_learning_starts,
+    # residual policy learning's burn-in: the learner flies best_scripted until slot 6,000), against the above
+    **{
+        f"{algo}_residual_5mm_burnin_20k": (
+            algo,
+            _RESIDUAL_5MM,
+            {
+                **({**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64),
+                **_ZERO_INIT,
+                "actor_learning_starts": 5000,
+            },
+        )
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     "sal_20k": ("sal", _HOLD, _NET64),
     "maddpg_20k": ("maddpg", _HOLD, _NET64),
     # the strongest scripted reference on today's default scenario, for the variants run on it (the hold)

@@ -389,3 +389,32 @@ def test_clip_target_q_rejects_what_has_no_return_range() -> None:
         make(HMCD, clip_target_q=True, gamma=1.0)
     with pytest.raises(ValueError, match="clip_target_q"):
         make(HMCD, clip_target_q="yes")
+
+
+@pytest.mark.parametrize("cls", LEARNERS)
+@pytest.mark.parametrize("reload", [False, True])
+def test_actors_wait_for_actor_learning_starts_while_the_critics_learn(
+    cls: type[MultiAgentSAC], reload: bool, tmp_path
+) -> None:
+    """``actor_learning_starts=3``: gradient steps 0-2 leave every actor weight (and a zeroed mean layer) as it
+    was while the critics move; step 3 is the actors' first update. The count runs over the whole run, so a
+    reloaded model and split ``train`` calls keep it."""
+    model = make(cls, actor_learning_starts=3, policy_kwargs={"zero_action_init": True})
+    fill_terminal(model, np.array([1.0, 0.5]))
+    actor_before = [p.detach().clone() for p in model.actor.parameters()]
+    critic_before = [p.detach().clone() for p in model.critic.parameters()]
+    model.train(gradient_steps=2, batch_size=32)
+    if reload:
+        model = reloaded(model, tmp_path)
+    model.train(gradient_steps=1, batch_size=32)
+    assert all(th.equal(p, q) for p, q in zip(model.actor.parameters(), actor_before))
+    assert not model.actor.mean_head().weight.any()
+    assert not all(th.equal(p, q) for p, q in zip(model.critic.parameters(), critic_before))
+    model.train(gradient_steps=1, batch_size=32)
+    assert model.actor.mean_head().weight.any()
+
+
+@pytest.mark.parametrize("value", [-1, 2.5, True, "10"])
+def test_actor_learning_starts_must_be_a_count(value: object) -> None:
+    with pytest.raises(ValueError, match="actor_learning_starts"):
+        make(MASAC, actor_learning_starts=value)

@@ -423,6 +423,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_residual_20k",
         "hmcd_residual_5mm_20k",
         "hmcd_residual_5mm_zero_20k",
+        "hmcd_residual_5mm_burnin_20k",
     ]
     held = {  # 17f held by the flight controller, 17c-17e by the geofence
         "hmcd_geofence_hold",
@@ -440,7 +441,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         *(
             f"{algo}_residual{size}_20k"
             for algo in ("hmcd", "masac", "sal", "maddpg")
-            for size in ("", "_5mm", "_5mm_zero")
+            for size in ("", "_5mm", "_5mm_zero", "_5mm_burnin")
         ),
         *today,
     }
@@ -457,6 +458,9 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert zeroed.env_kwargs == drawn.env_kwargs
         policy_kwargs = {**drawn.hyperparams["policy_kwargs"], "zero_action_init": True}
         assert zeroed.hyperparams == {**drawn.hyperparams, "policy_kwargs": policy_kwargs}
+        burnin = by_label[f"{algo}_residual_5mm_burnin_20k"]
+        assert burnin.env_kwargs == zeroed.env_kwargs
+        assert burnin.hyperparams == {**zeroed.hyperparams, "actor_learning_starts": 5000}
     # the precision A/B: the same learner and scenario, only update_precision changed
     for full, low in (("hmcd_20k", "hmcd_bf16_20k"), ("masac_20k", "masac_bf16_20k")):
         assert by_label[low].env_kwargs == by_label[full].env_kwargs

@@ -49,6 +49,7 @@ class MultiAgentSACHyperparameters:
     :param update_precision: One of :data:`UPDATE_PRECISIONS`.
     :param warmup_policy: ``None`` or an object with ``predict``.
     :param warmup_noise_std: A finite number >= 0.
+    :param actor_learning_starts: An integer >= 0.
     """
 
     ent_coef: str | float
@@ -64,6 +65,7 @@ class MultiAgentSACHyperparameters:
     update_precision: str
     warmup_policy: Any
     warmup_noise_std: float
+    actor_learning_starts: int
 
     @classmethod
     def of(cls: type[SelfHyperparameters], model: Any) -> SelfHyperparameters:
@@ -107,6 +109,9 @@ class MultiAgentSACHyperparameters:
                 f"`update_precision` must be one of {list(UPDATE_PRECISIONS)}, got {self.update_precision!r}."
             )
         check_warmup(self.warmup_policy, self.warmup_noise_std)
+        starts = self.actor_learning_starts
+        if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 0:
+            raise ValueError(f"`actor_learning_starts` must be an integer >= 0, got {starts!r}.")
 
 
 def _is_positive_float(text: str) -> bool:

@@ -111,6 +111,11 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         random warm-up. Not saved with the model.
     :param warmup_noise_std: Standard deviation of the Gaussian noise added to ``warmup_policy``'s normalised
         actions (clipped to ``[-1, 1]``), so that the warm-up also tries actions near the policy's.
+    :param actor_learning_starts: Gradient steps during which only the critics (and the temperature) learn; the
+        actors' first optimizer step is gradient step ``actor_learning_starts`` (counted over the whole run, like
+        ``_n_updates``). A residual learner (the env's ``residual_base`` with ``zero_action_init``) then flies
+        its base policy while its critics learn that policy's values, as residual policy learning's burn-in does.
+        0 (the default) updates the actors from the first gradient step, as eq. 25 does.
     :param compile_networks: Run the actors' and critics' networks through ``torch.compile`` (inductor;
         :mod:`sb3_hmcd.common.compile`): compiled once per process when first called, again after a load,
         and eager with a warning where it cannot compile. The learned result differs from the eager one by
@@ -173,6 +178,7 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         clip_target_q: bool = False,
         warmup_policy: Any = None,
         warmup_noise_std: float = 0.0,
+        actor_learning_starts: int = 0,
         compile_networks: bool = False,
         update_precision: str = "float32",
         _init_setup_model: bool = True,
@@ -213,6 +219,7 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
         self.clip_target_q = clip_target_q
         self.warmup_policy = warmup_policy
         self.warmup_noise_std = warmup_noise_std
+        self.actor_learning_starts = actor_learning_starts
         self.compile_networks = compile_networks
         self.update_precision = update_precision
         self.actor_target = None
@@ -359,7 +366,8 @@ class MultiAgentSAC(RunNamedAfterClass, PerAgentUpdates):
                 stats["ent_coef"].append(ent_coef.detach())
             target_q = self._soft_targets(replay_data, ent_coef, stats)
             self._critic_step(replay_data, target_q, actions_pi, log_prob, stats)
-            self._actor_step(replay_data, actions_pi, log_prob, ent_coef, stats)
+            if self._n_updates + gradient_step >= self.actor_learning_starts:
+                self._actor_step(replay_data, actions_pi, log_prob, ent_coef, stats)
             if gradient_step % self.target_update_interval == 0:  # eq. 26
                 for online, target in self._soft_update_pairs:
                     soft_update(online, target, self.tau)
