@@ -126,7 +126,12 @@ def run_sweep(
     if storage is None:
         run_in_process(todo, results, experiment, threads=threads, save_models=save_models)
         return write_summary(results, experiment, specs, None, settings, [], start)
-    config = {"experiment": experiment, "checkpoint_every": checkpoint_every, "wandb_project": wandb_project}
+    config = {
+        "experiment": experiment,
+        "checkpoint_every": checkpoint_every,
+        "wandb_project": wandb_project,
+        "results": str(results),
+    }
     name = f"{experiment}-{fingerprint(specs)}"
     check_owner(experiment_path(storage, name), trust_storage)  # before Ray: a planted tuner.pkl is never unpickled
     failed = run_on_ray(

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.result_store import write_result
-from experiments.sweep_results import RESULT, result_path
+from experiments.sweep_results import RESULT, finished, result_path
 from experiments.sweep_storage import read_checkpoint_result
 from experiments.trial import TrialSpec
 
@@ -64,7 +64,8 @@ class SweepProgress:
         self._bar.write(f"{stamp} [{done}/{total}] {name}: {text}", file=self.stream or sys.stdout)
 
     def on_trial_start(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
-        self._line(trials, trial, "running")
+        kept = finished(self.results, self.experiment, spec_from_json(trial.config["spec"]))
+        self._line(trials, trial, "finished before the sweep stopped, its result file kept" if kept else "running")
 
     def on_trial_restore(self, iteration: int, trials: Sequence[Any], trial: Any, **info: Any) -> None:
         self._line(trials, trial, "restored from its checkpoint")

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: Tune settings (environment defaults): its own console output off (this module prints one line per trial
 #: state change instead); the experiment state saved at least every 5 s, besides the snapshot that each
-#: trial checkpoint forces (``num_to_keep=1``), so that a restarted driver knows every checkpoint; no
+#: trial checkpoint forces (a snapshot can still lag one checkpoint behind: each trial keeps two); no
 #: warning about those frequent snapshots.
 TUNE_ENV = {
     "RAY_AIR_NEW_OUTPUT": "0",
@@ -176,7 +176,9 @@ def _new_tuner(
             storage_path=storage,
             verbose=0,
             failure_config=tune.FailureConfig(max_failures=max_failures),
-            checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+            # two: a driver killed between Tune's deleting a trial's older checkpoint and its next experiment
+            # snapshot restores the checkpoint that snapshot names, which then still exists
+            checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
             callbacks=[progress_callback(results, config["experiment"], len(todo))],
         ),
     )

@@ -19,7 +19,7 @@ from typing import Any
 from experiments.result_files import read_result
 from experiments.result_store import write_result
 from experiments.sweep_progress import spec_from_json
-from experiments.sweep_results import RESULT
+from experiments.sweep_results import RESULT, finished, result_path
 from experiments.trial import TrialSpec, progress_metrics, run_trial
 
 #: Default number of checkpoints per trial when ``--checkpoint-every`` is not given.
@@ -62,6 +62,10 @@ def trainable(config: dict[str, Any]) -> None:
     def report(metrics: dict[str, Any], checkpoint: Path | None) -> None:
         tune.report(metrics, checkpoint=None if checkpoint is None else tune.Checkpoint.from_directory(checkpoint))
 
+    kept = _result_kept(spec, config)
+    if kept is not None:  # finished before the driver went down, after Tune's last snapshot of the experiment
+        tune.report({**final_metrics(spec, kept), "restored_final": 1})
+        return
     with tempfile.TemporaryDirectory(prefix="sweep-trial-") as scratch:
         restored = Path(scratch) / "checkpoint"
         checkpoint = tune.get_checkpoint()
@@ -88,6 +92,19 @@ def trainable(config: dict[str, Any]) -> None:
         finally:
             if run is not None:
                 run.finish()
+
+
+def _result_kept(spec: TrialSpec, config: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The trial's result file in the sweep's results tree (``config["results"]``, where this worker sees it),
+    if one of exactly this spec is there; else None.
+
+    A resumed sweep restarts every trial that Tune's last experiment snapshot had not seen finish. The driver
+    copies each finished trial's result into the results tree before it resumes, so a trial found there is
+    reported again instead of being trained a second time from an earlier checkpoint."""
+    results = config.get("results")
+    if not results or not finished(Path(results), config["experiment"], spec):
+        return None
+    return read_result(result_path(Path(results), config["experiment"], spec))
 
 
 def final_metrics(spec: TrialSpec, result: Mapping[str, Any]) -> dict[str, Any]:

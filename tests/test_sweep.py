@@ -15,6 +15,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -221,6 +222,52 @@ def test_the_wandb_run_is_named_after_algorithm_value_and_seed(tmp_path: Path) -
     assert again.id == run.id and len(list((tmp_path / "wandb").glob(f"offline-run-*-{run.id}"))) >= 1
 
 
+def test_a_resumed_trial_whose_result_file_is_kept_is_reported_again_not_trained(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A driver killed in the seconds between a trial's end and Tune's next experiment snapshot restarts that
+    trial on resume; the driver has copied its result into the results tree by then, so the trainable reports
+    that file again instead of training from an earlier checkpoint, and the progress line says so."""
+    import io
+    from dataclasses import asdict
+    from types import SimpleNamespace
+
+    from ray import tune
+
+    from experiments.sweep_progress import SweepProgress
+
+    def truth(algo: str, value: float | None) -> dict[str, float]:
+        return {"episode_reward": 300.0, "rate_mbps": 4.0, "energy_kj": 120.0}
+
+    (made,) = write_experiment(tmp_path, "convergence", truth, seeds=(0,), algos=["hmcd"])
+    kept, missing = EXPERIMENTS["convergence"].specs([0, 1], 1000, eval_episodes=4, algos=["hmcd"])
+    (changed,) = EXPERIMENTS["convergence"].specs([0], 1000, eval_episodes=4, algos=["hmcd"], params={"tau": 0.01})
+    config = {"experiment": "convergence", "checkpoint_every": 0, "results": str(tmp_path)}
+    assert sweep_trainable._result_kept(kept, config) == read_result(made)
+    assert sweep_trainable._result_kept(missing, config) is None
+    assert sweep_trainable._result_kept(changed, config) is None  # another trial at the same path
+    assert sweep_trainable._result_kept(kept, {"experiment": "convergence"}) is None  # a sweep begun before
+    reports: list[tuple[dict[str, Any], Any]] = []
+    monkeypatch.setattr(tune, "report", lambda metrics, checkpoint=None: reports.append((metrics, checkpoint)))
+    monkeypatch.setattr(tune, "get_context", lambda: SimpleNamespace(get_trial_dir=lambda: str(tmp_path)))
+    monkeypatch.setattr(sweep_trainable, "run_trial", lambda *args, **kwargs: pytest.fail("trained again"))
+    before = made.read_bytes()
+    sweep_trainable.trainable({**config, "spec": asdict(kept)})
+    ((metrics, checkpoint),) = reports
+    assert metrics["finished"] == metrics["restored_final"] == 1 and checkpoint is None
+    assert metrics["final_episode_reward"] == read_result(made)["summary"]["episode_reward"]
+    assert made.read_bytes() == before
+    stream = io.StringIO()
+    progress = SweepProgress(tmp_path, "convergence", total=2, stream=stream)
+    trials = [SimpleNamespace(config={"spec": asdict(spec)}, status="RUNNING") for spec in (kept, missing)]
+    for trial in trials:
+        progress.on_trial_start(0, trials, trial)
+    progress.on_experiment_end(trials)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].endswith("hmcd_seed0: finished before the sweep stopped, its result file kept")
+    assert lines[1].endswith("hmcd_seed1: running")
+
+
 # --------------------------------------------------------------------------- a local Ray sweep
 def test_a_tiny_local_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     specs = quick_specs((0, 1), 100, ("hmcd", "random"))
@@ -349,6 +396,26 @@ def tune_reports(tmp_path: Path, run_name: str) -> list[dict[str, Any]]:
     return lines
 
 
+def snapshot_names_a_checkpoint(tmp_path: Path, run_name: str) -> bool:
+    """Whether Tune's newest experiment snapshot names a checkpoint of the trial (its checkpoint manager is a
+    hex-encoded pickle in the JSON, holding the checkpoint's path)."""
+    snapshots = sorted((tmp_path / "tune").glob("*/experiment_state-*.json"), key=lambda path: path.stat().st_mtime)
+    if not snapshots:
+        return False
+    try:
+        state = json.loads(snapshots[-1].read_text())
+    except (OSError, json.JSONDecodeError):  # being written
+        return False
+    for _, metadata in state["trial_data"]:
+        manager = (
+            json.loads(metadata)["checkpoint_manager"] if isinstance(metadata, str) else metadata["checkpoint_manager"]
+        )
+        data = bytes.fromhex(manager["value"])
+        if re.search(rf"{run_name}_[0-9a-f_]+/checkpoint_\d+".encode(), data):
+            return True
+    return False
+
+
 def check_results(tmp_path: Path, references: dict[int, dict[str, Any]]) -> dict[int, dict[str, Any]]:
     found = {s: read(tmp_path / "results" / "convergence" / "hmcd" / f"seed_{s}" / "result.json") for s in (0, 1)}
     for seed, result in found.items():
@@ -379,7 +446,7 @@ def test_a_killed_sweep_resumes_without_repeating_finished_trials(
     first = command("--workers", "1")
     done = tmp_path / "results" / "convergence" / "hmcd" / "seed_0" / "result.json"
     wait_for(lambda: done.is_file() and any(r["timesteps"] >= 100 for r in tune_reports(tmp_path, "hmcd_seed1")))
-    time.sleep(1.0)  # let the driver snapshot the experiment after that checkpoint (it forces one)
+    wait_for(lambda: snapshot_names_a_checkpoint(tmp_path, "hmcd_seed1"))  # a resume can start from it
     os.killpg(first.pid, signal.SIGKILL)  # the driver and the local Ray it started, at once
     first.wait(timeout=60)
     before = done.read_bytes()
