@@ -131,6 +131,9 @@ def test_bad_input_gets_a_clear_error() -> None:
         ScenarioConfig(residual_offset_m=-0.01)
     with pytest.raises(ValueError, match="residual_excitation"):
         ScenarioConfig(residual_excitation=1.5)
+    for replaced in ({"horizontal_action": "polar"}, {"velocity_exponent": 3.0}):  # the frame replaces both
+        with pytest.raises(ValueError, match=r"residual_base='hover' replaces the action frame.*horizontal_action"):
+            ScenarioConfig(residual_base="hover", **replaced)
     with pytest.raises(ValueError, match="must name a scripted policy"):
         ResidualFrame(ScenarioConfig())
     config = ScenarioConfig(residual_base="hover")

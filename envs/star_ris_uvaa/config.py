@@ -192,6 +192,12 @@ class ScenarioConfig:
                 f"velocity_exponent={self.velocity_exponent} needs horizontal_action='cartesian' (the polar frame's "
                 f"speed is affine), got horizontal_action={self.horizontal_action!r}"
             )
+        if self.residual_base != "none" and (self.horizontal_action != "cartesian" or self.velocity_exponent != 1.0):
+            raise ValueError(
+                f"residual_base={self.residual_base!r} replaces the action frame, so horizontal_action and "
+                f"velocity_exponent do not act there: leave them at 'cartesian' and 1.0, got "
+                f"horizontal_action={self.horizontal_action!r}, velocity_exponent={self.velocity_exponent}"
+            )
         if self.atso_t_min > self.atso_t_init:
             raise ValueError(f"atso_t_min must be in [0, atso_t_init={self.atso_t_init}], got {self.atso_t_min}")
         ris_y = self.ris_center_m[1]
