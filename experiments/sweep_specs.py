@@ -213,6 +213,16 @@ _LEARNING_AB: dict[str, Variant] = {
         for size, frame in (("", _RESIDUAL), ("_5mm", _RESIDUAL_5MM))
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
+    # the same 5 mm runs with no excitation residual (residual_excitation=0: best_scripted's excitation rule
+    # flown as it is, the learners correct the moves only), against <algo>_residual_5mm_20k
+    **{
+        f"{algo}_residual_5mm_noexc_20k": (
+            algo,
+            {**_RESIDUAL_5MM, "residual_excitation": 0.0},
+            {**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64,
+        )
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     # the same 5 mm runs with the actors' mean layer started at zero (zero_action_init): each learner starts as
     # best_scripted itself, as residual policy learning does, against <algo>_residual_5mm_20k
     **{

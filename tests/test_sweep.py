@@ -489,6 +489,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_difference_20k",
         "hmcd_residual_20k",
         "hmcd_residual_5mm_20k",
+        "hmcd_residual_5mm_noexc_20k",
         "hmcd_residual_5mm_zero_20k",
         "hmcd_residual_5mm_burnin_20k",
     ]
@@ -508,7 +509,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         *(
             f"{algo}_residual{size}_20k"
             for algo in ("hmcd", "masac", "sal", "maddpg")
-            for size in ("", "_5mm", "_5mm_zero", "_5mm_burnin")
+            for size in ("", "_5mm", "_5mm_noexc", "_5mm_zero", "_5mm_burnin")
         ),
         *today,
     }
@@ -525,6 +526,9 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert zeroed.env_kwargs == drawn.env_kwargs
         policy_kwargs = {**drawn.hyperparams["policy_kwargs"], "zero_action_init": True}
         assert zeroed.hyperparams == {**drawn.hyperparams, "policy_kwargs": policy_kwargs}
+        moves_only = by_label[f"{algo}_residual_5mm_noexc_20k"]
+        assert moves_only.env_kwargs == {**drawn.env_kwargs, "residual_excitation": 0.0}
+        assert moves_only.hyperparams == drawn.hyperparams
         burnin = by_label[f"{algo}_residual_5mm_burnin_20k"]
         assert burnin.env_kwargs == zeroed.env_kwargs
         assert burnin.hyperparams == {**zeroed.hyperparams, "actor_learning_starts": 5000}
