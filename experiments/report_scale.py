@@ -24,6 +24,7 @@ SCALED_EXPERIMENTS = {
     "convergence_exact": "default_exact",
     "residual": "default",
     "residual_blocked": "blocked",
+    "residual_moves": "default",
 }
 #: The oracles a share is given against (the file's keys) and their column titles.
 ORACLES = {"causal_atso": "causal oracle", "full_atso": "full-knowledge oracle"}

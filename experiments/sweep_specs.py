@@ -39,6 +39,8 @@ experiment                 paper         configurations
 ``residual``               -             the four learners in the residual frame on ``best_scripted`` (5 mm),
                                          held-out seeds; the references
 ``residual_blocked``       -             ``residual`` with ``direct_blockage_db=10``
+``residual_moves``         -             ``residual`` with no excitation residual (the learners correct the
+                                         moves, ``best_scripted``'s excitation flown as it is)
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -273,6 +275,15 @@ CREDIT: dict[str, Variant] = {
 RESIDUAL: dict[str, Variant] = {
     **{
         f"{algo}_residual_5mm_20k": LEARNING_AB[f"{algo}_residual_5mm_20k"]
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}
+
+#: The same with no excitation residual (``residual_excitation=0``): the learners correct best_scripted's moves only.
+RESIDUAL_MOVES: dict[str, Variant] = {
+    **{
+        f"{algo}_residual_5mm_noexc_20k": LEARNING_AB[f"{algo}_residual_5mm_noexc_20k"]
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
@@ -513,6 +524,9 @@ _EXPERIMENTS = (
         variants=RESIDUAL,
         timesteps=20000,
         env_kwargs=BLOCKED,
+    ),
+    Experiment(
+        "residual_moves", "learning study", algos=tuple(RESIDUAL_MOVES), variants=RESIDUAL_MOVES, timesteps=20000
     ),
     Experiment(
         "trajectory",
