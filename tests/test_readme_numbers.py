@@ -47,6 +47,8 @@ QUOTED = [
     ("MASAC at 1034.8", lambda: _held_out_mean("residual", "masac_residual_5mm_20k")),
     ("SAL at 1050.7", lambda: _held_out_mean("residual", "sal_residual_5mm_20k")),
     ("MADDPG at 1003.3", lambda: _held_out_mean("residual", "maddpg_residual_5mm_20k")),
+    # ... with best_scripted's excitation flown as it is (moves only)
+    ("HMCD ends at 1065.5", lambda: _held_out_mean("residual_moves", "hmcd_residual_5mm_noexc_20k")),
 ]
 
 
