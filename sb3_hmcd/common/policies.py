@@ -171,8 +171,8 @@ class MultiAgentActor(PerAgentActorMixin, Actor):
         of two, and one input gradient instead of two summed ones.
         """
         features = self.extract_features(obs, self.features_extractor)
-        mean_head, log_std_head = cast(nn.Sequential, self.mu)[0], cast(nn.Sequential, self.log_std)[0]
-        assert isinstance(mean_head, BatchedLinear) and isinstance(log_std_head, BatchedLinear)
+        mean_head, log_std_head = self.mean_head(), cast(nn.Sequential, self.log_std)[0]
+        assert isinstance(log_std_head, BatchedLinear)
         assert mean_head.bias is not None and log_std_head.bias is not None
         weight = th.cat([mean_head.weight, log_std_head.weight], dim=2)
         bias = th.cat([mean_head.bias, log_std_head.bias], dim=2)

@@ -54,8 +54,7 @@ class MultiAgentDeterministicActor(PerAgentActorMixin, TD3Actor):
 
     def mean_head(self) -> BatchedLinear:
         """The last per-agent layer, before the ``Tanh``."""
-        head = [module for module in self.mu if isinstance(module, BatchedLinear)][-1]
-        return head
+        return [module for module in self.mu if isinstance(module, BatchedLinear)][-1]
 
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:  # type: ignore[override]
         """:return: Joint actions in [-1, 1], shape ``(B, N * d)`` (``deterministic`` is ignored)."""
