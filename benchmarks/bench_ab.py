@@ -30,8 +30,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import plain_text
-
 ENV_ID = "StarRisUvaa-v0"
 #: Zoo keys that are not constructor arguments of the learner.
 ZOO_ONLY_KEYS = ("n_timesteps", "policy", "callback", "normalize", "n_envs", "env_wrapper", "frame_stack")
@@ -128,9 +126,16 @@ def summary(values: list[float]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=plain_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    # A child runs under the measured tree's PYTHONPATH, whose `experiments` package (an older checkout's)
+    # need not have what this one imports: only the parent reads it.
+    child_run = "--child" in (sys.argv[1:] if argv is None else argv)
+    if child_run:
+        description = None
+    else:
+        from experiments.cli import plain_text
+
+        description = plain_text(__doc__)
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--algo", default="hmcd", help="a name of sb3_hmcd.ALGORITHMS (hmcd, masac, maddpg, sal)")
     parser.add_argument("--baseline-tree", type=Path, required=False, help="checkout of the old code")
     parser.add_argument("--tree", type=Path, default=REPO, help="checkout of the new code (default: this one)")

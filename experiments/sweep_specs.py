@@ -225,6 +225,16 @@ _LEARNING_AB: dict[str, Variant] = {
         )
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
+    # the moves-only runs with each UAV's difference reward as its critic's reward and its phases toward the
+    # users observed (the pair that lifted every learner in the absolute frame), against <algo>_residual_5mm_noexc_20k
+    **{
+        f"{algo}_residual_5mm_noexc_credit_20k": (
+            algo,
+            {**_RESIDUAL_5MM, "residual_excitation": 0.0, "observe_phases": True, "difference_rewards": True},
+            {**({**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64), **_DIFFERENCE},
+        )
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     # the same 5 mm runs with the actors' mean layer started at zero (zero_action_init): each learner starts as
     # best_scripted itself, as residual policy learning does, against <algo>_residual_5mm_20k
     **{

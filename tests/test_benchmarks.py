@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -192,12 +193,25 @@ def test_ab_benchmark_rejects_bad_flags() -> None:
     assert completed.returncode != 0 and "is not KEY=VALUE" in completed.stderr
 
 
-def test_ab_benchmark_compares_two_trees_in_fresh_processes() -> None:
-    """bench_ab end to end on this tree twice (tiny budget): both trees measured, a ratio printed."""
+def _older_tree(root: Path, repo: Path) -> Path:
+    """A checkout of another shape: this tree's learner and env, but an ``experiments`` package without the
+    helpers the benchmark's parent process imports (as in c600649, the issue's baseline)."""
+    shutil.copytree(repo / "sb3_hmcd", root / "sb3_hmcd", ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("envs", "zoo_configs"):
+        (root / name).symlink_to(repo / name)
+    (root / "experiments").mkdir()
+    for name in ("__init__.py", "cli.py"):
+        (root / "experiments" / name).write_text('"""An older experiments package."""\n')
+    return root
+
+
+def test_ab_benchmark_compares_two_trees_in_fresh_processes(tmp_path: Path) -> None:
+    """bench_ab end to end (tiny budget) against an older-shaped tree: both trees measured, a ratio printed."""
+    repo = Path(run_all.__file__).parents[1]
     small = ["learning_starts=256", "buffer_size=1000"]
     completed = _run_ab(
-        "--baseline-tree", ".", "--algo", "masac", "--slots", "2", "--warmup", "0", "--repeats", "2",
-        "--baseline-params", *small, "--candidate-params", *small,
+        "--baseline-tree", str(_older_tree(tmp_path, repo)), "--algo", "masac", "--slots", "2", "--warmup", "0",
+        "--repeats", "2", "--baseline-params", *small, "--candidate-params", *small,
     )  # fmt: skip
     assert completed.returncode == 0, completed.stderr[-2000:]
     lines = completed.stdout.splitlines()
