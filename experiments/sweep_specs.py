@@ -184,6 +184,10 @@ _LEARNING_AB: dict[str, Variant] = {
     "hmcd_bf16_20k": ("hmcd", _HOLD, {**_HMCD_TODAY, "update_precision": "bfloat16"}),
     "masac_20k": ("masac", _HOLD, _NET64),
     "masac_bf16_20k": ("masac", _HOLD, {**_NET64, "update_precision": "bfloat16"}),
+    # run with --timesteps 20000: one gradient step every second slot (train_freq=2, half the updates and half
+    # a slot's cost), against hmcd_20k and masac_20k
+    "hmcd_tf2_20k": ("hmcd", _HOLD, {**_HMCD_TODAY, "train_freq": 2}),
+    "masac_tf2_20k": ("masac", _HOLD, {**_NET64, "train_freq": 2}),
     # run with --timesteps 20000: each UAV's critic learns its difference reward (eq. 21 with its own share of
     # the sum rate, R - R_-m, as the rate term), alone and with the phases observed, against hmcd_20k
     "hmcd_difference_20k": ("hmcd", {**_HOLD, "difference_rewards": True}, {**_HMCD_TODAY, **_DIFFERENCE}),

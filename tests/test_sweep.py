@@ -475,6 +475,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert by_label["hmcd_cart_net64_critic_local"].hyperparams["policy_kwargs"]["critic_observation"] == "local"
     assert by_label["hmcd_cart_net64_warmup"].hyperparams["warmup_policy"] == "toward_ris"
     assert {by_label[name].timesteps for name in ("hover", "toward_ris", "random", "best_scripted")} == {0}
+    assert {by_label[f"{algo}_tf2_20k"].hyperparams["train_freq"] for algo in ("hmcd", "masac")} == {2}
     for algo in ("hmcd", "masac", "sal", "maddpg"):  # the credit pair on the moves-only residual frame
         credit = by_label[f"{algo}_residual_5mm_noexc_credit_20k"]
         assert credit.env_kwargs["residual_excitation"] == 0.0 and credit.env_kwargs["observe_phases"]
@@ -490,6 +491,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_phases_cubic_20k",
         "hmcd_cubic_20k",
         "hmcd_bf16_20k",
+        "hmcd_tf2_20k",
         "hmcd_difference_20k",
         "hmcd_phases_difference_20k",
         "hmcd_residual_20k",
@@ -507,6 +509,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_hold_no_vt_50k",
         "masac_20k",
         "masac_bf16_20k",
+        "masac_tf2_20k",
         "masac_phases_difference_20k",
         "sal_20k",
         "sal_phases_difference_20k",
