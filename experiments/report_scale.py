@@ -26,6 +26,17 @@ SCALED_EXPERIMENTS = {
     "residual_blocked": "blocked",
     "residual_moves": "default",
 }
+#: The swept experiments whose every value is a scenario of its own: experiment -> (the swept quantity's symbol,
+#: the scenario name's prefix, its suffix); the default scenario's value is that scenario itself (``default``
+#: or ``blocked``), every other value ``<prefix><value><suffix>`` (``uav4``, ``ris70_blocked``), the names of
+#: ``experiments.references.SCENARIOS``.
+SWEPT_EXPERIMENTS = {
+    "uav_count": ("N_M", "uav", ""),
+    "ris_size": ("N_S", "ris", ""),
+    "uav_count_blocked": ("N_M", "uav", "_blocked"),
+    "ris_size_blocked": ("N_S", "ris", "_blocked"),
+}
+_DEFAULT_VALUES = {"N_M": 8.0, "N_S": 60.0}
 #: The oracles a share is given against (the file's keys) and their column titles.
 ORACLES = {"causal_atso": "causal oracle", "full_atso": "full-knowledge oracle"}
 
@@ -70,16 +81,42 @@ def scale_table(configs: Sequence[claims.Config], oracle: Mapping[str, Any]) -> 
     return lines
 
 
+def swept_scenario(name: str, value: float) -> str:
+    """The scenario (an oracle file's name) of value ``value`` of the swept experiment ``name``
+    (:data:`SWEPT_EXPERIMENTS`): ``uav_count`` at N_M = 4 is ``uav4``, at the default N_M = 8 ``default``."""
+    symbol, prefix, suffix = SWEPT_EXPERIMENTS[name]
+    if value == _DEFAULT_VALUES[symbol]:
+        return "blocked" if suffix else "default"
+    return f"{prefix}{value:g}{suffix}"
+
+
 def scale_section(name: str, configs: Sequence[claims.Config], references: Path) -> list[str]:
-    """The scale paragraph of experiment ``name`` ([] when it has no scenario with oracle bounds)."""
+    """The scale paragraph of experiment ``name`` ([] when it has no scenario with oracle bounds); for a swept
+    experiment one per value whose scenario has them and whose configurations ran on the oracles' episodes."""
+    if name in SWEPT_EXPERIMENTS:
+        symbol = SWEPT_EXPERIMENTS[name][0]
+        values = sorted({config.value for config in configs if config.value is not None})
+        lines: list[str] = []
+        for value in values:
+            at_value = [config for config in configs if config.value == value]
+            lines += _scale_paragraph(swept_scenario(name, value), at_value, references, f"**{symbol} = {value:g}.** ")
+        return lines
     scenario = SCALED_EXPERIMENTS.get(name)
-    if scenario is None or not oracle_file(references, scenario).is_file():
+    return [] if scenario is None else _scale_paragraph(scenario, configs, references)
+
+
+def _scale_paragraph(scenario: str, configs: Sequence[claims.Config], references: Path, lead: str = "") -> list[str]:
+    """The scale of ``configs`` against the oracle file of ``scenario``; [] without the file or when no
+    configuration has the oracles' episodes (the table would hold the oracles alone)."""
+    if not oracle_file(references, scenario).is_file():
         return []
     oracle = json.loads(oracle_file(references, scenario).read_text())
     seeds = [int(s) for s in next(iter(oracle["oracles"].values()))["seeds"]]
+    if not any(_reward_on(config, seeds) is not None for config in configs):
+        return []
     return [
         "",
-        f"The scale, from Random to the oracle bounds (`{oracle_file(references, scenario).name}`, "
+        f"{lead}The scale, from Random to the oracle bounds (`{oracle_file(references, scenario).name}`, "
         f"{oracle['options']['draws']} channel draws per candidate for the causal one), on the oracles' "
         f"evaluation episodes {seeds[0]}-{seeds[-1]} only ({len(seeds)} episodes: each configuration's seeds "
         "averaged over exactly these):",
