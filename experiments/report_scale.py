@@ -25,6 +25,7 @@ SCALED_EXPERIMENTS = {
     "residual": "default",
     "residual_blocked": "blocked",
     "residual_moves": "default",
+    "residual_credit": "default",
 }
 #: The swept experiments whose every value is a scenario of its own: experiment -> (the swept quantity's symbol,
 #: the scenario name's prefix, its suffix); the default scenario's value is that scenario itself (``default``

@@ -41,6 +41,8 @@ experiment                 paper         configurations
 ``residual_blocked``       -             ``residual`` with ``direct_blockage_db=10``
 ``residual_moves``         -             ``residual`` with no excitation residual (the learners correct the
                                          moves, ``best_scripted``'s excitation flown as it is)
+``residual_credit``        -             ``residual_moves`` with each UAV's difference reward as its critic's
+                                         reward and its phases toward the users observed
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -303,6 +305,15 @@ RESIDUAL_MOVES: dict[str, Variant] = {
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }
 
+#: The moves-only residual learners with each UAV's difference reward and its phases observed (the credit pair).
+RESIDUAL_CREDIT: dict[str, Variant] = {
+    **{
+        f"{algo}_residual_5mm_noexc_credit_20k": LEARNING_AB[f"{algo}_residual_5mm_noexc_credit_20k"]
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}
+
 
 def _ris_scenario(value: float, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     cols = int(env_kwargs.get("ris_cols", star_ris_uvaa.ScenarioConfig().ris_cols))
@@ -541,6 +552,9 @@ _EXPERIMENTS = (
     ),
     Experiment(
         "residual_moves", "learning study", algos=tuple(RESIDUAL_MOVES), variants=RESIDUAL_MOVES, timesteps=20000
+    ),
+    Experiment(
+        "residual_credit", "learning study", algos=tuple(RESIDUAL_CREDIT), variants=RESIDUAL_CREDIT, timesteps=20000
     ),
     Experiment(
         "trajectory",
