@@ -112,3 +112,20 @@ def test_update_precision_saves_and_loads(tmp_path) -> None:
 def test_a_bad_update_precision_is_refused_by_name(value) -> None:
     with pytest.raises(ValueError, match="update_precision"):
         HMCD("MlpPolicy", make_toy_env(n_uavs=2), update_precision=value)
+
+
+def test_the_scalar_head_under_autocast_is_the_float32_head_with_its_own_backward() -> None:
+    """Under autocast the Q-value heads run float32 through the same function as outside it (its input gradient
+    the broadcast product, not a product with inner dimension 1): values and gradients bit for bit."""
+    generator = th.Generator().manual_seed(1)
+    x = th.randn(4, 8, 5, generator=generator, requires_grad=True)
+    head, bias = th.randn(4, 5, 1, generator=generator, requires_grad=True), th.randn(4, 1, 1, generator=generator)
+    with th.autocast("cpu", dtype=th.bfloat16):
+        q = scalar_output(x, head, bias)
+    assert q.grad_fn is not None and "ScalarOutput" in type(q.grad_fn).__name__
+    (q * th.arange(8.0).view(1, 8, 1)).sum().backward()
+    low_grads = (x.grad.clone(), head.grad.clone())
+    x.grad, head.grad = None, None
+    exact = scalar_output(x, head, bias)
+    (exact * th.arange(8.0).view(1, 8, 1)).sum().backward()
+    assert th.equal(q, exact) and th.equal(low_grads[0], x.grad) and th.equal(low_grads[1], head.grad)

@@ -85,11 +85,11 @@ def scalar_output(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th
     :return: Outputs, shape ``(K, B, 1)``; float32 under ``torch.autocast`` (Q-values and other scalar heads
         keep their precision: a bfloat16 Q-value near 40 is rounded to 0.25).
     """
+    if th.compiler.is_compiling():
+        return _affine(x.float(), weight, bias) if autocast_dtype(x) is not None else _affine(x, weight, bias)
     if autocast_dtype(x) is not None:
         with th.autocast(x.device.type, enabled=False):
-            return _affine(x.float(), weight, bias)
-    if th.compiler.is_compiling():
-        return _affine(x, weight, bias)
+            return _ScalarOutput.apply(x.float(), weight, bias)
     return _ScalarOutput.apply(x, weight, bias)
 
 
