@@ -43,6 +43,7 @@ experiment                 paper         configurations
                                          moves, ``best_scripted``'s excitation flown as it is)
 ``residual_credit``        -             ``residual_moves`` with each UAV's difference reward as its critic's
                                          reward and its phases toward the users observed
+                                         (``residual_credit_blocked``: with ``direct_blockage_db=10``)
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -555,6 +556,14 @@ _EXPERIMENTS = (
     ),
     Experiment(
         "residual_credit", "learning study", algos=tuple(RESIDUAL_CREDIT), variants=RESIDUAL_CREDIT, timesteps=20000
+    ),
+    Experiment(
+        "residual_credit_blocked",
+        "learning study",
+        algos=tuple(RESIDUAL_CREDIT),
+        variants=RESIDUAL_CREDIT,
+        timesteps=20000,
+        env_kwargs=BLOCKED,
     ),
     Experiment(
         "trajectory",
