@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+import star_ris_uvaa
 from experiments import claims
 
 #: The experiments whose held-out configurations are set against a scenario's oracles: experiment -> scenario.
@@ -38,7 +39,8 @@ SWEPT_EXPERIMENTS = {
     "uav_count_blocked": ("N_M", "uav", "_blocked"),
     "ris_size_blocked": ("N_S", "ris", "_blocked"),
 }
-_DEFAULT_VALUES = {"N_M": 8.0, "N_S": 60.0}
+_DEFAULTS = star_ris_uvaa.ScenarioConfig()
+_DEFAULT_VALUES = {"N_M": float(_DEFAULTS.n_uavs), "N_S": float(_DEFAULTS.ris_rows * _DEFAULTS.ris_cols)}
 #: The oracles a share is given against (the file's keys) and their column titles.
 ORACLES = {"causal_atso": "causal oracle", "full_atso": "full-knowledge oracle"}
 
