@@ -242,6 +242,16 @@ _LEARNING_AB: dict[str, Variant] = {
         )
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
+    # and the credit pair with the excitation residual (each UAV's difference reward is its share against its
+    # silence, what an excitation choice changes), against <algo>_residual_5mm_20k and _noexc_credit
+    **{
+        f"{algo}_residual_5mm_credit_20k": (
+            algo,
+            {**_RESIDUAL_5MM, "observe_phases": True, "difference_rewards": True},
+            {**({**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64), **_DIFFERENCE},
+        )
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     # the same 5 mm runs with the actors' mean layer started at zero (zero_action_init): each learner starts as
     # best_scripted itself, as residual policy learning does, against <algo>_residual_5mm_20k
     **{

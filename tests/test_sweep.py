@@ -481,6 +481,9 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert credit.env_kwargs["residual_excitation"] == 0.0 and credit.env_kwargs["observe_phases"]
         assert credit.env_kwargs["difference_rewards"], algo
         assert credit.hyperparams["replay_buffer_kwargs"]["agent_rewards_key"] == "difference_rewards"
+        with_excitation = by_label[f"{algo}_residual_5mm_credit_20k"]
+        assert "residual_excitation" not in with_excitation.env_kwargs and with_excitation.env_kwargs["observe_phases"]
+        assert with_excitation.hyperparams["replay_buffer_kwargs"] == credit.hyperparams["replay_buffer_kwargs"]
     # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
     constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
     # today's hmcd.yml (eq. 29's ramp over 12% of the run, eq. 23's clamp) on today's scenario (the hold)
@@ -498,6 +501,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_residual_5mm_20k",
         "hmcd_residual_5mm_noexc_20k",
         "hmcd_residual_5mm_noexc_credit_20k",
+        "hmcd_residual_5mm_credit_20k",
         "hmcd_residual_5mm_zero_20k",
         "hmcd_residual_5mm_burnin_20k",
     ]
@@ -518,7 +522,7 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         *(
             f"{algo}_residual{size}_20k"
             for algo in ("hmcd", "masac", "sal", "maddpg")
-            for size in ("", "_5mm", "_5mm_noexc", "_5mm_noexc_credit", "_5mm_zero", "_5mm_burnin")
+            for size in ("", "_5mm", "_5mm_noexc", "_5mm_noexc_credit", "_5mm_credit", "_5mm_zero", "_5mm_burnin")
         ),
         *today,
     }
