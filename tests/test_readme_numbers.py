@@ -49,6 +49,9 @@ QUOTED = [
     ("MADDPG at 1003.3", lambda: _held_out_mean("residual", "maddpg_residual_5mm_20k")),
     # ... with best_scripted's excitation flown as it is (moves only)
     ("HMCD ends at 1065.5", lambda: _held_out_mean("residual_moves", "hmcd_residual_5mm_noexc_20k")),
+    # ... and with the credit pair (difference rewards, phases observed)
+    ("HMCD ends at 1073.2", lambda: _held_out_mean("residual_credit", "hmcd_residual_5mm_noexc_credit_20k")),
+    ("MASAC at 1074.1", lambda: _held_out_mean("residual_credit", "masac_residual_5mm_noexc_credit_20k")),
 ]
 
 
