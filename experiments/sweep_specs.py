@@ -43,7 +43,8 @@ experiment                 paper         configurations
                                          moves, ``best_scripted``'s excitation flown as it is)
 ``residual_credit``        -             ``residual_moves`` with each UAV's difference reward as its critic's
                                          reward and its phases toward the users observed
-                                         (``residual_credit_blocked``: with ``direct_blockage_db=10``)
+                                         (``residual_credit_blocked``: with ``direct_blockage_db=10``;
+                                         ``residual_credit_excitation``: with the excitation residual)
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -325,6 +326,15 @@ RESIDUAL_CREDIT: dict[str, Variant] = {
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }
 
+#: The same learners with the excitation residual as well (the credit pair in the whole residual frame).
+RESIDUAL_CREDIT_EXCITATION: dict[str, Variant] = {
+    **{
+        f"{algo}_residual_5mm_credit_20k": LEARNING_AB[f"{algo}_residual_5mm_credit_20k"]
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}
+
 
 def _ris_scenario(value: float, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     cols = int(env_kwargs.get("ris_cols", star_ris_uvaa.ScenarioConfig().ris_cols))
@@ -566,6 +576,13 @@ _EXPERIMENTS = (
     ),
     Experiment(
         "residual_credit", "learning study", algos=tuple(RESIDUAL_CREDIT), variants=RESIDUAL_CREDIT, timesteps=20000
+    ),
+    Experiment(
+        "residual_credit_excitation",
+        "learning study",
+        algos=tuple(RESIDUAL_CREDIT_EXCITATION),
+        variants=RESIDUAL_CREDIT_EXCITATION,
+        timesteps=20000,
     ),
     Experiment(
         "residual_credit_blocked",
