@@ -111,11 +111,14 @@ def scale_section(name: str, configs: Sequence[claims.Config], references: Path)
 
 
 def _scale_paragraph(scenario: str, configs: Sequence[claims.Config], references: Path, lead: str = "") -> list[str]:
-    """The scale of ``configs`` against the oracle file of ``scenario``; [] without the file or when no
+    """The scale of ``configs`` against the oracle file of ``scenario``; [] without the file, while the file
+    lacks one of :data:`ORACLES` (an oracle run still under way writes the file after each oracle), or when no
     configuration has the oracles' episodes (the table would hold the oracles alone)."""
     if not oracle_file(references, scenario).is_file():
         return []
     oracle = json.loads(oracle_file(references, scenario).read_text())
+    if not set(ORACLES) <= set(oracle.get("oracles", {})):
+        return []
     seeds = [int(s) for s in next(iter(oracle["oracles"].values()))["seeds"]]
     if not any(_reward_on(config, seeds) is not None for config in configs):
         return []

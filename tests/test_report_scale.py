@@ -82,6 +82,11 @@ def test_a_swept_experiment_gets_one_scale_per_value_against_that_scenarios_orac
     assert "| hover_N_M=8 (scripted) | 1 | 100.0 | 20% | 10% |" in section
     tuning = [claims.Config("hover_N_S=70", "hover", 70.0, [_result("hover", {100000: 1.0, 100001: 1.0}, 0)])]
     assert scale_section("ris_size", tuning, tmp_path) == []  # the oracles' episodes were never run
+    # an oracle run still under way: the file holds the full-knowledge oracle only
+    partial = _oracle(500.0, 1000.0)
+    del partial["oracles"]["causal_atso"]
+    (tmp_path / "oracle_uav4.json").write_text(json.dumps(partial))
+    assert all("oracle_uav4" not in line for line in scale_section("uav_count", configs, tmp_path))
 
 
 def test_swept_values_name_the_scenarios_of_the_references() -> None:
