@@ -298,42 +298,27 @@ CREDIT: dict[str, Variant] = {
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }
 
+
+def _residual_learners(frame: str) -> dict[str, Variant]:
+    """The four learners' ``<algo>_residual_5mm<frame>_20k`` variants of the learning study, then the references."""
+    return {
+        **{
+            f"{algo}_residual_5mm{frame}_20k": LEARNING_AB[f"{algo}_residual_5mm{frame}_20k"]
+            for algo in ("hmcd", "masac", "sal", "maddpg")
+        },
+        **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+    }
+
+
 #: The four learners in the residual frame on best_scripted (5 mm residuals; docs/learning.md) on the held-out
 #: seeds, against the references.
-RESIDUAL: dict[str, Variant] = {
-    **{
-        f"{algo}_residual_5mm_20k": LEARNING_AB[f"{algo}_residual_5mm_20k"]
-        for algo in ("hmcd", "masac", "sal", "maddpg")
-    },
-    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
-}
-
+RESIDUAL = _residual_learners("")
 #: The same with no excitation residual (``residual_excitation=0``): the learners correct best_scripted's moves only.
-RESIDUAL_MOVES: dict[str, Variant] = {
-    **{
-        f"{algo}_residual_5mm_noexc_20k": LEARNING_AB[f"{algo}_residual_5mm_noexc_20k"]
-        for algo in ("hmcd", "masac", "sal", "maddpg")
-    },
-    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
-}
-
+RESIDUAL_MOVES = _residual_learners("_noexc")
 #: The moves-only residual learners with each UAV's difference reward and its phases observed (the credit pair).
-RESIDUAL_CREDIT: dict[str, Variant] = {
-    **{
-        f"{algo}_residual_5mm_noexc_credit_20k": LEARNING_AB[f"{algo}_residual_5mm_noexc_credit_20k"]
-        for algo in ("hmcd", "masac", "sal", "maddpg")
-    },
-    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
-}
-
+RESIDUAL_CREDIT = _residual_learners("_noexc_credit")
 #: The same learners with the excitation residual as well (the credit pair in the whole residual frame).
-RESIDUAL_CREDIT_EXCITATION: dict[str, Variant] = {
-    **{
-        f"{algo}_residual_5mm_credit_20k": LEARNING_AB[f"{algo}_residual_5mm_credit_20k"]
-        for algo in ("hmcd", "masac", "sal", "maddpg")
-    },
-    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
-}
+RESIDUAL_CREDIT_EXCITATION = _residual_learners("_credit")
 
 
 def _ris_scenario(value: float, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
