@@ -253,6 +253,24 @@ _LEARNING_AB: dict[str, Variant] = {
         )
         for algo in ("hmcd", "masac", "sal", "maddpg")
     },
+    # the credit pair on the excitation alone (residual_offset_m=0: best_scripted's moves flown as they are, the
+    # learners correct each slot's excitation weights only), at the paper's gamma and at gamma = 0: with the moves
+    # fixed an excitation choice changes nothing after its slot, so the task is a contextual bandit and gamma = 0
+    # makes each critic learn the slot's expected reward (the causal oracle's objective), against
+    # <algo>_residual_5mm_credit_20k and best_scripted
+    **{
+        f"{algo}_residual_exc_credit{suffix}_20k": (
+            algo,
+            {**_RESIDUAL, "residual_offset_m": 0.0, "observe_phases": True, "difference_rewards": True},
+            {
+                **({**_HMCD_TODAY, "velocity_transition": False} if algo == "hmcd" else _NET64),
+                **_DIFFERENCE,
+                **gamma,
+            },
+        )
+        for suffix, gamma in (("", {}), ("_g0", {"gamma": 0.0}))
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
     # the same 5 mm runs with the actors' mean layer started at zero (zero_action_init): each learner starts as
     # best_scripted itself, as residual policy learning does, against <algo>_residual_5mm_20k
     **{

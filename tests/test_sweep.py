@@ -484,6 +484,13 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         with_excitation = by_label[f"{algo}_residual_5mm_credit_20k"]
         assert "residual_excitation" not in with_excitation.env_kwargs and with_excitation.env_kwargs["observe_phases"]
         assert with_excitation.hyperparams["replay_buffer_kwargs"] == credit.hyperparams["replay_buffer_kwargs"]
+        # the excitation alone (the moves best_scripted's), at the paper's gamma and at gamma = 0 (only gamma changed)
+        excitation_only = by_label[f"{algo}_residual_exc_credit_20k"]
+        assert excitation_only.env_kwargs == {**with_excitation.env_kwargs, "residual_offset_m": 0.0}
+        assert excitation_only.hyperparams == with_excitation.hyperparams
+        myopic = by_label[f"{algo}_residual_exc_credit_g0_20k"]
+        assert myopic.env_kwargs == excitation_only.env_kwargs
+        assert myopic.hyperparams == {**excitation_only.hyperparams, "gamma": 0.0}
     # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
     constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
     # today's hmcd.yml (eq. 29's ramp over 12% of the run, eq. 23's clamp) on today's scenario (the hold)
@@ -502,6 +509,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         "hmcd_residual_5mm_noexc_20k",
         "hmcd_residual_5mm_noexc_credit_20k",
         "hmcd_residual_5mm_credit_20k",
+        "hmcd_residual_exc_credit_20k",
+        "hmcd_residual_exc_credit_g0_20k",
         "hmcd_residual_5mm_zero_20k",
         "hmcd_residual_5mm_burnin_20k",
     ]
@@ -522,7 +531,17 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         *(
             f"{algo}_residual{size}_20k"
             for algo in ("hmcd", "masac", "sal", "maddpg")
-            for size in ("", "_5mm", "_5mm_noexc", "_5mm_noexc_credit", "_5mm_credit", "_5mm_zero", "_5mm_burnin")
+            for size in (
+                "",
+                "_5mm",
+                "_5mm_noexc",
+                "_5mm_noexc_credit",
+                "_5mm_credit",
+                "_5mm_zero",
+                "_5mm_burnin",
+                "_exc_credit",
+                "_exc_credit_g0",
+            )
         ),
         *today,
     }
