@@ -45,6 +45,8 @@ experiment                 paper         configurations
                                          reward and its phases toward the users observed
                                          (``residual_credit_blocked``: with ``direct_blockage_db=10``;
                                          ``residual_credit_excitation``: with the excitation residual)
+``update_rate``            -             HMCD and MASAC at one gradient step a slot and at one every second
+                                         slot (``train_freq`` 1 and 2), held-out seeds; the references
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
 =========================  ============  ===================================================================
 """
@@ -71,6 +73,7 @@ from experiments.variants import (
     RESIDUAL_CREDIT_EXCITATION,
     RESIDUAL_MOVES,
     SEPARATION_PENALTY,
+    UPDATE_RATE,
     Variant,
 )
 from experiments.zoo_config import paper_timesteps
@@ -349,6 +352,7 @@ _EXPERIMENTS = (
         timesteps=20000,
         env_kwargs=BLOCKED,
     ),
+    Experiment("update_rate", "performance", algos=tuple(UPDATE_RATE), variants=UPDATE_RATE, timesteps=20000),
     Experiment(
         "trajectory",
         "Fig. 6",

@@ -269,3 +269,10 @@ RESIDUAL_MOVES = _residual_learners("_noexc")
 RESIDUAL_CREDIT = _residual_learners("_noexc_credit")
 #: The same learners with the excitation residual as well (the credit pair in the whole residual frame).
 RESIDUAL_CREDIT_EXCITATION = _residual_learners("_credit")
+#: HMCD and MASAC with their zoo configurations at one gradient step a slot and at one every second slot
+#: (``train_freq`` spelled out on both sides, so that the set does not follow the shipped value), on the default
+#: scenario, against the references: the held-out check of the update rate (docs/performance.md).
+UPDATE_RATE: dict[str, Variant] = {
+    **{f"{algo}_tf{every}": (algo, {}, {"train_freq": every}) for algo in ("hmcd", "masac") for every in (1, 2)},
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}

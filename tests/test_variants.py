@@ -157,3 +157,26 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     assert {s.label for s in learners if s.env_kwargs["separation_constraint"] == "hold"} == held
     assert {s.env_kwargs["separation_constraint"] for s in specs} == {"penalty", "hold"}
     assert set(constraints.values()) == {"penalty", "geofence"}
+
+
+def test_the_update_rate_check_changes_train_freq_alone() -> None:
+    """update_rate: each learner's two configurations differ in train_freq (1 and 2) and nothing else, on the
+    default scenario, with the four references beside them."""
+    specs = {s.label: s for s in EXPERIMENTS["update_rate"].specs([100], 20000, eval_episodes=2)}
+    assert set(specs) == {
+        "hmcd_tf1",
+        "hmcd_tf2",
+        "masac_tf1",
+        "masac_tf2",
+        "hover",
+        "toward_ris",
+        "best_scripted",
+        "random",
+    }
+    for algo in ("hmcd", "masac"):
+        every_slot, every_second = specs[f"{algo}_tf1"], specs[f"{algo}_tf2"]
+        assert every_slot.algo == every_second.algo == algo
+        assert every_slot.env_kwargs == every_second.env_kwargs
+        assert every_slot.hyperparams["train_freq"] == 1
+        assert every_second.hyperparams == {**every_slot.hyperparams, "train_freq": 2}
+    assert EXPERIMENTS["update_rate"].timesteps == 20000
