@@ -1,5 +1,6 @@
 """The configurations the experiments cross with their seeds: scenario overrides shared by the experiments, the
-ablation's variants and the learning study's (:data:`LEARNING_AB`), and the held-out sets drawn from it.
+ablation's variants and the learning study's (:data:`~experiments.variants.LEARNING_AB`), and the held-out sets
+drawn from it.
 
 A :data:`Variant` is ``(algorithm, scenario overrides, hyperparameter overrides)``; its label (the key) names
 its result folder. :mod:`experiments.sweep_specs` declares the experiments that run them.
