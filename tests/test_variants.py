@@ -4,7 +4,21 @@ it says it changes against the variant it is compared with, and nothing else.
 
 from __future__ import annotations
 
+from typing import Any
+
 from experiments.sweep_specs import EXPERIMENTS
+from experiments.trial import TrialSpec
+
+
+def assert_changes_only(
+    base: TrialSpec,
+    variant: TrialSpec,
+    env_kwargs: dict[str, Any] | None = None,
+    hyperparams: dict[str, Any] | None = None,
+) -> None:
+    """``variant`` is ``base`` with the given scenario and hyperparameter fields set, and nothing else changed."""
+    assert variant.env_kwargs == {**base.env_kwargs, **(env_kwargs or {})}, variant.label
+    assert variant.hyperparams == {**base.hyperparams, **(hyperparams or {})}, variant.label
 
 
 def test_the_learning_study_spells_out_what_it_compares() -> None:
@@ -34,11 +48,8 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
         assert with_excitation.hyperparams["replay_buffer_kwargs"] == credit.hyperparams["replay_buffer_kwargs"]
         # the excitation alone (the moves best_scripted's), at the paper's gamma and at gamma = 0 (only gamma changed)
         excitation_only = by_label[f"{algo}_residual_exc_credit_20k"]
-        assert excitation_only.env_kwargs == {**with_excitation.env_kwargs, "residual_offset_m": 0.0}
-        assert excitation_only.hyperparams == with_excitation.hyperparams
-        myopic = by_label[f"{algo}_residual_exc_credit_g0_20k"]
-        assert myopic.env_kwargs == excitation_only.env_kwargs
-        assert myopic.hyperparams == {**excitation_only.hyperparams, "gamma": 0.0}
+        assert_changes_only(with_excitation, excitation_only, env_kwargs={"residual_offset_m": 0.0})
+        assert_changes_only(excitation_only, by_label[f"{algo}_residual_exc_credit_g0_20k"], hyperparams={"gamma": 0.0})
     # the study ran with eq. 21's penalty at the box's faces, spelled out since the default became the geofence
     constraints = {s.label: s.env_kwargs["area_constraint"] for s in specs}
     # today's hmcd.yml (eq. 29's ramp over 12% of the run, eq. 23's clamp) on today's scenario (the hold)
@@ -103,15 +114,12 @@ def test_the_learning_study_spells_out_what_it_compares() -> None:
     # the residual start A/B: only the actors' mean layer's initialisation changed
     for algo in ("hmcd", "masac", "sal", "maddpg"):
         drawn, zeroed = by_label[f"{algo}_residual_5mm_20k"], by_label[f"{algo}_residual_5mm_zero_20k"]
-        assert zeroed.env_kwargs == drawn.env_kwargs
         policy_kwargs = {**drawn.hyperparams["policy_kwargs"], "zero_action_init": True}
-        assert zeroed.hyperparams == {**drawn.hyperparams, "policy_kwargs": policy_kwargs}
+        assert_changes_only(drawn, zeroed, hyperparams={"policy_kwargs": policy_kwargs})
         moves_only = by_label[f"{algo}_residual_5mm_noexc_20k"]
-        assert moves_only.env_kwargs == {**drawn.env_kwargs, "residual_excitation": 0.0}
-        assert moves_only.hyperparams == drawn.hyperparams
+        assert_changes_only(drawn, moves_only, env_kwargs={"residual_excitation": 0.0})
         burnin = by_label[f"{algo}_residual_5mm_burnin_20k"]
-        assert burnin.env_kwargs == zeroed.env_kwargs
-        assert burnin.hyperparams == {**zeroed.hyperparams, "actor_learning_starts": 5000}
+        assert_changes_only(zeroed, burnin, hyperparams={"actor_learning_starts": 5000})
     # the precision A/B: the same learner and scenario, only update_precision changed
     for full, low in (("hmcd_20k", "hmcd_bf16_20k"), ("masac_20k", "masac_bf16_20k")):
         assert by_label[low].env_kwargs == by_label[full].env_kwargs
