@@ -236,15 +236,28 @@ _LEARNING_AB: dict[str, Variant] = {
     "toward_ris": ("toward_ris", {**PENALTY, **SEPARATION_PENALTY}, {}),
     "random": ("random", {**PENALTY, **SEPARATION_PENALTY}, {}),
 }
+#: HMCD's and MASAC's variants update after every slot (Algorithm 2's rate, ``train_freq=1``), spelled out: the
+#: study compares its variants at one rate, whatever rate the zoo files ship.
+_EVERY_SLOT = {"train_freq": 1}
+
+
+def _study_params(algo: str, params: dict[str, Any]) -> dict[str, Any]:
+    """A learning-study variant's hyperparameter overrides with what the study holds fixed spelled out."""
+    if algo == "hmcd":
+        return {**_EVERY_SLOT, **_HMCD_BEFORE_THE_STUDY, **params}
+    if algo == "masac":
+        return {**_EVERY_SLOT, **params}
+    return params
+
+
 LEARNING_AB: dict[str, Variant] = {
-    label: (algo, scenario, {**_HMCD_BEFORE_THE_STUDY, **params} if algo == "hmcd" else params)
-    for label, (algo, scenario, params) in _LEARNING_AB.items()
+    label: (algo, scenario, _study_params(algo, params)) for label, (algo, scenario, params) in _LEARNING_AB.items()
 }
 #: The learning study's best variant on the held-out seeds (docs/learning.md): each UAV's own share of the
 #: rate (the env's difference_rewards, read by the buffer) with its phases observed, against HMCD as shipped
-#: (the ablation's configuration) and the references.
+#: (both at one update a slot) and the references.
 CREDIT: dict[str, Variant] = {
-    "hmcd": ABLATION["hmcd"],
+    "hmcd": ("hmcd", {}, _EVERY_SLOT),  # HMCD as shipped, at the credit variant's update rate
     "hmcd_phases_difference_20k": LEARNING_AB["hmcd_phases_difference_20k"],
     **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
 }

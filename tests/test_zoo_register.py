@@ -72,7 +72,8 @@ def test_samplers_give_constructor_keywords(name: str) -> None:
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yml")), ids=lambda p: p.name)
 def test_configs_build_their_algorithm(path: Path) -> None:
     """Every config is keyed by the env ids (the defaults, and the paper as written) and its values construct
-    the algorithm of its name; the paper's section differs only in the critics and HMCD's two deviations."""
+    the algorithm of its name; the paper's section differs only in the critics, HMCD's two deviations and HMCD's
+    and MASAC's update rate (Algorithm 2's update after every slot where they ship one every second slot)."""
     config = yaml.safe_load(path.read_text())
     assert list(config) == [star_ris_uvaa.ENV_ID, star_ris_uvaa.PAPER_ENV_ID]
     paper = {
@@ -85,6 +86,9 @@ def test_configs_build_their_algorithm(path: Path) -> None:
     )
     if path.stem == "hmcd":
         expected |= {"velocity_transition_fraction": 1.0, "clip_target_q": False}
+    if path.stem in ("hmcd", "masac"):
+        assert config[star_ris_uvaa.ENV_ID]["train_freq"] == 2
+        expected |= {"train_freq": 1}
     assert paper == expected
     hyperparams = dict(config[star_ris_uvaa.ENV_ID])
     callbacks = hyperparams.pop("callback")

@@ -19,8 +19,9 @@ StarRisUvaa-v0: &defaults
   ent_coef: 0.01               # paper: temperature parameter alpha = 0.01 (fixed, eq. 22)
   buffer_size: 300000          # choice: holds every transition of the 3000-episode run
   learning_starts: 1000        # choice: 10 episodes of random actions before the first update
-  train_freq: 1                # paper Algorithm 2: updates after every slot
-  gradient_steps: 1            # paper Algorithm 2: N_U update(s) per slot; N_U is not given, 1 here
+  train_freq: 2                # choice: one update every second slot, half a slot's cost (Algorithm 2 updates
+                               # every slot; learning level with it on held-out seeds, docs/performance.md)
+  gradient_steps: 1            # paper Algorithm 2: N_U gradient step(s) per update; N_U is not given, 1 here
   policy_kwargs: "dict(net_arch=[64, 64])"  # choice: hidden sizes not in the paper (docs/learning.md)
   velocity_transition_fraction: 0.12  # choice: eq. 29's zeta reaches 1 after 12% of the run, not all of it
                                # (docs/learning.md, "Bounded targets" and eq. 29)
@@ -35,6 +36,7 @@ StarRisUvaa-v0: &defaults
 # learner's text values over the defaults above (docs/modelling.md, "The paper as written").
 StarRisUvaaPaper-v0:
   <<: *defaults                # the section above, with the paper's values below
+  train_freq: 1                # paper Algorithm 2: updates after every slot
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=1)"  # paper: one critic per agent (eqs. 23-24)
   velocity_transition_fraction: 1.0  # paper: eq. 29's zeta = n / N_E ramps over the whole run
   clip_target_q: false         # paper: eq. 23's targets as written, unclamped
