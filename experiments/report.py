@@ -37,6 +37,7 @@ from experiments import claims, result_files, stats, verdicts
 from experiments.algorithms import UNTRAINED
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
+from experiments.presets import preset_hyperparams
 from experiments.report_scale import scale_section
 from experiments.report_swarms import approach, trajectories
 from experiments.sweep_specs import BARS, CONVERGENCE, EXPERIMENTS
@@ -187,10 +188,11 @@ def _param_flags(name: str, config: claims.Config) -> str:
     experiment's command resolves today, e.g. files made before a zoo config changed."""
     experiment = EXPERIMENTS[name]
     first = config.results[0]
-    spec = dict(first["spec"])
-    if config.label in experiment.variants:
-        spec["hyperparams"] = experiment.variants[config.label][2]
-    wanted = resolved_hyperparams(TrialSpec(**{**spec, "env_kwargs": {}}))
+    token = config.label if experiment.variants else config.algo
+    values = [config.value] if config.value is not None else []
+    (declared,) = (row[3] for row in experiment.configurations(values, [token], {}) if row[0] == config.label)
+    overrides = {**preset_hyperparams(experiment.preset, config.algo), **declared}
+    wanted = resolved_hyperparams(TrialSpec(**{**first["spec"], "env_kwargs": {}, "hyperparams": overrides}))
     recorded = recorded_hyperparams(first)
     return " ".join(
         shlex.quote(f"{key}={claims.scenario_value(value)}")
@@ -233,6 +235,32 @@ def commands(name: str, configs: Sequence[claims.Config]) -> list[str]:
         line += f" --eval-seed-start {start}" if start != EVAL_SEED_BASE else ""
         lines.append(line + (f" --env {env}" if env else "") + (f" --param {params}" if params else ""))
     return lines
+
+
+def made_under_other_defaults(name: str, configs: Sequence[claims.Config]) -> list[str]:
+    """The configurations whose files were made under other defaults than the experiment resolves today, each
+    as ``label (`the --env / --param values its command needs`)``."""
+    made = []
+    for config in configs:
+        env = _env_flags(name, config)
+        params = _param_flags(name, config) if config.algo not in UNTRAINED else ""
+        flags = " ".join([*([f"--env {env}"] if env else []), *([f"--param {params}"] if params else [])])
+        if flags:
+            made.append(f"{config.label} (`{flags}`)")
+    return made
+
+
+def _other_defaults_note(name: str, configs: Sequence[claims.Config]) -> list[str]:
+    made = made_under_other_defaults(name, configs)
+    if not made:
+        return []
+    return [
+        "",
+        f"**Made under other defaults** ({len(made)} of {len(configs)} configurations): {'; '.join(made)}. Each "
+        "was made with these values where the experiment's command resolves others today (a default changed "
+        "since), so it is not the configuration the experiment declares now; the same command with `--replace` "
+        "retrains it.",
+    ]
 
 
 def _cell(value: Mapping[str, float], key: str = "mean") -> str:
@@ -353,6 +381,7 @@ def experiment_section(
             f"{EVALUATION_SET_TITLES[set_name]} ({len(items)} trials):",
             "",
             *experiment_table(shown_configs),
+            *_other_defaults_note(name, shown_configs),
             "",
             "The commands that made these files (rerunning one skips its finished trials):",
             "",
@@ -381,6 +410,14 @@ def build_report(results_root: Path, docs: Path) -> dict[str, Any]:
     except ValueError:
         shown = results_root
     lines = [*_preamble(shown, sum(len(v) for v in results.values())), *claims_table(rows)]
+    stale = {name: len(made_under_other_defaults(name, configs)) for name, configs in configs_of.items()}
+    if any(stale.values()):
+        counts = ", ".join(f"{name} {count}" for name, count in stale.items() if count)
+        lines += [
+            "",
+            f"The claims read {sum(stale.values())} configurations made under other defaults than their experiments "
+            f"declare today ({counts}); each section below names them.",
+        ]
     for name, experiment in REPORTED.items():
         lines += ["", f"## {name} ({experiment.figure})", ""]
         if name not in results:

@@ -40,7 +40,7 @@ from experiments.sweep_ray import trial_name as _trial_name
 from experiments.sweep_results import other_trials_error, result_path, scan_trials, write_summary
 from experiments.sweep_storage import check_owner
 from experiments.sweep_trainable import trainable
-from experiments.trial import TrialSpec, run_trial
+from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario, run_trial
 
 #: Named here too: the Tune experiments that earlier sweeps stored pickled their callback, trainable and trial
 #: namers as this module's.
@@ -57,9 +57,13 @@ __all__ = [
 
 
 def fingerprint(specs: Sequence[TrialSpec]) -> str:
-    """A short hash of the trial list: the same command finds its own Tune experiment again."""
-    text = json.dumps([asdict(spec) for spec in specs], sort_keys=True, default=str)
-    return hashlib.sha1(text.encode()).hexdigest()[:8]
+    """A short hash of the trial list, each trial with the scenario and learner configuration it resolves to:
+    the same command finds its own Tune experiment again, and after a default changed (of the scenario or of
+    a zoo config) starts a new one instead of restoring the trials of the old."""
+    trials = [
+        {**asdict(spec), "resolved": [resolved_scenario(spec.env_kwargs), resolved_hyperparams(spec)]} for spec in specs
+    ]
+    return hashlib.sha1(json.dumps(trials, sort_keys=True, default=str).encode()).hexdigest()[:8]
 
 
 def run_sweep(

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.ray_reaper import start_reaper
+from experiments.result_files import ResultFileError, warn
 from experiments.sweep_progress import copy_result, progress_callback, spec_from_json
 from experiments.sweep_storage import recover_results, sign_owner
 from experiments.sweep_trainable import trainable
@@ -204,7 +205,10 @@ def _fit(
     for index in range(len(grid)):
         outcome = grid[index]
         if outcome.checkpoint is not None:
-            copy_result(outcome.checkpoint, results, experiment)
+            try:
+                copy_result(outcome.checkpoint, results, experiment)
+            except ResultFileError as error:  # a restored trial's file of an older format: the tree keeps its own
+                warn(error.problems, "not copied")
         if outcome.error is not None and outcome.config:
             failed.append(spec_from_json(outcome.config["spec"]).run_name)
     recover_results(path, results, experiment, specs)

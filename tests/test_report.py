@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from result_fixtures import write_experiment
+from result_fixtures import edit, write_experiment
 
 from experiments import claims, report, stats, verdicts
 from experiments.commands import figure as figure_command
@@ -332,6 +332,32 @@ def test_the_commands_spell_out_a_zoo_value_that_has_changed_since_the_files(tmp
         "python -m experiments sweep convergence --algos masac --seeds 0 1 2 --timesteps 1000 --eval-every 100 "
         "--eval-episodes 4",
     ]
+
+
+def test_files_made_under_other_defaults_are_named_in_their_section_and_above_the_claims(tmp_path: Path) -> None:
+    """A configuration whose files record another zoo value (HMCD trained at one update a slot, before
+    hmcd.yml set ``train_freq: 2``) or another scenario default is named, with the values its command needs,
+    under its table and counted above the claims; today's files are not, nor those of the paper preset, whose
+    ``train_freq: 1`` is its own."""
+    write_experiment(tmp_path, "convergence", convergence, seeds=(100, 101, 102, 103, 104), algos=["hmcd", "random"])
+    write_experiment(tmp_path, "convergence_paper", convergence, seeds=(100, 101, 102, 103, 104), algos=["hmcd"])
+    docs = tmp_path / "docs"
+    report.build_report(tmp_path, docs)
+    assert "Made under other defaults" not in (docs / "results.md").read_text()
+    for path in sorted((tmp_path / "convergence" / "hmcd").glob("seed_*/result.json")):
+        edit(path, lambda result: result["hyperparams"].update(train_freq=1))
+    for path in sorted((tmp_path / "convergence" / "random").glob("seed_*/result.json")):
+        edit(path, lambda result: result["scenario"].update(separation_constraint="penalty"))
+    report.build_report(tmp_path, docs)
+    text = (docs / "results.md").read_text()
+    assert (
+        "**Made under other defaults** (2 of 2 configurations): hmcd (`--param train_freq=1`); random "
+        "(`--env separation_constraint=penalty`)." in text
+    )
+    assert (
+        "The claims read 2 configurations made under other defaults than their experiments declare today "
+        "(convergence 2)" in text
+    )
 
 
 def test_the_approach_table_tells_a_held_place_from_a_zig_zag(tmp_path: Path) -> None:

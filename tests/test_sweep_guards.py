@@ -1,5 +1,6 @@
 """What the sweep refuses before Ray starts (bad ``--param``, unwritable folders, Tune storage it did not
-write), and its exit status. No trial trains here: each refusal comes in about a second, before ``ray.init``."""
+write), its exit status, and which Tune experiment it restores. No trial trains here: each refusal comes in about
+a second, before ``ray.init``."""
 
 from __future__ import annotations
 
@@ -125,3 +126,45 @@ def test_a_signed_tune_experiment_is_accepted_and_a_changed_one_refused(tmp_path
     (folder / "tuner.pkl").write_bytes(pickle.dumps({"tuner": "state"}))
     with pytest.raises(SystemExit, match="was not signed with your key"):
         sweep_storage.check_owner(str(folder))
+
+
+def test_a_changed_default_names_a_new_tune_experiment(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The Tune experiment of a command is named after its trials as they resolve: the same command finds its
+    own again, but once a zoo default (here HMCD's ``train_freq``) or a scenario default has changed it starts a
+    new one instead of restoring trials that are no longer the command's."""
+    specs = EXPERIMENTS["convergence"].specs([0, 1], 100, algos=["hmcd"], env_kwargs=QUICK_SCENARIO)
+    before = sweep.fingerprint(specs)
+    assert sweep.fingerprint(list(specs)) == before
+    resolve_learner, resolve_scenario = sweep.resolved_hyperparams, sweep.resolved_scenario
+    monkeypatch.setattr(sweep, "resolved_hyperparams", lambda spec: {**resolve_learner(spec), "train_freq": 1})
+    assert sweep.fingerprint(specs) != before
+    monkeypatch.setattr(sweep, "resolved_hyperparams", resolve_learner)
+    monkeypatch.setattr(sweep, "resolved_scenario", lambda env: {**resolve_scenario(env), "separation_constraint": "x"})
+    assert sweep.fingerprint(specs) != before
+
+
+def test_a_restored_trial_with_a_result_of_an_older_format_is_warned_about_not_copied(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A Tune experiment restored after the result format changed hands back trials whose checkpoints hold
+    files of the older format; the sweep leaves the results tree as it is and says so instead of failing
+    after the training."""
+    from types import SimpleNamespace
+
+    from ray import tune
+    from result_fixtures import edit, write_experiment
+
+    from experiments import sweep_ray
+
+    def truth(algo: str, value: float | None) -> dict[str, float]:
+        return {"episode_reward": 300.0, "rate_mbps": 4.0, "energy_kj": 120.0}
+
+    (made,) = write_experiment(tmp_path / "old", "convergence", truth, seeds=(0,), algos=["hmcd"])
+    edit(made, lambda result: result["scenario"].pop("residual_base"))  # a field the format gained since
+    outcome = SimpleNamespace(checkpoint=tune.Checkpoint.from_directory(str(made.parent)), error=None, config={})
+    tuner = SimpleNamespace(fit=lambda: [outcome])
+    results = tmp_path / "results"
+    assert sweep_ray._fit(tuner, None, results, "convergence", [], str(tmp_path / "tune" / "none")) == []
+    assert not results.exists()
+    warning = capsys.readouterr().err
+    assert f"{made}: scenario has no residual_base" in warning and warning.rstrip().endswith("; not copied")
