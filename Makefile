@@ -29,7 +29,7 @@ install: $(VENV)/.installed
 
 install-dev: $(STAMP)
 
-# The main job: train HMCD through rl_zoo3 (about 10 min on 2 CPU cores), compare with RandomAgent, plot.
+# The main job: train HMCD through rl_zoo3 (about 5 min on 2 CPU cores), compare with the references, plot.
 train: $(VENV)/.installed
 	$(PY) -m experiments train
 
