@@ -21,8 +21,9 @@ from sb3_hmcd import HMCD
 from sb3_hmcd import train as zoo_train
 from star_ris_uvaa.presets import PAPER_SCENARIO
 
-#: The paper's learner values (Sec. VI-A and eqs. 23-24, 29) that the defaults change.
+#: The paper's learner values (Sec. VI-A, Algorithm 2 and eqs. 23-24, 29) that the defaults change.
 PAPER_HMCD = {
+    "train_freq": 1,
     "policy_kwargs": "dict(net_arch=[64, 64], n_critics=1)",
     "velocity_transition_fraction": 1.0,
     "clip_target_q": False,
@@ -61,7 +62,8 @@ def test_every_zoo_config_has_a_paper_section_that_changes_only_the_learners_tex
         sections = yaml.safe_load((zoo_train.CONFIG_DIR / f"{algo}.yml").read_text())
         assert set(sections) == {star_ris_uvaa.ENV_ID, star_ris_uvaa.PAPER_ENV_ID}
     assert preset_hyperparams("paper", "hmcd") == PAPER_HMCD
-    assert preset_hyperparams("paper", "masac") == {"policy_kwargs": PAPER_HMCD["policy_kwargs"]}
+    assert preset_hyperparams("paper", "masac") == {"train_freq": 1, "policy_kwargs": PAPER_HMCD["policy_kwargs"]}
+    assert preset_hyperparams("paper", "sal") == {"policy_kwargs": PAPER_HMCD["policy_kwargs"]}  # every slot already
     assert preset_hyperparams("paper", "maddpg") == {}  # one deterministic critic per agent already
     assert preset_hyperparams("default", "hmcd") == preset_hyperparams("paper", "toward_ris") == {}
     with pytest.raises(ValueError, match="unknown preset"):

@@ -35,7 +35,7 @@ QUOTED = [
     ("MADDPG (114.3)", lambda: _held_out_mean("convergence_paper", "maddpg")),
     ("SAL at 214.3", lambda: _held_out_mean("convergence_paper", "sal")),
     # the exact array model
-    ("below `toward_ris`: 259.5", lambda: _held_out_mean("convergence_exact", "hmcd")),
+    ("below `toward_ris`: 270.7", lambda: _held_out_mean("convergence_exact", "hmcd")),
     ("against 307.8", lambda: _held_out_mean("convergence_exact", "toward_ris")),
     # the references' 20 held-out episodes
     ("it earns 1140.1", lambda: _reference_mean("default", "best_scripted")),
