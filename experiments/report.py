@@ -37,7 +37,6 @@ from experiments import claims, result_files, stats, verdicts
 from experiments.algorithms import UNTRAINED
 from experiments.evaluation import EVAL_SEED_BASE
 from experiments.plotting import moving_average, plot_convergence, plot_profiles, plot_sweep
-from experiments.presets import preset_hyperparams
 from experiments.report_scale import scale_section
 from experiments.report_swarms import approach, trajectories
 from experiments.sweep_specs import BARS, CONVERGENCE, EXPERIMENTS
@@ -188,10 +187,7 @@ def _param_flags(name: str, config: claims.Config) -> str:
     experiment's command resolves today, e.g. files made before a zoo config changed."""
     experiment = EXPERIMENTS[name]
     first = config.results[0]
-    token = config.label if experiment.variants else config.algo
-    values = [config.value] if config.value is not None else []
-    (declared,) = (row[3] for row in experiment.configurations(values, [token], {}) if row[0] == config.label)
-    overrides = {**preset_hyperparams(experiment.preset, config.algo), **declared}
+    overrides = experiment.declared_hyperparams(config.label, config.algo, config.value)
     wanted = resolved_hyperparams(TrialSpec(**{**first["spec"], "env_kwargs": {}, "hyperparams": overrides}))
     recorded = recorded_hyperparams(first)
     return " ".join(

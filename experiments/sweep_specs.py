@@ -194,6 +194,14 @@ class Experiment:
                 rows.append((f"{algo}_{self.symbol}={value:g}", algo, scenario, params, float(value)))
         return rows
 
+    def declared_hyperparams(self, label: str, algo: str, value: float | None = None) -> dict[str, Any]:
+        """The hyperparameter overrides the experiment itself gives configuration ``label`` (of ``algo``, at the
+        swept ``value``): the preset's, then the configuration's own; a command's ``--param`` goes between."""
+        token = label if self.variants else algo
+        rows = self.configurations([value] if value is not None else [], [token], {})
+        (extra,) = (row[3] for row in rows if row[0] == label)
+        return {**preset_hyperparams(self.preset, algo), **extra}
+
     def specs(
         self,
         seeds: Sequence[int],
