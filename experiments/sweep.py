@@ -38,6 +38,7 @@ from experiments.sweep_ray import experiment_path, init_ray, resolved_storage, r
 from experiments.sweep_ray import trial_dirname as _trial_dirname
 from experiments.sweep_ray import trial_name as _trial_name
 from experiments.sweep_results import other_trials_error, result_path, scan_trials, write_summary
+from experiments.sweep_reuse import reuse_trials
 from experiments.sweep_storage import check_owner
 from experiments.sweep_trainable import trainable
 from experiments.trial import TrialSpec, resolved_hyperparams, resolved_scenario, run_trial
@@ -80,6 +81,7 @@ def run_sweep(
     settings: Mapping[str, Any] | None = None,
     on_tuner: Callable[[Any], None] | None = None,
     replace: bool = False,
+    reuse: bool = True,
     trust_storage: bool = False,
     threads: int = 1,
     save_models: bool = False,
@@ -103,6 +105,8 @@ def run_sweep(
     :param settings: the command's settings, written to the summary.
     :param replace: retrain and replace result files of other trials found at the specs' paths (otherwise
         they stop the sweep before it starts, with their paths).
+    :param reuse: copy the file of a trial that another experiment's folder holds under another label instead
+        of training it again (:func:`experiments.sweep_reuse.reuse_trials`).
     :param trust_storage: restore a Tune experiment without checking that this user wrote it
         (:func:`experiments.sweep_storage.check_owner`).
     :param threads: torch threads of each in-process trial (Ray's trials run on one).
@@ -127,6 +131,8 @@ def run_sweep(
     todo, others = scan_trials(results, experiment, specs)
     if others and not replace:
         raise other_trials_error(others)
+    if reuse:
+        todo = reuse_trials(results, experiment, todo)
     if storage is None:
         run_in_process(todo, results, experiment, threads=threads, save_models=save_models)
         return write_summary(results, experiment, specs, None, settings, [], start)

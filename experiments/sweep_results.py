@@ -25,7 +25,7 @@ from experiments.trial import TrialSpec, same_trial
 #: two commands that differ only in these (say, rerun on another machine) are one command in the summary.
 EXECUTION_OPTIONS = frozenset({"--workers", "--address", "--storage", "--results", "--max-failures", "--wandb-project"})
 #: The same for the flags without a value.
-EXECUTION_FLAGS = frozenset({"--replace"})
+EXECUTION_FLAGS = frozenset({"--replace", "--no-reuse"})
 #: Options whose value is a path on the machine the command ran on (:func:`portable_argv`).
 PATH_OPTIONS = frozenset({"--storage", "--results"})
 ROOT = Path(__file__).resolve().parent.parent
@@ -121,6 +121,13 @@ def _is_result_of(result: Mapping[str, Any] | None, spec: TrialSpec) -> bool:
     return result is not None and same_trial(result, spec)
 
 
+def _reused(result: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``{"reused_from": ...}`` for a result file copied from another experiment's folder
+    (:mod:`experiments.sweep_reuse`), else ``{}``."""
+    origin = None if result is None else result.get("reused_from")
+    return {} if origin is None else {"reused_from": origin}
+
+
 def command_key(settings: Mapping[str, Any]) -> str:
     """``settings`` (a summary's command) with the :data:`EXECUTION_OPTIONS` and their values and the
     :data:`EXECUTION_FLAGS` left out of its ``argv``: what decides the trials a command runs. Settings without
@@ -186,6 +193,7 @@ def sweep_summary(
                 "seed": spec.seed,
                 "result": str(found[id(spec)].relative_to(folder)),
                 "status": "finished" if _is_result_of(valid.get(found[id(spec)]), spec) else "missing",
+                **_reused(valid.get(found[id(spec)])),
             }
             for spec in specs
         ],

@@ -58,6 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--name", help="results folder (default: the experiment)")
     parser.add_argument("--replace", action="store_true", help="retrain and replace result files of other trials")
     parser.add_argument(
+        "--no-reuse",
+        dest="reuse",
+        action="store_false",
+        help="train a trial that another experiment's folder holds under another label instead of copying its file",
+    )
+    parser.add_argument(
         "--trust-storage",
         action="store_true",
         help="restore a Tune experiment of --storage without checking that you wrote it (docs/reliability.md)",
@@ -119,6 +125,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         wandb_project=args.wandb_project,
         settings=settings,
         replace=args.replace,
+        reuse=args.reuse,
         trust_storage=args.trust_storage,
     )
     unfinished = [t["run_name"] for t in summary["trials"] if t["status"] != "finished"]
