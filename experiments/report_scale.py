@@ -29,6 +29,7 @@ SCALED_EXPERIMENTS = {
     "residual_credit": "default",
     "residual_credit_blocked": "blocked",
     "residual_credit_excitation": "default",
+    "residual_excitation": "default",
     "update_rate": "default",
 }
 #: The swept experiments whose every value is a scenario of its own: experiment -> (the swept quantity's symbol,

@@ -45,6 +45,9 @@ experiment                 paper         configurations
                                          reward and its phases toward the users observed
                                          (``residual_credit_blocked``: with ``direct_blockage_db=10``;
                                          ``residual_credit_excitation``: with the excitation residual)
+``residual_excitation``    -             the four learners on the excitation alone (``best_scripted``'s moves
+                                         flown as they are) with the credit pair and gamma = 0, held-out
+                                         seeds; the references
 ``update_rate``            -             HMCD and MASAC at one gradient step a slot and at one every second
                                          slot (``train_freq`` 1 and 2), held-out seeds; the references
 ``trajectory``             Fig. 6        HMCD's recorded evaluation episode, drawn in 3D (not in the report)
@@ -71,6 +74,7 @@ from experiments.variants import (
     RESIDUAL,
     RESIDUAL_CREDIT,
     RESIDUAL_CREDIT_EXCITATION,
+    RESIDUAL_EXCITATION,
     RESIDUAL_MOVES,
     SEPARATION_PENALTY,
     UPDATE_RATE,
@@ -359,6 +363,13 @@ _EXPERIMENTS = (
         variants=RESIDUAL_CREDIT,
         timesteps=20000,
         env_kwargs=BLOCKED,
+    ),
+    Experiment(
+        "residual_excitation",
+        "learning study",
+        algos=tuple(RESIDUAL_EXCITATION),
+        variants=RESIDUAL_EXCITATION,
+        timesteps=20000,
     ),
     Experiment("update_rate", "performance", algos=tuple(UPDATE_RATE), variants=UPDATE_RATE, timesteps=20000),
     Experiment(

@@ -283,6 +283,16 @@ RESIDUAL_MOVES = _residual_learners("_noexc")
 RESIDUAL_CREDIT = _residual_learners("_noexc_credit")
 #: The same learners with the excitation residual as well (the credit pair in the whole residual frame).
 RESIDUAL_CREDIT_EXCITATION = _residual_learners("_credit")
+#: The four learners on the excitation alone (``residual_offset_m=0``: best_scripted's moves flown as they are)
+#: with the credit pair and gamma = 0, a contextual bandit whose critics learn each slot's expected reward (the
+#: causal oracle's objective), against the references: the held-out set of ``<algo>_residual_exc_credit_g0_20k``.
+RESIDUAL_EXCITATION: dict[str, Variant] = {
+    **{
+        f"{algo}_residual_exc_credit_g0_20k": LEARNING_AB[f"{algo}_residual_exc_credit_g0_20k"]
+        for algo in ("hmcd", "masac", "sal", "maddpg")
+    },
+    **{name: ABLATION[name] for name in ("hover", "toward_ris", "best_scripted", "random")},
+}
 #: HMCD and MASAC with their zoo configurations at one gradient step a slot and at one every second slot
 #: (``train_freq`` spelled out on both sides, so that the set does not follow the shipped value), on the default
 #: scenario, against the references: the held-out check of the update rate (docs/performance.md).

@@ -188,3 +188,16 @@ def test_the_update_rate_check_changes_train_freq_alone() -> None:
         assert every_slot.hyperparams["train_freq"] == 1
         assert every_second.hyperparams == {**every_slot.hyperparams, "train_freq": 2}
     assert EXPERIMENTS["update_rate"].timesteps == 20000
+
+
+def test_the_held_out_excitation_set_is_the_tuning_seeds_bandit() -> None:
+    """residual_excitation: each learner's configuration is learning_ab's ``<algo>_residual_exc_credit_g0_20k``,
+    the one the tuning seeds ran (moves best_scripted's, gamma 0), with the four references beside them."""
+    held_out = {s.label: s for s in EXPERIMENTS["residual_excitation"].specs([100], 20000, eval_episodes=2)}
+    tuning = {s.label: s for s in EXPERIMENTS["learning_ab"].specs([100], 20000, eval_episodes=2)}
+    learners = [f"{algo}_residual_exc_credit_g0_20k" for algo in ("hmcd", "masac", "sal", "maddpg")]
+    assert set(held_out) == {*learners, "hover", "toward_ris", "best_scripted", "random"}
+    for label in learners:
+        assert held_out[label] == tuning[label]
+        assert held_out[label].env_kwargs["residual_offset_m"] == 0.0 and held_out[label].hyperparams["gamma"] == 0.0
+    assert EXPERIMENTS["residual_excitation"].timesteps == 20000
