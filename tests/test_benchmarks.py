@@ -218,3 +218,30 @@ def test_ab_benchmark_compares_two_trees_in_fresh_processes(tmp_path: Path) -> N
     assert sum(line.startswith("repeat ") for line in lines) == 4
     assert any(line.startswith("old: slots/CPU-s median") for line in lines)
     assert "new / old slots per CPU-second: median" in completed.stdout
+
+
+def _run_cores(*flags: str) -> subprocess.CompletedProcess[str]:
+    command = [sys.executable, "-m", "benchmarks.bench_cores", *flags]
+    return subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=Path(run_all.__file__).parents[1])
+
+
+def test_cores_benchmark_rejects_bad_flags() -> None:
+    """bench_cores compares 1 process with 2 or more, needs positive counts and a zoo config, before any run."""
+    completed = _run_cores("--processes", "1")
+    assert completed.returncode == 2 and "--processes must be at least 2" in completed.stderr
+    assert "--algo: no zoo_configs/nope.yml" in _run_cores("--algo", "nope").stderr
+    assert "is not KEY=VALUE" in _run_cores("--params", "no_equals_sign").stderr
+
+
+def test_cores_benchmark_runs_one_alone_and_two_at_once() -> None:
+    """bench_cores end to end (tiny budget): a process alone and two at once per round, the ratio printed."""
+    completed = _run_cores(
+        "--algo", "masac", "--slots", "2", "--warmup", "0", "--repeats", "1",
+        "--params", "learning_starts=256", "buffer_size=1000",
+    )  # fmt: skip
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    lines = completed.stdout.splitlines()
+    rounds = [line.split(":")[0] for line in lines if line.startswith("repeat ")]
+    assert rounds == ["repeat 0, 1 alone", "repeat 0, 2 at once"]
+    ratio = next(line for line in lines if line.startswith("2 at once: median"))
+    assert "throughput ratio" in ratio and float(ratio.split("throughput ratio ")[1].split("x")[0]) > 0
