@@ -105,7 +105,7 @@ def run_sweep(
     :param settings: the command's settings, written to the summary.
     :param replace: retrain and replace result files of other trials found at the specs' paths (otherwise
         they stop the sweep before it starts, with their paths).
-    :param reuse: copy the file of a trial that another experiment's folder holds under another label instead
+    :param reuse: copy the file of a trial that another experiment's folder holds (under any label) instead
         of training it again (:func:`experiments.sweep_reuse.reuse_trials`).
     :param trust_storage: restore a Tune experiment without checking that this user wrote it
         (:func:`experiments.sweep_storage.check_owner`).

@@ -1,15 +1,16 @@
-"""Trials already trained under another label: a sweep copies their result files instead of training again.
+"""Trials another experiment already trained: a sweep copies their result files instead of training them again.
 
 Experiments declare the same trial under different labels: ``gamma``'s ``hmcd_gamma=0.9``, ``lr``'s
 ``hmcd_lr=0.0007`` and ``ablation``'s ``hmcd`` are each the convergence study's ``hmcd`` with a default spelled
 out. A trial is a function of what its result file records (its algorithm, seed, budget and evaluation, and
 the scenario and learner configuration it resolves to: :func:`experiments.trial.same_trial`), the premise on
-which a sweep already counts a matching file at its own path as done; every trial runs on one torch thread
-with every generator seeded, so the same trial gives the same file, bit for bit.
+which a sweep already counts a matching file at its own path as done: every trial runs on one torch thread
+with every generator seeded, so on one machine the same trial gives the same file, bit for bit (across
+machines, the same distribution: docs/statistics.md, "Reproducibility").
 
 So before it trains, :func:`reuse_trials` looks in the other experiments' folders of the results root
 (``<results>/<experiment>/<label>/seed_<s>/result.json``, the archive and other deeper folders left aside) for a
-file of each trial still to run under another label, and copies it to the trial's path with the trial's spec
+file of each trial still to run (under its label or another), and copies it to the trial's path with the trial's spec
 and label and a ``reused_from`` field naming the file first trained (``<experiment>/<label>/seed_<s>``, kept
 through copies of copies). Everything else (the series, ``commit``, ``train_seconds``) is the source's: the
 copy says which code trained it and how long that took. ``--no-reuse`` trains every trial instead.
@@ -67,7 +68,7 @@ def file_key(result: Mapping[str, Any]) -> str | None:
 
 
 def equivalent_files(results: Path, experiment: str, specs: Sequence[TrialSpec]) -> list[tuple[TrialSpec, Path]]:
-    """Each spec that has a result file of its trial under another label in another experiment's folder of
+    """Each spec that has a result file of its trial (under any label) in another experiment's folder of
     ``results``, with the first such file by path (files that do not parse are passed over).
 
     :param results: the results root.
@@ -100,20 +101,20 @@ def copy_result(source: Path, spec: TrialSpec, destination: Path, results: Path)
     :data:`REUSED_FROM` naming the file first trained (relative to ``results``); return the copy.
 
     :raises ResultFileError: for a source that does not read back (a damaged sidecar, say).
-    :raises ValueError: for a source that is not of ``spec``'s trial under another label.
+    :raises ValueError: for a source that is not of ``spec``'s trial (under any label).
     """
     result = read_result(source)
     origin = result.get(REUSED_FROM) or str(source.parent.relative_to(results))
     copied = {**result, "spec": json.loads(json.dumps(asdict(spec))), _LABEL: spec.label, REUSED_FROM: origin}
     if not same_trial(copied, spec):
-        raise ValueError(f"{source} is not a result of {spec.run_name} under another label")
+        raise ValueError(f"{source} is not a result of {spec.run_name}'s trial")
     destination.parent.mkdir(parents=True, exist_ok=True)
     write_result(destination, copied)
     return copied
 
 
 def reuse_trials(results: Path, experiment: str, todo: Sequence[TrialSpec]) -> list[TrialSpec]:
-    """Copy a file of each trial in ``todo`` that another experiment's folder holds under another label to the
+    """Copy a file of each trial in ``todo`` that another experiment's folder holds (under any label) to the
     trial's path (:func:`equivalent_files`, :func:`copy_result`), printing a line for each; return the trials
     still to train."""
     copied: set[int] = set()
@@ -125,5 +126,5 @@ def reuse_trials(results: Path, experiment: str, todo: Sequence[TrialSpec]) -> l
             print(f"{spec.run_name}: not reused from {source} ({error}); it trains")
             continue
         copied.add(id(spec))
-        print(f"{spec.run_name}: reused {source.parent.relative_to(results)} (the same trial under another label)")
+        print(f"{spec.run_name}: reused {source.parent.relative_to(results)} (the same trial, from another experiment)")
     return [spec for spec in todo if id(spec) not in copied]

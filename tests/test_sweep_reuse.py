@@ -1,4 +1,4 @@
-"""A sweep copies the file of a trial that another experiment holds under another label instead of training it
+"""A sweep copies the file of a trial that another experiment holds (here under another label) instead of training it
 again (:mod:`experiments.sweep_reuse`): ``lr``'s ``hmcd_lr=0.0007`` and ``gamma``'s ``hmcd_gamma=0.9`` are the
 convergence study's ``hmcd`` with a default spelled out. The copy must be what training the trial gives."""
 

@@ -61,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-reuse",
         dest="reuse",
         action="store_false",
-        help="train a trial that another experiment's folder holds under another label instead of copying its file",
+        help="train a trial that another experiment's folder holds instead of copying its file",
     )
     parser.add_argument(
         "--trust-storage",
