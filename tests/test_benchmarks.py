@@ -245,3 +245,10 @@ def test_cores_benchmark_runs_one_alone_and_two_at_once() -> None:
     assert rounds == ["repeat 0, 1 alone", "repeat 0, 2 at once"]
     ratio = next(line for line in lines if line.startswith("2 at once: median"))
     assert "throughput ratio" in ratio and float(ratio.split("throughput ratio ")[1].split("x")[0]) > 0
+
+
+def test_torchrl_benchmark_rejects_bad_flags() -> None:
+    """bench_torchrl needs positive counts and says so before it imports TorchRL (not a dependency of the project)."""
+    command = [sys.executable, "-m", "benchmarks.bench_torchrl", "--rounds", "0"]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert completed.returncode == 2 and "--rounds must be positive" in completed.stderr
