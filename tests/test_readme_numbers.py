@@ -52,6 +52,11 @@ QUOTED = [
     # ... and with the credit pair (difference rewards, phases observed)
     ("HMCD ends at 1073.2", lambda: _held_out_mean("residual_credit", "hmcd_residual_5mm_noexc_credit_20k")),
     ("MASAC at 1074.1", lambda: _held_out_mean("residual_credit", "masac_residual_5mm_noexc_credit_20k")),
+    # ... and on the excitation alone, best_scripted's moves flown as they are
+    ("SAL ends at 1076.0", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k")),
+    ("HMCD at 1074.7", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k")),
+    ("MASAC at 1074.8", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k")),
+    ("MADDPG at 1074.2", lambda: _held_out_mean("residual_excitation", "maddpg_residual_exc_credit_g0_20k")),
 ]
 
 
