@@ -100,15 +100,20 @@ def child(algo: str, config_file: Path, slots: int, warmup: int, params: dict[st
     }
 
 
-def run_tree(tree: Path, args: argparse.Namespace, params: dict[str, Any]) -> dict[str, Any]:
-    """One measurement of ``tree`` in a fresh subprocess."""
-    environment = {
+def child_environment(tree: Path) -> dict[str, str]:
+    """The environment of a measurement subprocess: ``tree`` (and its ``envs``) on the path, one thread."""
+    return {
         **os.environ,
         "PYTHONPATH": f"{tree}{os.pathsep}{tree / 'envs'}",
         "OMP_NUM_THREADS": "1",
         "MKL_NUM_THREADS": "1",
         "WANDB_MODE": "offline",
     }
+
+
+def run_tree(tree: Path, args: argparse.Namespace, params: dict[str, Any]) -> dict[str, Any]:
+    """One measurement of ``tree`` in a fresh subprocess."""
+    environment = child_environment(tree)
     command = [sys.executable, str(Path(__file__).resolve()), "--child", "--algo", args.algo]
     command += ["--slots", str(args.slots), "--warmup", str(args.warmup), "--seed", str(args.seed)]
     command += ["--config", str(args.config_tree / "zoo_configs" / f"{args.algo}.yml"), "--params", json.dumps(params)]

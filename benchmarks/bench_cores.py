@@ -26,7 +26,7 @@ import subprocess
 import sys
 from typing import Any
 
-from benchmarks.bench_ab import REPO, parse_params
+from benchmarks.bench_ab import REPO, child_environment, parse_params
 from benchmarks.common import load_average
 from experiments.cli import plain_text
 
@@ -41,13 +41,7 @@ def child_command(algo: str, slots: int, warmup: int, seed: int, params: dict[st
 
 def run_together(count: int, algo: str, slots: int, warmup: int, params: dict[str, Any]) -> list[dict[str, Any]]:
     """``count`` measurements started at once (seeds 0..count-1); each one's result, in seed order."""
-    environment = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join([str(REPO), str(REPO / "envs")]),
-        "OMP_NUM_THREADS": "1",
-        "MKL_NUM_THREADS": "1",
-        "WANDB_MODE": "offline",
-    }
+    environment = child_environment(REPO)
     processes = [
         subprocess.Popen(
             child_command(algo, slots, warmup, seed, params),
