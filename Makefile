@@ -15,14 +15,19 @@ $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 
-# torch first, pinned, so that the project's torch range resolves to the CPU build on local disk.
+# torch pinned, so that the project's torch range resolves to the CPU build on local disk. pip byte-compiles what
+# it installs on one core; compiling the environment afterwards on every core takes about half as long (files
+# that do not compile, e.g. a newer Python's syntax in torch's tests, stay uncompiled, as pip leaves them).
+COMPILE := $(PY) -c "import compileall, sysconfig; compileall.compile_dir(sysconfig.get_path('purelib'), quiet=2, workers=0)"
+
 $(VENV)/.installed: $(VENV)/bin/python pyproject.toml
-	$(PIP) install --quiet torch==$(TORCH_VERSION)
-	$(PIP) install --quiet -e .
+	$(PIP) install --quiet --no-compile torch==$(TORCH_VERSION) -e .
+	$(COMPILE)
 	touch $@
 
 $(STAMP): $(VENV)/.installed
-	$(PIP) install --quiet -e ".[dev]"
+	$(PIP) install --quiet --no-compile -e ".[dev]"
+	$(COMPILE)
 	touch $@
 
 install: $(VENV)/.installed
