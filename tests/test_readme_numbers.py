@@ -52,12 +52,13 @@ QUOTED = [
     # ... and with the credit pair (difference rewards, phases observed)
     ("HMCD ends at 1073.2", lambda: _held_out_mean("residual_credit", "hmcd_residual_5mm_noexc_credit_20k")),
     ("MASAC at 1074.1", lambda: _held_out_mean("residual_credit", "masac_residual_5mm_noexc_credit_20k")),
-    # ... and on the excitation alone, best_scripted's moves flown as they are
+    # ... and with the direct links weakened (direct_blockage_db=10)
     ("frame ends at 391.4", lambda: _held_out_mean("residual_credit_blocked", "hmcd_residual_5mm_noexc_credit_20k")),
     ("(HMCD), 391.6", lambda: _held_out_mean("residual_credit_blocked", "masac_residual_5mm_noexc_credit_20k")),
     ("(SAL) and 388.2", lambda: _held_out_mean("residual_credit_blocked", "maddpg_residual_5mm_noexc_credit_20k")),
     ("(MASAC),\n391.1", lambda: _held_out_mean("residual_credit_blocked", "sal_residual_5mm_noexc_credit_20k")),
     ("`best_scripted` at 392.2", lambda: _held_out_mean("residual_credit_blocked", "best_scripted")),
+    # ... and on the excitation alone, best_scripted's moves flown as they are
     ("SAL ends at 1076.0", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k")),
     ("HMCD at 1074.7", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k")),
     ("MASAC at 1074.8", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k")),
