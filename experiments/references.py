@@ -184,7 +184,7 @@ def oracle_episodes(
     return episodes
 
 
-def _rows(episodes: list[dict[str, Any]]) -> dict[str, Any]:
+def episode_table(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     """The summary and per-episode rewards kept in a results file."""
     summary = summarise(episodes)
     return {
@@ -203,7 +203,7 @@ def measure(name: str, episodes: int, folder: Path = RESULTS) -> dict[str, Any]:
     result: dict[str, Any] = {"scenario": name, "env_kwargs": env_kwargs, "commit": git_commit(), "references": {}}
     for reference in REFERENCE_NAMES:
         policy = make_scripted_policy(reference, env)
-        result["references"][reference] = _rows(evaluate(policy, env_kwargs, seeds))  # type: ignore[arg-type]
+        result["references"][reference] = episode_table(evaluate(policy, env_kwargs, seeds))  # type: ignore[arg-type]
     write_json_atomically(folder / f"{name}.json", result)
     return result
 
@@ -233,7 +233,7 @@ def measure_oracles(
     result: dict[str, Any] = {"scenario": name, "env_kwargs": env_kwargs, "commit": git_commit(), "options": options}
     env = gym.make(star_ris_uvaa.ENV_ID, **env_kwargs)
     result["references"] = {
-        reference: _rows(evaluate(make_scripted_policy(reference, env), env_kwargs, seeds))  # type: ignore[arg-type]
+        reference: episode_table(evaluate(make_scripted_policy(reference, env), env_kwargs, seeds))  # type: ignore[arg-type]
         for reference in REFERENCE_NAMES
     }
     result["oracles"] = dict(earlier.get("oracles", {})) if kept else {}
@@ -244,7 +244,7 @@ def measure_oracles(
                 continue
             start = time.perf_counter()
             found = oracle_episodes({**env_kwargs, "ris_controller": controller}, seeds, kind, **options)
-            rows = _rows(found)
+            rows = episode_table(found)
             rows["seconds"] = round(time.perf_counter() - start, 1)
             rows["mean_excitation"] = round(float(np.mean([e["excitation"].mean() for e in found])), 4)
             result["oracles"][label] = rows

@@ -112,3 +112,50 @@ def test_bad_oracle_options_are_refused() -> None:
         SlotOracle(env, base, "causal", draws=0)
     with pytest.raises(ValueError, match="grid"):
         SlotOracle(env, base, grid=(0.0, 2.0))
+
+
+def test_without_its_searches_the_oracle_flies_its_base_policy_exactly() -> None:
+    """``passes=0`` with the base's own move alone: slot by slot the oracle's action is the base policy's, flown
+    on a second env with the same seed (the zero of the split in experiments/oracle_parts.py)."""
+    env, oracle = _oracle("causal", passes=0, moves=("formation_predicted",))
+    twin = gym.make(star_ris_uvaa.ENV_ID, **SMALL)
+    base = FormationPolicy(twin.unwrapped.config)
+    observation, _ = env.reset(seed=200_002)
+    theirs, _ = twin.reset(seed=200_002)
+    oracle.reset(200_002)
+    for _ in range(SMALL["horizon"]):
+        action, expected = oracle.act(observation), base.predict(theirs)[0]
+        np.testing.assert_allclose(action, expected, atol=1e-6)
+        assert oracle.last_search.evaluations == 1 and set(oracle.last_search.move_scores) == {"formation_predicted"}
+        observation, reward, _, _, _ = env.step(action)
+        theirs, their_reward, _, _, _ = twin.step(expected)
+        assert reward == pytest.approx(their_reward, rel=1e-6)
+
+
+def test_the_move_search_alone_keeps_full_excitation_and_the_excitation_search_one_move() -> None:
+    env, moves_only = _oracle("causal", passes=0, draws=2)
+    observation, _ = env.reset(seed=200_003)
+    moves_only.reset(200_003)
+    for _ in range(6):
+        action = moves_only.act(observation)
+        np.testing.assert_array_equal(moves_only.last_search.excitation, 1.0)
+        assert set(moves_only.last_search.move_scores) <= {"formation_predicted", "formation_observed", "hover"}
+        observation, *_ = env.step(action)
+    env, excitation_only = _oracle("causal", draws=2, passes=1, moves=("formation_predicted",))
+    observation, _ = env.reset(seed=200_003)
+    excitation_only.reset(200_003)
+    for _ in range(6):
+        observation, *_ = env.step(excitation_only.act(observation))
+        search = excitation_only.last_search
+        assert search.move == "formation_predicted" and search.score >= search.full_excitation
+        assert search.evaluations > 1
+
+
+@pytest.mark.parametrize(
+    ("kind", "moves"),
+    [("causal", ("formation_true_users",)), ("full", ("hover",)), ("full", ()), ("causal", ("teleport",))],
+)
+def test_bad_oracle_moves_are_refused(kind: str, moves: tuple[str, ...]) -> None:
+    env = gym.make(star_ris_uvaa.ENV_ID, **SMALL)
+    with pytest.raises(ValueError, match="moves must be a subset"):
+        SlotOracle(env, FormationPolicy(env.unwrapped.config), kind, moves=moves)

@@ -19,7 +19,9 @@ formation for the users' predicted positions, for their observed positions, for 
 next positions, and, once the formation has formed, hovering in place, each at full excitation; then, for
 the best move, coordinate ascent over :data:`EXCITATION_GRID` per UAV (``passes`` sweeps over the UAVs,
 starting from full excitation and accepting only a strict improvement), so the chosen excitation never
-scores below full excitation.
+scores below full excitation. ``moves`` keeps a subset of the candidate moves (with ``passes=0`` and
+``moves=("formation_predicted",)`` the oracle flies its base policy's own action at full excitation), so the
+bound can be split into what the choice of move and what the excitation search add.
 """
 
 from __future__ import annotations
@@ -35,12 +37,14 @@ from .core import UvaaSimulator
 from .physics.mobility import UserMotionState
 from .scripted_family import FormationMemory, FormationPolicy
 
-__all__ = ["EXCITATION_GRID", "ORACLE_KINDS", "SlotOracle", "SlotSearch", "simulator_copy"]
+__all__ = ["EXCITATION_GRID", "MOVES", "ORACLE_KINDS", "SlotOracle", "SlotSearch", "simulator_copy"]
 
 #: The oracles' kinds (see the module docstring).
 ORACLE_KINDS = ("full", "causal")
 #: The excitation weights the coordinate ascent tries per UAV (the probe's grid).
 EXCITATION_GRID = (0.0, 0.25, 0.5, 0.75, 1.0)
+#: The candidate moves (see the module docstring); ``formation_true_users`` is the full-knowledge oracle's only.
+MOVES = ("formation_predicted", "formation_observed", "formation_true_users", "hover")
 
 
 def simulator_copy(simulator: UvaaSimulator) -> UvaaSimulator:
@@ -84,6 +88,8 @@ class SlotOracle:
     :param draws: fresh channel draws per candidate (``causal`` only).
     :param horizon: slots a candidate is scored over (>= 1).
     :param seed: seed of the causal oracle's own generator (with the episode's seed, :meth:`reset`).
+    :param moves: the candidate moves kept (a subset of :data:`MOVES` holding a ``formation_*`` move, since
+        ``hover`` is offered only once the formation has formed); ``None``: every move of ``kind``.
     """
 
     def __init__(
@@ -96,9 +102,18 @@ class SlotOracle:
         draws: int = 3,
         horizon: int = 1,
         seed: int = 0,
+        moves: tuple[str, ...] | None = None,
     ) -> None:
         if kind not in ORACLE_KINDS:
             raise ValueError(f"oracle kind must be one of {list(ORACLE_KINDS)}, got {kind!r}")
+        offered = MOVES if kind == "full" else tuple(m for m in MOVES if m != "formation_true_users")
+        if moves is not None and (
+            not moves or set(moves) - set(offered) or not any(m.startswith("formation_") for m in moves)
+        ):
+            raise ValueError(
+                f"moves must be a subset of {list(offered)} (the {kind} oracle's) holding a formation_* move, "
+                f"got {moves!r}"
+            )
         if passes < 0 or draws < 1 or horizon < 1:
             raise ValueError(f"passes must be >= 0, draws and horizon >= 1; got {passes}, {draws} and {horizon}")
         if not grid or min(grid) < 0.0 or max(grid) > 1.0:
@@ -106,6 +121,7 @@ class SlotOracle:
         self.env = getattr(env, "unwrapped", env)
         self.base, self.kind, self.grid = base, kind, tuple(float(g) for g in grid)
         self.passes, self.draws, self.horizon, self.seed = passes, draws, horizon, seed
+        self.moves = offered if moves is None else tuple(moves)
         self.config = self.env.config
         self._rng = np.random.default_rng(seed)
         self.last_search: SlotSearch | None = None
@@ -172,15 +188,18 @@ class SlotOracle:
         observed = memory.users.copy()
         moved = np.zeros((2, 2)) if before is None or memory is not prior else observed - before
         hypotheses = {"formation_predicted": predicted, "formation_observed": observed}
-        if self.kind == "full":
+        if "formation_true_users" in self.moves:
             peek = simulator_copy(self.env.parallel_env.simulator)
             hover = np.zeros((self.config.n_uavs, 4))
             hypotheses["formation_true_users"] = peek.step(hover).info["user_positions"]
         moves = {}
         for name, users in hypotheses.items():
+            if name not in self.moves:
+                continue
             after = copy.deepcopy(memory)
             moves[name] = (self.base.formation_actions(positions, users, after), after)
-        if memory.formed:  # before, a greedy slot-by-slot score would keep a swarm from ever forming
+        # offered before the formation has formed, a greedy slot-by-slot score would keep the swarm from forming
+        if memory.formed and "hover" in self.moves:
             hover = np.zeros((self.config.n_uavs, 4))
             hover[:, 1] = self.config.min_horizontal_speed_mps
             moves["hover"] = (hover, copy.deepcopy(memory))

@@ -5,7 +5,11 @@ Usage::
     python -m experiments references search  [--scenario default blocked ...] [--trials 100] [--episodes 10]
     python -m experiments references measure [--scenario ...] [--episodes 20]
     python -m experiments references oracle  [--scenario ...] [--episodes 3] [--controllers atso cophase]
+    python -m experiments references parts   [--scenario ...] [--episodes 10] [--draws 3]
     python -m experiments references report  [--scenario ...]
+
+``parts`` (:mod:`experiments.oracle_parts`) splits the causal oracle's margin over ``best_scripted`` into what
+its move search and its excitation search add, and prints the table.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from experiments import references
+from experiments import oracle_parts, references
 from experiments.cli import verb_help
 
 
@@ -23,14 +27,14 @@ def build_parser() -> argparse.ArgumentParser:
         description=verb_help(references.__doc__, __doc__),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("command", choices=["search", "measure", "oracle", "report"])
+    parser.add_argument("command", choices=["search", "measure", "oracle", "parts", "report"])
     parser.add_argument("--scenario", nargs="+", default=["default", "blocked"], choices=sorted(references.SCENARIOS))
-    parser.add_argument("--episodes", type=int, default=None, help="search 10, measure 20, oracle 3")
+    parser.add_argument("--episodes", type=int, default=None, help="search 10, measure 20, oracle 3, parts 10")
     parser.add_argument("--trials", type=int, default=100, help="search: Optuna trials per scenario")
     parser.add_argument("--force", action="store_true", help="search: redo a scenario already in the file")
     parser.add_argument("--storage", default=None, help="search: an Optuna storage (sqlite:///FILE) to resume from")
     parser.add_argument("--controllers", nargs="+", default=["atso", "cophase"], help="oracle: STAR-RIS controllers")
-    parser.add_argument("--draws", type=int, default=3, help="oracle: fresh channel draws of the causal oracle")
+    parser.add_argument("--draws", type=int, default=3, help="oracle, parts: fresh channel draws of the causal oracle")
     parser.add_argument("--horizon", type=int, default=1, help="oracle: slots each candidate is scored over")
     return parser
 
@@ -41,6 +45,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.command == "parts" and args.episodes is not None and args.episodes < 2:
+        parser.error(f"--episodes must be >= 2 for parts (its differences need a spread), got {args.episodes}")
+    if args.draws < 1:
+        parser.error(f"--draws must be >= 1, got {args.draws}")
     for name in args.scenario:
         if args.command == "search":
             key = references.search_done(name)
@@ -56,5 +64,8 @@ def main(argv: Sequence[str] | None = None) -> None:
             references.measure_oracles(
                 name, args.episodes or 3, args.controllers, draws=args.draws, horizon=args.horizon
             )
+        elif args.command == "parts":
+            oracle_parts.measure_parts(name, args.episodes or 10, draws=args.draws)
+            print(oracle_parts.parts_report(name))
     if args.command == "report":
         print(references.report(args.scenario))
