@@ -12,14 +12,17 @@ ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 
 
-def _held_out_mean(experiment: str, label: str, metric: str = "episode_reward") -> float:
-    """Mean over the held-out seeds (100-104, evaluation episodes from 200000) of one configuration's files."""
+def _held_out_mean(experiment: str, label: str, metric: str = "episode_reward", seeds: int = 5) -> float:
+    """Mean over the held-out seeds (100 to 100 + ``seeds`` - 1, evaluation episodes from 200000) of one
+    configuration's files, which must be exactly those seeds."""
     values = []
-    for path in sorted((ROOT / "results" / experiment / label).glob("seed_10[0-4]/result.json")):
-        result = json.loads(path.read_text())
-        assert result["spec"]["eval_seed_start"] == 200000, path
+    folder = ROOT / "results" / experiment / label
+    found = sorted(int(path.name.removeprefix("seed_")) for path in folder.glob("seed_*"))
+    assert found == list(range(100, 100 + seeds)), f"{experiment}/{label}: seeds {found}"
+    for seed in found:
+        result = json.loads((folder / f"seed_{seed}" / "result.json").read_text())
+        assert result["spec"]["eval_seed_start"] == 200000, folder / f"seed_{seed}"
         values.append(result["summary"][metric])
-    assert len(values) == 5, f"{experiment}/{label}: {len(values)} held-out seeds"
     return float(np.mean(values))
 
 
@@ -59,10 +62,10 @@ QUOTED = [
     ("(MASAC),\n391.1", lambda: _held_out_mean("residual_credit_blocked", "sal_residual_5mm_noexc_credit_20k")),
     ("`best_scripted` at 392.2", lambda: _held_out_mean("residual_credit_blocked", "best_scripted")),
     # ... and on the excitation alone, best_scripted's moves flown as they are
-    ("SAL ends at 1076.0", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k")),
-    ("HMCD at 1074.7", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k")),
-    ("MASAC at 1074.8", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k")),
-    ("MADDPG at 1074.2", lambda: _held_out_mean("residual_excitation", "maddpg_residual_exc_credit_g0_20k")),
+    ("SAL ends at 1076.1", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k", seeds=10)),
+    ("HMCD ends at 1074.8", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k", seeds=10)),
+    ("MASAC at 1074.7", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k", seeds=10)),
+    ("MADDPG at 1074.2", lambda: _held_out_mean("residual_excitation", "maddpg_residual_exc_credit_g0_20k", seeds=10)),
 ]
 
 
