@@ -22,7 +22,6 @@ from the parts that finished (for the same episodes and draws; other ones start 
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +31,7 @@ import numpy as np
 import star_ris_uvaa
 from experiments.evaluation import HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.provenance import git_commit, write_json_atomically
-from experiments.references import RESULTS, SCENARIOS, episode_table, oracle_episodes
+from experiments.references import RESULTS, SCENARIOS, episode_table, oracle_rows
 from experiments.stats import t_interval
 from star_ris_uvaa.scripted import make_scripted_policy
 
@@ -90,11 +89,7 @@ def measure_parts(name: str, episodes: int, draws: int = 3, folder: Path = RESUL
     for label, options in PARTS.items():
         if label in kept:
             continue
-        start = time.perf_counter()
-        found = oracle_episodes(env_kwargs, seeds, "causal", draws=draws, **options)
-        rows = episode_table(found)
-        rows["seconds"] = round(time.perf_counter() - start, 1)
-        rows["mean_excitation"] = round(float(np.mean([e["excitation"].mean() for e in found])), 4)
+        rows = oracle_rows(env_kwargs, seeds, "causal", draws=draws, **options)
         result["parts"][label] = rows
         print(f"{name}: {label}: {rows['mean']['episode_reward']:.1f} ({rows['seconds']} s)")
         write_json_atomically(path, result)

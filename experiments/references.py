@@ -208,6 +208,17 @@ def measure(name: str, episodes: int, folder: Path = RESULTS) -> dict[str, Any]:
     return result
 
 
+def oracle_rows(env_kwargs: dict[str, Any], seeds: Sequence[int], kind: str, **options: Any) -> dict[str, Any]:
+    """:func:`oracle_episodes` as a results file keeps them (:func:`episode_table`), with the wall time taken
+    (``seconds``) and the mean chosen excitation weight (``mean_excitation``)."""
+    start = time.perf_counter()
+    found = oracle_episodes(env_kwargs, seeds, kind, **options)
+    rows = episode_table(found)
+    rows["seconds"] = round(time.perf_counter() - start, 1)
+    rows["mean_excitation"] = round(float(np.mean([e["excitation"].mean() for e in found])), 4)
+    return rows
+
+
 def _shares(result: dict[str, Any]) -> dict[str, dict[str, float]]:
     """Each reference's mean reward as a share of each oracle's (same episodes)."""
     reward = {name: rows["mean"]["episode_reward"] for name, rows in result["references"].items()}
@@ -242,11 +253,7 @@ def measure_oracles(
             label = f"{kind}_{controller}"
             if label in result["oracles"]:
                 continue
-            start = time.perf_counter()
-            found = oracle_episodes({**env_kwargs, "ris_controller": controller}, seeds, kind, **options)
-            rows = episode_table(found)
-            rows["seconds"] = round(time.perf_counter() - start, 1)
-            rows["mean_excitation"] = round(float(np.mean([e["excitation"].mean() for e in found])), 4)
+            rows = oracle_rows({**env_kwargs, "ris_controller": controller}, seeds, kind, **options)
             result["oracles"][label] = rows
             print(f"{name}: oracle {label}: {rows['mean']['episode_reward']:.1f} ({rows['seconds']} s)")
             result["shares"] = _shares(result)

@@ -36,7 +36,7 @@ def test_the_parts_file_holds_each_search_beside_best_scripted_and_resumes(
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("a finished part ran again")
 
-    monkeypatch.setattr(oracle_parts, "oracle_episodes", refuse)
+    monkeypatch.setattr(oracle_parts, "oracle_rows", refuse)
     again = oracle_parts.measure_parts(tiny, episodes=2, draws=1, folder=tmp_path)
     assert again["parts"] == data["parts"]
 
