@@ -93,6 +93,7 @@ def sample_parameters(trial: Any) -> FormationParameters:
 def _trial_values(parameters: FormationParameters) -> dict[str, Any]:
     """The Optuna values that :func:`sample_parameters` turns into ``parameters`` (to enqueue a known member)."""
     values = dict(vars(parameters))
+    del values["separation_yield"]  # not searched
     values["hold"] = "orbit" if parameters.orbit_speed_mps > 0 else "hover"
     values["excitation_rule"] = "aligned" if parameters.excitation_threshold > -1.0 else "full"
     dropped = (() if values["hold"] == "orbit" else ("orbit_speed_mps", "orbit_radius_m")) + (

@@ -3,6 +3,7 @@ loaded per scenario, and stronger than ``toward_ris`` on held-out episodes."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -134,3 +135,33 @@ def test_best_scripted_beats_toward_ris_on_held_out_episodes() -> None:
         for name in ("toward_ris", "best_scripted")
     }
     assert min(np.subtract(rewards["best_scripted"], rewards["toward_ris"])) > 100.0
+
+
+def test_the_higher_numbered_of_two_moves_that_would_end_too_close_waits() -> None:
+    config = ScenarioConfig(n_uavs=4)
+    policy = FormationPolicy(config)
+    positions = np.array([[0.0, 0.0, 70.0], [1.0, 0.0, 70.0], [10.0, 0.0, 70.0], [20.0, 0.0, 70.0]])
+    arrived = positions.copy()
+    arrived[0] = [0.5, 0.0, 65.0]
+    arrived[1] = [0.6, 0.2, 65.0]  # 0.22 m from UAV 0's end: it waits
+    arrived[2] = [20.0, 0.3, 70.0]  # 0.3 m from UAV 3, which does not move: left to the env's hold
+    np.testing.assert_array_equal(policy.waiting(positions, arrived), [False, True, False, False])
+    arrived[1] = [0.5, 0.0, 65.0 - config.min_separation_m - 0.02]  # as far as neighbours in the line: flies
+    np.testing.assert_array_equal(policy.waiting(positions, arrived), [False, False, False, False])
+
+
+def _held_after(policy: FormationPolicy, env: gym.Env, seed: int, slot: int) -> int:
+    """UAV-slots held by the env's separation hold after ``slot`` in one episode."""
+    return sum(int(np.sum(info["separation_held"])) for info in _run(policy, env, seed)[slot:])
+
+
+def test_the_yield_ends_the_separation_holds_deadlock_of_a_held_out_episode() -> None:
+    """On held-out episode 200003 two UAVs of the line, above it, hold each other without the yield."""
+    env = gym.make(star_ris_uvaa.ENV_ID)
+    found = BestScriptedPolicy(env.unwrapped.config)
+    assert found.parameters.separation_yield
+    unyielding = FormationPolicy(env.unwrapped.config, dataclasses.replace(found.parameters, separation_yield=False))
+    assert _held_after(unyielding, env, 200003, slot=10) > 50
+    assert _held_after(found, env, 200003, slot=10) == 0
+    with pytest.raises(ValueError, match="separation_yield must be a bool"):
+        FormationParameters(separation_yield="yes")  # type: ignore[arg-type]

@@ -17,6 +17,10 @@
   Gauss-Markov mean (eq. of :mod:`~star_ris_uvaa.physics.mobility`), scaled by ``user_lead`` (0: the observed
   positions);
 - **speed profile**: UAVs fly to their formation slots at most ``approach_speed_mps``;
+- **separation**: with ``separation_yield`` (the default), a UAV whose move would end closer than
+  ``min_separation_m`` to a lower-numbered UAV's move waits in place for the slot, so that the env's
+  separation hold (which refuses both moves of such a pair) never holds two UAVs against each other slot
+  after slot;
 - **excitation**: a UAV whose array-factor phase toward the predicted user K is within
   ``arccos(excitation_threshold)`` of the array's resultant phase gets ``I_m = 1``, the others
   ``excitation_floor`` (``excitation_threshold = -1``: every UAV at full excitation).
@@ -39,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from .config import ScenarioConfig
+from .physics.geometry import close_pairs
 from .scripted_base import ScriptedPolicy
 
 __all__ = [
@@ -85,6 +90,8 @@ class FormationParameters:
     :ivar orbit_radius_m: that circle's radius (m).
     :ivar excitation_threshold: cosine of the largest phase lag toward K at full excitation, in ``[-1, 1]``.
     :ivar excitation_floor: ``I_m`` of the UAVs beyond that lag, in ``[0, 1]``.
+    :ivar separation_yield: let the higher-numbered UAV of a pair whose moves would end too close wait in place
+        for the slot (True), or fly both and leave the pair to the env's separation hold (False).
     """
 
     shape: str = "coherent"
@@ -101,10 +108,13 @@ class FormationParameters:
     orbit_radius_m: float = 2.0
     excitation_threshold: float = -1.0
     excitation_floor: float = 1.0
+    separation_yield: bool = True
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
             raise ValueError(f"FormationParameters.shape must be one of {list(SHAPES)}, got {self.shape!r}")
+        if not isinstance(self.separation_yield, bool):
+            raise ValueError(f"FormationParameters.separation_yield must be a bool, got {self.separation_yield!r}")
         for name, (low, high) in self.search_space().items():
             value = getattr(self, name)
             if name != "shape" and not (isinstance(value, (int, float)) and low <= value <= high):
@@ -112,7 +122,8 @@ class FormationParameters:
 
     @staticmethod
     def search_space() -> dict[str, tuple[Any, Any]]:
-        """The range ``(low, high)`` of every numeric field (``shape``: its choices) that the search samples."""
+        """The range ``(low, high)`` of every numeric field (``shape``: its choices) that the search samples
+        (``separation_yield`` is not searched)."""
         return {
             "shape": (SHAPES[0], SHAPES[-1]),
             "spacing_m": (0.0, 5.0),
@@ -265,8 +276,22 @@ class FormationPolicy(ScriptedPolicy):
         climb = np.clip(to_target[:, 2] / dt, -config.max_vertical_speed_mps, config.max_vertical_speed_mps)
         heading = np.arctan2(to_target[:, 1], to_target[:, 0])
         arrived = positions + dt * np.column_stack([speed * np.cos(heading), speed * np.sin(heading), climb])
+        if p.separation_yield:
+            waits = self.waiting(positions, arrived)
+            speed[waits], climb[waits], arrived[waits] = config.min_horizontal_speed_mps, 0.0, positions[waits]
         memory.formed = memory.formed or bool(np.all(np.linalg.norm(arrived - targets, axis=1) < FORMED_M))
         return np.column_stack([self.excitation(arrived, users), speed, heading, climb])
+
+    def waiting(self, positions: np.ndarray, arrived: np.ndarray) -> np.ndarray:
+        """The UAVs that wait in place for the slot under ``separation_yield``, bool shape ``(N,)``: each moving
+        UAV whose position after the slot, ``arrived`` ``(N, 3)`` (m), would be closer than ``min_separation_m``
+        (plus half of :data:`SEPARATION_SLACK_M`) to a lower-numbered moving UAV's; ``positions`` ``(N, 3)`` (m)
+        are those before it. The lowest-numbered UAV of such a group always flies, so that no pair holds each
+        other for good."""
+        moving = np.any(arrived != positions, axis=1)
+        conflict = close_pairs(arrived, self.config.min_separation_m + SEPARATION_SLACK_M / 2)
+        conflict &= moving[:, None] & moving[None, :]
+        return np.asarray(np.tril(conflict, k=-1).any(axis=1))
 
     def observation_actions(self, observation: np.ndarray, row: int, episode_start: bool) -> np.ndarray:
         positions, predicted, memory = self.begin_slot(observation, row, episode_start)
