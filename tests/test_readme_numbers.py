@@ -41,7 +41,7 @@ QUOTED = [
     ("below `toward_ris`: 270.7", lambda: _held_out_mean("convergence_exact", "hmcd")),
     ("against 307.8", lambda: _held_out_mean("convergence_exact", "toward_ris")),
     # the references' 20 held-out episodes
-    ("it earns 1140.1", lambda: _reference_mean("default", "best_scripted")),
+    ("it earns 1159.6", lambda: _reference_mean("default", "best_scripted")),
     ("`toward_ris`'s 285.8", lambda: _reference_mean("default", "toward_ris")),
     # the difference rewards with the phases observed
     ("HMCD ends at 390.9", lambda: _held_out_mean("credit", "hmcd_phases_difference_20k")),
@@ -61,6 +61,9 @@ QUOTED = [
     ("(SAL) and 388.2", lambda: _held_out_mean("residual_credit_blocked", "maddpg_residual_5mm_noexc_credit_20k")),
     ("(MASAC),\n391.1", lambda: _held_out_mean("residual_credit_blocked", "sal_residual_5mm_noexc_credit_20k")),
     ("`best_scripted` at 392.2", lambda: _held_out_mean("residual_credit_blocked", "best_scripted")),
+    # best_scripted before and with its separation yield (the residual frames' base, and today's)
+    ("separation yield (1075.0", lambda: _held_out_mean("residual_excitation", "best_scripted")),
+    ("it earns 1109.1", lambda: _held_out_mean("lr", "best_scripted")),
     # ... and on the excitation alone, best_scripted's moves flown as they are
     ("SAL ends at 1076.1", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k", seeds=10)),
     ("HMCD ends at 1074.8", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k", seeds=10)),
