@@ -91,7 +91,7 @@ class FormationParameters:
     :ivar excitation_threshold: cosine of the largest phase lag toward K at full excitation, in ``[-1, 1]``.
     :ivar excitation_floor: ``I_m`` of the UAVs beyond that lag, in ``[0, 1]``.
     :ivar separation_yield: let the higher-numbered UAV of a pair whose moves would end too close wait in place
-        for the slot (True; it hovers, or keeps its heading at ``min_horizontal_speed_mps`` where that is above
+        for the slot (True; it hovers, or flies toward its place at ``min_horizontal_speed_mps`` where that is above
         0), or fly both and leave the pair to the env's separation hold (False).
     """
 
