@@ -89,14 +89,14 @@ def test_the_bootstrap_over_seeds_matches_scipy(rng: np.random.Generator) -> Non
 
 
 def test_the_committed_hmcd_runs_give_the_interval_over_their_three_seeds() -> None:
-    """The known case: HMCD's three 50,000-slot seeds (results/convergence) score 411.06, 409.34 and 393.71;
-    their t-interval is [380.96, 428.45] (the interval over episodes-as-tasks was [397.9, 411.2])."""
+    """The known case: HMCD's three 50,000-slot seeds (results/convergence) score 410.15, 390.39 and 428.94;
+    their t-interval is [361.95, 457.71] (scipy's t quantile on 2 degrees of freedom, computed apart)."""
     files = [ROOT / "results" / "convergence" / "hmcd" / f"seed_{seed}" / "result.json" for seed in (0, 1, 2)]
     results = [read_result(path) for path in files]
     result = stats.interval(stats.units(results, "episode_reward"))
     assert result["n"] == 3
-    assert result["values"] == pytest.approx([411.0594, 409.3416, 393.7124], abs=1e-3)
-    assert (result["t_low"], result["t_high"]) == pytest.approx((380.961, 428.448), abs=1e-3)
+    assert result["values"] == pytest.approx([410.1548, 390.3918, 428.9367], abs=1e-3)
+    assert (result["t_low"], result["t_high"]) == pytest.approx((361.947, 457.708), abs=1e-3)
 
 
 def test_welch_matches_scipy_and_the_gain_interval_covers(rng: np.random.Generator) -> None:
