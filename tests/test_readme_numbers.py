@@ -62,13 +62,13 @@ QUOTED = [
     ("(MASAC),\n391.1", lambda: _held_out_mean("residual_credit_blocked", "sal_residual_5mm_noexc_credit_20k")),
     ("`best_scripted` at 392.2", lambda: _held_out_mean("residual_credit_blocked", "best_scripted")),
     # best_scripted before and with its separation yield (the residual frames' base, and today's)
-    ("separation yield (1075.0", lambda: _held_out_mean("residual_excitation", "best_scripted")),
+    ("separation yield (1075.0", lambda: _held_out_mean("residual", "best_scripted")),
     ("it earns 1109.1", lambda: _held_out_mean("lr", "best_scripted")),
     # ... and on the excitation alone, best_scripted's moves flown as they are
-    ("SAL ends at 1076.1", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k", seeds=10)),
-    ("HMCD ends at 1074.8", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k", seeds=10)),
-    ("MASAC at 1074.7", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k", seeds=10)),
-    ("MADDPG at 1074.2", lambda: _held_out_mean("residual_excitation", "maddpg_residual_exc_credit_g0_20k", seeds=10)),
+    ("SAL ends at 1108.7", lambda: _held_out_mean("residual_excitation", "sal_residual_exc_credit_g0_20k")),
+    ("HMCD at 1109.1", lambda: _held_out_mean("residual_excitation", "hmcd_residual_exc_credit_g0_20k")),
+    ("MASAC at 1109.0", lambda: _held_out_mean("residual_excitation", "masac_residual_exc_credit_g0_20k")),
+    ("MADDPG at 1108.5", lambda: _held_out_mean("residual_excitation", "maddpg_residual_exc_credit_g0_20k")),
 ]
 
 
