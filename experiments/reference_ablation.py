@@ -26,7 +26,7 @@ import numpy as np
 
 from experiments.evaluation import EVAL_SEED_BASE, HELD_OUT_EVAL_SEED_BASE, eval_seeds, evaluate
 from experiments.provenance import git_commit, write_json_atomically
-from experiments.references import RESULTS, SCENARIOS, _config
+from experiments.references import RESULTS, SCENARIOS, _config, episode_table
 from experiments.stats import t_interval
 from star_ris_uvaa.scripted_family import BestScriptedPolicy, FormationParameters, FormationPolicy
 
@@ -60,7 +60,8 @@ def ablation_file(field: str, folder: Path = RESULTS) -> Path:
 
 
 def _rewards(policy: FormationPolicy, env_kwargs: dict[str, Any], seeds: Sequence[int]) -> list[float]:
-    return [round(float(e["episode_reward"]), 3) for e in evaluate(policy, env_kwargs, seeds)]  # type: ignore[arg-type]
+    """The episode rewards as a results file keeps them (:func:`~experiments.references.episode_table`)."""
+    return episode_table(evaluate(policy, env_kwargs, seeds))["episode_reward"]  # type: ignore[arg-type, no-any-return]
 
 
 def measure_ablation(name: str, field: str, value: Any, episodes: int = 20, folder: Path = RESULTS) -> dict[str, Any]:
